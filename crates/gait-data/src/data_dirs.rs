@@ -1,0 +1,65 @@
+//! Where the walking data lives: the bundled `fixtures/` folder of the
+//! repository, and the optional shared data folder named by the environment
+//! variable [`SHARED_DATA_ENV`].
+//!
+//! Tests that need the shared data call [`shared_data_dir`]: it returns
+//! `None` when the variable is unset (a fresh clone: the test is skipped with
+//! a message), and panics when the variable is set but the folder is missing,
+//! so that CI, which sets it, cannot silently skip them.
+
+use std::path::{Path, PathBuf};
+
+/// Environment variable naming the shared data folder (`../shared/data` in CI).
+pub const SHARED_DATA_ENV: &str = "REGEN_LEG_DATA_DIR";
+
+/// The repository's `fixtures/` folder (data bundled with the code).
+pub fn fixtures_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("..").join("fixtures")
+}
+
+/// The bundled CSU walking trial (`fixtures/csu-walking/rawdata.txt`).
+pub fn bundled_csu_trial() -> PathBuf {
+    fixtures_dir().join("csu-walking").join("rawdata.txt")
+}
+
+/// The shared data folder, if [`SHARED_DATA_ENV`] is set.
+///
+/// Returns `None` when the variable is unset or empty.
+///
+/// # Panics
+/// When the variable is set but does not name an existing folder: a run that
+/// asked for the shared data must not pass without it.
+pub fn shared_data_dir() -> Option<PathBuf> {
+    let value = std::env::var_os(SHARED_DATA_ENV)?;
+    if value.is_empty() {
+        return None;
+    }
+    let dir = PathBuf::from(value);
+    assert!(
+        dir.is_dir(),
+        "{SHARED_DATA_ENV}={} is set but is not a folder; the data tests are mandatory when it is set",
+        dir.display()
+    );
+    Some(dir)
+}
+
+/// For tests: the shared data folder, or `None` after printing why the
+/// calling test is skipped.
+pub fn shared_data_dir_or_skip(test_name: &str) -> Option<PathBuf> {
+    let dir = shared_data_dir();
+    if dir.is_none() {
+        eprintln!("{test_name}: skipped, {SHARED_DATA_ENV} is not set");
+    }
+    dir
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bundled_trial_is_present() {
+        let path = bundled_csu_trial();
+        assert!(path.is_file(), "missing bundled trial {}", path.display());
+    }
+}

@@ -1,0 +1,7 @@
+//! Chapter 2 reproduction. **Not implemented yet.**
+
+use std::error::Error;
+
+pub(crate) fn run(_args: &[String]) -> Result<(), Box<dyn Error>> {
+    Err("reproduce chapter2 is not implemented yet".into())
+}

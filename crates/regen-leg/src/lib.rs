@@ -1,0 +1,14 @@
+//! `regen-leg`: the facade of the regen-leg toolkit.
+//!
+//! It re-exports the workspace crates so that a program can depend on one
+//! crate. Each sub-crate is usable on its own.
+
+pub use actuator;
+pub use bondgraph;
+pub use contact;
+pub use controllers;
+pub use evo_opt;
+pub use gait_data;
+pub use hiprobot_dynamics;
+pub use nalgebra;
+pub use ode;
