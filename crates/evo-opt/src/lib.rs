@@ -1,4 +1,15 @@
-//! `evo-opt`: Deterministic, parallel population optimizers: BBO, PSO, CMA-ES, Nelder-Mead.
+//! `evo-opt`: deterministic, parallel population optimizers (BBO, PSO, CMA-ES)
+//! and the Nelder-Mead simplex method.
 //!
-//! **Status: not implemented yet.** This crate is an empty placeholder that a
-//! later issue fills; nothing here is presented as working.
+//! This crate knows nothing about legs, actuators or gait: it minimises a cost
+//! over a search space.
+//!
+//! # Modules
+//! - [`nelder_mead`]: the downhill simplex of MATLAB's `fminsearch`, used by the
+//!   thesis for inverse kinematics.
+//! - [`error`]: the crate error type [`EvoOptError`].
+
+pub mod error;
+pub mod nelder_mead;
+
+pub use error::EvoOptError;
