@@ -1,4 +1,96 @@
-//! `ode`: Shared ODE integrators: fixed-step RK4 and adaptive Dormand-Prince 5(4) with dense output and events.
+//! `ode`: the integrators every simulation in regen-leg shares.
 //!
-//! **Status: not implemented yet.** This crate is an empty placeholder that a
-//! later issue fills; nothing here is presented as working.
+//! Two methods, one system trait:
+//!
+//! - [`Rk4`], the classical fixed-step fourth-order Runge–Kutta method.
+//!   Deterministic and allocation-free per step, it is what optimization loops
+//!   use (a cost evaluation must not depend on adaptive step decisions).
+//!   [`integrate_rk4`] runs it over an interval with an observer.
+//! - [`Dopri5`], the adaptive Dormand–Prince 5(4) pair of Hairer, Nørsett and
+//!   Wanner with its fourth-order dense output, and [`solve_dopri5`], which adds
+//!   event location (gait events, contact onset, state-machine switches) on
+//!   the dense output.
+//!
+//! A system is anything implementing [`OdeSystem`]; a closure can be wrapped
+//! with [`from_fn`]. Every step checks that the new state is finite and
+//! returns [`OdeError::NonFiniteState`] otherwise, so a diverging simulation
+//! is reported, never a silent NaN.
+//!
+//! # Why our own crate
+//! The Rust ODE crates we looked at either allocate per step, tie the state
+//! to their own vector types, or lack dense output with event location; the
+//! two methods here are short, well specified and tested against closed-form
+//! solutions (see `docs/ARCHITECTURE.md`).
+//!
+//! # Example
+//! ```
+//! use ode::{from_fn, integrate_rk4};
+//! // Exponential decay y' = -y, y(0) = 1.
+//! let decay = from_fn(1, |_t, y: &[f64], dy: &mut [f64]| dy[0] = -y[0]);
+//! let run = integrate_rk4(&decay, 0.0, &[1.0], 1.0, 1e-3, |_, _| std::ops::ControlFlow::Continue(()))?;
+//! assert!((run.y_final[0] - (-1.0f64).exp()).abs() < 1e-12);
+//! # Ok::<(), ode::OdeError>(())
+//! ```
+//!
+//! # References
+//! - E. Hairer, S. P. Nørsett, G. Wanner, *Solving Ordinary Differential
+//!   Equations I*, 2nd ed., Springer 1993, §II.4–II.6 (DOPRI5, dense output,
+//!   step size control) and the `dopri5.f` coefficients.
+
+mod dopri5;
+mod error;
+mod rk4;
+
+pub use dopri5::solve_dopri5;
+pub use dopri5::{
+    Direction, Dopri5, Dopri5Options, Dopri5Solution, Event, EventFunction, EventHit, StopReason,
+};
+pub use error::OdeError;
+pub use rk4::{Rk4, Rk4Run, integrate_rk4};
+
+/// A system of first-order ordinary differential equations `y' = f(t, y)`.
+pub trait OdeSystem {
+    /// Number of states (length of `y`).
+    fn dim(&self) -> usize;
+    /// Writes `f(t, y)` into `dydt` (both of length [`OdeSystem::dim`]).
+    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]);
+}
+
+impl<T: OdeSystem + ?Sized> OdeSystem for &T {
+    fn dim(&self) -> usize {
+        (**self).dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        (**self).rhs(t, y, dydt);
+    }
+}
+
+/// A closure seen as an [`OdeSystem`]; made by [`from_fn`].
+#[derive(Debug, Clone, Copy)]
+pub struct FnSystem<F> {
+    dim: usize,
+    f: F,
+}
+
+/// Wraps a closure `f(t, y, dydt)` of `dim` states as an [`OdeSystem`].
+pub fn from_fn<F: Fn(f64, &[f64], &mut [f64])>(dim: usize, f: F) -> FnSystem<F> {
+    FnSystem { dim, f }
+}
+
+impl<F: Fn(f64, &[f64], &mut [f64])> OdeSystem for FnSystem<F> {
+    fn dim(&self) -> usize {
+        self.dim
+    }
+    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        (self.f)(t, y, dydt);
+    }
+}
+
+/// Returns the index of the first non-finite entry of `y`, if any.
+fn first_non_finite(y: &[f64]) -> Option<usize> {
+    y.iter().position(|v| !v.is_finite())
+}
+
+fn check_dim(expected: usize, found: usize) -> Result<(), OdeError> {
+    if expected == found { Ok(()) } else { Err(OdeError::DimensionMismatch { expected, found }) }
+}
