@@ -1,0 +1,164 @@
+//! Readers for the gait-lab formats in use, with typed errors.
+//!
+//! | format | function | produces |
+//! |---|---|---|
+//! | CSU / Motek D-Flow tab-separated (`RLEK.PosX`, `FP2.ForY`, ...) | [`csu::read_csu_table`], [`csu::read_csu_trial`] | [`TimeSeriesTable`], [`Trial2d`] |
+//!
+//! Common rules, shared by every reader:
+//! * lines are counted from 1; errors name file, line and column;
+//! * a cell reading `NaN` (any case) is a missing sample, kept as NaN for
+//!   [`crate::gaps`]; any other non-number (including `inf`) is
+//!   [`GaitDataError::NonNumericCell`];
+//! * time must be finite and strictly increasing
+//!   ([`GaitDataError::NonIncreasingTime`]);
+//! * units are converted to SI where the format declares them.
+//!
+//! [`TimeSeriesTable`]: crate::table::TimeSeriesTable
+//! [`Trial2d`]: crate::table::Trial2d
+
+use std::path::Path;
+
+use crate::error::{GaitDataError, Result};
+
+pub mod csu;
+
+/// Read a whole text file, stripping a UTF-8 byte-order mark.
+pub(crate) fn read_text(path: &Path) -> Result<String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| GaitDataError::Io { path: path.to_owned(), source })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_owned(),
+        None => text,
+    })
+}
+
+/// Where a cell sits, for error messages.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CellAt<'a> {
+    pub(crate) path: &'a Path,
+    pub(crate) line: usize,
+    pub(crate) column: &'a str,
+    pub(crate) field: usize,
+}
+
+/// Parse one numeric cell: surrounding blanks are ignored, `NaN` (any case)
+/// is a missing sample, everything else must be a finite number.
+pub(crate) fn parse_cell(text: &str, at: CellAt<'_>) -> Result<f64> {
+    let t = text.trim();
+    if t.eq_ignore_ascii_case("nan") {
+        return Ok(f64::NAN);
+    }
+    match t.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(GaitDataError::NonNumericCell {
+            path: at.path.to_owned(),
+            line: at.line,
+            column: at.column.to_owned(),
+            field: at.field,
+            cell: t.to_owned(),
+        }),
+    }
+}
+
+/// Non-blank lines of `text` with their 1-based line numbers, `\r` removed.
+pub(crate) fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines().enumerate().map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
+}
+
+/// How the fields of a line are separated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[allow(dead_code, reason = "Comma and Whitespace serve the CSV and MOT readers (next commit)")]
+pub(crate) enum Delimiter {
+    /// One tab per field boundary (empty fields possible).
+    Tab,
+    /// One comma per field boundary.
+    Comma,
+    /// Any run of blanks (spaces or tabs).
+    Whitespace,
+}
+
+impl Delimiter {
+    pub(crate) fn split(self, line: &str) -> Vec<&str> {
+        match self {
+            Delimiter::Tab => line.split('\t').collect(),
+            Delimiter::Comma => line.split(',').collect(),
+            Delimiter::Whitespace => line.split_whitespace().collect(),
+        }
+    }
+}
+
+/// Numeric data below a header: columns of values and the line of each row.
+#[derive(Debug)]
+pub(crate) struct NumericBlock {
+    /// One vector per header field.
+    pub(crate) columns: Vec<Vec<f64>>,
+    /// 1-based line of each row.
+    pub(crate) row_lines: Vec<usize>,
+}
+
+/// Parse every non-blank line of `lines` as one row with one field per
+/// `header` name. A single trailing empty field (a trailing delimiter) is
+/// tolerated; any other field-count difference is [`GaitDataError::RaggedRow`].
+pub(crate) fn parse_numeric_block<'a>(
+    path: &Path,
+    header: &[String],
+    lines: impl Iterator<Item = (usize, &'a str)>,
+    delimiter: Delimiter,
+) -> Result<NumericBlock> {
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
+    let mut row_lines = Vec::new();
+    for (line_no, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let mut fields = delimiter.split(line);
+        if fields.len() == header.len() + 1 && fields.last().is_some_and(|f| f.trim().is_empty()) {
+            fields.pop();
+        }
+        if fields.len() != header.len() {
+            return Err(GaitDataError::RaggedRow {
+                path: path.to_owned(),
+                line: line_no,
+                expected: header.len(),
+                found: fields.len(),
+            });
+        }
+        for (k, (cell, name)) in fields.iter().zip(header).enumerate() {
+            let at = CellAt { path, line: line_no, column: name, field: k + 1 };
+            columns[k].push(parse_cell(cell, at)?);
+        }
+        row_lines.push(line_no);
+    }
+    if row_lines.is_empty() {
+        return Err(GaitDataError::NoData { path: path.to_owned() });
+    }
+    Ok(NumericBlock { columns, row_lines })
+}
+
+/// Header names split and trimmed; a single trailing empty name is dropped.
+pub(crate) fn split_header(line: &str, delimiter: Delimiter) -> Vec<String> {
+    let mut names: Vec<String> =
+        delimiter.split(line).iter().map(|s| s.trim().to_owned()).collect();
+    if names.len() > 1 && names.last().is_some_and(String::is_empty) {
+        names.pop();
+    }
+    names
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells() {
+        let at = CellAt { path: Path::new("f"), line: 3, column: "c", field: 2 };
+        assert!(parse_cell(" NaN", at).unwrap().is_nan());
+        assert!((parse_cell(" 1.13969", at).unwrap() - 1.13969).abs() < 1e-15);
+        assert!(matches!(
+            parse_cell("inf", at),
+            Err(GaitDataError::NonNumericCell { line: 3, field: 2, .. })
+        ));
+        assert!(matches!(parse_cell("", at), Err(GaitDataError::NonNumericCell { .. })));
+        assert!(matches!(parse_cell("1,5", at), Err(GaitDataError::NonNumericCell { .. })));
+    }
+}
