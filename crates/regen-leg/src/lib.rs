@@ -1,7 +1,10 @@
 //! `regen-leg`: the facade of the regen-leg toolkit.
 //!
 //! It re-exports the workspace crates so that a program can depend on one
-//! crate. Each sub-crate is usable on its own.
+//! crate; each sub-crate is usable on its own. [`report`] writes results
+//! (atomic files, CSV, JSON, SVG plots) for the chapter reproductions.
+
+pub mod report;
 
 pub use actuator;
 pub use bondgraph;

@@ -1,0 +1,495 @@
+//! Writing results: atomic files, CSV tables with units in the header, JSON,
+//! and small SVG line plots, for the chapter reproductions.
+//!
+//! Every file is written to a temporary sibling and renamed into place
+//! ([`write_atomic`]), so an interrupted run never leaves a half-written
+//! result behind.
+//!
+//! # Example
+//! ```
+//! use regen_leg::report::{CsvTable, LinePlot};
+//! let t = [0.0, 0.5, 1.0];
+//! let q = [0.1, 0.4, 0.2];
+//! let csv = CsvTable::new().column("time_s", &t)?.column("knee_angle_rad", &q)?.to_csv_string();
+//! assert!(csv.starts_with("time_s,knee_angle_rad\n"));
+//! let svg = LinePlot::new("Knee angle", "time (s)", "angle (rad)").series("measured", &t, &q).to_svg();
+//! assert!(svg.contains("<svg"));
+//! # Ok::<(), regen_leg::report::ReportError>(())
+//! ```
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What can go wrong while writing results.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReportError {
+    /// A file could not be written or renamed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A value could not be serialized to JSON.
+    #[error("cannot serialize {path} as JSON: {source}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: serde_json::Error,
+    },
+    /// A CSV column whose length differs from the first column's.
+    #[error("CSV column `{column}` has {found} rows, the table has {expected}")]
+    ColumnLength {
+        /// The column header.
+        column: String,
+        /// Rows of the table.
+        expected: usize,
+        /// Rows of the column.
+        found: usize,
+    },
+}
+
+/// Writes `bytes` to `path` atomically: to `path.tmp-<pid>` first, then a
+/// rename. Creates the parent folder if needed.
+///
+/// # Errors
+/// [`ReportError::Io`] naming the file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    let io = |source| ReportError::Io { path: path.to_owned(), source };
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).map_err(io)?;
+    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".tmp-{}", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    let result = (|| {
+        let mut file = std::fs::File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+/// Serializes `value` as pretty JSON and writes it atomically.
+///
+/// # Errors
+/// [`ReportError::Json`] or [`ReportError::Io`].
+pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), ReportError> {
+    let mut text = serde_json::to_string_pretty(value)
+        .map_err(|source| ReportError::Json { path: path.to_owned(), source })?;
+    text.push('\n');
+    write_atomic(path, text.as_bytes())
+}
+
+/// The output folder of a chapter reproduction: `target/reproduce/<chapter>`
+/// under the workspace root (or under `$CARGO_TARGET_DIR/..` is not used:
+/// results always land in the workspace's own `target/`).
+pub fn output_dir(chapter: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("..")
+        .join("target")
+        .join("reproduce")
+        .join(chapter)
+}
+
+/// A table of numeric columns written as CSV; headers carry the unit
+/// (`knee_angle_rad`, `grf_vertical_N`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CsvTable {
+    headers: Vec<String>,
+    columns: Vec<Vec<f64>>,
+}
+
+impl CsvTable {
+    /// An empty table.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Appends a column.
+    ///
+    /// # Errors
+    /// [`ReportError::ColumnLength`] if its length differs from the first
+    /// column's.
+    pub fn column(mut self, header: &str, values: &[f64]) -> Result<Self, ReportError> {
+        if let Some(first) = self.columns.first()
+            && first.len() != values.len()
+        {
+            return Err(ReportError::ColumnLength {
+                column: header.to_owned(),
+                expected: first.len(),
+                found: values.len(),
+            });
+        }
+        self.headers.push(header.to_owned());
+        self.columns.push(values.to_vec());
+        Ok(self)
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+
+    /// The CSV text: one header line, then one line per row; numbers in
+    /// Rust's shortest round-trip form, so no precision is lost.
+    pub fn to_csv_string(&self) -> String {
+        let mut out = self.headers.join(",");
+        out.push('\n');
+        for row in 0..self.rows() {
+            for (k, column) in self.columns.iter().enumerate() {
+                if k > 0 {
+                    out.push(',');
+                }
+                let _ = write!(out, "{}", column[row]);
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// Writes the CSV atomically.
+    ///
+    /// # Errors
+    /// [`ReportError::Io`].
+    pub fn write(&self, path: &Path) -> Result<(), ReportError> {
+        write_atomic(path, self.to_csv_string().as_bytes())
+    }
+}
+
+/// One line of a [`LinePlot`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend text.
+    pub name: String,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates (non-finite points break the line).
+    pub y: Vec<f64>,
+    /// Drawn dashed (e.g. a reference or the thesis' curve).
+    pub dashed: bool,
+}
+
+const PALETTE: [&str; 8] =
+    ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"];
+
+/// A small SVG line plot with axes, ticks, labels and a legend.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinePlot {
+    /// Title above the plot.
+    pub title: String,
+    /// Label of the horizontal axis, with unit.
+    pub x_label: String,
+    /// Label of the vertical axis, with unit.
+    pub y_label: String,
+    /// The lines.
+    pub series: Vec<Series>,
+}
+
+impl LinePlot {
+    /// An empty plot.
+    pub fn new(title: &str, x_label: &str, y_label: &str) -> Self {
+        Self {
+            title: title.to_owned(),
+            x_label: x_label.to_owned(),
+            y_label: y_label.to_owned(),
+            series: Vec::new(),
+        }
+    }
+
+    /// Adds a solid line.
+    pub fn series(mut self, name: &str, x: &[f64], y: &[f64]) -> Self {
+        self.series.push(Series {
+            name: name.to_owned(),
+            x: x.to_vec(),
+            y: y.to_vec(),
+            dashed: false,
+        });
+        self
+    }
+
+    /// Adds a dashed line.
+    pub fn dashed_series(mut self, name: &str, x: &[f64], y: &[f64]) -> Self {
+        self.series.push(Series {
+            name: name.to_owned(),
+            x: x.to_vec(),
+            y: y.to_vec(),
+            dashed: true,
+        });
+        self
+    }
+
+    /// The plot as a standalone SVG document (640 x 400).
+    pub fn to_svg(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="640" height="400" viewBox="0 0 640 400" font-family="sans-serif" font-size="12">"#
+        );
+        out.push_str(r##"<rect width="640" height="400" fill="white"/>"##);
+        self.draw(&mut out, 0.0, 0.0, 640.0, 400.0);
+        out.push_str("</svg>\n");
+        out
+    }
+
+    /// Writes the SVG atomically.
+    ///
+    /// # Errors
+    /// [`ReportError::Io`].
+    pub fn write(&self, path: &Path) -> Result<(), ReportError> {
+        write_atomic(path, self.to_svg().as_bytes())
+    }
+
+    fn draw(&self, out: &mut String, ox: f64, oy: f64, width: f64, height: f64) {
+        let (left, right, top, bottom) =
+            (ox + 70.0, ox + width - 20.0, oy + 30.0, oy + height - 45.0);
+        let finite = |v: &&f64| v.is_finite();
+        let xs = self.series.iter().flat_map(|s| s.x.iter()).filter(finite);
+        let ys = self.series.iter().flat_map(|s| s.y.iter()).filter(finite);
+        let (x_min, x_max) = padded_range(xs.copied(), 0.0);
+        let (y_min, y_max) = padded_range(ys.copied(), 0.05);
+        let sx = |x: f64| left + (x - x_min) / (x_max - x_min) * (right - left);
+        let sy = |y: f64| bottom - (y - y_min) / (y_max - y_min) * (bottom - top);
+        let _ = writeln!(
+            out,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" font-size="14">{}</text>"#,
+            (left + right) / 2.0,
+            oy + 18.0,
+            escape(&self.title)
+        );
+        let _ = writeln!(
+            out,
+            r#"<rect x="{left:.1}" y="{top:.1}" width="{:.1}" height="{:.1}" fill="none" stroke="black"/>"#,
+            right - left,
+            bottom - top
+        );
+        for tick in ticks(x_min, x_max) {
+            let x = sx(tick);
+            let _ = writeln!(
+                out,
+                r##"<line x1="{x:.1}" y1="{top:.1}" x2="{x:.1}" y2="{bottom:.1}" stroke="#ddd"/><text x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
+                bottom + 15.0,
+                format_tick(tick)
+            );
+        }
+        for tick in ticks(y_min, y_max) {
+            let y = sy(tick);
+            let _ = writeln!(
+                out,
+                r##"<line x1="{left:.1}" y1="{y:.1}" x2="{right:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
+                left - 5.0,
+                y + 4.0,
+                format_tick(tick)
+            );
+        }
+        let _ = writeln!(
+            out,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
+            (left + right) / 2.0,
+            oy + height - 10.0,
+            escape(&self.x_label)
+        );
+        let _ = writeln!(
+            out,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" transform="rotate(-90 {:.1} {:.1})">{}</text>"#,
+            ox + 18.0,
+            (top + bottom) / 2.0,
+            ox + 18.0,
+            (top + bottom) / 2.0,
+            escape(&self.y_label)
+        );
+        for (k, series) in self.series.iter().enumerate() {
+            let color = PALETTE[k % PALETTE.len()];
+            let dash = if series.dashed { r#" stroke-dasharray="6 4""# } else { "" };
+            let mut path = String::new();
+            let mut pen_down = false;
+            for (&x, &y) in series.x.iter().zip(&series.y) {
+                if x.is_finite() && y.is_finite() {
+                    let _ = write!(
+                        path,
+                        "{}{:.2},{:.2} ",
+                        if pen_down { "L" } else { "M" },
+                        sx(x),
+                        sy(y)
+                    );
+                    pen_down = true;
+                } else {
+                    pen_down = false;
+                }
+            }
+            let _ = writeln!(
+                out,
+                r#"<path d="{}" fill="none" stroke="{color}" stroke-width="1.5"{dash}/>"#,
+                path.trim_end()
+            );
+            let ly = top + 14.0 + 15.0 * k as f64;
+            let _ = writeln!(
+                out,
+                r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{color}" stroke-width="2"{dash}/><text x="{:.1}" y="{:.1}">{}</text>"#,
+                right - 150.0,
+                ly - 4.0,
+                right - 130.0,
+                ly - 4.0,
+                right - 125.0,
+                ly,
+                escape(&series.name)
+            );
+        }
+    }
+}
+
+/// Several [`LinePlot`]s in a grid, one SVG document (like the thesis'
+/// multi-panel figures).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// Panels, filled row by row.
+    pub panels: Vec<LinePlot>,
+    /// Panels per row (at least 1).
+    pub columns: usize,
+}
+
+impl Figure {
+    /// A figure with `columns` panels per row.
+    pub fn new(columns: usize) -> Self {
+        Self { panels: Vec::new(), columns: columns.max(1) }
+    }
+
+    /// Adds a panel.
+    pub fn panel(mut self, plot: LinePlot) -> Self {
+        self.panels.push(plot);
+        self
+    }
+
+    /// The figure as one SVG document (640 x 400 per panel).
+    pub fn to_svg(&self) -> String {
+        let rows = self.panels.len().div_ceil(self.columns).max(1);
+        let (w, h) = (640.0 * self.columns as f64, 400.0 * rows as f64);
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
+        );
+        let _ = writeln!(out, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+        for (k, panel) in self.panels.iter().enumerate() {
+            let (row, col) = (k / self.columns, k % self.columns);
+            panel.draw(&mut out, 640.0 * col as f64, 400.0 * row as f64, 640.0, 400.0);
+        }
+        out.push_str("</svg>\n");
+        out
+    }
+
+    /// Writes the SVG atomically.
+    ///
+    /// # Errors
+    /// [`ReportError::Io`].
+    pub fn write(&self, path: &Path) -> Result<(), ReportError> {
+        write_atomic(path, self.to_svg().as_bytes())
+    }
+}
+
+fn padded_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= f64::EPSILON * lo.abs().max(1.0) {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let margin = pad * (hi - lo);
+    (lo - margin, hi + margin)
+}
+
+/// "Nice" tick positions (1, 2, 5 x 10^k) covering `[lo, hi]`.
+fn ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let raw = (hi - lo) / 6.0;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * magnitude)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * magnitude);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|k| k as f64 * step).collect()
+}
+
+fn format_tick(v: f64) -> String {
+    if v.abs() < 1e-12 {
+        "0".to_owned()
+    } else if v.abs() >= 1e4 || v.abs() < 1e-3 {
+        format!("{v:.1e}")
+    } else {
+        let s = format!("{v:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    }
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_round_trips_numbers_exactly() {
+        let values = [0.1, 1.0 / 3.0, -2.5e-17, 6726.0];
+        let csv = CsvTable::new().column("x_m", &values).expect("one column").to_csv_string();
+        let parsed: Vec<f64> = csv.lines().skip(1).map(|l| l.parse().expect("a number")).collect();
+        assert_eq!(parsed, values);
+    }
+
+    #[test]
+    fn csv_rejects_ragged_columns() {
+        let res = CsvTable::new().column("a", &[1.0, 2.0]).and_then(|t| t.column("b", &[1.0]));
+        assert!(matches!(res, Err(ReportError::ColumnLength { expected: 2, found: 1, .. })));
+    }
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("regen-leg-report-{}", std::process::id()));
+        let path = dir.join("out.txt");
+        write_atomic(&path, b"first").expect("write");
+        write_atomic(&path, b"second").expect("rewrite");
+        assert_eq!(std::fs::read(&path).expect("read"), b"second");
+        let leftovers = std::fs::read_dir(&dir).expect("dir").count();
+        assert_eq!(leftovers, 1);
+        std::fs::remove_dir_all(&dir).expect("cleanup");
+    }
+
+    #[test]
+    fn ticks_are_nice_and_cover_the_range() {
+        let t = ticks(0.0, 1.0);
+        assert_eq!(t.len(), 6);
+        assert!(t.iter().all(|v| (0.0..=1.0).contains(v)));
+        assert!((t[1] - t[0] - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn svg_has_one_path_per_series_and_breaks_at_nan() {
+        let x = [0.0, 1.0, 2.0, 3.0];
+        let plot = LinePlot::new("t", "x", "y")
+            .series("a", &x, &[0.0, 1.0, f64::NAN, 3.0])
+            .dashed_series("b", &x, &[1.0, 1.0, 1.0, 1.0]);
+        let svg = plot.to_svg();
+        assert_eq!(svg.matches("<path").count(), 2);
+        assert!(svg.contains("stroke-dasharray"));
+        // The NaN lifts the pen: the first path has two M commands.
+        let first_path = svg.split("<path d=\"").nth(1).expect("a path");
+        assert_eq!(first_path.split('"').next().expect("d").matches('M').count(), 2);
+    }
+}
