@@ -1,0 +1,80 @@
+//! The crate's single error type, [`ActuatorError`], and the typed reasons a
+//! design is infeasible ([`Infeasibility`]).
+
+use thiserror::Error;
+
+/// Why a design cannot track the reference stride (thesis §3.3.1, "several
+/// constraints were placed on the acceptable solutions"). The BBO cost maps
+/// every one of these to `+inf`.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+#[non_exhaustive]
+pub enum Infeasibility {
+    /// The ballscrew length `b` of thesis eq. (3.4) is not real: the radicand
+    /// `a^2 + d^2 - 2 a d cos(theta2) - c^2 sin^2(gamma)` is negative.
+    #[error("screw length b not real at theta2 = {theta2_rad} rad (radicand {radicand} m^2)")]
+    ScrewLengthNotReal {
+        /// Crank angle theta2 (rad).
+        theta2_rad: f64,
+        /// The negative radicand (m^2).
+        radicand: f64,
+    },
+    /// The modulus `G` of thesis eq. (3.6) is not real or not finite: the
+    /// arccos argument of (3.3) is not strictly inside (-1, 1), or `b = 0`.
+    #[error(
+        "crank-slider modulus G not real/finite at theta2 = {theta2_rad} rad (arccos argument {acos_argument})"
+    )]
+    ModulusNotReal {
+        /// Crank angle theta2 (rad).
+        theta2_rad: f64,
+        /// The arccos argument of (3.3), `-cos(theta2)`.
+        acos_argument: f64,
+    },
+    /// The inverted capacitor charge squared (Appendix C, (C.8)) became
+    /// non-positive: `q_C` and hence `u` are not real.
+    #[error("inverted capacitor charge not real at t = {time_s} s (q_C^2 = {charge_squared} C^2)")]
+    ChargeNotReal {
+        /// Time in the stride (s).
+        time_s: f64,
+        /// The non-positive q_C^2 (C^2).
+        charge_squared: f64,
+    },
+    /// The inverted converter ratio violates `|u| <= 1` (§3.3.1).
+    #[error("converter ratio |u| = {u_abs} > 1 at t = {time_s} s")]
+    ConverterRatioOutOfRange {
+        /// Time in the stride (s).
+        time_s: f64,
+        /// |u| found there.
+        u_abs: f64,
+    },
+}
+
+/// Every error `actuator` returns.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum ActuatorError {
+    /// A model or design parameter is out of its valid range.
+    #[error("invalid parameter `{parameter}` = {value}: {reason}")]
+    InvalidParameter {
+        /// Name of the parameter as spelled in the struct field.
+        parameter: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// What the valid range is.
+        reason: &'static str,
+    },
+    /// The reference stride is unusable (too short, non-finite samples, ...).
+    #[error("invalid reference stride: {reason}")]
+    InvalidReference {
+        /// Why it is rejected (names the sample index where relevant).
+        reason: String,
+    },
+    /// The design cannot realise the reference stride.
+    #[error("infeasible design: {0}")]
+    Infeasible(#[from] Infeasibility),
+    /// The integrator failed (non-finite state, bad step, ...).
+    #[error("integration failed: {0}")]
+    Integration(String),
+    /// A bond-graph construction or evaluation failed.
+    #[error("bond graph: {0}")]
+    BondGraph(String),
+}
