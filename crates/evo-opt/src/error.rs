@@ -37,9 +37,16 @@ pub enum EvoOptError {
         /// Why it is rejected.
         reason: String,
     },
-    /// The problem's cost function returned its own error.
-    #[error("cost evaluation failed: {0}")]
-    Cost(String),
+    /// The problem's cost function returned its own error (or `-inf`).
+    #[error("cost evaluation failed in generation {generation}, candidate {candidate}: {message}")]
+    Cost {
+        /// Generation of the failing evaluation (0 is the initial population).
+        generation: usize,
+        /// Index of the candidate in the evaluated batch.
+        candidate: usize,
+        /// The problem's error message.
+        message: String,
+    },
     /// A checkpoint could not be written or read.
     #[error("checkpoint `{path}`: {reason}")]
     Checkpoint {

@@ -4,12 +4,53 @@
 //! This crate knows nothing about legs, actuators or gait: it minimises a cost
 //! over a search space.
 //!
+//! # Run model
+//! - A [`Problem`] has a [`SearchSpace`] of continuous bounded variables and
+//!   discrete sets ([`Variable`]), builds a typed parameter from decoded values
+//!   and returns a cost. `+inf` marks an infeasible or diverged candidate (the
+//!   thesis' penalty); NaN is treated as `+inf` and counted; an `Err` aborts.
+//!   [`FnProblem`] wraps a closure.
+//! - Settings are checked once when the optimizer is built ([`Bbo::new`]),
+//!   with an [`EvoOptError::InvalidSetting`] naming the bad setting.
+//! - [`RunOptions`] gives the seed, user-seeded initial candidates, the
+//!   parallel switch, an [`Observer`] and a [`Checkpoint`].
+//! - The population is evaluated with rayon; all random numbers come from one
+//!   seeded [`Rng`] drawn in a fixed order outside the parallel section, so a
+//!   run is bit-identical whatever the thread count.
+//! - The [`OptimizationResult`] carries the best candidate and one
+//!   [`GenerationRecord`] per generation (best and mean cost, best candidate,
+//!   infeasible and NaN counts).
+//!
+//! # Example
+//! ```
+//! use evo_opt::{Bbo, BboSettings, FnProblem, RunOptions, SearchSpace};
+//! let rosenbrock = |x: &[f64]| 100.0 * (x[1] - x[0] * x[0]).powi(2) + (1.0 - x[0]).powi(2);
+//! let problem = FnProblem::new(SearchSpace::uniform(2, -2.0, 2.0)?, rosenbrock);
+//! let bbo = Bbo::new(BboSettings { population_size: 50, generations: 100, ..BboSettings::thesis_actuator() })?;
+//! let result = bbo.minimize(&problem, RunOptions::seeded(7))?;
+//! assert!(result.best_cost < 0.1);
+//! # Ok::<(), evo_opt::EvoOptError>(())
+//! ```
+//!
 //! # Modules
+//! - [`bbo`]: biogeography-based optimization (Thesis §3.3.1, Tables II and XII).
 //! - [`nelder_mead`]: the downhill simplex of MATLAB's `fminsearch`, used by the
 //!   thesis for inverse kinematics.
-//! - [`error`]: the crate error type [`EvoOptError`].
+//! - [`space`], [`problem`], [`run`], [`checkpoint`], [`rng`], [`error`].
 
+pub mod bbo;
+pub mod checkpoint;
 pub mod error;
 pub mod nelder_mead;
+pub mod problem;
+pub mod rng;
+pub mod run;
+pub mod space;
 
+pub use bbo::{Bbo, BboSettings};
+pub use checkpoint::Checkpoint;
 pub use error::EvoOptError;
+pub use problem::{FnProblem, Problem};
+pub use rng::Rng;
+pub use run::{GenerationRecord, Observer, OptimizationResult, ProgressLog, RunOptions};
+pub use space::{SearchSpace, Variable};
