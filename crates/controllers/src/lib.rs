@@ -1,4 +1,19 @@
-//! `controllers`: Switched robust tracking/impedance control with a gait state machine (thesis Ch. V).
+//! `controllers`: switched robust tracking/impedance control with a gait
+//! state machine (thesis Ch. V).
 //!
-//! **Status: not implemented yet.** This crate is an empty placeholder that a
-//! later issue fills; nothing here is presented as working.
+//! # Contents
+//! - [`plant`]: the [`Plant`](plant::Plant) trait (M, C, G, R and the
+//!   regressor Y of Thesis eq. (5.3)-(5.4)) the controllers are generic over.
+//! - [`toy`]: a two-link arm plant for tests and examples.
+//! - [`robust`]: robust tracking/impedance control, Thesis eq. (5.5)-(5.19).
+//! - [`sim`]: a fixed-gain closed loop of any plant as an ODE system.
+
+#![allow(clippy::needless_range_loop, reason = "index loops mirror the matrix equations of the thesis")]
+
+mod error;
+pub mod plant;
+pub mod robust;
+pub mod sim;
+pub mod toy;
+
+pub use error::ControlError;
