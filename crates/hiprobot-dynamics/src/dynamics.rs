@@ -1,0 +1,1004 @@
+//! Equations of motion of the hip robot with knee–ankle prosthesis and foot,
+//! thesis eq. (5.3), derived here from the Lagrangian and written in the
+//! parameters Theta of Appendix I; the regressor of eq. (5.4); forward and
+//! inverse dynamics.
+//!
+//! # Model
+//! ```text
+//! M(q) q'' + C(q, q') q' + G(q) + R(q') = u + Q_ext,      Q_ext = J_h^T F_h + J_t^T F_t
+//! ```
+//! (thesis (5.3) with `T_e = -Q_ext`; see [`crate::contact`] for the sign).
+//!
+//! # Derivation (Lagrangian)
+//! Coordinates `q = (q1, q2, q3, q4)`: slide height (m), thigh absolute
+//! angle, knee and ankle relative angles (rad). Absolute angles `th2 = q2`,
+//! `th3 = q2 + q3`, `th4 = q2 + q3 + q4`; absolute rates `w2 = q2'`,
+//! `w3 = q2' + q3'`, `w4 = q2' + q3' + q4'`. Centres of gravity (x, z):
+//!
+//! ```text
+//! link 1 (slide, m1):  (0,                                   q1)
+//! link 2 (thigh, m2):  (c2 cos th2,                          q1 + c2 sin th2)
+//! link 3 (shank, m3):  (l2 cos th2 + c3 cos th3,             q1 + l2 sin th2 + c3 sin th3)
+//! link 4 (foot,  m4):  (l2 cos th2 + l3 cos th3 + c4 cos th4, q1 + l2 sin th2 + l3 sin th3 + c4 sin th4)
+//! ```
+//!
+//! `T = sum_i (m_i |v_i|^2 + I_i w_i^2) / 2 = q'^T M(q) q' / 2` with
+//! `M = sum_i m_i J_i^T J_i + I_i J_wi^T J_wi`. Expanding (`cos(a - b)`
+//! terms from the products of link velocities) and collecting into Theta:
+//!
+//! ```text
+//! M11 = Th1
+//! M12 = Th2 cos th2 + Th4 cos th3 + Th3 cos th4      M13 = Th4 cos th3 + Th3 cos th4      M14 = Th3 cos th4
+//! M22 = Th5 + 2 Th7 cos q3 + 2 Th6 cos(q3+q4) + 2 Th8 cos q4
+//! M23 = Th9 + Th7 cos q3 + Th6 cos(q3+q4) + 2 Th8 cos q4
+//! M24 = Th10 + Th6 cos(q3+q4) + Th8 cos q4
+//! M33 = Th9 + 2 Th8 cos q4                           M34 = Th10 + Th8 cos q4              M44 = Th10
+//! ```
+//!
+//! The potential is `V = -g_z sum_i m_i z_i = -g_z (Th1 q1 + Th2 sin th2 +
+//! Th4 sin th3 + Th3 sin th4)` with the signed `g_z = -9.81 m/s²` (z up), so
+//! `G = dV/dq`:
+//!
+//! ```text
+//! G1 = -g_z Th1     G2 = -g_z (Th2 cos th2 + Th4 cos th3 + Th3 cos th4)
+//! G3 = -g_z (Th4 cos th3 + Th3 cos th4)     G4 = -g_z Th3 cos th4
+//! ```
+//!
+//! `C` comes from the Christoffel symbols of the first kind,
+//! `C_kj = sum_i (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) q_i' / 2`, which makes
+//! `M' - 2C` skew-symmetric. `M` does not depend on `q1`, and the first row
+//! of `M` is the gradient of `sum m_i z_i`, so `dM_1j/dq_i` is symmetric in
+//! `(i, j)`; hence `C_k1 = 0`, `q1'` never appears in `C`, and row 1 is
+//! `C_1j = d(M_1j)/dt`. With `a = Th7 sin q3`, `b = Th6 sin(q3+q4)`,
+//! `c = Th8 sin q4`:
+//!
+//! ```text
+//! C12 = -(Th2 sin th2 w2 + Th4 sin th3 w3 + Th3 sin th4 w4)
+//! C13 = -(Th4 sin th3 w3 + Th3 sin th4 w4)          C14 = -Th3 sin th4 w4
+//! C22 = -(a + b) q3' - (b + c) q4'    C23 = -(a + b) (q2' + q3') - (b + c) q4'    C24 = -(b + c) w4
+//! C32 = (a + b) q2' - c q4'           C33 = -c q4'                                C34 = -c w4
+//! C42 = (b + c) q2' + c q3'           C43 = c w3                                  C44 = 0
+//! ```
+//!
+//! `R = (Th12 sigma(q1'), Th11 q2', 0, 0)`: Coulomb slide friction and
+//! viscous hip damping (Appendix I), `sigma` per [`SlideFriction`].
+//!
+//! # Comparison with Appendix I as printed
+//! Every entry agrees with the printed Appendix I except (checked entry by
+//! entry in `appendix_i`'s tests):
+//! - **M(3,3)**: printed `Th9 + 2 Th8 cos q4 + m4 l3² + I3z + I4z`; the extra
+//!   `m4 l3² + I3z + I4z` is already inside `Th9` (double count). Derived:
+//!   `Th9 + 2 Th8 cos q4`.
+//! - **C(1,3)**: printed with an extra `-q4' (Th6 sin(q3+q4) + Th8 sin q4)`.
+//!   Row 1 (the slide) is `d(M_1j)/dt` and cannot contain `Th6`/`Th8`
+//!   (products of the thigh/shank length with the foot CG distance, which
+//!   never enter the vertical momentum); with that term `M' - 2C` is not
+//!   skew-symmetric.
+//! - **C(2,4)**: the text extraction shows only the `q2'` and `q3'` terms
+//!   (the line ends in a stray `M`); the derivation, like the printed C(1,4)
+//!   and C(3,4), has the third term: `C24 = -(Th6 sin(q3+q4) + Th8 sin q4) w4`.
+//!
+//! # Forward dynamics
+//! `q''` is obtained by a hand-written Cholesky factorization of the 4x4
+//! `M` (nalgebra static matrices, no allocation, no inverse), see
+//! [`Cholesky4`].
+//!
+//! # References
+//! - Thesis §5.1 eq. (5.3)-(5.4), Appendix I, Table X.
+//! - M. W. Spong, S. Hutchinson, M. Vidyasagar, *Robot Modeling and
+//!   Control*, Wiley 2006, §7.2-7.3 (Christoffel symbols, skew symmetry of
+//!   `M' - 2C`, linearity in the parameters).
+
+use nalgebra::{Matrix4, SMatrix, Vector4};
+
+use crate::kinematics::LegTrig;
+use crate::{DynamicsError, HipRobotParams, Theta};
+
+/// The regressor type: 4 generalized forces by 12 parameters.
+pub type Regressor = SMatrix<f64, 4, 12>;
+
+/// How the slide's Coulomb friction `R(1) = Theta12 sign(q1')` is evaluated.
+///
+/// The printed `sign` is discontinuous at `q1' = 0`, where a fixed-step
+/// integrator chatters. Two regularizations are offered:
+/// - [`SlideFriction::Tanh`]: `Theta12 tanh(q1' / v_s)`, smooth; at `q1' =
+///   2 v_s` it gives 96 % of the Coulomb force. It cannot hold the slide
+///   still against a load (creeps at `~ v_s * atanh(load / f)`), and its slope
+///   `f / v_s` bounds the step (`h * f / (v_s m) << 2.8` for RK4).
+/// - [`SlideFriction::Karnopp`]: stick–slip after Karnopp (1985): inside a
+///   band `|q1'| <= v_stick` the friction force is whatever keeps `q1'' = 0`
+///   (solved from the dynamics with the same Cholesky factor), clamped to
+///   `+-Theta12`; outside it is `Theta12 sign(q1')`. Static and kinetic
+///   friction are equal (the thesis gives one value).
+/// - [`SlideFriction::Sign`]: the printed form, `sign(0) = 0`, for regressors
+///   and comparisons; integrating with it chatters.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum SlideFriction {
+    /// `Theta12 sign(q1')` exactly as printed, `sign(0) = 0`.
+    Sign,
+    /// `Theta12 tanh(q1' / velocity_scale_m_s)`.
+    Tanh {
+        /// Velocity scale `v_s` (m/s), > 0.
+        velocity_scale_m_s: f64,
+    },
+    /// Karnopp stick–slip with a stick band `|q1'| <= stick_velocity_m_s`.
+    Karnopp {
+        /// Half-width of the stick band (m/s), > 0.
+        stick_velocity_m_s: f64,
+    },
+}
+
+impl SlideFriction {
+    /// The default used by the simulations of this workspace:
+    /// `tanh(q1' / 0.01 m/s)`. Hip vertical speeds in walking reach about
+    /// 0.3 m/s and reverse twice per stride; with `v_s = 0.01 m/s` the force
+    /// is within 4 % of Coulomb above 2 cm/s, and the friction slope
+    /// `f / (v_s Theta1) ~ 160 1/s` keeps RK4 at 1 ms steps far inside its
+    /// stability region.
+    pub fn smoothed_default() -> Self {
+        Self::Tanh { velocity_scale_m_s: 0.01 }
+    }
+
+    /// Checks the velocity scales are finite and positive.
+    ///
+    /// # Errors
+    /// [`DynamicsError::InvalidParameter`].
+    pub fn validate(&self) -> Result<(), DynamicsError> {
+        let (parameter, value) = match *self {
+            Self::Sign => return Ok(()),
+            Self::Tanh { velocity_scale_m_s } => ("velocity_scale_m_s", velocity_scale_m_s),
+            Self::Karnopp { stick_velocity_m_s } => ("stick_velocity_m_s", stick_velocity_m_s),
+        };
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(DynamicsError::InvalidParameter { parameter, value, reason: "must be > 0" })
+        }
+    }
+
+    /// The friction shape `sigma(q1')` in `[-1, 1]` multiplying `Theta12`
+    /// (for Karnopp: the slip branch, `sign`).
+    #[inline]
+    pub fn shape(&self, q1_dot_m_s: f64) -> f64 {
+        match *self {
+            Self::Tanh { velocity_scale_m_s } => (q1_dot_m_s / velocity_scale_m_s).tanh(),
+            Self::Sign | Self::Karnopp { .. } => sign(q1_dot_m_s),
+        }
+    }
+}
+
+/// `sign(x)` with `sign(0) = 0` (unlike `f64::signum`).
+#[inline]
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// Inertia matrix `M(q)` (thesis Appendix I, M(3,3) corrected; see the
+/// module doc).
+pub fn mass_matrix(theta: &Theta, q: &Vector4<f64>) -> Matrix4<f64> {
+    mass_matrix_from_trig(theta, &LegTrig::new(q))
+}
+
+/// [`mass_matrix`] from precomputed trigonometric terms.
+#[inline]
+pub fn mass_matrix_from_trig(theta: &Theta, t: &LegTrig) -> Matrix4<f64> {
+    let th = &theta.0;
+    let m14 = th[2] * t.c234;
+    let m13 = th[3] * t.c23 + m14;
+    let m12 = th[1] * t.c2 + m13;
+    let m22 = th[4] + 2.0 * th[6] * t.c3 + 2.0 * th[5] * t.c34 + 2.0 * th[7] * t.c4;
+    let m23 = th[8] + th[6] * t.c3 + th[5] * t.c34 + 2.0 * th[7] * t.c4;
+    let m24 = th[9] + th[5] * t.c34 + th[7] * t.c4;
+    let m33 = th[8] + 2.0 * th[7] * t.c4;
+    let m34 = th[9] + th[7] * t.c4;
+    let m44 = th[9];
+    Matrix4::new(
+        th[0], m12, m13, m14, //
+        m12, m22, m23, m24, //
+        m13, m23, m33, m34, //
+        m14, m24, m34, m44,
+    )
+}
+
+/// Coriolis and centrifugal matrix `C(q, q')` from the Christoffel symbols
+/// (module doc), so that `M' - 2C` is skew-symmetric.
+pub fn coriolis_matrix(theta: &Theta, q: &Vector4<f64>, qd: &Vector4<f64>) -> Matrix4<f64> {
+    coriolis_matrix_from_trig(theta, &LegTrig::new(q), qd)
+}
+
+/// [`coriolis_matrix`] from precomputed trigonometric terms.
+#[inline]
+pub fn coriolis_matrix_from_trig(theta: &Theta, t: &LegTrig, qd: &Vector4<f64>) -> Matrix4<f64> {
+    let th = &theta.0;
+    let (q2d, q3d, q4d) = (qd[1], qd[2], qd[3]);
+    let w2 = q2d;
+    let w3 = q2d + q3d;
+    let w4 = w3 + q4d;
+    let a = th[6] * t.s3;
+    let b = th[5] * t.s34;
+    let c = th[7] * t.s4;
+    let p4 = th[2] * t.s234 * w4;
+    let p3 = th[3] * t.s23 * w3 + p4;
+    let p2 = th[1] * t.s2 * w2 + p3;
+    Matrix4::new(
+        0.0,
+        -p2,
+        -p3,
+        -p4, //
+        0.0,
+        -(a + b) * q3d - (b + c) * q4d,
+        -(a + b) * w3 - (b + c) * q4d,
+        -(b + c) * w4, //
+        0.0,
+        (a + b) * q2d - c * q4d,
+        -c * q4d,
+        -c * w4, //
+        0.0,
+        (b + c) * q2d + c * q3d,
+        c * w3,
+        0.0,
+    )
+}
+
+/// Gravity vector `G(q)` (Appendix I) with the signed `g_z` (m/s², z up,
+/// -9.81 on Earth).
+pub fn gravity_vector(theta: &Theta, gravity_z_m_s2: f64, q: &Vector4<f64>) -> Vector4<f64> {
+    gravity_vector_from_trig(theta, gravity_z_m_s2, &LegTrig::new(q))
+}
+
+/// [`gravity_vector`] from precomputed trigonometric terms.
+#[inline]
+pub fn gravity_vector_from_trig(theta: &Theta, gravity_z_m_s2: f64, t: &LegTrig) -> Vector4<f64> {
+    let th = &theta.0;
+    let g = gravity_z_m_s2;
+    let g4 = -g * th[2] * t.c234;
+    let g3 = -g * th[3] * t.c23 + g4;
+    let g2 = -g * th[1] * t.c2 + g3;
+    Vector4::new(-g * th[0], g2, g3, g4)
+}
+
+/// Friction and damping vector `R(q')` (Appendix I):
+/// `(Theta12 sigma(q1'), Theta11 q2', 0, 0)`.
+///
+/// For [`SlideFriction::Karnopp`] this is the slip branch; the stick force
+/// depends on the whole dynamics and is computed by [`forward_dynamics`].
+pub fn loss_vector(theta: &Theta, friction: SlideFriction, qd: &Vector4<f64>) -> Vector4<f64> {
+    Vector4::new(theta.0[11] * friction.shape(qd[0]), theta.0[10] * qd[1], 0.0, 0.0)
+}
+
+/// Kinetic energy `q'^T M q' / 2` (J).
+pub fn kinetic_energy(theta: &Theta, q: &Vector4<f64>, qd: &Vector4<f64>) -> f64 {
+    0.5 * qd.dot(&(mass_matrix(theta, q) * qd))
+}
+
+/// Potential energy `-g_z (Th1 q1 + Th2 sin th2 + Th4 sin th3 + Th3 sin th4)`
+/// (J), zero at `q1 = 0` with a horizontal leg.
+pub fn potential_energy(theta: &Theta, gravity_z_m_s2: f64, q: &Vector4<f64>) -> f64 {
+    let t = LegTrig::new(q);
+    potential_energy_from_trig(theta, gravity_z_m_s2, q[0], &t)
+}
+
+#[inline]
+pub(crate) fn potential_energy_from_trig(
+    theta: &Theta,
+    gravity_z_m_s2: f64,
+    q1: f64,
+    t: &LegTrig,
+) -> f64 {
+    let th = &theta.0;
+    -gravity_z_m_s2 * (th[0] * q1 + th[1] * t.s2 + th[3] * t.s23 + th[2] * t.s234)
+}
+
+/// The regressor `Y(q, q', v, a)` of thesis eq. (5.4)/(5.7):
+/// `Y Theta = M(q) a + C(q, q') v + G(q) + R(q')`, with `sigma` from
+/// `friction` in column 12. With `v = q'` and `a = q''` it is the plant's
+/// `Y(q, q', q'')` of (5.4).
+///
+/// Written out column by column from the module-doc entries (absolute
+/// accelerations `A2 = a2`, `A3 = a2 + a3`, `A4 = a2 + a3 + a4` and likewise
+/// `V2..V4` for `v`); the identity is tested at random arguments.
+pub fn regressor(
+    q: &Vector4<f64>,
+    qd: &Vector4<f64>,
+    v: &Vector4<f64>,
+    a: &Vector4<f64>,
+    gravity_z_m_s2: f64,
+    friction: SlideFriction,
+) -> Regressor {
+    let t = LegTrig::new(q);
+    let g = gravity_z_m_s2;
+    let (q2d, q3d, q4d) = (qd[1], qd[2], qd[3]);
+    let w3 = q2d + q3d;
+    let w4 = w3 + q4d;
+    let (a1, a2, a3, a4) = (a[0], a[1], a[2], a[3]);
+    let (v2, v3, v4) = (v[1], v[2], v[3]);
+    let big_a3 = a2 + a3;
+    let big_a4 = big_a3 + a4;
+    let big_v3 = v2 + v3;
+    let big_v4 = big_v3 + v4;
+    let mut y = Regressor::zeros();
+    // Row 1: vertical momentum balance of the whole leg.
+    y[(0, 0)] = a1 - g;
+    y[(0, 1)] = t.c2 * a2 - t.s2 * q2d * v2;
+    y[(0, 2)] = t.c234 * big_a4 - t.s234 * w4 * big_v4;
+    y[(0, 3)] = t.c23 * big_a3 - t.s23 * w3 * big_v3;
+    y[(0, 11)] = friction.shape(qd[0]);
+    // Row 2: hip.
+    y[(1, 1)] = t.c2 * (a1 - g);
+    y[(1, 2)] = t.c234 * (a1 - g);
+    y[(1, 3)] = t.c23 * (a1 - g);
+    y[(1, 4)] = a2;
+    y[(1, 5)] = t.c34 * (2.0 * a2 + a3 + a4) - t.s34 * ((q3d + q4d) * v2 + w4 * (v3 + v4));
+    y[(1, 6)] = t.c3 * (2.0 * a2 + a3) - t.s3 * (q3d * v2 + w3 * v3);
+    y[(1, 7)] = t.c4 * (2.0 * a2 + 2.0 * a3 + a4) - t.s4 * (q4d * v2 + q4d * v3 + w4 * v4);
+    y[(1, 8)] = a3;
+    y[(1, 9)] = a4;
+    y[(1, 10)] = q2d;
+    // Row 3: knee.
+    y[(2, 2)] = t.c234 * (a1 - g);
+    y[(2, 3)] = t.c23 * (a1 - g);
+    y[(2, 5)] = t.c34 * a2 + t.s34 * q2d * v2;
+    y[(2, 6)] = t.c3 * a2 + t.s3 * q2d * v2;
+    y[(2, 7)] = t.c4 * (2.0 * a2 + 2.0 * a3 + a4) - t.s4 * (q4d * v2 + q4d * v3 + w4 * v4);
+    y[(2, 8)] = a2 + a3;
+    y[(2, 9)] = a4;
+    // Row 4: ankle.
+    y[(3, 2)] = t.c234 * (a1 - g);
+    y[(3, 5)] = t.c34 * a2 + t.s34 * q2d * v2;
+    y[(3, 7)] = t.c4 * (a2 + a3) + t.s4 * w3 * (v2 + v3);
+    y[(3, 9)] = a2 + a3 + a4;
+    y
+}
+
+/// Cholesky factor `L` (lower triangular, `M = L L^T`) of a symmetric
+/// positive definite 4x4 matrix, hand-written for the static size: no
+/// allocation, no inverse, ~40 flops and 4 square roots.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cholesky4 {
+    l: Matrix4<f64>,
+    inv_diag: Vector4<f64>,
+}
+
+impl Cholesky4 {
+    /// Factors `m` (only its lower triangle is read). Returns the index and
+    /// value of the first non-positive (or non-finite) pivot on failure.
+    #[inline]
+    pub fn new(m: &Matrix4<f64>) -> Result<Self, (usize, f64)> {
+        let mut l = Matrix4::zeros();
+        let mut inv_diag = Vector4::zeros();
+        for j in 0..4 {
+            let mut d = m[(j, j)];
+            for k in 0..j {
+                d -= l[(j, k)] * l[(j, k)];
+            }
+            // `is_finite` rejects NaN and infinity, `<= 0` the rest.
+            if !d.is_finite() || d <= 0.0 {
+                return Err((j, d));
+            }
+            let ljj = d.sqrt();
+            l[(j, j)] = ljj;
+            inv_diag[j] = 1.0 / ljj;
+            for i in (j + 1)..4 {
+                let mut s = m[(i, j)];
+                for k in 0..j {
+                    s -= l[(i, k)] * l[(j, k)];
+                }
+                l[(i, j)] = s * inv_diag[j];
+            }
+        }
+        Ok(Self { l, inv_diag })
+    }
+
+    /// The lower-triangular factor `L`.
+    pub fn l(&self) -> &Matrix4<f64> {
+        &self.l
+    }
+
+    /// Solves `M x = b` by forward and back substitution.
+    #[inline]
+    pub fn solve(&self, b: &Vector4<f64>) -> Vector4<f64> {
+        let l = &self.l;
+        let mut y = Vector4::zeros();
+        for i in 0..4 {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[(i, k)] * y[k];
+            }
+            y[i] = s * self.inv_diag[i];
+        }
+        let mut x = Vector4::zeros();
+        for i in (0..4).rev() {
+            let mut s = y[i];
+            for k in (i + 1)..4 {
+                s -= l[(k, i)] * x[k];
+            }
+            x[i] = s * self.inv_diag[i];
+        }
+        x
+    }
+}
+
+/// Everything the equations of motion need at one state, sharing one
+/// trigonometric evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicTerms {
+    /// Inertia matrix `M(q)`.
+    pub mass: Matrix4<f64>,
+    /// Coriolis matrix `C(q, q')`.
+    pub coriolis: Matrix4<f64>,
+    /// Gravity vector `G(q)`.
+    pub gravity: Vector4<f64>,
+}
+
+impl DynamicTerms {
+    /// Evaluates `M`, `C`, `G` at `(q, q')`.
+    #[inline]
+    pub fn new(theta: &Theta, gravity_z_m_s2: f64, q: &Vector4<f64>, qd: &Vector4<f64>) -> Self {
+        Self::from_trig(theta, gravity_z_m_s2, &LegTrig::new(q), qd)
+    }
+
+    /// [`DynamicTerms::new`] from precomputed trigonometric terms.
+    #[inline]
+    pub fn from_trig(theta: &Theta, gravity_z_m_s2: f64, t: &LegTrig, qd: &Vector4<f64>) -> Self {
+        Self {
+            mass: mass_matrix_from_trig(theta, t),
+            coriolis: coriolis_matrix_from_trig(theta, t, qd),
+            gravity: gravity_vector_from_trig(theta, gravity_z_m_s2, t),
+        }
+    }
+}
+
+/// The result of [`forward_dynamics`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Acceleration {
+    /// Generalized accelerations `q''` (m/s², rad/s²).
+    pub qdd: Vector4<f64>,
+    /// Slide friction force actually applied, `R(1)` (N), opposing motion
+    /// when positive with `q1' > 0`; power dissipated is `R(1) q1'`.
+    pub slide_friction_n: f64,
+    /// Whether the Karnopp model is in its stick branch.
+    pub stuck: bool,
+}
+
+/// Forward dynamics `q'' = M^-1 (u + Q_ext - C q' - G - R)` (thesis (5.3)
+/// with `T_e = -Q_ext`) by Cholesky solves, without forming `M^-1`.
+///
+/// `generalized_force` is `u + Q_ext`: actuator forces/torques plus the
+/// generalized contact force `J_h^T F_h + J_t^T F_t`.
+///
+/// # Errors
+/// [`DynamicsError::MassMatrixNotPositiveDefinite`] (impossible for the Theta
+/// of valid [`HipRobotParams`]).
+#[inline]
+pub fn forward_dynamics(
+    theta: &Theta,
+    gravity_z_m_s2: f64,
+    friction: SlideFriction,
+    q: &Vector4<f64>,
+    qd: &Vector4<f64>,
+    generalized_force: &Vector4<f64>,
+) -> Result<Acceleration, DynamicsError> {
+    let t = LegTrig::new(q);
+    let terms = DynamicTerms::from_trig(theta, gravity_z_m_s2, &t, qd);
+    forward_dynamics_from_terms(theta, friction, q, qd, &terms, generalized_force)
+}
+
+/// [`forward_dynamics`] from precomputed [`DynamicTerms`].
+///
+/// # Errors
+/// As [`forward_dynamics`].
+#[inline]
+pub fn forward_dynamics_from_terms(
+    theta: &Theta,
+    friction: SlideFriction,
+    q: &Vector4<f64>,
+    qd: &Vector4<f64>,
+    terms: &DynamicTerms,
+    generalized_force: &Vector4<f64>,
+) -> Result<Acceleration, DynamicsError> {
+    let chol = Cholesky4::new(&terms.mass).map_err(|(pivot, value)| {
+        DynamicsError::MassMatrixNotPositiveDefinite { q: [q[0], q[1], q[2], q[3]], pivot, value }
+    })?;
+    // Everything except the slide friction.
+    let mut rhs = generalized_force - terms.coriolis * qd - terms.gravity;
+    rhs[1] -= theta.0[10] * qd[1];
+    let f_max = theta.0[11];
+    match friction {
+        SlideFriction::Karnopp { stick_velocity_m_s } if qd[0].abs() <= stick_velocity_m_s => {
+            // Friction force F that makes q1'' = 0:  e1^T M^-1 (rhs - F e1) = 0.
+            let free = chol.solve(&rhs);
+            let unit = chol.solve(&Vector4::new(1.0, 0.0, 0.0, 0.0));
+            let needed = free[0] / unit[0];
+            let applied = needed.clamp(-f_max, f_max);
+            let qdd = free - unit * applied;
+            Ok(Acceleration { qdd, slide_friction_n: applied, stuck: needed.abs() <= f_max })
+        }
+        _ => {
+            let applied = f_max * friction.shape(qd[0]);
+            rhs[0] -= applied;
+            Ok(Acceleration { qdd: chol.solve(&rhs), slide_friction_n: applied, stuck: false })
+        }
+    }
+}
+
+/// Inverse dynamics `u = M q'' + C q' + G + R - Q_ext` (thesis (5.3)).
+pub fn inverse_dynamics(
+    theta: &Theta,
+    gravity_z_m_s2: f64,
+    friction: SlideFriction,
+    q: &Vector4<f64>,
+    qd: &Vector4<f64>,
+    qdd: &Vector4<f64>,
+    external_generalized_force: &Vector4<f64>,
+) -> Vector4<f64> {
+    let terms = DynamicTerms::new(theta, gravity_z_m_s2, q, qd);
+    terms.mass * qdd + terms.coriolis * qd + terms.gravity + loss_vector(theta, friction, qd)
+        - external_generalized_force
+}
+
+/// Convenience: the Theta, gravity and friction of one robot.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RobotModel {
+    /// Physical parameters (validated by [`RobotModel::new`]).
+    params: HipRobotParams,
+    /// `params.theta()`, cached.
+    theta: Theta,
+    /// Slide friction model.
+    friction: SlideFriction,
+}
+
+impl RobotModel {
+    /// Validates and caches Theta.
+    ///
+    /// # Errors
+    /// [`DynamicsError::InvalidParameter`] for invalid parameters or friction
+    /// velocity scale.
+    ///
+    /// # Example
+    /// ```
+    /// use hiprobot_dynamics::{HipRobotParams, RobotModel, SlideFriction};
+    /// let robot = RobotModel::new(HipRobotParams::table_x_example(), SlideFriction::smoothed_default())?;
+    /// assert!((robot.theta().get(1) - 52.5475).abs() < 1e-12);
+    /// # Ok::<(), hiprobot_dynamics::DynamicsError>(())
+    /// ```
+    pub fn new(params: HipRobotParams, friction: SlideFriction) -> Result<Self, DynamicsError> {
+        params.validate()?;
+        friction.validate()?;
+        Ok(Self { params, theta: params.theta(), friction })
+    }
+
+    /// The physical parameters.
+    pub fn params(&self) -> &HipRobotParams {
+        &self.params
+    }
+
+    /// The parameter vector Theta.
+    pub fn theta(&self) -> &Theta {
+        &self.theta
+    }
+
+    /// The slide friction model.
+    pub fn friction(&self) -> SlideFriction {
+        self.friction
+    }
+
+    /// Signed gravity `g_z` (m/s²).
+    pub fn gravity_z_m_s2(&self) -> f64 {
+        self.params.gravity_z_m_s2
+    }
+
+    /// `M`, `C`, `G` at a state.
+    pub fn terms(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> DynamicTerms {
+        DynamicTerms::new(&self.theta, self.params.gravity_z_m_s2, q, qd)
+    }
+
+    /// `R(q')` with this model's friction shape.
+    pub fn loss(&self, qd: &Vector4<f64>) -> Vector4<f64> {
+        loss_vector(&self.theta, self.friction, qd)
+    }
+
+    /// Forward dynamics, see [`forward_dynamics`].
+    ///
+    /// # Errors
+    /// As [`forward_dynamics`].
+    pub fn forward_dynamics(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        generalized_force: &Vector4<f64>,
+    ) -> Result<Acceleration, DynamicsError> {
+        forward_dynamics(
+            &self.theta,
+            self.params.gravity_z_m_s2,
+            self.friction,
+            q,
+            qd,
+            generalized_force,
+        )
+    }
+
+    /// Inverse dynamics, see [`inverse_dynamics`].
+    pub fn inverse_dynamics(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        qdd: &Vector4<f64>,
+        external_generalized_force: &Vector4<f64>,
+    ) -> Vector4<f64> {
+        inverse_dynamics(
+            &self.theta,
+            self.params.gravity_z_m_s2,
+            self.friction,
+            q,
+            qd,
+            qdd,
+            external_generalized_force,
+        )
+    }
+
+    /// The regressor at this model's gravity and friction shape.
+    pub fn regressor(
+        &self,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        v: &Vector4<f64>,
+        a: &Vector4<f64>,
+    ) -> Regressor {
+        regressor(q, qd, v, a, self.params.gravity_z_m_s2, self.friction)
+    }
+
+    /// Kinetic plus potential energy (J).
+    pub fn mechanical_energy(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> f64 {
+        kinetic_energy(&self.theta, q, qd)
+            + potential_energy(&self.theta, self.params.gravity_z_m_s2, q)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (SplitMix64) for random arguments.
+    pub(crate) struct SplitMix(u64);
+    impl SplitMix {
+        pub(crate) fn next_f64(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            (z >> 11) as f64 / (1u64 << 53) as f64
+        }
+        pub(crate) fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            lo + (hi - lo) * self.next_f64()
+        }
+        pub(crate) fn vec4(&mut self, lo: f64, hi: f64) -> Vector4<f64> {
+            Vector4::new(
+                self.uniform(lo, hi),
+                self.uniform(lo, hi),
+                self.uniform(lo, hi),
+                self.uniform(lo, hi),
+            )
+        }
+    }
+
+    fn model() -> RobotModel {
+        match RobotModel::new(HipRobotParams::table_x_example(), SlideFriction::smoothed_default())
+        {
+            Ok(m) => m,
+            Err(e) => panic!("example model invalid: {e}"),
+        }
+    }
+
+    /// Independent reference: M from the link Jacobians J_i^T m_i J_i +
+    /// I_i J_w^T J_w, computed numerically from the CG positions (central
+    /// differences), not from Theta.
+    fn mass_matrix_from_links(p: &HipRobotParams, q: &Vector4<f64>) -> Matrix4<f64> {
+        let cg = |q: &Vector4<f64>| -> [[f64; 2]; 4] {
+            let (l2, l3) = (p.lengths.thigh_m, p.lengths.shank_m);
+            let (t2, t3, t4) = (q[1], q[1] + q[2], q[1] + q[2] + q[3]);
+            let k = [l2 * t2.cos(), q[0] + l2 * t2.sin()];
+            let a = [k[0] + l3 * t3.cos(), k[1] + l3 * t3.sin()];
+            [
+                [0.0, q[0]],
+                [p.thigh_cg_m * t2.cos(), q[0] + p.thigh_cg_m * t2.sin()],
+                [k[0] + p.shank_cg_m * t3.cos(), k[1] + p.shank_cg_m * t3.sin()],
+                [a[0] + p.foot_cg_m * t4.cos(), a[1] + p.foot_cg_m * t4.sin()],
+            ]
+        };
+        let masses = [p.slide_mass_kg, p.thigh_mass_kg, p.shank_mass_kg, p.foot_mass_kg];
+        let inertias = [0.0, p.thigh_inertia_kg_m2, p.shank_inertia_kg_m2, p.foot_inertia_kg_m2];
+        // Angular-velocity Jacobians of the absolute link angles.
+        let jw = [
+            [0.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 1.0, 1.0, 0.0],
+            [0.0, 1.0, 1.0, 1.0],
+        ];
+        let h = 1e-6;
+        let mut jac = [[[0.0; 4]; 2]; 4];
+        for k in 0..4 {
+            let mut qp = *q;
+            let mut qm = *q;
+            qp[k] += h;
+            qm[k] -= h;
+            let (cp, cm) = (cg(&qp), cg(&qm));
+            for i in 0..4 {
+                for d in 0..2 {
+                    jac[i][d][k] = (cp[i][d] - cm[i][d]) / (2.0 * h);
+                }
+            }
+        }
+        let mut m = Matrix4::zeros();
+        for i in 0..4 {
+            for r in 0..4 {
+                for c in 0..4 {
+                    m[(r, c)] += masses[i]
+                        * (jac[i][0][r] * jac[i][0][c] + jac[i][1][r] * jac[i][1][c])
+                        + inertias[i] * jw[i][r] * jw[i][c];
+                }
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn mass_matrix_matches_independent_link_sum() {
+        // FD Jacobians have ~1e-10 error; M entries are O(0.1..50) kg.
+        let m = model();
+        let mut rng = SplitMix(11);
+        for _ in 0..50 {
+            let q = rng.vec4(-3.0, 3.0);
+            let a = mass_matrix(m.theta(), &q);
+            let b = mass_matrix_from_links(m.params(), &q);
+            approx::assert_relative_eq!(a, b, epsilon = 1e-7);
+        }
+    }
+
+    #[test]
+    fn mass_matrix_is_spd_on_a_grid() {
+        let m = model();
+        let mut count = 0;
+        for i in 0..9 {
+            for j in 0..9 {
+                for k in 0..9 {
+                    let q = Vector4::new(
+                        0.5,
+                        -3.1 + 0.775 * f64::from(i),
+                        -3.1 + 0.775 * f64::from(j),
+                        -3.1 + 0.775 * f64::from(k),
+                    );
+                    let mm = mass_matrix(m.theta(), &q);
+                    approx::assert_relative_eq!(mm, mm.transpose(), epsilon = 0.0);
+                    let eig = mm.symmetric_eigenvalues();
+                    assert!(eig.min() > 1e-4, "M not PD at {q:?}: {eig:?}");
+                    assert!(Cholesky4::new(&mm).is_ok());
+                    count += 1;
+                }
+            }
+        }
+        assert_eq!(count, 729);
+    }
+
+    #[test]
+    fn cholesky_solves_and_rejects_indefinite() {
+        let m = model();
+        let mut rng = SplitMix(5);
+        for _ in 0..20 {
+            let q = rng.vec4(-3.0, 3.0);
+            let mm = mass_matrix(m.theta(), &q);
+            let b = rng.vec4(-10.0, 10.0);
+            let chol = Cholesky4::new(&mm).ok();
+            let x = chol.map(|c| c.solve(&b));
+            let x = x.unwrap_or_else(Vector4::zeros);
+            approx::assert_relative_eq!(mm * x, b, epsilon = 1e-10, max_relative = 1e-12);
+            let l = chol.map(|c| *c.l()).unwrap_or_else(Matrix4::zeros);
+            approx::assert_relative_eq!(l * l.transpose(), mm, epsilon = 1e-12);
+        }
+        let mut bad = Matrix4::identity();
+        bad[(2, 2)] = -1.0;
+        assert!(matches!(Cholesky4::new(&bad), Err((2, v)) if v < 0.0));
+    }
+
+    #[test]
+    fn coriolis_matches_christoffel_symbols_of_finite_difference_m() {
+        // C_kj = sum_i Gamma_kji q_i', Gamma from central differences of M.
+        let m = model();
+        let mut rng = SplitMix(21);
+        let h = 1e-6;
+        for _ in 0..30 {
+            let q = rng.vec4(-3.0, 3.0);
+            let qd = rng.vec4(-5.0, 5.0);
+            let mut dm = [Matrix4::zeros(); 4];
+            for (i, d) in dm.iter_mut().enumerate() {
+                let mut qp = q;
+                let mut qm = q;
+                qp[i] += h;
+                qm[i] -= h;
+                *d = (mass_matrix(m.theta(), &qp) - mass_matrix(m.theta(), &qm)) / (2.0 * h);
+            }
+            let mut c_ref = Matrix4::zeros();
+            for k in 0..4 {
+                for j in 0..4 {
+                    for i in 0..4 {
+                        c_ref[(k, j)] +=
+                            0.5 * (dm[i][(k, j)] + dm[j][(k, i)] - dm[k][(i, j)]) * qd[i];
+                    }
+                }
+            }
+            let c = coriolis_matrix(m.theta(), &q, &qd);
+            approx::assert_relative_eq!(c, c_ref, epsilon = 1e-7);
+        }
+    }
+
+    #[test]
+    fn m_dot_minus_two_c_is_skew_symmetric() {
+        // M' = dM/dq . q' by central differences along q'; N = M' - 2C must
+        // satisfy N + N^T = 0. The printed C(1,3) would give |N + N^T| ~ Th8.
+        let m = model();
+        let mut rng = SplitMix(3);
+        let h = 1e-6;
+        for _ in 0..50 {
+            let q = rng.vec4(-3.0, 3.0);
+            let qd = rng.vec4(-5.0, 5.0);
+            let mdot = (mass_matrix(m.theta(), &(q + qd * h))
+                - mass_matrix(m.theta(), &(q - qd * h)))
+                / (2.0 * h);
+            let n = mdot - 2.0 * coriolis_matrix(m.theta(), &q, &qd);
+            approx::assert_relative_eq!(n + n.transpose(), Matrix4::zeros(), epsilon = 1e-7);
+        }
+    }
+
+    #[test]
+    fn gravity_is_gradient_of_potential() {
+        let m = model();
+        let mut rng = SplitMix(8);
+        let h = 1e-6;
+        for _ in 0..30 {
+            let q = rng.vec4(-3.0, 3.0);
+            let g = gravity_vector(m.theta(), m.gravity_z_m_s2(), &q);
+            for k in 0..4 {
+                let mut qp = q;
+                let mut qm = q;
+                qp[k] += h;
+                qm[k] -= h;
+                let d = (potential_energy(m.theta(), m.gravity_z_m_s2(), &qp)
+                    - potential_energy(m.theta(), m.gravity_z_m_s2(), &qm))
+                    / (2.0 * h);
+                approx::assert_relative_eq!(g[k], d, epsilon = 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn regressor_identity_at_random_arguments() {
+        let mut rng = SplitMix(42);
+        for friction in [
+            SlideFriction::Sign,
+            SlideFriction::smoothed_default(),
+            SlideFriction::Karnopp { stick_velocity_m_s: 1e-3 },
+        ] {
+            let m = match RobotModel::new(HipRobotParams::table_x_example(), friction) {
+                Ok(m) => m,
+                Err(e) => panic!("{e}"),
+            };
+            for _ in 0..200 {
+                let q = rng.vec4(-3.2, 3.2);
+                let qd = rng.vec4(-6.0, 6.0);
+                let v = rng.vec4(-6.0, 6.0);
+                let a = rng.vec4(-50.0, 50.0);
+                let y = m.regressor(&q, &qd, &v, &a);
+                let lhs = y * m.theta().to_vector();
+                let t = m.terms(&q, &qd);
+                let rhs = t.mass * a + t.coriolis * v + t.gravity + m.loss(&qd);
+                approx::assert_relative_eq!(lhs, rhs, epsilon = 1e-10, max_relative = 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn released_at_rest_falls_with_g_and_no_joint_acceleration() {
+        // A free (in z) chain at rest under uniform gravity: q'' = (g_z, 0, 0, 0)
+        // exactly, since M e1 g_z = -G column by column (module doc).
+        let m = match RobotModel::new(
+            HipRobotParams::table_x_example().conservative(true),
+            SlideFriction::smoothed_default(),
+        ) {
+            Ok(m) => m,
+            Err(e) => panic!("{e}"),
+        };
+        let mut rng = SplitMix(9);
+        for _ in 0..20 {
+            let q = rng.vec4(-3.0, 3.0);
+            let acc = m.forward_dynamics(&q, &Vector4::zeros(), &Vector4::zeros());
+            let qdd = acc.map(|a| a.qdd).unwrap_or_else(|_| Vector4::repeat(f64::NAN));
+            approx::assert_relative_eq!(qdd, Vector4::new(-9.81, 0.0, 0.0, 0.0), epsilon = 1e-11);
+        }
+    }
+
+    #[test]
+    fn forward_and_inverse_dynamics_round_trip() {
+        let mut rng = SplitMix(77);
+        for friction in
+            [SlideFriction::smoothed_default(), SlideFriction::Karnopp { stick_velocity_m_s: 1e-3 }]
+        {
+            let m = match RobotModel::new(HipRobotParams::table_x_example(), friction) {
+                Ok(m) => m,
+                Err(e) => panic!("{e}"),
+            };
+            for _ in 0..50 {
+                let q = rng.vec4(-3.0, 3.0);
+                // Keep q1' outside the Karnopp band (the stick branch is not
+                // invertible pointwise; tested below).
+                let mut qd = rng.vec4(-3.0, 3.0);
+                qd[0] = 0.1 + qd[0].abs();
+                let qdd = rng.vec4(-20.0, 20.0);
+                let ext = rng.vec4(-100.0, 100.0);
+                let u = m.inverse_dynamics(&q, &qd, &qdd, &ext);
+                let acc = m.forward_dynamics(&q, &qd, &(u + ext));
+                let back = acc.map(|a| a.qdd).unwrap_or_else(|_| Vector4::repeat(f64::NAN));
+                approx::assert_relative_eq!(back, qdd, epsilon = 1e-9, max_relative = 1e-10);
+            }
+        }
+    }
+
+    #[test]
+    fn karnopp_sticks_under_small_load_and_slips_under_large() {
+        // Gravity off, everything at rest, a push u1 on the slide: below the
+        // friction limit the slide sticks with R(1) = u1 (q1'' = 0); above it
+        // it slips with q1'' = (M^-1)_11 (u1 - f sign(u1)), M^-1 from
+        // nalgebra's general inverse (an independent computation).
+        let m = match RobotModel::new(
+            HipRobotParams::table_x_example().conservative(false),
+            SlideFriction::Karnopp { stick_velocity_m_s: 1e-3 },
+        ) {
+            Ok(m) => m,
+            Err(e) => panic!("{e}"),
+        };
+        let mut p = *m.params();
+        p.slide_friction_n = 83.33;
+        let m = match RobotModel::new(p, m.friction()) {
+            Ok(m) => m,
+            Err(e) => panic!("{e}"),
+        };
+        let q = Vector4::new(0.9, -1.5, 0.1, 1.6);
+        let zero = Vector4::zeros();
+        let minv = mass_matrix(m.theta(), &q).try_inverse().unwrap_or_else(Matrix4::zeros);
+        let u = Vector4::new(-50.0, 0.0, 0.0, 0.0);
+        let acc = m.forward_dynamics(&q, &zero, &u).ok();
+        let (qdd1, stuck, force) =
+            acc.map_or((f64::NAN, false, f64::NAN), |a| (a.qdd[0], a.stuck, a.slide_friction_n));
+        assert!(qdd1.abs() < 1e-12 && stuck, "{qdd1} {stuck}");
+        approx::assert_relative_eq!(force, -50.0, max_relative = 1e-12);
+        let u = Vector4::new(-200.0, 0.0, 0.0, 0.0);
+        let acc = m.forward_dynamics(&q, &zero, &u).ok();
+        let (qdd1, stuck, force) =
+            acc.map_or((f64::NAN, true, f64::NAN), |a| (a.qdd[0], a.stuck, a.slide_friction_n));
+        assert!(!stuck);
+        approx::assert_relative_eq!(force, -83.33, max_relative = 1e-12);
+        approx::assert_relative_eq!(qdd1, minv[(0, 0)] * (-200.0 + 83.33), max_relative = 1e-10);
+    }
+
+    #[test]
+    fn friction_validation() {
+        assert!(matches!(
+            SlideFriction::Tanh { velocity_scale_m_s: 0.0 }.validate(),
+            Err(DynamicsError::InvalidParameter { parameter: "velocity_scale_m_s", .. })
+        ));
+        assert!(matches!(
+            RobotModel::new(
+                HipRobotParams::table_x_example(),
+                SlideFriction::Karnopp { stick_velocity_m_s: f64::NAN }
+            ),
+            Err(DynamicsError::InvalidParameter { parameter: "stick_velocity_m_s", .. })
+        ));
+        approx::assert_relative_eq!(sign(0.0), 0.0);
+        approx::assert_relative_eq!(sign(-2.0), -1.0);
+    }
+}
