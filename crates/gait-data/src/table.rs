@@ -38,6 +38,16 @@ pub enum Unit {
     RadianPerSecond,
     /// Degree per second.
     DegreePerSecond,
+    /// Radian per second squared.
+    RadianPerSecondSquared,
+    /// Metre per second.
+    MetrePerSecond,
+    /// Metre per second squared.
+    MetrePerSecondSquared,
+    /// Joule.
+    Joule,
+    /// Joule per kg of body mass.
+    JoulePerKg,
     /// Newton.
     Newton,
     /// Newton metre.
@@ -76,6 +86,11 @@ impl Unit {
             "deg" | "degrees" | "°" => Unit::Degree,
             "rad/s" => Unit::RadianPerSecond,
             "deg/s" => Unit::DegreePerSecond,
+            "rad/s2" | "rad/s^2" => Unit::RadianPerSecondSquared,
+            "m/s" => Unit::MetrePerSecond,
+            "m/s2" | "m/s^2" => Unit::MetrePerSecondSquared,
+            "J" => Unit::Joule,
+            "J/kg" => Unit::JoulePerKg,
             "N" => Unit::Newton,
             "Nm" | "N.m" | "Nm." => Unit::NewtonMetre,
             "W" => Unit::Watt,
@@ -100,6 +115,11 @@ impl Unit {
             Unit::Degree => "deg",
             Unit::RadianPerSecond => "rad/s",
             Unit::DegreePerSecond => "deg/s",
+            Unit::RadianPerSecondSquared => "rad/s^2",
+            Unit::MetrePerSecond => "m/s",
+            Unit::MetrePerSecondSquared => "m/s^2",
+            Unit::Joule => "J",
+            Unit::JoulePerKg => "J/kg",
             Unit::Newton => "N",
             Unit::NewtonMetre => "N m",
             Unit::Watt => "W",
@@ -158,6 +178,16 @@ pub struct TimeSeriesTable {
     time_s: Vec<f64>,
     row_lines: Vec<usize>,
     columns: Vec<Column>,
+    text_columns: Vec<TextColumn>,
+}
+
+/// A column of labels (e.g. Winter's `event` column: `TOR`, `HCR`, empty).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TextColumn {
+    /// Header name.
+    pub name: String,
+    /// One label per row (empty string for an empty cell).
+    pub values: Vec<String>,
 }
 
 impl TimeSeriesTable {
@@ -231,7 +261,52 @@ impl TimeSeriesTable {
                 });
             }
         }
-        Ok(Self { source, header_line, time_column, time_s, row_lines, columns })
+        Ok(Self {
+            source,
+            header_line,
+            time_column,
+            time_s,
+            row_lines,
+            columns,
+            text_columns: Vec::new(),
+        })
+    }
+
+    /// Attach label columns (one label per row).
+    ///
+    /// # Errors
+    /// [`GaitDataError::LengthMismatch`] when a column has the wrong length.
+    pub fn with_text_columns(mut self, text_columns: Vec<TextColumn>) -> Result<Self> {
+        for c in &text_columns {
+            if c.values.len() != self.len() {
+                return Err(GaitDataError::LengthMismatch {
+                    what: c.name.clone(),
+                    expected: self.len(),
+                    found: c.values.len(),
+                });
+            }
+        }
+        self.text_columns = text_columns;
+        Ok(self)
+    }
+
+    /// Label columns, in file order.
+    pub fn text_columns(&self) -> &[TextColumn] {
+        &self.text_columns
+    }
+
+    /// Labels of the text column called `name`.
+    ///
+    /// # Errors
+    /// [`GaitDataError::MissingColumn`].
+    pub fn text(&self, name: &str) -> Result<&[String]> {
+        self.text_columns.iter().find(|c| c.name == name).map(|c| c.values.as_slice()).ok_or_else(
+            || GaitDataError::MissingColumn {
+                path: self.source.clone(),
+                line: self.header_line,
+                column: name.to_owned(),
+            },
+        )
     }
 
     /// File the table was read from.

@@ -3,6 +3,12 @@
 //! | format | function | produces |
 //! |---|---|---|
 //! | CSU / Motek D-Flow tab-separated (`RLEK.PosX`, `FP2.ForY`, ...) | [`csu::read_csu_table`], [`csu::read_csu_trial`] | [`TimeSeriesTable`], [`Trial2d`] |
+//! | plain CSV with a header (or headerless with given names) | [`csv::read_csv_table`], [`csv::read_csv_records`] | [`TimeSeriesTable`] |
+//! | Winter's Appendix A and ensemble CSVs | [`winter::read_winter_trial`], [`winter::read_winter_table`], [`winter::read_winter_normal`] | [`Trial2d`], [`TimeSeriesTable`] |
+//! | Cleveland Clinic Orthotrak CSVs | [`orthotrak::read_orthotrak_table`], [`orthotrak::read_cc_knee_stride`] | [`TimeSeriesTable`], [`orthotrak::KneeStride`] |
+//! | OpenSim `.trc` markers (mm → m) | [`trc::read_trc`], [`trc::trc_to_trial2d`] | [`trc::TrcData`], [`Trial2d`] |
+//! | OpenSim `.mot` / `.sto` | [`mot::read_mot`], [`mot::grf_to_force_plate2d`] | [`mot::MotData`], [`crate::table::ForcePlate2d`] |
+//! | any of the above, by extension | [`read_trial2d`] | [`Trial2d`] |
 //!
 //! Common rules, shared by every reader:
 //! * lines are counted from 1; errors name file, line and column;
@@ -21,6 +27,26 @@ use std::path::Path;
 use crate::error::{GaitDataError, Result};
 
 pub mod csu;
+pub mod csv;
+pub mod mot;
+pub mod orthotrak;
+pub mod trc;
+pub mod winter;
+
+/// Read a sagittal trial from any marker format, chosen by extension:
+/// `.trc` → [`trc::read_trc`] + [`trc::trc_to_trial2d`] (no force plate);
+/// anything else → the CSU tab-separated reader.
+///
+/// # Errors
+/// Those of the chosen reader.
+pub fn read_trial2d(path: &Path, body_mass_kg: f64) -> Result<crate::table::Trial2d> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("trc") => {
+            trc::trc_to_trial2d(&trc::read_trc(path)?, body_mass_kg)
+        }
+        _ => csu::read_csu_trial(path, body_mass_kg),
+    }
+}
 
 /// Read a whole text file, stripping a UTF-8 byte-order mark.
 pub(crate) fn read_text(path: &Path) -> Result<String> {
@@ -67,7 +93,6 @@ pub(crate) fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> 
 
 /// How the fields of a line are separated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[allow(dead_code, reason = "Comma and Whitespace serve the CSV and MOT readers (next commit)")]
 pub(crate) enum Delimiter {
     /// One tab per field boundary (empty fields possible).
     Tab,
