@@ -6,11 +6,16 @@
 //!   regressor Y of Thesis eq. (5.3)-(5.4)) the controllers are generic over.
 //! - [`toy`]: a two-link arm plant for tests and examples.
 //! - [`robust`]: robust tracking/impedance control, Thesis eq. (5.5)-(5.19).
+//! - [`fsm`]: the five-state gait state machine of §5.3, transitions as data.
 //! - [`sim`]: a fixed-gain closed loop of any plant as an ODE system.
 
-#![allow(clippy::needless_range_loop, reason = "index loops mirror the matrix equations of the thesis")]
+#![allow(
+    clippy::needless_range_loop,
+    reason = "index loops mirror the matrix equations of the thesis"
+)]
 
 mod error;
+pub mod fsm;
 pub mod plant;
 pub mod robust;
 pub mod sim;
