@@ -34,6 +34,7 @@
 //!
 //! # Modules
 //! - [`bbo`]: biogeography-based optimization (Thesis §3.3.1, Tables II and XII).
+//! - [`pso`]: particle swarm optimization (Thesis §4.2.1, Table VII).
 //! - [`nelder_mead`]: the downhill simplex of MATLAB's `fminsearch`, used by the
 //!   thesis for inverse kinematics.
 //! - [`space`], [`problem`], [`run`], [`checkpoint`], [`rng`], [`error`].
@@ -43,6 +44,7 @@ pub mod checkpoint;
 pub mod error;
 pub mod nelder_mead;
 pub mod problem;
+pub mod pso;
 pub mod rng;
 pub mod run;
 pub mod space;
@@ -51,6 +53,7 @@ pub use bbo::{Bbo, BboSettings};
 pub use checkpoint::Checkpoint;
 pub use error::EvoOptError;
 pub use problem::{FnProblem, Problem};
+pub use pso::{Pso, PsoSettings};
 pub use rng::Rng;
 pub use run::{GenerationRecord, Observer, OptimizationResult, ProgressLog, RunOptions};
 pub use space::{SearchSpace, Variable};

@@ -191,6 +191,15 @@ impl SearchSpace {
     }
 
     /// Bounds of gene `i` for continuous-moving optimizers (PSO, CMA-ES).
+    /// Bounds of gene `i` for continuous-moving optimizers (PSO, CMA-ES):
+    /// the variable's bounds, or `[-0.5, m - 0.5]` for a discrete one.
+    pub(crate) fn gene_bounds(&self, i: usize) -> (f64, f64) {
+        match &self.variables[i] {
+            Variable::Continuous { lower, upper, .. } => (*lower, *upper),
+            Variable::Discrete { values, .. } => (-0.5, values.len() as f64 - 0.5),
+        }
+    }
+
     /// A uniformly random gene for variable `i`: continuous uniform in the
     /// bounds; discrete a uniform index (integer if `integer_discrete`, else
     /// uniform in `[-0.5, m - 0.5)`).
