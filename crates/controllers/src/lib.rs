@@ -7,6 +7,8 @@
 //! - [`toy`]: a two-link arm plant for tests and examples.
 //! - [`robust`]: robust tracking/impedance control, Thesis eq. (5.5)-(5.19).
 //! - [`fsm`]: the five-state gait state machine of §5.3, transitions as data.
+//! - [`switched`]: the 50 switched gains of §5.4 and Tables XIII-XV, XVII.
+//! - [`reference`]: sampled reference trajectories, quintic Hermite interpolation.
 //! - [`sim`]: a fixed-gain closed loop of any plant as an ODE system.
 
 #![allow(
@@ -17,8 +19,10 @@
 mod error;
 pub mod fsm;
 pub mod plant;
+pub mod reference;
 pub mod robust;
 pub mod sim;
+pub mod switched;
 pub mod toy;
 
 pub use error::ControlError;
