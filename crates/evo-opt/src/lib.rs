@@ -35,12 +35,14 @@
 //! # Modules
 //! - [`bbo`]: biogeography-based optimization (Thesis §3.3.1, Tables II and XII).
 //! - [`pso`]: particle swarm optimization (Thesis §4.2.1, Table VII).
+//! - [`cmaes`]: CMA-ES with box bounds, the modern baseline.
 //! - [`nelder_mead`]: the downhill simplex of MATLAB's `fminsearch`, used by the
 //!   thesis for inverse kinematics.
 //! - [`space`], [`problem`], [`run`], [`checkpoint`], [`rng`], [`error`].
 
 pub mod bbo;
 pub mod checkpoint;
+pub mod cmaes;
 pub mod error;
 pub mod nelder_mead;
 pub mod problem;
@@ -51,6 +53,7 @@ pub mod space;
 
 pub use bbo::{Bbo, BboSettings};
 pub use checkpoint::Checkpoint;
+pub use cmaes::{Cmaes, CmaesSettings};
 pub use error::EvoOptError;
 pub use problem::{FnProblem, Problem};
 pub use pso::{Pso, PsoSettings};
