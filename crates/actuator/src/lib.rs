@@ -13,3 +13,7 @@ pub mod geometry;
 pub mod params;
 
 pub use error::{ActuatorError, Infeasibility};
+pub mod design;
+pub mod model;
+pub mod reference;
+pub mod simulate;

@@ -1,0 +1,139 @@
+//! The BBO design problem of thesis §3.3.1 and §3.3.3: choose
+//! `C, K, a, d, gamma, phi_l, l, q_C0` (Table III) to maximise the charge
+//! gained over the reference stride.
+//!
+//! Cost (3.23): `-(q_C,final - q_C,initial)`. Infeasible designs (b or G not
+//! real, inverted `u` not real or `|u| > 1`, a parameter on a range bound
+//! such as `a = 0`, or a diverging simulation) cost `+inf`, the thesis'
+//! penalty. One evaluation is the u-inversion plus the open-loop RK4
+//! simulation of [`crate::simulate::charge_gain`]: no heap allocation.
+
+use std::convert::Infallible;
+use std::f64::consts::PI;
+
+use evo_opt::{EvoOptError, Problem, SearchSpace, Variable};
+
+use crate::model::{Actuator, Friction, ModelKind};
+use crate::params::{DesignParams, FixedParams, LEADS_MM_PER_REV};
+use crate::reference::StrideReference;
+use crate::simulate::charge_gain;
+
+/// Names of the decision variables, in search-space order.
+pub const VARIABLE_NAMES: [&str; 8] = [
+    "capacitance_f",
+    "spring_stiffness_nm_per_rad",
+    "link_a_m",
+    "link_d_m",
+    "gamma_rad",
+    "phi_l_rad",
+    "lead_mm_per_rev",
+    "initial_charge_c",
+];
+
+/// Thesis Table III as an `evo-opt` search space (lead discrete, §3.3.1).
+///
+/// # Errors
+/// Never in practice; the bounds are constants.
+pub fn table_iii_space() -> Result<SearchSpace, EvoOptError> {
+    SearchSpace::new(vec![
+        Variable::continuous(VARIABLE_NAMES[0], 0.0, 500.0),
+        Variable::continuous(VARIABLE_NAMES[1], 0.0, 100.0),
+        Variable::continuous(VARIABLE_NAMES[2], 0.0, 0.15),
+        Variable::continuous(VARIABLE_NAMES[3], 0.0, 0.3),
+        Variable::continuous(VARIABLE_NAMES[4], 0.0, PI),
+        Variable::continuous(VARIABLE_NAMES[5], 0.0, PI),
+        Variable::discrete(VARIABLE_NAMES[6], LEADS_MM_PER_REV.to_vec()),
+        Variable::continuous(VARIABLE_NAMES[7], 0.0, 8000.0),
+    ])
+}
+
+/// Decision values (search-space order) to design parameters.
+pub fn design_from_values(values: &[f64]) -> DesignParams {
+    DesignParams {
+        capacitance_f: values[0],
+        spring_stiffness_nm_per_rad: values[1],
+        link_a_m: values[2],
+        link_d_m: values[3],
+        gamma_rad: values[4],
+        phi_l_rad: values[5],
+        lead_mm_per_rev: values[6],
+        initial_charge_c: values[7],
+    }
+}
+
+/// Design parameters to decision values (search-space order).
+pub fn values_from_design(d: &DesignParams) -> Vec<f64> {
+    vec![
+        d.capacitance_f,
+        d.spring_stiffness_nm_per_rad,
+        d.link_a_m,
+        d.link_d_m,
+        d.gamma_rad,
+        d.phi_l_rad,
+        d.lead_mm_per_rev,
+        d.initial_charge_c,
+    ]
+}
+
+/// The design problem for one model on one reference stride.
+#[derive(Debug, Clone)]
+pub struct DesignProblem {
+    space: SearchSpace,
+    reference: StrideReference,
+    fixed: FixedParams,
+    friction: Friction,
+}
+
+impl DesignProblem {
+    /// The Table III problem for `friction` (basic: [`Friction::None`];
+    /// generalized: [`Friction::Generalized`]) on `reference`.
+    ///
+    /// # Errors
+    /// [`EvoOptError`] from building the search space.
+    pub fn new(reference: StrideReference, friction: Friction) -> Result<Self, EvoOptError> {
+        Ok(Self { space: table_iii_space()?, reference, fixed: FixedParams::table_i(), friction })
+    }
+
+    /// The reference stride.
+    pub fn reference(&self) -> &StrideReference {
+        &self.reference
+    }
+
+    /// The model this problem designs.
+    pub fn actuator(&self, design: DesignParams) -> Result<Actuator, crate::ActuatorError> {
+        Actuator::new(self.fixed, design, self.friction)
+    }
+
+    /// Which model.
+    pub fn kind(&self) -> Result<ModelKind, crate::ActuatorError> {
+        Ok(self.actuator(DesignParams::table_iv())?.kind())
+    }
+
+    /// Cost (3.23) of one design, `+inf` if infeasible.
+    pub fn design_cost(&self, design: &DesignParams) -> f64 {
+        match self.actuator(*design) {
+            Ok(act) => match charge_gain(&act, &self.reference) {
+                Ok(gain) if gain.is_finite() => -gain,
+                _ => f64::INFINITY,
+            },
+            Err(_) => f64::INFINITY,
+        }
+    }
+}
+
+impl Problem for DesignProblem {
+    type Param = DesignParams;
+    type Error = Infallible;
+
+    fn space(&self) -> &SearchSpace {
+        &self.space
+    }
+
+    fn param(&self, values: &[f64]) -> DesignParams {
+        design_from_values(values)
+    }
+
+    fn cost(&self, param: &DesignParams) -> Result<f64, Infallible> {
+        Ok(self.design_cost(param))
+    }
+}

@@ -1,0 +1,393 @@
+//! The three actuator models of thesis §3.1.2 as hand-derived state
+//! equations, and the u-inversion of §3.2 / Appendix C for each.
+//!
+//! State `x = (phi_k, theta_m', q_C)`: knee angle (rad), motor speed (rad/s),
+//! capacitor charge (C). Input: knee moment `M_k(t)` (N m, the SE of
+//! Figure 13) and converter ratio `u(t)` (the MTF). With `J = J_m + m eta l^2`:
+//!
+//! - basic, (3.7)-(3.9) (`eta = 1`, `Phi = 0`);
+//! - complex friction, (3.12)-(3.14) with (3.10)-(3.11) (`eta = 1`);
+//! - generalized friction, (3.20)-(3.22) (`Phi = 0`):
+//!
+//! ```text
+//! phi_k'    = G l theta_m'
+//! theta_m'' = (eta l G M_k - eta l G K phi_k - alpha^2/R theta_m' + alpha u q_C/(R C) - Phi(theta_m')) / J
+//! i_C       = alpha u theta_m'/R - u^2 q_C/(R C)
+//! ```
+//!
+//! # The efficiency switch (generalized friction) and its algebraic loop
+//! The thesis switches `eta = 0.9` when power flows through the screw TF from
+//! the nut to the motor (back-driving) and `eta = 1/0.9` when the motor drives
+//! the screw; that power depends on `theta_m''`, which depends on `eta`. The
+//! loop resolves in closed form: the nut-side effort of the TF (Appendix E,
+//! `e6 = G (M_k - K phi_k) - m l theta_m''`) is
+//! `e6 = (J_m F - m l E) / (J_m + m eta l^2)` with `F = G (M_k - K phi_k)` and
+//! `E = -alpha^2/R theta_m' + alpha u q_C/(R C)`, whose sign does **not**
+//! depend on `eta`. So `eta` is chosen from `sign((J_m F - m l E) theta_m')`:
+//! both branches are evaluated implicitly and the consistent one is kept,
+//! exactly, without the thesis' one-sample delay (which started at `eta = 1`).
+//!
+//! # u-inversion (Appendix C)
+//! From the reference `phi_k, phi_k', phi_k''`: `theta_m' = phi_k'/(G l)`,
+//! `theta_m'' = (phi_k'' - phi_k'^2 (dG/dphi)/G)/(G l)`, then (C.9)
+//! `w = u q_C = (R C/alpha) (J theta_m'' - eta l G (M_k - K phi_k) +
+//! alpha^2/R theta_m' + Phi(theta_m'))`, (C.8)
+//! `q_C^2(t) = q_C0^2 + 2 int(-w^2/(R C) + alpha w theta_m'/R)`, and
+//! `u = w / q_C`. Feasible only while `q_C^2 > 0` and `|u| <= 1` (§3.3.1).
+//! For the complex and generalized models the final step differs only by
+//! `Phi` and `eta`, as the thesis says; `eta` in the inversion is fixed by
+//! the sign of the reference power through the TF, which is known.
+
+use crate::error::{ActuatorError, Infeasibility};
+use crate::geometry::{CrankSlider, Modulus};
+use crate::params::{ComplexFrictionParams, DesignParams, FixedParams};
+use crate::reference::KneeSample;
+
+/// Ballscrew efficiency of the generalized friction model (manufacturer's
+/// 90 %, thesis §3.1.2).
+pub const GENERALIZED_SCREW_EFFICIENCY: f64 = 0.9;
+
+/// Which friction model the ballscrew has.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Friction {
+    /// Basic model, Figure 13: an ideal screw.
+    None,
+    /// Complex friction, Figure 15: Coulomb torque (3.10)-(3.11) from the preload.
+    Complex(ComplexFrictionParams),
+    /// Generalized friction, Appendix E: efficiency `eta` and `1/eta`.
+    Generalized {
+        /// Screw efficiency (0, 1], 0.9 in the thesis.
+        efficiency: f64,
+    },
+}
+
+/// Short name of each model, for reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum ModelKind {
+    /// (3.7)-(3.9).
+    Basic,
+    /// (3.12)-(3.14).
+    ComplexFriction,
+    /// (3.20)-(3.22).
+    GeneralizedFriction,
+}
+
+impl ModelKind {
+    /// Lower-case name (`basic`, `complex`, `generalized`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Basic => "basic",
+            Self::ComplexFriction => "complex",
+            Self::GeneralizedFriction => "generalized",
+        }
+    }
+}
+
+/// The model state (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ActuatorState {
+    /// Knee flexion angle phi_k (rad).
+    pub knee_angle_rad: f64,
+    /// Motor speed theta_m' (rad/s).
+    pub motor_speed_rad_per_s: f64,
+    /// Capacitor charge q_C (C).
+    pub capacitor_charge_c: f64,
+}
+
+/// State derivative and the efforts and flows behind it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Evaluation {
+    /// phi_k' (rad/s).
+    pub knee_velocity_rad_per_s: f64,
+    /// theta_m'' (rad/s^2).
+    pub motor_acceleration_rad_per_s2: f64,
+    /// i_C = q_C' (A).
+    pub capacitor_current_a: f64,
+    /// Crank-slider modulus G (rad/m).
+    pub modulus_rad_per_m: f64,
+    /// Crank-slider output force `G (M_k - K phi_k)` (N): the axial force
+    /// of thesis eq. (3.25) (it includes the nut's inertial force).
+    pub axial_force_n: f64,
+    /// Force on the screw TF at the nut side, `e6` of Appendices B-E (N).
+    pub screw_force_n: f64,
+    /// Screw efficiency used (1 for the basic and complex models).
+    pub eta: f64,
+    /// Friction torque `Phi(theta_m')` (N m), complex model only.
+    pub friction_torque_nm: f64,
+    /// Armature current `(alpha theta_m' - u q_C/C)/R` (A).
+    pub armature_current_a: f64,
+}
+
+/// The result of the inversion at one time: the quantities of (C.8)-(C.9).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InversionTerms {
+    /// `w = u q_C` of (C.9) (C).
+    pub u_times_charge_c: f64,
+    /// `d(q_C^2)/dt` of (C.8) (C^2/s).
+    pub charge_squared_rate: f64,
+    /// Reference motor speed `phi_k'/(G l)` (rad/s).
+    pub motor_speed_rad_per_s: f64,
+    /// Reference motor acceleration (rad/s^2).
+    pub motor_acceleration_rad_per_s2: f64,
+}
+
+/// One actuator: fixed and designed parameters plus a friction model, with
+/// the derived constants the equations need.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Actuator {
+    fixed: FixedParams,
+    design: DesignParams,
+    friction: Friction,
+    geometry: CrankSlider,
+    lead: f64,
+    /// Friction torque magnitudes on extension / compression (N m).
+    tau_extension: f64,
+    tau_compression: f64,
+}
+
+impl Actuator {
+    /// Build and validate an actuator.
+    ///
+    /// # Errors
+    /// [`ActuatorError::InvalidParameter`] naming the first bad parameter.
+    ///
+    /// # Example
+    /// ```
+    /// use actuator::model::{Actuator, Friction};
+    /// use actuator::params::{DesignParams, FixedParams};
+    /// let act = Actuator::new(FixedParams::table_i(), DesignParams::table_iv(), Friction::None).unwrap();
+    /// assert!(act.lead_m_per_rad() > 8.0e-4);
+    /// ```
+    pub fn new(
+        fixed: FixedParams,
+        design: DesignParams,
+        friction: Friction,
+    ) -> Result<Self, ActuatorError> {
+        fixed.validate()?;
+        design.validate()?;
+        let lead = design.lead_m_per_rad();
+        let (mut tau_extension, mut tau_compression) = (0.0, 0.0);
+        match friction {
+            Friction::None => {}
+            Friction::Complex(p) => {
+                p.validate()?;
+                tau_extension = p.torque_magnitude_nm(lead, true);
+                tau_compression = p.torque_magnitude_nm(lead, false);
+                if !(tau_extension.is_finite() && tau_compression.is_finite()) {
+                    return Err(ActuatorError::InvalidParameter {
+                        parameter: "lead_mm_per_rev",
+                        value: design.lead_mm_per_rev,
+                        reason: "makes the denominator of (3.11) vanish",
+                    });
+                }
+            }
+            Friction::Generalized { efficiency } => {
+                if !(efficiency.is_finite() && efficiency > 0.0 && efficiency <= 1.0) {
+                    return Err(ActuatorError::InvalidParameter {
+                        parameter: "efficiency",
+                        value: efficiency,
+                        reason: "must be in (0, 1]",
+                    });
+                }
+            }
+        }
+        let geometry = CrankSlider {
+            a_m: design.link_a_m,
+            c_m: fixed.link_c_m,
+            d_m: design.link_d_m,
+            gamma_rad: design.gamma_rad,
+            phi_l_rad: design.phi_l_rad,
+        };
+        Ok(Self { fixed, design, friction, geometry, lead, tau_extension, tau_compression })
+    }
+
+    /// The basic model (Figure 13) with Table I.
+    pub fn basic(design: DesignParams) -> Result<Self, ActuatorError> {
+        Self::new(FixedParams::table_i(), design, Friction::None)
+    }
+
+    /// The complex friction model (Figure 15) with Table I and the Nook
+    /// screw of §3.3.2 at the given preload (N).
+    pub fn complex(design: DesignParams, preload_n: f64) -> Result<Self, ActuatorError> {
+        Self::new(
+            FixedParams::table_i(),
+            design,
+            Friction::Complex(ComplexFrictionParams::nook_powertrac_0631(preload_n)),
+        )
+    }
+
+    /// The generalized friction model (Appendix E) with Table I and 90 %.
+    pub fn generalized(design: DesignParams) -> Result<Self, ActuatorError> {
+        Self::new(
+            FixedParams::table_i(),
+            design,
+            Friction::Generalized { efficiency: GENERALIZED_SCREW_EFFICIENCY },
+        )
+    }
+
+    /// Which model this is.
+    pub fn kind(&self) -> ModelKind {
+        match self.friction {
+            Friction::None => ModelKind::Basic,
+            Friction::Complex(_) => ModelKind::ComplexFriction,
+            Friction::Generalized { .. } => ModelKind::GeneralizedFriction,
+        }
+    }
+    /// Fixed parameters.
+    pub fn fixed(&self) -> &FixedParams {
+        &self.fixed
+    }
+    /// Designed parameters.
+    pub fn design(&self) -> &DesignParams {
+        &self.design
+    }
+    /// Friction model.
+    pub fn friction(&self) -> &Friction {
+        &self.friction
+    }
+    /// Crank-slider geometry.
+    pub fn geometry(&self) -> &CrankSlider {
+        &self.geometry
+    }
+    /// Screw lead l (m/rad).
+    pub fn lead_m_per_rad(&self) -> f64 {
+        self.lead
+    }
+
+    /// Coulomb friction torque of thesis eqs. (3.10)-(3.11):
+    /// `Phi(theta_m') = |tau_fric| sign(theta_m')`; zero for the other
+    /// models and at `theta_m' = 0`.
+    ///
+    /// Extension (upper signs of (3.11)) is **physical** screw lengthening.
+    /// For the thesis' mechanism `theta2 = pi - phi_l - phi_k` lies in
+    /// `(0, pi)`, where `db/dphi_k = -a d sin(theta2)/b < 0`: the screw
+    /// lengthens when the knee extends, `phi_k' < 0`, i.e. `theta_m' < 0`
+    /// with the positive `G` of (3.6). So `theta_m' < 0` uses the extension
+    /// torque and `theta_m' > 0` the compression torque. This is also the only
+    /// assignment that reproduces §3.3.2 (0.2618 C against 0.2620 C, lowest
+    /// efficiency 97.0 %); the other gives 0.2585 C and 95.9 % (see
+    /// `docs/chapter3.md`).
+    #[inline]
+    pub fn friction_torque_nm(&self, motor_speed_rad_per_s: f64) -> f64 {
+        if motor_speed_rad_per_s > 0.0 {
+            self.tau_compression
+        } else if motor_speed_rad_per_s < 0.0 {
+            -self.tau_extension
+        } else {
+            0.0
+        }
+    }
+
+    /// The generalized model's efficiency for a given sign of the power
+    /// through the screw TF (nut -> motor positive): `eta` when back-driven,
+    /// `1/eta` when driven by the motor; 1 for the other models.
+    #[inline]
+    fn eta_for_power(&self, power_sign: f64) -> f64 {
+        match self.friction {
+            Friction::Generalized { efficiency } => {
+                if power_sign >= 0.0 {
+                    efficiency
+                } else {
+                    1.0 / efficiency
+                }
+            }
+            _ => 1.0,
+        }
+    }
+
+    /// Crank-slider modulus at a knee angle, with feasibility.
+    #[inline]
+    pub fn modulus(&self, knee_angle_rad: f64) -> Result<Modulus, Infeasibility> {
+        self.geometry.modulus(knee_angle_rad)
+    }
+
+    /// The state equations of this model at one state (thesis eqs.
+    /// (3.7)-(3.9), (3.12)-(3.14) or (3.20)-(3.22); see the module doc).
+    ///
+    /// # Errors
+    /// [`Infeasibility`] if the geometry is infeasible at this knee angle.
+    #[inline]
+    pub fn evaluate(
+        &self,
+        state: &ActuatorState,
+        knee_moment_nm: f64,
+        u: f64,
+    ) -> Result<Evaluation, Infeasibility> {
+        let FixedParams {
+            motor_constant_nm_per_a: alpha,
+            armature_resistance_ohm: r,
+            motor_inertia_kg_m2: jm,
+            nut_mass_kg: m,
+            ..
+        } = self.fixed;
+        let c = self.design.capacitance_f;
+        let k = self.design.spring_stiffness_nm_per_rad;
+        let l = self.lead;
+        let phi = state.knee_angle_rad;
+        let omega = state.motor_speed_rad_per_s;
+        let q = state.capacitor_charge_c;
+        let g = self.modulus(phi)?.g_rad_per_m;
+        let axial = g * (knee_moment_nm - k * phi);
+        let friction = self.friction_torque_nm(omega);
+        // Electrical torque on the motor junction (and, complex model, the friction R):
+        let electrical = -alpha * alpha / r * omega + alpha * u * q / (r * c) - friction;
+        // eta from the sign of e6 * l * omega, e6 = (J_m F - m l E)/(J_m + m eta l^2).
+        let eta = self.eta_for_power((jm * axial - m * l * electrical) * omega);
+        // (3.8)/(3.13)/(3.21):
+        let accel = (eta * l * axial + electrical) / (jm + m * eta * l * l);
+        let screw_force = axial - m * l * accel;
+        let armature = (alpha * omega - u * q / c) / r;
+        Ok(Evaluation {
+            knee_velocity_rad_per_s: g * l * omega, // (3.7)
+            motor_acceleration_rad_per_s2: accel,   // (3.8)
+            capacitor_current_a: u * armature,      // (3.9) = alpha u w/R - u^2 q/(R C)
+            modulus_rad_per_m: g,
+            axial_force_n: axial,
+            screw_force_n: screw_force,
+            eta,
+            friction_torque_nm: friction,
+            armature_current_a: armature,
+        })
+    }
+
+    /// The u-inversion terms (Appendix C, (C.8)-(C.9)) at one reference sample.
+    ///
+    /// # Errors
+    /// [`Infeasibility`] if the geometry is infeasible at the reference angle.
+    #[inline]
+    pub fn inversion_terms(&self, reference: &KneeSample) -> Result<InversionTerms, Infeasibility> {
+        let FixedParams {
+            motor_constant_nm_per_a: alpha,
+            armature_resistance_ohm: r,
+            motor_inertia_kg_m2: jm,
+            nut_mass_kg: m,
+            ..
+        } = self.fixed;
+        let c = self.design.capacitance_f;
+        let k = self.design.spring_stiffness_nm_per_rad;
+        let l = self.lead;
+        let md = self.modulus(reference.knee_angle_rad)?;
+        let g = md.g_rad_per_m;
+        let dphi = reference.knee_velocity_rad_per_s;
+        let omega = dphi / (g * l);
+        let accel =
+            (reference.knee_acceleration_rad_per_s2 - dphi * dphi * md.dg_dphi_per_m / g) / (g * l);
+        let axial = g * (reference.knee_moment_nm - k * reference.knee_angle_rad);
+        // Power through the TF from the nut: e6 l omega with e6 = F - m l theta_m''.
+        let eta = self.eta_for_power((axial - m * l * accel) * omega);
+        let friction = self.friction_torque_nm(omega);
+        // (C.9):
+        let w = r * c / alpha
+            * ((jm + m * eta * l * l) * accel - eta * l * axial
+                + alpha * alpha / r * omega
+                + friction);
+        // (C.8), differentiated:
+        let rate = 2.0 * (-w * w / (r * c) + alpha * w * omega / r);
+        Ok(InversionTerms {
+            u_times_charge_c: w,
+            charge_squared_rate: rate,
+            motor_speed_rad_per_s: omega,
+            motor_acceleration_rad_per_s2: accel,
+        })
+    }
+}

@@ -1,0 +1,511 @@
+//! Open-loop simulation of one stride (thesis §3.3): the plant of
+//! [`crate::model`] driven by the inverted `u(t)`, integrated with the
+//! fixed-step RK4 of the `ode` crate on the reference's grid.
+//!
+//! # How `u(t)` is produced
+//! `u(t) = w(t) / sqrt(Q(t))` with `w` from (C.9) and `Q = q_C^2` from the
+//! quadrature (C.8). `Q` is carried as a fourth state and integrated by the
+//! same RK4 stages as the plant, so `u` is available exactly at every stage
+//! time (RK4 on a pure quadrature is Simpson's rule). `Q` depends on time
+//! only, never on the plant state: the control stays open-loop.
+//!
+//! # Step size
+//! The reference's step is `1/60 s / substeps` so that the spline knots lie
+//! on step boundaries (the spline's second derivative has kinks there, which
+//! would cost RK4 its order inside a step). The stiffest plant mode is the
+//! motor's electrical damping, time constant `J R / alpha^2 ~ 3.7 ms` for
+//! Table I; RK4 is stable below `2.8 tau ~ 10 ms`. `substeps = 16`
+//! (h = 1.04 ms) keeps the charge gain within 1e-5 C of the h/16 result (test
+//! `charge_gain_converges_with_step`), and is what the BBO uses.
+//!
+//! # Energy accounting
+//! With [`Outputs::Full`] four more states integrate the human input
+//! `int M_k phi_k'`, the armature loss `int R i^2`, the friction loss and
+//! `int |M_k phi_k'|` ("energy moved"). Stored energies (spring `K phi^2/2`,
+//! kinetic `(J_m + m l^2) theta_m'^2/2`, capacitor `q^2/(2C)`) come from the
+//! state, so the balance residual is the integration error alone.
+
+use std::cell::{Cell, RefCell};
+use std::ops::ControlFlow;
+
+use ode::{OdeSystem, Rk4};
+
+use crate::error::{ActuatorError, Infeasibility};
+use crate::model::{Actuator, ActuatorState, Evaluation, ModelKind};
+use crate::reference::StrideReference;
+
+/// Which states to integrate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outputs {
+    /// Plant and inversion only (4 states): what a cost evaluation needs.
+    ChargeOnly,
+    /// Plus the energy integrals (8 states).
+    Full,
+}
+
+/// The stride simulation as an [`OdeSystem`]: state `(phi_k, theta_m', q_C,
+/// Q = q_C,inv^2 [, E_human, E_armature, E_friction, E_moved])`.
+#[derive(Debug)]
+pub struct StrideSystem<'a> {
+    actuator: &'a Actuator,
+    reference: &'a StrideReference,
+    outputs: Outputs,
+    /// The first infeasibility met at any stage (rhs cannot return errors).
+    infeasible: Cell<Option<Infeasibility>>,
+}
+
+impl<'a> StrideSystem<'a> {
+    /// A simulation of `actuator` on `reference`.
+    pub fn new(actuator: &'a Actuator, reference: &'a StrideReference, outputs: Outputs) -> Self {
+        Self { actuator, reference, outputs, infeasible: Cell::new(None) }
+    }
+
+    /// Initial state: the reference angle, the reference motor speed, `q_C0`,
+    /// `Q = q_C0^2`, zero energies.
+    ///
+    /// # Errors
+    /// [`Infeasibility`] if the geometry is infeasible at the first sample.
+    pub fn initial_state(&self) -> Result<Vec<f64>, Infeasibility> {
+        let r0 = self.reference.at_step(0);
+        let inv = self.actuator.inversion_terms(r0)?;
+        let q0 = self.actuator.design().initial_charge_c;
+        let mut y = vec![r0.knee_angle_rad, inv.motor_speed_rad_per_s, q0, q0 * q0];
+        if self.outputs == Outputs::Full {
+            y.extend_from_slice(&[0.0; 4]);
+        }
+        Ok(y)
+    }
+
+    /// The first infeasibility recorded, if any.
+    pub fn infeasibility(&self) -> Option<Infeasibility> {
+        self.infeasible.get()
+    }
+
+    fn flag(&self, why: Infeasibility) {
+        if self.infeasible.get().is_none() {
+            self.infeasible.set(Some(why));
+        }
+    }
+
+    /// Converter ratio at time `t` from the inverted charge `Q` (state 3),
+    /// with the feasibility checks of §3.3.1.
+    #[inline]
+    fn control(&self, t: f64, charge_squared: f64) -> Result<(f64, f64), Infeasibility> {
+        let r = self.reference.at(t);
+        let inv = self.actuator.inversion_terms(&r)?;
+        if charge_squared.is_nan() || charge_squared <= 0.0 {
+            return Err(Infeasibility::ChargeNotReal { time_s: t, charge_squared });
+        }
+        let u = inv.u_times_charge_c / charge_squared.sqrt();
+        if u.is_nan() || u.abs() > 1.0 {
+            return Err(Infeasibility::ConverterRatioOutOfRange { time_s: t, u_abs: u.abs() });
+        }
+        Ok((u, inv.charge_squared_rate))
+    }
+
+    /// Converter ratio, plant evaluation and reference moment at a state.
+    ///
+    /// # Errors
+    /// [`Infeasibility`] from the inversion or the geometry.
+    pub fn evaluate(&self, t: f64, y: &[f64]) -> Result<(f64, Evaluation, f64), Infeasibility> {
+        let (u, _) = self.control(t, y[3])?;
+        let m_k = self.reference.at(t).knee_moment_nm;
+        let state = ActuatorState {
+            knee_angle_rad: y[0],
+            motor_speed_rad_per_s: y[1],
+            capacitor_charge_c: y[2],
+        };
+        Ok((u, self.actuator.evaluate(&state, m_k, u)?, m_k))
+    }
+}
+
+impl OdeSystem for StrideSystem<'_> {
+    fn dim(&self) -> usize {
+        match self.outputs {
+            Outputs::ChargeOnly => 4,
+            Outputs::Full => 8,
+        }
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        let result = self.control(t, y[3]).and_then(|(u, rate)| {
+            let m_k = self.reference.at(t).knee_moment_nm;
+            let state = ActuatorState {
+                knee_angle_rad: y[0],
+                motor_speed_rad_per_s: y[1],
+                capacitor_charge_c: y[2],
+            };
+            self.actuator.evaluate(&state, m_k, u).map(|e| (u, rate, m_k, e))
+        });
+        match result {
+            Ok((_u, rate, m_k, e)) => {
+                dydt[0] = e.knee_velocity_rad_per_s;
+                dydt[1] = e.motor_acceleration_rad_per_s2;
+                dydt[2] = e.capacitor_current_a;
+                dydt[3] = rate;
+                if self.outputs == Outputs::Full {
+                    let p_human = m_k * e.knee_velocity_rad_per_s;
+                    let r = self.actuator.fixed().armature_resistance_ohm;
+                    dydt[4] = p_human;
+                    dydt[5] = r * e.armature_current_a * e.armature_current_a;
+                    dydt[6] = friction_power(self.actuator, y[1], &e);
+                    dydt[7] = p_human.abs();
+                }
+            }
+            Err(why) => {
+                self.flag(why);
+                dydt.iter_mut().for_each(|d| *d = 0.0);
+            }
+        }
+    }
+}
+
+/// Power dissipated by the screw friction (W): `Phi(w) w` for the complex
+/// model, `(1 - eta) e6 l w` for the generalized model (>= 0 on both
+/// branches of eta), zero for the basic model.
+#[inline]
+fn friction_power(actuator: &Actuator, omega: f64, e: &Evaluation) -> f64 {
+    match actuator.kind() {
+        ModelKind::Basic => 0.0,
+        ModelKind::ComplexFriction => e.friction_torque_nm * omega,
+        ModelKind::GeneralizedFriction => {
+            (1.0 - e.eta) * e.screw_force_n * actuator.lead_m_per_rad() * omega
+        }
+    }
+}
+
+/// Geometric feasibility of the reference motion (§3.3.1: `b` and `G`
+/// real): every half-step sample must have a real, finite modulus, and the
+/// crank angle `theta2` must not pass through a dead centre (0 or pi, where
+/// `G` is infinite) between samples, which sampled data would otherwise
+/// step over.
+///
+/// # Errors
+/// The [`Infeasibility`] met first.
+pub fn check_reference_geometry(
+    actuator: &Actuator,
+    reference: &StrideReference,
+) -> Result<(), Infeasibility> {
+    let geometry = actuator.geometry();
+    let mut previous_positive: Option<bool> = None;
+    for s in reference.samples() {
+        actuator.modulus(s.knee_angle_rad)?;
+        let theta2 = geometry.theta2_of_knee_angle(s.knee_angle_rad);
+        let positive = theta2.sin() > 0.0;
+        if previous_positive.is_some_and(|p| p != positive) {
+            return Err(Infeasibility::ModulusNotReal {
+                theta2_rad: theta2,
+                acos_argument: -theta2.cos(),
+            });
+        }
+        previous_positive = Some(positive);
+    }
+    Ok(())
+}
+
+thread_local! {
+    static COST_STEPPER: RefCell<Rk4> = RefCell::new(Rk4::new(4));
+}
+
+/// Capacitor charge gain over the stride, `q_C(T) - q_C(0)` (C): the
+/// negative of the BBO cost (3.23). Fixed-step RK4 on the reference's grid,
+/// no heap allocation (a thread-local stepper).
+///
+/// # Errors
+/// [`ActuatorError::Infeasible`] for a design that violates a constraint,
+/// [`ActuatorError::Integration`] if the state stops being finite.
+pub fn charge_gain(actuator: &Actuator, reference: &StrideReference) -> Result<f64, ActuatorError> {
+    check_reference_geometry(actuator, reference)?;
+    let sys = StrideSystem::new(actuator, reference, Outputs::ChargeOnly);
+    let r0 = reference.at_step(0);
+    let inv = actuator.inversion_terms(r0)?;
+    let q0 = actuator.design().initial_charge_c;
+    let mut y = [r0.knee_angle_rad, inv.motor_speed_rad_per_s, q0, q0 * q0];
+    let h = reference.step_s();
+    COST_STEPPER.with(|cell| {
+        let mut stepper = cell.borrow_mut();
+        for n in 0..reference.steps() {
+            let t = reference.time_of_step(n);
+            stepper
+                .step(&sys, t, &mut y, h)
+                .map_err(|e| ActuatorError::Integration(e.to_string()))?;
+            if let Some(why) = sys.infeasibility() {
+                return Err(ActuatorError::Infeasible(why));
+            }
+        }
+        // The end point's control must be feasible too.
+        sys.control(reference.t_end_s(), y[3])?;
+        Ok(y[2] - q0)
+    })
+}
+
+/// Per-step outputs of a stride simulation (one entry per RK4 node), in SI.
+/// Powers are positive when energy leaves the junction structure into the
+/// element (stored or dissipated), except `power_human_w`, positive when the
+/// human puts energy in (the SE convention of §3.1.2).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StrideRecord {
+    /// Time (s).
+    pub time_s: Vec<f64>,
+    /// Reference knee angle (rad).
+    pub knee_angle_ref_rad: Vec<f64>,
+    /// Simulated knee angle (rad).
+    pub knee_angle_rad: Vec<f64>,
+    /// Motor speed (rad/s).
+    pub motor_speed_rad_per_s: Vec<f64>,
+    /// Capacitor charge (C).
+    pub capacitor_charge_c: Vec<f64>,
+    /// Capacitor voltage q/C (V).
+    pub capacitor_voltage_v: Vec<f64>,
+    /// Capacitor current (A).
+    pub capacitor_current_a: Vec<f64>,
+    /// Converter ratio u (-).
+    pub converter_ratio: Vec<f64>,
+    /// Axial force of (3.25), `G (M_k - K phi_k)` (N).
+    pub axial_force_n: Vec<f64>,
+    /// Force on the screw at the nut side, `e6` (N).
+    pub screw_force_n: Vec<f64>,
+    /// Screw efficiency eta in use (generalized model; 1 otherwise).
+    pub eta: Vec<f64>,
+    /// Human power into the actuator `M_k phi_k'` (W).
+    pub power_human_w: Vec<f64>,
+    /// Spring power `K phi phi'` (W).
+    pub power_spring_w: Vec<f64>,
+    /// Nut kinetic power `m l^2 w w'` (W).
+    pub power_nut_w: Vec<f64>,
+    /// Motor inertia power `J_m w w'` (W).
+    pub power_motor_inertia_w: Vec<f64>,
+    /// Armature loss `R i^2` (W).
+    pub power_armature_w: Vec<f64>,
+    /// Screw friction loss (W).
+    pub power_friction_w: Vec<f64>,
+    /// Capacitor power `(q/C) i_C` (W).
+    pub power_capacitor_w: Vec<f64>,
+    /// Human energy input since t0 (J).
+    pub energy_human_j: Vec<f64>,
+    /// Spring energy change (J).
+    pub energy_spring_j: Vec<f64>,
+    /// Nut kinetic energy change (J).
+    pub energy_nut_j: Vec<f64>,
+    /// Motor kinetic energy change (J).
+    pub energy_motor_inertia_j: Vec<f64>,
+    /// Armature loss since t0 (J).
+    pub energy_armature_j: Vec<f64>,
+    /// Friction loss since t0 (J).
+    pub energy_friction_j: Vec<f64>,
+    /// Capacitor energy change (J).
+    pub energy_capacitor_j: Vec<f64>,
+    /// Cumulative screw efficiency: energy leaving / energy entering the
+    /// junction of the friction element (complex) or the TF (generalized),
+    /// friction excluded (§3.3.2); NaN until energy has entered; 1 for the
+    /// basic model.
+    pub screw_efficiency: Vec<f64>,
+}
+
+/// Stride totals (SI).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct StrideSummary {
+    /// q_C(T) - q_C(0) (C).
+    pub charge_gain_c: f64,
+    /// Capacitor energy change (J).
+    pub capacitor_energy_gain_j: f64,
+    /// Net human energy input `int M_k phi_k'` (J).
+    pub human_energy_j: f64,
+    /// Spring energy change (J).
+    pub spring_energy_change_j: f64,
+    /// Kinetic energy change of motor and nut (J).
+    pub kinetic_energy_change_j: f64,
+    /// Armature (copper) loss (J).
+    pub armature_loss_j: f64,
+    /// Screw friction loss (J).
+    pub friction_loss_j: f64,
+    /// `human - stored changes - armature loss` (J): zero for a
+    /// power-conserving model, the friction loss otherwise.
+    pub imbalance_without_friction_j: f64,
+    /// `imbalance_without_friction - friction_loss` (J): the integration error.
+    pub energy_residual_j: f64,
+    /// `int |M_k phi_k'|` (J).
+    pub energy_moved_j: f64,
+    /// Peak |axial force| of (3.25) (N).
+    pub peak_axial_force_n: f64,
+    /// Tracking error (3.24), `sqrt(sum (phi_ref - phi_sim)^2)` over the
+    /// original data samples (rad).
+    pub tracking_rms_rad: f64,
+    /// Root-mean-square tracking error over every step (rad).
+    pub tracking_rms_per_step_rad: f64,
+    /// Lowest cumulative screw efficiency after the first 5 % of the stride.
+    pub min_screw_efficiency: f64,
+    /// Largest |u| (-).
+    pub max_abs_converter_ratio: f64,
+}
+
+/// A simulated stride: records and totals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrideSimulation {
+    /// Which model was simulated.
+    pub model: ModelKind,
+    /// Per-step outputs.
+    pub record: StrideRecord,
+    /// Totals.
+    pub summary: StrideSummary,
+}
+
+/// Simulate one stride open-loop with all outputs.
+///
+/// # Errors
+/// [`ActuatorError::Infeasible`] or [`ActuatorError::Integration`].
+pub fn simulate_stride(
+    actuator: &Actuator,
+    reference: &StrideReference,
+) -> Result<StrideSimulation, ActuatorError> {
+    check_reference_geometry(actuator, reference)?;
+    let sys = StrideSystem::new(actuator, reference, Outputs::Full);
+    let y0 = sys.initial_state()?;
+    let fixed = *actuator.fixed();
+    let design = *actuator.design();
+    let l = actuator.lead_m_per_rad();
+    let (c, k) = (design.capacitance_f, design.spring_stiffness_nm_per_rad);
+    let (jm, m) = (fixed.motor_inertia_kg_m2, fixed.nut_mass_kg);
+    let mut rec = StrideRecord::default();
+    let mut failure: Option<Infeasibility> = None;
+    let mut step = 0usize;
+    let run = ode::integrate_rk4(
+        &sys,
+        reference.t_start_s(),
+        &y0,
+        reference.t_end_s(),
+        reference.step_s(),
+        |t, y| {
+            if let Some(why) = sys.infeasibility() {
+                failure = Some(why);
+                return ControlFlow::Break(());
+            }
+            let (u, e, m_k) = match sys.evaluate(t, y) {
+                Ok(v) => v,
+                Err(why) => {
+                    failure = Some(why);
+                    return ControlFlow::Break(());
+                }
+            };
+            let (phi, w, q) = (y[0], y[1], y[2]);
+            let r = reference.at_step(step.min(reference.steps()));
+            step += 1;
+            rec.time_s.push(t);
+            rec.knee_angle_ref_rad.push(r.knee_angle_rad);
+            rec.knee_angle_rad.push(phi);
+            rec.motor_speed_rad_per_s.push(w);
+            rec.capacitor_charge_c.push(q);
+            rec.capacitor_voltage_v.push(q / c);
+            rec.capacitor_current_a.push(e.capacitor_current_a);
+            rec.converter_ratio.push(u);
+            rec.axial_force_n.push(e.axial_force_n);
+            rec.screw_force_n.push(e.screw_force_n);
+            rec.eta.push(e.eta);
+            rec.power_human_w.push(m_k * e.knee_velocity_rad_per_s);
+            rec.power_spring_w.push(k * phi * e.knee_velocity_rad_per_s);
+            rec.power_nut_w.push(m * l * l * w * e.motor_acceleration_rad_per_s2);
+            rec.power_motor_inertia_w.push(jm * w * e.motor_acceleration_rad_per_s2);
+            rec.power_armature_w.push(fixed.armature_resistance_ohm * e.armature_current_a.powi(2));
+            rec.power_friction_w.push(friction_power(actuator, w, &e));
+            rec.power_capacitor_w.push(q / c * e.capacitor_current_a);
+            rec.energy_human_j.push(y[4]);
+            rec.energy_spring_j.push(0.5 * k * (phi * phi - y0[0] * y0[0]));
+            rec.energy_nut_j.push(0.5 * m * l * l * (w * w - y0[1] * y0[1]));
+            rec.energy_motor_inertia_j.push(0.5 * jm * (w * w - y0[1] * y0[1]));
+            rec.energy_armature_j.push(y[5]);
+            rec.energy_friction_j.push(y[6]);
+            rec.energy_capacitor_j.push((q * q - y0[2] * y0[2]) / (2.0 * c));
+            ControlFlow::Continue(())
+        },
+    )
+    .map_err(|e| ActuatorError::Integration(e.to_string()))?;
+    if let Some(why) = failure.or(sys.infeasibility()) {
+        return Err(ActuatorError::Infeasible(why));
+    }
+    rec.screw_efficiency = screw_efficiency(actuator, &rec);
+    let yf = &run.y_final;
+    let n = rec.time_s.len() - 1;
+    let stored = rec.energy_spring_j[n]
+        + rec.energy_nut_j[n]
+        + rec.energy_motor_inertia_j[n]
+        + rec.energy_capacitor_j[n];
+    let imbalance = yf[4] - stored - yf[5];
+    let sq = |i: usize| (rec.knee_angle_ref_rad[i] - rec.knee_angle_rad[i]).powi(2);
+    let tracking_rms_rad = reference.data_sample_indices().map(sq).sum::<f64>().sqrt();
+    let tracking_rms_per_step_rad = ((0..=n).map(sq).sum::<f64>() / (n + 1) as f64).sqrt();
+    let skip = n / 20;
+    let min_eff = rec.screw_efficiency[skip..]
+        .iter()
+        .copied()
+        .filter(|e| e.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    let summary = StrideSummary {
+        charge_gain_c: yf[2] - y0[2],
+        capacitor_energy_gain_j: rec.energy_capacitor_j[n],
+        human_energy_j: yf[4],
+        spring_energy_change_j: rec.energy_spring_j[n],
+        kinetic_energy_change_j: rec.energy_nut_j[n] + rec.energy_motor_inertia_j[n],
+        armature_loss_j: yf[5],
+        friction_loss_j: yf[6],
+        imbalance_without_friction_j: imbalance,
+        energy_residual_j: imbalance - yf[6],
+        energy_moved_j: yf[7],
+        peak_axial_force_n: rec.axial_force_n.iter().fold(0.0, |a: f64, f| a.max(f.abs())),
+        tracking_rms_rad,
+        tracking_rms_per_step_rad,
+        min_screw_efficiency: if min_eff.is_finite() { min_eff } else { 1.0 },
+        max_abs_converter_ratio: rec.converter_ratio.iter().fold(0.0, |a: f64, u| a.max(u.abs())),
+    };
+    Ok(StrideSimulation { model: actuator.kind(), record: rec, summary })
+}
+
+/// Cumulative screw efficiency (§3.3.2 for the complex model, §3.3.3 for the
+/// generalized one), trapezoidal integration of the bond powers.
+fn screw_efficiency(actuator: &Actuator, rec: &StrideRecord) -> Vec<f64> {
+    let n = rec.time_s.len();
+    let l = actuator.lead_m_per_rad();
+    // (entering, exiting) power at node i, friction excluded.
+    let flows = |i: usize| -> (f64, f64) {
+        let w = rec.motor_speed_rad_per_s[i];
+        match actuator.kind() {
+            ModelKind::Basic => (1.0, 1.0),
+            ModelKind::ComplexFriction => {
+                // 1-junction of the motor inertia: bonds TF (in), I, GY (out), R (out).
+                // P_GY = alpha i w = R i^2 + (q/C) i_C (the electrical side is
+                // lossless but for R), well conditioned where w ~ 0.
+                let p_gy = rec.power_armature_w[i] + rec.power_capacitor_w[i];
+                let p_i = rec.power_motor_inertia_w[i];
+                // Junction balance: P_TF = P_I + P_GY + P_R.
+                let p_tf = p_i + p_gy + rec.power_friction_w[i];
+                let enter = p_tf.max(0.0) + (-p_i).max(0.0) + (-p_gy).max(0.0);
+                let exit = (-p_tf).max(0.0) + p_i.max(0.0) + p_gy.max(0.0);
+                (enter, exit)
+            }
+            ModelKind::GeneralizedFriction => {
+                // TF: nut side e6 l w in, motor side eta e6 l w out.
+                let p_a = rec.screw_force_n[i] * l * w;
+                let p_b = rec.eta[i] * p_a;
+                (p_a.max(0.0) + (-p_b).max(0.0), p_b.max(0.0) + (-p_a).max(0.0))
+            }
+        }
+    };
+    let mut out = Vec::with_capacity(n);
+    let (mut e_in, mut e_out) = (0.0, 0.0);
+    let mut prev = flows(0);
+    out.push(if actuator.kind() == ModelKind::Basic { 1.0 } else { f64::NAN });
+    for i in 1..n {
+        let cur = flows(i);
+        let dt = rec.time_s[i] - rec.time_s[i - 1];
+        e_in += 0.5 * dt * (prev.0 + cur.0);
+        e_out += 0.5 * dt * (prev.1 + cur.1);
+        prev = cur;
+        out.push(if actuator.kind() == ModelKind::Basic {
+            1.0
+        } else if e_in > 0.0 {
+            e_out / e_in
+        } else {
+            f64::NAN
+        });
+    }
+    out
+}
