@@ -9,6 +9,8 @@ use std::error::Error;
 use std::path::PathBuf;
 use std::process::{Command, ExitCode};
 
+mod tidy;
+
 const HELP: &str = "\
 cargo xtask <command>
 
