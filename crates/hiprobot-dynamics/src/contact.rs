@@ -152,7 +152,9 @@ impl<F: Fn(f64, &FootKinematics) -> FootForces> GroundContact for ContactFn<F> {
 /// thesis' treadmill models are in the `contact` crate).
 ///
 /// For each point with penetration `d = ground_height_m - z > 0`:
-/// `F_vert = max(0, k d - c z')` (a damper that never pulls), and
+/// `F_vert = max(0, d (k - c z'))` (Hunt–Crossley-style damping proportional
+/// to penetration, so the force is continuous at touchdown and never pulls),
+/// and
 /// `F_horiz = -clamp(c_t (x' - v_belt), -mu F_vert, mu F_vert)` (viscous
 /// grip limited by Coulomb friction). Zero force out of contact.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -161,8 +163,8 @@ pub struct PenaltyGround {
     pub ground_height_m: f64,
     /// Normal stiffness `k` (N/m), > 0.
     pub stiffness_n_m: f64,
-    /// Normal damping `c` (N s/m), >= 0.
-    pub damping_n_s_m: f64,
+    /// Normal damping `c` per metre of penetration (N s/m²), >= 0.
+    pub damping_n_s_m2: f64,
     /// Tangential viscous grip `c_t` (N s/m), >= 0.
     pub tangential_damping_n_s_m: f64,
     /// Coulomb limit `mu` of the tangential force, >= 0.
@@ -173,14 +175,15 @@ pub struct PenaltyGround {
 
 impl PenaltyGround {
     /// A stiff, well-damped floor at `ground_height_m`: k = 50 kN/m (Table
-    /// VI's toe belt stiffness), c = 2000 N s/m (about critical for the
-    /// ~52 kg robot: `2 sqrt(k m) = 3.2 kN s/m`), grip 2000 N s/m, mu = 0.8,
-    /// belt at rest.
+    /// VI's toe belt stiffness), c = 3e5 N s/m² (3 kN s/m at 1 cm
+    /// penetration, about critical for the ~52 kg robot on two points:
+    /// `2 sqrt(2 k m) = 4.6 kN s/m`), grip 2000 N s/m, mu = 0.8, belt at
+    /// rest.
     pub fn stiff_floor(ground_height_m: f64) -> Self {
         Self {
             ground_height_m,
             stiffness_n_m: 50_000.0,
-            damping_n_s_m: 2_000.0,
+            damping_n_s_m2: 3.0e5,
             tangential_damping_n_s_m: 2_000.0,
             friction_coefficient: 0.8,
             belt_velocity_m_s: 0.0,
@@ -195,7 +198,7 @@ impl PenaltyGround {
         let checks = [
             ("ground_height_m", self.ground_height_m, true),
             ("stiffness_n_m", self.stiffness_n_m, false),
-            ("damping_n_s_m", self.damping_n_s_m, true),
+            ("damping_n_s_m2", self.damping_n_s_m2, true),
             ("tangential_damping_n_s_m", self.tangential_damping_n_s_m, true),
             ("friction_coefficient", self.friction_coefficient, true),
             ("belt_velocity_m_s", self.belt_velocity_m_s, true),
@@ -222,7 +225,7 @@ impl PenaltyGround {
         if d <= 0.0 {
             return ContactForce::default();
         }
-        let vertical = (self.stiffness_n_m * d - self.damping_n_s_m * vz).max(0.0);
+        let vertical = (d * (self.stiffness_n_m - self.damping_n_s_m2 * vz)).max(0.0);
         let limit = self.friction_coefficient * vertical;
         let horizontal =
             -(self.tangential_damping_n_s_m * (vx - self.belt_velocity_m_s)).clamp(-limit, limit);
@@ -301,7 +304,7 @@ mod tests {
         // Grip limited to mu F = 400 N, opposing forward slip.
         approx::assert_relative_eq!(below.horizontal_n, -400.0, max_relative = 1e-12);
         // Leaving the ground fast: the damper does not pull.
-        let leaving = g.point(-0.001, 0.0, 5.0);
+        let leaving = g.point(-0.001, 0.0, 0.2);
         approx::assert_relative_eq!(leaving.vertical_n, 0.0);
         let bad = PenaltyGround { stiffness_n_m: 0.0, ..g };
         assert!(matches!(
