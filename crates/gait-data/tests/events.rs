@@ -1,0 +1,68 @@
+//! Gait events and strides on real records.
+//!
+//! Reference values are from the shared data README (found there with a raw
+//! 50 N threshold): CSU trial HS 7.22, 8.42, 9.61 s and TO 7.97, 9.16 s, so 2
+//! complete HS→HS strides (1.20 s, 1.19 s, stance ≈ 62 %);
+//! `example_vertical_grf.csv` has 46 heel strikes, stride ≈ 1.21 s.
+
+use gait_data::data_dirs::{bundled_csu_trial, shared_data_dir_or_skip};
+use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
+use gait_data::readers::csu::read_csu_trial;
+use gait_data::readers::csv::{CsvOptions, read_csv_table};
+
+#[test]
+fn csu_trial_events_match_readme() {
+    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let fy = &trial.force_plate().unwrap().fy_n;
+    let ev = detect_events(&trial.source, &trial.time_s, fy, &EventConfig::default_50n()).unwrap();
+    let hs: Vec<f64> = ev.heel_strikes().iter().map(|e| e.time_s).collect();
+    let to: Vec<f64> = ev.toe_offs().iter().map(|e| e.time_s).collect();
+    // README times are quoted to 0.01 s (one sample): tolerance one sample.
+    for (got, want) in [(&hs, vec![7.22, 8.42, 9.61]), (&to, vec![7.97, 9.16])] {
+        assert_eq!(got.len(), want.len(), "{got:?}");
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() <= 0.01, "{got:?} vs {want:?}");
+        }
+    }
+    let s = strides(&ev, StrideBoundary::HeelStrike);
+    assert_eq!(s.len(), 2);
+    for (stride, want) in s.iter().zip([1.20, 1.19]) {
+        assert!((stride.duration_s() - want).abs() <= 0.02, "{}", stride.duration_s());
+        let stance = stride.stance_fraction().unwrap();
+        assert!((stance - 0.62).abs() < 0.02, "stance {stance}");
+        // The first sample of the stride is in stance, the last before it in swing.
+        assert!(fy[stride.start.index] >= 50.0 && fy[stride.start.index - 1] < 50.0);
+    }
+    let t = strides(&ev, StrideBoundary::ToeOff);
+    assert_eq!(t.len(), 1);
+    assert!((t[0].duration_s() - 1.19).abs() <= 0.02);
+    assert!(t[0].samples().len() >= 118 && t[0].samples().len() <= 120);
+}
+
+#[test]
+fn long_vertical_grf_record_has_46_heel_strikes() {
+    let Some(dir) = shared_data_dir_or_skip("long_vertical_grf_record_has_46_heel_strikes") else {
+        return;
+    };
+    let path = dir.join("csu-leg2d/example_vertical_grf.csv");
+    let table =
+        read_csv_table(&path, &CsvOptions::headerless(&["time_s", "fy_N"], "time_s")).unwrap();
+    let fy = table.values("fy_N").unwrap();
+    let ev = detect_events(&path, table.time_s(), fy, &EventConfig::default_50n()).unwrap();
+    assert_eq!(ev.heel_strikes().len(), 46);
+    // Events alternate.
+    for w in ev.events.windows(2) {
+        assert_ne!(w[0].kind, w[1].kind);
+    }
+    let s = strides(&ev, StrideBoundary::HeelStrike);
+    assert_eq!(s.len(), 45);
+    let mut d: Vec<f64> = s.iter().map(|x| x.duration_s()).collect();
+    d.sort_by(f64::total_cmp);
+    let median = d[d.len() / 2];
+    assert!((median - 1.21).abs() < 0.02, "median stride {median}");
+    // Plain 50 N threshold (no hysteresis) gives the same heel strikes here:
+    // the record is clean at 50 N, so hysteresis only guards.
+    let plain = EventConfig { threshold_n: 50.0, hysteresis_n: 0.0 };
+    let ev0 = detect_events(&path, table.time_s(), fy, &plain).unwrap();
+    assert_eq!(ev0.heel_strikes().len(), 46);
+}
