@@ -11,7 +11,7 @@
 //!
 //! The cost is thesis eq. (4.10), the RMS of the total vertical force error
 //! over the stride; the decision variables and their ranges are Table VIII
-//! ([`SearchSpace`]). [`ModelVariant::Initial`] fits the §4.1.2 starting
+//! ([`ParameterRanges`]). [`ModelVariant::Initial`] fits the §4.1.2 starting
 //! point (threshold and stiffnesses, no damping) for comparison.
 
 use std::ops::Range;
@@ -231,7 +231,7 @@ pub struct Bound {
 
 /// Box of the decision variables (Table VIII).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SearchSpace {
+pub struct ParameterRanges {
     /// Threshold (m).
     pub threshold_m: Bound,
     /// Heel stiffness (N/m, <= 0).
@@ -244,12 +244,12 @@ pub struct SearchSpace {
     pub b_toe: Bound,
 }
 
-impl SearchSpace {
+impl ParameterRanges {
     /// Table VIII: threshold [-0.1, -0.03] m, k_heel and k_toe [-1e6, -1e3]
     /// N/m, b_heel [0, 2000], b_toe [0, 100] s^2/m^2.
     ///
     /// The threshold range refers to the thesis' data frame; for heights in
-    /// another frame use [`SearchSpace::with_threshold`].
+    /// another frame use [`ParameterRanges::with_threshold`].
     pub fn table_viii() -> Self {
         Self {
             threshold_m: Bound { lower: -0.1, upper: -0.03 },
@@ -338,18 +338,34 @@ impl ModelVariant {
 pub struct ContactFitProblem {
     stride: PreparedStride,
     variant: ModelVariant,
-    space: SearchSpace,
+    ranges: ParameterRanges,
+    space: evo_opt::SearchSpace,
 }
 
 impl ContactFitProblem {
-    /// A fit of `variant` over `stride` within `space` (validated).
+    /// A fit of `variant` over `stride` within `ranges` (validated).
     pub fn new(
         stride: PreparedStride,
         variant: ModelVariant,
-        space: SearchSpace,
+        ranges: ParameterRanges,
     ) -> Result<Self, ContactError> {
-        space.validate()?;
-        Ok(Self { stride, variant, space })
+        ranges.validate()?;
+        let names = ["threshold_m", "k_heel_n_per_m", "k_toe_n_per_m", "b_heel", "b_toe"];
+        let all = [
+            ranges.threshold_m,
+            ranges.k_heel_n_per_m,
+            ranges.k_toe_n_per_m,
+            ranges.b_heel,
+            ranges.b_toe,
+        ];
+        let variables = names
+            .iter()
+            .zip(all)
+            .take(variant.dimension())
+            .map(|(name, b)| evo_opt::Variable::continuous(*name, b.lower, b.upper))
+            .collect();
+        let space = evo_opt::SearchSpace::new(variables)?;
+        Ok(Self { stride, variant, ranges, space })
     }
 
     /// The prepared stride.
@@ -364,7 +380,7 @@ impl ContactFitProblem {
 
     /// Lower and upper bounds of the decision vector, in order.
     pub fn bounds(&self) -> Vec<Bound> {
-        let s = &self.space;
+        let s = &self.ranges;
         let all = [s.threshold_m, s.k_heel_n_per_m, s.k_toe_n_per_m, s.b_heel, s.b_toe];
         all[..self.variant.dimension()].to_vec()
     }
@@ -398,7 +414,7 @@ impl ContactFitProblem {
 
     /// Cost (4.10) of a decision vector (N). A vector outside the box or
     /// giving an invalid model costs `+inf`.
-    pub fn cost(&self, x: &[f64]) -> Result<f64, ContactError> {
+    pub fn cost_of(&self, x: &[f64]) -> Result<f64, ContactError> {
         let p = self.decode(x)?;
         let inside = x.iter().zip(self.bounds()).all(|(v, b)| *v >= b.lower && *v <= b.upper);
         if !inside {
@@ -415,6 +431,107 @@ impl ContactFitProblem {
         filter: DerivativeFilter,
     ) -> Result<NovelModel, ContactError> {
         NovelModel::new(self.decode(x)?, friction, filter)
+    }
+}
+
+/// Result of [`ContactFitProblem::polish`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polished {
+    /// Decision vector after the local search.
+    pub values: Vec<f64>,
+    /// Its cost (4.10) (N); never above the starting cost.
+    pub cost_n: f64,
+    /// Cost evaluations used.
+    pub evaluations: usize,
+}
+
+impl ContactFitProblem {
+    /// Local refinement of a decision vector (not in the thesis): Nelder-Mead
+    /// (`fminsearch` rules) in coordinates scaled to `[0, 1]` per variable,
+    /// the box enforced by a `+inf` cost outside it, restarted until a restart
+    /// no longer improves the cost by 1e-6 N (at most `restarts` times).
+    ///
+    /// The thesis' PSO (Table VII, `kappa = 0.45`) contracts its swarm within
+    /// a few dozen generations; this tells whether the point it stopped at is
+    /// a local minimum.
+    pub fn polish(&self, x0: &[f64], restarts: usize) -> Result<Polished, ContactError> {
+        let bounds = self.bounds();
+        if x0.len() != bounds.len() {
+            return Err(ContactError::DecisionVectorLength {
+                variant: self.variant.name(),
+                expected: bounds.len(),
+                found: x0.len(),
+            });
+        }
+        let to_unit = |x: &[f64]| -> Vec<f64> {
+            x.iter()
+                .zip(&bounds)
+                .map(
+                    |(v, b)| {
+                        if b.upper > b.lower { (v - b.lower) / (b.upper - b.lower) } else { 0.0 }
+                    },
+                )
+                .collect()
+        };
+        let from_unit = |u: &[f64]| -> Vec<f64> {
+            u.iter().zip(&bounds).map(|(v, b)| b.lower + v * (b.upper - b.lower)).collect()
+        };
+        let mut best = x0.to_vec();
+        let mut best_cost = self.cost_of(x0)?;
+        let mut evaluations = 1;
+        let options = evo_opt::nelder_mead::NelderMeadOptions {
+            tol_x: 1e-7,
+            tol_fun: 1e-7,
+            max_iterations: Some(2000),
+            max_evaluations: Some(4000),
+        };
+        for _ in 0..restarts.max(1) {
+            let f = |u: &[f64]| {
+                if u.iter().any(|v| !(0.0..=1.0).contains(v)) {
+                    return f64::INFINITY;
+                }
+                let x = from_unit(u);
+                self.decode(&x).map_or(f64::INFINITY, |p| self.stride.cost(&p))
+            };
+            let r = evo_opt::nelder_mead::minimize(f, &to_unit(&best), &options)?;
+            evaluations += r.evaluations;
+            let improved = best_cost - r.cost;
+            if r.cost < best_cost {
+                best = from_unit(&r.x);
+                best_cost = r.cost;
+            }
+            if improved.is_nan() || improved <= 1e-6 {
+                break;
+            }
+        }
+        Ok(Polished { values: best, cost_n: best_cost, evaluations })
+    }
+}
+
+impl evo_opt::Problem for ContactFitProblem {
+    type Param = NovelParams;
+    type Error = ContactError;
+
+    fn space(&self) -> &evo_opt::SearchSpace {
+        &self.space
+    }
+
+    fn param(&self, values: &[f64]) -> NovelParams {
+        let damping = |i: usize| {
+            values.get(i).copied().filter(|_| self.variant.dimension() > i).unwrap_or(0.0)
+        };
+        NovelParams {
+            threshold_m: values[0],
+            k_heel_n_per_m: values[1],
+            k_toe_n_per_m: values[2],
+            b_heel: damping(3),
+            b_toe: damping(4),
+        }
+    }
+
+    /// Cost (4.10) in N (the optimizer keeps candidates inside the box).
+    fn cost(&self, param: &NovelParams) -> Result<f64, ContactError> {
+        Ok(self.stride.cost(param))
     }
 }
 
@@ -549,18 +666,18 @@ mod tests {
     fn problem_decodes_bounds_and_rejects_wrong_length() {
         let (t, heel, toe, vx) = synthetic(50);
         let stride = prepared(&vec![0.0; 50], &t, &heel, &toe, &vx);
-        let space = SearchSpace::table_viii().with_threshold(0.0, 0.1);
+        let space = ParameterRanges::table_viii().with_threshold(0.0, 0.1);
         let initial = ContactFitProblem::new(stride.clone(), ModelVariant::Initial, space).unwrap();
         assert_eq!(initial.bounds().len(), 3);
         let p = initial.decode(&[0.05, -1e4, -2e4]).unwrap();
         assert_abs_diff_eq!(p.b_heel, 0.0);
         assert!(matches!(
-            initial.cost(&[0.05, -1e4]),
+            initial.cost_of(&[0.05, -1e4]),
             Err(ContactError::DecisionVectorLength { expected: 3, found: 2, .. })
         ));
         let novel = ContactFitProblem::new(stride, ModelVariant::Novel, space).unwrap();
-        assert!(novel.cost(&[0.05, -1e4, -2e4, 3000.0, 0.0]).unwrap().is_infinite());
-        assert!(novel.cost(&[0.05, -1e4, -2e4, 30.0, 0.0]).unwrap().is_finite());
+        assert!(novel.cost_of(&[0.05, -1e4, -2e4, 3000.0, 0.0]).unwrap().is_infinite());
+        assert!(novel.cost_of(&[0.05, -1e4, -2e4, 30.0, 0.0]).unwrap().is_finite());
     }
 
     #[test]
@@ -598,8 +715,10 @@ mod tests {
             PreparedStride::new(&StrideInput { cost_window: 28..31, ..ok.clone() }, f),
             Err(ContactError::TooFewSamples { .. })
         ));
-        let bad_space =
-            SearchSpace { b_toe: Bound { lower: -1.0, upper: 100.0 }, ..SearchSpace::table_viii() };
+        let bad_space = ParameterRanges {
+            b_toe: Bound { lower: -1.0, upper: 100.0 },
+            ..ParameterRanges::table_viii()
+        };
         let stride = PreparedStride::new(&ok, f).unwrap();
         assert!(matches!(
             ContactFitProblem::new(stride, ModelVariant::Novel, bad_space),
