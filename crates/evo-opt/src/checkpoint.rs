@@ -63,47 +63,61 @@ pub(crate) fn save<S: Serialize>(cp: &Checkpoint, run: &RunState<S>) -> Result<(
     })
 }
 
-/// Reads the run state if the file exists.
+/// The identity of a checkpointed run, read before the algorithm state so
+/// that a checkpoint of another algorithm gets a clear error.
+#[derive(serde::Deserialize)]
+struct Header {
+    algorithm: String,
+    settings: serde_json::Value,
+    space: SearchSpace,
+    seed: u64,
+}
+
+/// What a checkpoint must match to be resumed.
+pub(crate) struct Expected<'a> {
+    pub(crate) algorithm: &'a str,
+    pub(crate) settings: &'a serde_json::Value,
+    pub(crate) space: &'a SearchSpace,
+    pub(crate) seed: u64,
+}
+
+/// Reads the run state if the file exists, refusing a checkpoint written by
+/// another algorithm, settings, search space or seed.
 pub(crate) fn load<S: Serialize + DeserializeOwned>(
     cp: &Checkpoint,
+    expected: &Expected<'_>,
 ) -> Result<Option<RunState<S>>, EvoOptError> {
     let bytes = match std::fs::read(&cp.path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(err(cp, format!("read: {e}"))),
     };
-    serde_json::from_slice(&bytes)
-        .map(Some)
-        .map_err(|e| err(cp, format!("parse (line {}, column {}): {e}", e.line(), e.column())))
-}
-
-/// Refuses to resume a checkpoint written by another algorithm, settings,
-/// search space or seed.
-pub(crate) fn check_matches<S>(
-    run: &RunState<S>,
-    algorithm: &str,
-    settings: &serde_json::Value,
-    space: &SearchSpace,
-    seed: u64,
-    cp: Option<&Checkpoint>,
-) -> Result<(), EvoOptError> {
-    let Some(cp) = cp else { return Ok(()) };
-    if run.algorithm != algorithm {
-        return Err(err(cp, format!("written by {}, resumed with {algorithm}", run.algorithm)));
-    }
-    if &run.settings != settings {
+    let parse_err = |e: serde_json::Error| {
+        err(cp, format!("parse (line {}, column {}): {e}", e.line(), e.column()))
+    };
+    let header: Header = serde_json::from_slice(&bytes).map_err(parse_err)?;
+    if header.algorithm != expected.algorithm {
         return Err(err(
             cp,
-            format!("settings differ: checkpoint {}, run {settings}", run.settings),
+            format!("written by {}, resumed with {}", header.algorithm, expected.algorithm),
         ));
     }
-    if &run.space != space {
+    if &header.settings != expected.settings {
+        return Err(err(
+            cp,
+            format!("settings differ: checkpoint {}, run {}", header.settings, expected.settings),
+        ));
+    }
+    if &header.space != expected.space {
         return Err(err(cp, "search space differs from the problem's"));
     }
-    if run.seed != seed {
-        return Err(err(cp, format!("seed differs: checkpoint {}, run {seed}", run.seed)));
+    if header.seed != expected.seed {
+        return Err(err(
+            cp,
+            format!("seed differs: checkpoint {}, run {}", header.seed, expected.seed),
+        ));
     }
-    Ok(())
+    serde_json::from_slice(&bytes).map(Some).map_err(parse_err)
 }
 
 /// Serde helpers for `f64` values that may be infinite or NaN.

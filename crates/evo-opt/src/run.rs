@@ -287,21 +287,19 @@ pub(crate) fn drive<E: Engine, P: Problem>(
     let space = problem.space();
     let settings = engine.settings_json();
     let resumed = match &options.checkpoint {
-        Some(cp) => checkpoint::load::<E::State>(cp)?,
+        Some(cp) => {
+            let expected = checkpoint::Expected {
+                algorithm: E::NAME,
+                settings: &settings,
+                space,
+                seed: options.seed,
+            };
+            checkpoint::load::<E::State>(cp, &expected)?
+        }
         None => None,
     };
     let mut run = match resumed {
-        Some(run) => {
-            checkpoint::check_matches(
-                &run,
-                E::NAME,
-                &settings,
-                space,
-                options.seed,
-                options.checkpoint.as_ref(),
-            )?;
-            run
-        }
+        Some(run) => run,
         None => {
             if options.initial_candidates.len() > engine.population_size() {
                 return Err(EvoOptError::InvalidStart {
@@ -322,7 +320,7 @@ pub(crate) fn drive<E: Engine, P: Problem>(
             let mut rng = Rng::seed_from_u64(options.seed);
             let (inner, stats) = engine.initialize(&ev, &mut rng, seeds)?;
             let rec = record(engine, problem, &inner, 0, stats.evaluations, stats);
-            let mut run = RunState {
+            let run = RunState {
                 algorithm: E::NAME.to_owned(),
                 settings,
                 space: space.clone(),
@@ -343,7 +341,6 @@ pub(crate) fn drive<E: Engine, P: Problem>(
             {
                 checkpoint::save(cp, &run)?;
             }
-            run.generation = 0;
             run
         }
     };
