@@ -93,12 +93,16 @@ pub struct InverseDynamicsConfig {
     pub foot: SegmentDefinition,
     /// Longest run of missing marker frames bridged after filtering.
     pub max_gap_samples: usize,
+    /// Low-pass the force-plate load at the same cutoff as the markers
+    /// (`leg2d.m` does: consistent filtering avoids impact artefacts in the
+    /// joint moments; Winter's Appendix A used unfiltered ground forces).
+    pub filter_force_plate: bool,
 }
 
 impl InverseDynamicsConfig {
     /// `leg2d.m`'s model with the CSU right-leg markers RSHO, RGTRO, RLEK,
-    /// RLM, RHEE, RMT5, Winter's segment table, g = 9.81 m/s², and gaps of up
-    /// to 10 frames bridged.
+    /// RLM, RHEE, RMT5, Winter's segment table, g = 9.81 m/s², force plate
+    /// filtered like the markers, and gaps of up to 10 frames bridged.
     pub fn leg2d_csu_right(cutoff_hz: f64) -> Self {
         Self::leg2d(cutoff_hz, ["RSHO", "RGTRO", "RLEK", "RLM", "RHEE", "RMT5"])
     }
@@ -121,6 +125,7 @@ impl InverseDynamicsConfig {
             foot: seg(&hee, &mt5, &lm, WINTER_FOOT),
             trunk: (sho, gtro),
             max_gap_samples: 10,
+            filter_force_plate: true,
         }
     }
 }
@@ -364,7 +369,11 @@ pub fn inverse_dynamics_2d(
             });
         }
         let per_kg: Vec<f64> = v.iter().map(|x| x / mass).collect();
-        Ok(filtfilt_rt(&trial.time_s, &per_kg, config.cutoff_hz)?.y)
+        if config.filter_force_plate {
+            Ok(filtfilt_rt(&trial.time_s, &per_kg, config.cutoff_hz)?.y)
+        } else {
+            Ok(per_kg)
+        }
     };
     let fpx = filter_load(&fp.fx_n, "force plate Fx")?;
     let fpy = filter_load(&fp.fy_n, "force plate Fy")?;

@@ -13,6 +13,7 @@ use gait_data::error::GaitDataError;
 use gait_data::inverse_dynamics::{InverseDynamics, InverseDynamicsConfig, inverse_dynamics_2d};
 use gait_data::readers::csu::read_csu_trial;
 use gait_data::readers::csv::{CsvOptions, read_csv_table};
+use gait_data::table::TimeSeriesTable;
 
 fn rms(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
@@ -130,4 +131,159 @@ fn errors_are_typed() {
         inverse_dynamics_2d(&trial, &config),
         Err(GaitDataError::MissingColumn { .. })
     ));
+}
+
+/// Winter's trial through our pipeline, on uniform time (frame − 1)/69.9 s:
+/// the file's time column is rounded to 1 ms (steps 0.014/0.015 s), which
+/// would put ±3.5 % noise on every step of the filter's derivatives.
+type WinterRun = (InverseDynamics, TimeSeriesTable, TimeSeriesTable);
+
+fn winter_id(foot_axis_from_ankle: bool, filter_force_plate: bool) -> Option<WinterRun> {
+    use gait_data::readers::winter::{read_winter_table, read_winter_trial};
+    let dir = shared_data_dir_or_skip("winter_inverse_dynamics")?;
+    let w = dir.join("winter");
+    let mut trial = read_winter_trial(
+        &w.join("winter_A1_raw_marker_coordinates_cm.csv"),
+        &w.join("winter_A5_reaction_forces_moments.csv"),
+    )
+    .unwrap();
+    trial.time_s = (0..trial.len()).map(|i| i as f64 / 69.9).collect();
+    let mut config = InverseDynamicsConfig::leg2d(
+        6.0,
+        ["ribcage", "gtro_hip", "lek_knee", "lm_ankle", "heel", "mt5"],
+    );
+    config.filter_force_plate = filter_force_plate;
+    if foot_axis_from_ankle {
+        // Winter's Table 4.1 foot: lateral malleolus -> metatarsal head.
+        config.foot.proximal_marker = "lm_ankle".into();
+    }
+    let id = inverse_dynamics_2d(&trial, &config).unwrap();
+    let a5 = read_winter_table(&w.join("winter_A5_reaction_forces_moments.csv")).unwrap();
+    let a7 = read_winter_table(&w.join("winter_A7_power_and_transfer.csv")).unwrap();
+    Some((id, a5, a7))
+}
+
+#[test]
+fn winter_appendix_moments_and_powers() {
+    let mass = gait_data::readers::winter::WINTER_BODY_MASS_KG;
+    // Bounds on the interior RMS (N m/kg, W/kg). With Winter's own choices
+    // (foot axis malleolus -> MT5, unfiltered ground force) the method must
+    // reproduce his moments closely; leg2d's choices (heel -> MT5 foot axis,
+    // ground force low-passed like the markers, which smears the heel-strike
+    // impact) are bounded more loosely. The ankle power bound is loose for
+    // the malleolus foot axis because A.7's ankle power uses a foot ω that
+    // differs from A.3's by up to 0.9 rad/s in push-off (data README §1.2).
+    for (foot_from_ankle, filter_fp, moment_bound, power_bound) in [
+        (false, true, 0.1, 0.15),
+        (true, true, 0.1, 0.25),
+        (false, false, 0.07, 0.12),
+        (true, false, 0.05, 0.22),
+    ] {
+        let Some((id, a5, a7)) = winter_id(foot_from_ankle, filter_fp) else { return };
+        // Winter's A.5 moments act on the named segment, counter-clockwise +:
+        // hip flexion + = +thigh_hip; knee flexion + = -leg_knee; ankle
+        // plantarflexion + = -foot_ankle (data README §1.2).
+        let per_kg = |name: &str, sign: f64| -> Vec<f64> {
+            a5.values(name).unwrap().iter().map(|m| sign * m / mass).collect()
+        };
+        let refs = [
+            ("hip", per_kg("thigh_hip_moment_Nm", 1.0), &id.hip),
+            ("knee", per_kg("leg_knee_moment_Nm", -1.0), &id.knee),
+            ("ankle", per_kg("foot_ankle_moment_Nm", -1.0), &id.ankle),
+        ];
+        // Interior frames 11..=96 (1-based; 10 frames = 0.14 s from each end) avoid
+        // the filter's end transients.
+        let interior = 10..96;
+        let label = format!(
+            "{}{}",
+            if foot_from_ankle { "foot LM->MT5" } else { "foot HEE->MT5" },
+            if filter_fp { ", GRF filtered" } else { ", GRF raw" }
+        );
+        for (joint, r, ours) in &refs {
+            let all = rms(&ours.moment_nm_per_kg, r);
+            let mid = rms(&ours.moment_nm_per_kg[interior.clone()], &r[interior.clone()]);
+            let range = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            eprintln!(
+                "Winter A.5 {label:28} {joint:5} moment rms {all:.3} N m/kg (frames 11-96: {mid:.3}; peak |M| {range:.2})"
+            );
+            assert!(mid < moment_bound, "{label} {joint} moment: rms {mid}");
+        }
+        // A.7 muscle powers, frames 2-70 (rows 1..=69 of the trial).
+        for (joint, column, ours) in [
+            ("hip", "hip_muscle_power_W", &id.hip),
+            ("knee", "knee_muscle_power_W", &id.knee),
+            ("ankle", "ankle_muscle_power_W", &id.ankle),
+        ] {
+            let r: Vec<f64> = a7.values(column).unwrap().iter().map(|p| p / mass).collect();
+            let o = &ours.power_w_per_kg[1..70];
+            let all = rms(o, &r);
+            let mid = rms(&o[9..], &r[9..]);
+            let range = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            eprintln!(
+                "Winter A.7 {label:28} {joint:5} power  rms {all:.3} W/kg (frames 11-70: {mid:.3}; peak |P| {range:.2})"
+            );
+            assert!(mid < power_bound, "{label} {joint} power: rms {mid}");
+        }
+    }
+}
+
+/// A static leg hanging in the air (no ground load): Newton–Euler must reduce
+/// to statics, derived by hand. Gravity on each segment, m_i g at its centre of
+/// mass c_i, is held by the joint above: the hip carries Σ m_i g upward and the
+/// moment Σ m_i g (c_ix − x_hip); a centre of mass forward of a joint needs a
+/// flexor (hip) / extensor (knee) / dorsiflexor (ankle) moment.
+#[test]
+fn static_hanging_leg_matches_hand_statics() {
+    use gait_data::inverse_dynamics::{WINTER_FOOT, WINTER_SHANK, WINTER_THIGH};
+    use gait_data::table::{ForcePlate2d, Marker2d, Trial2d};
+    let n = 200;
+    let pos = [
+        ("SHO", 0.0, 1.5),
+        ("GTRO", 0.0, 1.0),
+        ("LEK", 0.3, 0.6),
+        ("LM", 0.3, 0.2),
+        ("HEE", 0.25, 0.1),
+        ("MT5", 0.45, 0.1),
+    ];
+    let markers = pos
+        .iter()
+        .map(|(name, x, y)| ((*name).to_owned(), Marker2d { x_m: vec![*x; n], y_m: vec![*y; n] }))
+        .collect();
+    let trial = Trial2d {
+        source: "synthetic".into(),
+        time_s: (0..n).map(|i| 5.0 + i as f64 * 0.01).collect(),
+        row_lines: Vec::new(),
+        markers,
+        force_plate: Some(ForcePlate2d {
+            fx_n: vec![0.0; n],
+            fy_n: vec![0.0; n],
+            mz_nm: vec![0.0; n],
+        }),
+        body_mass_kg: 70.0,
+    };
+    let config = InverseDynamicsConfig::leg2d(6.0, ["SHO", "GTRO", "LEK", "LM", "HEE", "MT5"]);
+    let id = inverse_dynamics_2d(&trial, &config).unwrap();
+    let g = 9.81;
+    let (mt, ms, mf) =
+        (WINTER_THIGH.mass_fraction, WINTER_SHANK.mass_fraction, WINTER_FOOT.mass_fraction);
+    let c_thigh_x = 0.433 * 0.3;
+    let (c_shank_x, c_foot_x) = (0.3, 0.35);
+    let hip = g * (mt * c_thigh_x + ms * c_shank_x + mf * c_foot_x);
+    let knee = -g * (ms * (c_shank_x - 0.3) + mf * (c_foot_x - 0.3));
+    let ankle = -g * mf * (c_foot_x - 0.3);
+    for f in 0..n {
+        assert!((id.hip.moment_nm_per_kg[f] - hip).abs() < 1e-9, "hip {f}");
+        assert!((id.knee.moment_nm_per_kg[f] - knee).abs() < 1e-9, "knee {f}");
+        assert!((id.ankle.moment_nm_per_kg[f] - ankle).abs() < 1e-9, "ankle {f}");
+        assert!((id.hip.force_y_n_per_kg[f] - g * (mt + ms + mf)).abs() < 1e-9);
+        assert!((id.knee.force_y_n_per_kg[f] - g * (ms + mf)).abs() < 1e-9);
+        assert!((id.ankle.force_y_n_per_kg[f] - g * mf).abs() < 1e-9);
+        assert!(id.hip.force_x_n_per_kg[f].abs() < 1e-9);
+        assert!(id.knee.power_w_per_kg[f].abs() < 1e-9);
+    }
+    assert!(hip > 0.0 && knee < 0.0 && ankle < 0.0);
+    // Knee angle: thigh axis vs shank axis, flexion positive.
+    let thigh = (-0.4f64).atan2(0.3);
+    let shank = -std::f64::consts::FRAC_PI_2;
+    assert!((id.knee.angle_rad[0] - (thigh - shank)).abs() < 1e-12);
 }
