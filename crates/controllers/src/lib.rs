@@ -9,6 +9,10 @@
 //! - [`fsm`]: the five-state gait state machine of §5.3, transitions as data.
 //! - [`switched`]: the 50 switched gains of §5.4 and Tables XIII-XV, XVII.
 //! - [`reference`]: sampled reference trajectories, quintic Hermite interpolation.
+//! - [`cost`]: the stride cost (5.21) and divergence rules of §5.5.
+//! - [`hip`]: the hip robot + treadmill contact + switched controller closed loop.
+//! - [`stride`]: one closed-loop stride, its cost, and the 50-gain BBO problem.
+//! - [`rosenbrock`]: the ROS2 linearly implicit integrator the stiff closed loop needs.
 //! - [`sim`]: a fixed-gain closed loop of any plant as an ODE system.
 
 #![allow(
@@ -16,12 +20,16 @@
     reason = "index loops mirror the matrix equations of the thesis"
 )]
 
+pub mod cost;
 mod error;
 pub mod fsm;
+pub mod hip;
 pub mod plant;
 pub mod reference;
 pub mod robust;
+pub mod rosenbrock;
 pub mod sim;
+pub mod stride;
 pub mod switched;
 pub mod toy;
 

@@ -33,7 +33,7 @@ pub trait Plant {
     /// Number of dynamic parameters (length of Θ).
     fn param_count(&self) -> usize;
     /// The plant's own parameter vector Θ (SI units, per the plant's docs).
-    fn params(&self) -> &[f64];
+    fn parameters(&self) -> &[f64];
     /// Inertia matrix `M(q)` (symmetric positive definite).
     fn mass_matrix(&self, q: &[f64], m: &mut DMatrix<f64>);
     /// Coriolis/centripetal matrix `C(q, q')`, with `M' - 2C` skew-symmetric.

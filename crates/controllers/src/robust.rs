@@ -41,9 +41,15 @@
 //!   parameter being off by 10 % (the robustness study perturbs masses and
 //!   inertias by ±10 %). With the deadzone, the Lyapunov derivative obeys
 //!   `V' <= -r^T K r + ρ ε / 4`, so `|r|` is ultimately bounded by
-//!   `sqrt(ρ ε / (4 K_min))`; ε trades that bound against the extra gain
-//!   `ρ/ε Y Y^T` (stiffness of the closed loop). Default ε = 1 (units of
-//!   `Y^T r`), giving `|r| <= 0.13 1/s`-ish for the hip robot.
+//!   `sqrt(ρ ε / (4 K_min))`. Inside the deadzone the term is a gain
+//!   `(ρ/ε) Y Y^T` on `r`; for the hip robot `|Y|²` is about 1e4 (gravity and
+//!   accelerations of tens of rad/s²), so ε = 1 would add a gain of ~1e5,
+//!   three orders above `K`, whose effort on integration-level errors alone
+//!   changes the knee energy by 2 % on a smooth test stride. The default
+//!   ε = 100 ([`DEFAULT_EPSILON`]) makes that extra gain about `10 ρ`, i.e.
+//!   comparable with `K`: on that test stride the knee-energy artifact is
+//!   below 0.01 J, and with ±10 % masses the hip slide still tracks to 2 mm
+//!   (worst-case bound `|r| <= 1.3 1/s` for ρ = 10, K = 150).
 //!
 //! # References
 //! - Thesis §5.2 (eq. (5.5)-(5.19)), after Azimi, Simon and Richter.
@@ -62,7 +68,7 @@ pub const DEFAULT_COMPENSATOR_RATE: f64 = 10.0;
 pub const DEFAULT_RHO_FRACTION: f64 = 0.1;
 
 /// Default deadzone width ε (units of `|Y^T r|`); see the module docs.
-pub const DEFAULT_EPSILON: f64 = 1.0;
+pub const DEFAULT_EPSILON: f64 = 100.0;
 
 /// The robust term (5.18)-(5.19): uncertainty bound ρ and deadzone ε.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -489,7 +495,7 @@ mod tests {
         // so r -> 0 exponentially and q~ -> 0 (rate min(Λ, K/M)). Starting
         // 0.2 rad off, after 3 s the error must be below 1e-6 rad.
         let arm = TwoLinkArm::new(TwoLinkParams::leg_like()).unwrap();
-        let theta0 = arm.params().to_vec();
+        let theta0 = arm.parameters().to_vec();
         for robust in [RobustTerm::off(), RobustTerm::relative_to(&theta0, 0.1).unwrap()] {
             let law = ControlLaw::new(2, 2, theta0.clone(), robust).unwrap();
             let y0 = [-1.0, 0.3, 0.0, 0.0];
@@ -504,12 +510,12 @@ mod tests {
         // controller believes. With ρ >= |Θ - Θ0| the deadzone law guarantees
         // |r|² <= ρ ε / (4 K_min) ultimately, hence |q~| <= |r|max / Λ.
         let nominal = TwoLinkArm::new(TwoLinkParams::leg_like()).unwrap();
-        let theta0 = nominal.params().to_vec();
+        let theta0 = nominal.parameters().to_vec();
         for scale in [1.1, 0.9] {
             let truth = TwoLinkArm::new(TwoLinkParams::leg_like().with_mass_scale(scale)).unwrap();
             let mismatch: f64 = theta0
                 .iter()
-                .zip(truth.params())
+                .zip(truth.parameters())
                 .map(|(a, b)| (a - b) * (a - b))
                 .sum::<f64>()
                 .sqrt();
@@ -548,8 +554,8 @@ mod tests {
         let law = ControlLaw::new(
             2,
             1,
-            arm.params().to_vec(),
-            RobustTerm::relative_to(arm.params(), 0.1).unwrap(),
+            arm.parameters().to_vec(),
+            RobustTerm::relative_to(arm.parameters(), 0.1).unwrap(),
         )
         .unwrap();
         let imp = Impedance { inertia: 0.5, damping: 4.0, stiffness: 200.0 };
@@ -602,8 +608,8 @@ mod tests {
         let law = ControlLaw::new(
             2,
             1,
-            arm.params().to_vec(),
-            RobustTerm::relative_to(arm.params(), 0.1).unwrap(),
+            arm.parameters().to_vec(),
+            RobustTerm::relative_to(arm.parameters(), 0.1).unwrap(),
         )
         .unwrap();
         let imp = Impedance { inertia: 0.2, damping: 6.0, stiffness: 300.0 };

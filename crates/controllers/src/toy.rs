@@ -165,7 +165,7 @@ impl Plant for TwoLinkArm {
         7
     }
 
-    fn params(&self) -> &[f64] {
+    fn parameters(&self) -> &[f64] {
         &self.theta
     }
 
@@ -310,7 +310,7 @@ mod tests {
                     + cm[(i, 1)] * v[1]
                     + g[i]
                     + r[i];
-                let via_y: f64 = (0..7).map(|k| y[(i, k)] * arm.params()[k]).sum();
+                let via_y: f64 = (0..7).map(|k| y[(i, k)] * arm.parameters()[k]).sum();
                 approx::assert_relative_eq!(via_y, direct, max_relative = 1e-12, epsilon = 1e-12);
             }
         }

@@ -1,0 +1,609 @@
+//! The Chapter V closed loop: the hip robot (`hiprobot-dynamics`) with the
+//! novel treadmill contact model (`contact`, Ch. IV) under the switched
+//! robust tracking/impedance controller, over one stride of a reference.
+//!
+//! - [`Plant`] is implemented for [`RobotModel`] (4 joints, 12 parameters of
+//!   Appendix I), so the generic [`crate::robust::ControlLaw`] drives it.
+//! - [`TreadmillContact`] adapts [`contact::model::NovelModel`] (two filter
+//!   states, eq. (4.7)) to the robot's [`GroundContact`] plug-in.
+//! - [`SwitchedController`] is the robot's [`hiprobot_dynamics::simulate::ControlLaw`]:
+//!   gains from the [`GaitStateMachine`]'s state, the FSM updated between RK4
+//!   steps (never inside a stage), the ground forces seen as `T_e = -J^T F`
+//!   (the quantity the plant sees).
+//! - [`HipSensing`] maps the robot's coordinates to the FSM's signal
+//!   conventions.
+
+use std::cell::RefCell;
+use std::ops::ControlFlow;
+
+use contact::model::{FilterState, NovelModel, PointKinematics as ContactPointKinematics};
+use hiprobot_dynamics::RobotModel;
+use hiprobot_dynamics::contact::{ContactForce, FootForces, GroundContact};
+use hiprobot_dynamics::kinematics::FootKinematics;
+use hiprobot_dynamics::simulate::{ControlInput, ControlLaw as RobotControlLaw};
+use nalgebra::{DMatrix, Vector4};
+
+use crate::fsm::{GaitSignals, GaitState, GaitStateMachine, TransitionTable};
+use crate::plant::Plant;
+use crate::reference::SampledReference;
+use crate::robust::{ControlLaw, Desired, GainSet, LawWork};
+use crate::sim::Reference;
+
+impl Plant for RobotModel {
+    fn dof(&self) -> usize {
+        4
+    }
+
+    fn param_count(&self) -> usize {
+        12
+    }
+
+    fn parameters(&self) -> &[f64] {
+        &self.theta().0
+    }
+
+    fn mass_matrix(&self, q: &[f64], m: &mut DMatrix<f64>) {
+        let t = self.terms(&Vector4::from_column_slice(q), &Vector4::zeros());
+        m.copy_from(&t.mass);
+    }
+
+    fn coriolis_matrix(&self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
+        let t = self.terms(&Vector4::from_column_slice(q), &Vector4::from_column_slice(qd));
+        c.copy_from(&t.coriolis);
+    }
+
+    fn gravity(&self, q: &[f64], g: &mut [f64]) {
+        let t = self.terms(&Vector4::from_column_slice(q), &Vector4::zeros());
+        g.copy_from_slice(t.gravity.as_slice());
+    }
+
+    fn losses(&self, qd: &[f64], r: &mut [f64]) {
+        r.copy_from_slice(self.loss(&Vector4::from_column_slice(qd)).as_slice());
+    }
+
+    fn regressor(&self, q: &[f64], qd: &[f64], v: &[f64], a: &[f64], y: &mut DMatrix<f64>) {
+        let reg = RobotModel::regressor(
+            self,
+            &Vector4::from_column_slice(q),
+            &Vector4::from_column_slice(qd),
+            &Vector4::from_column_slice(v),
+            &Vector4::from_column_slice(a),
+        );
+        y.copy_from(&reg);
+    }
+}
+
+/// How the robot's coordinates map to the FSM's signals
+/// ([`GaitSignals`] conventions).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HipSensing {
+    /// Added to `ankle_sign * q4` to get the thesis-convention ankle angle (rad).
+    pub ankle_offset_rad: f64,
+    /// Sign of `q4` in the thesis-convention ankle angle.
+    pub ankle_sign: f64,
+    /// Knee flexion velocity = `knee_flexion_sign * q3'`.
+    pub knee_flexion_sign: f64,
+}
+
+impl HipSensing {
+    /// The `hiprobot-dynamics` frame (x forward, z up, absolute angles
+    /// counter-clockwise): the foot is level with the shank vertical at
+    /// `q4 = +90°`, and dorsiflexion (shank rolling forward over the foot)
+    /// *decreases* `q4`; knee flexion (shank swinging back) decreases `q3`.
+    /// Hence ankle (thesis) = `q4 - 180°` (neutral -90°, dorsiflexion more
+    /// negative, as the thesis' -100° threshold requires) and knee flexion
+    /// velocity = `-q3'`.
+    pub fn robot_frame() -> Self {
+        Self { ankle_offset_rad: -std::f64::consts::PI, ankle_sign: 1.0, knee_flexion_sign: -1.0 }
+    }
+
+    /// The FSM signals for a robot state and the ground forces on it.
+    pub fn signals(&self, q: &[f64], qd: &[f64], forces: &FootForces) -> GaitSignals {
+        GaitSignals {
+            heel_load_n: forces.heel.vertical_n,
+            toe_load_n: forces.toe.vertical_n,
+            ankle_angle_rad: self.ankle_offset_rad + self.ankle_sign * q[3],
+            knee_flexion_velocity_rad_s: self.knee_flexion_sign * qd[2],
+        }
+    }
+}
+
+/// The novel contact model (4.4)-(4.7) as the robot's ground: two internal
+/// states, the filtered penetration rates of heel and toe (4.7).
+#[derive(Debug, Clone, Copy)]
+pub struct TreadmillContact {
+    model: NovelModel,
+}
+
+impl TreadmillContact {
+    /// Wraps a validated model. Heights are the robot's world `z` (same datum
+    /// as `q1`), the frame the Chapter IV fit uses.
+    pub fn new(model: NovelModel) -> Self {
+        Self { model }
+    }
+
+    /// The wrapped model.
+    pub fn model(&self) -> &NovelModel {
+        &self.model
+    }
+
+    fn points(foot: &FootKinematics) -> (ContactPointKinematics, ContactPointKinematics) {
+        let conv = |p: &hiprobot_dynamics::kinematics::PointKinematics| ContactPointKinematics {
+            height_m: p.z_m,
+            vertical_velocity_m_per_s: p.vz_m_s,
+            horizontal_velocity_m_per_s: p.vx_m_s,
+        };
+        (conv(&foot.heel), conv(&foot.toe))
+    }
+}
+
+impl GroundContact for TreadmillContact {
+    fn state_dim(&self) -> usize {
+        2
+    }
+
+    /// Steady state of the filters for the initial velocities.
+    fn initial_state(&self, foot: &FootKinematics, state: &mut [f64]) {
+        let (h, t) = Self::points(foot);
+        let s = NovelModel::steady_state(&h, &t);
+        state[0] = s.heel_m_per_s;
+        state[1] = s.toe_m_per_s;
+    }
+
+    fn forces(
+        &self,
+        _t: f64,
+        foot: &FootKinematics,
+        state: &[f64],
+        state_dot: &mut [f64],
+    ) -> FootForces {
+        let (h, t) = Self::points(foot);
+        let s = FilterState { heel_m_per_s: state[0], toe_m_per_s: state[1] };
+        let f = self.model.forces(&s, &h, &t);
+        let d = self.model.state_derivative(&s, &h, &t);
+        state_dot[0] = d.heel_m_per_s;
+        state_dot[1] = d.toe_m_per_s;
+        FootForces {
+            heel: ContactForce { horizontal_n: f.heel.horizontal_n, vertical_n: f.heel.vertical_n },
+            toe: ContactForce { horizontal_n: f.toe.horizontal_n, vertical_n: f.toe.vertical_n },
+        }
+    }
+}
+
+/// The switched robust tracking/impedance controller of Thesis §5.4 on the
+/// hip robot: q1, q2 motion controlled, q3, q4 impedance controlled, gains
+/// per [`GaitState`].
+#[derive(Debug)]
+pub struct SwitchedController<'a> {
+    law: ControlLaw,
+    nominal: RobotModel,
+    gain_sets: Vec<GainSet>,
+    reference: &'a SampledReference,
+    sensing: HipSensing,
+    fsm: GaitStateMachine,
+    work: RefCell<(LawWork, [f64; 12])>,
+}
+
+impl<'a> SwitchedController<'a> {
+    /// The controller with nominal model `nominal` (its Θ is Θ0 and its
+    /// friction shape and gravity enter the regressor), one gain set per
+    /// state (index = [`GaitState::index`]), the FSM table and initial state.
+    ///
+    /// # Errors
+    /// [`crate::ControlError`] if the law is not for 4 joints with 2 MC
+    /// joints, or a gain set is invalid, or there are not 5 gain sets.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "each argument is one documented part of the controller"
+    )]
+    pub fn new(
+        law: ControlLaw,
+        nominal: RobotModel,
+        gain_sets: Vec<GainSet>,
+        reference: &'a SampledReference,
+        sensing: HipSensing,
+        table: TransitionTable,
+        initial: GaitState,
+        t0_s: f64,
+    ) -> Result<Self, crate::ControlError> {
+        crate::error::check_len("law joints", 4, law.dof())?;
+        crate::error::check_len("motion-controlled joints", 2, law.motion_joints())?;
+        crate::error::check_len("gain sets", crate::fsm::STATE_COUNT, gain_sets.len())?;
+        crate::error::check_len("reference joints", 4, reference.joints())?;
+        for g in &gain_sets {
+            g.validate(4, 2)?;
+        }
+        Ok(Self {
+            law,
+            nominal,
+            gain_sets,
+            reference,
+            sensing,
+            fsm: GaitStateMachine::new(table, initial, t0_s),
+            work: RefCell::new((LawWork::new(4, 12), [0.0; 12])),
+        })
+    }
+
+    /// The state machine (its switch history after a run).
+    pub fn fsm(&self) -> &GaitStateMachine {
+        &self.fsm
+    }
+}
+
+impl RobotControlLaw for SwitchedController<'_> {
+    fn state_dim(&self) -> usize {
+        2
+    }
+
+    /// `z` on the impedance manifold `r = 0` for the initial error.
+    fn initial_state(&self, input: &ControlInput<'_>, state: &mut [f64]) {
+        let (mut q, mut qd, mut qdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        self.reference.sample(input.t, &mut q, &mut qd, &mut qdd);
+        let gains = &self.gain_sets[self.fsm.state().index()];
+        for j in 0..2 {
+            let i = 2 + j;
+            state[j] = self.law.z_on_manifold(gains, j, input.q[i] - q[i], input.qd[i] - qd[i]);
+        }
+    }
+
+    fn torque(
+        &self,
+        input: &ControlInput<'_>,
+        state: &[f64],
+        state_dot: &mut [f64],
+    ) -> Vector4<f64> {
+        let mut w = self.work.borrow_mut();
+        let (work, refs) = &mut *w;
+        let (rq, rest) = refs.split_at_mut(4);
+        let (rqd, rqdd) = rest.split_at_mut(4);
+        self.reference.sample(input.t, rq, rqd, rqdd);
+        let te = input.external_torque_te();
+        let mut u = Vector4::zeros();
+        self.law.evaluate(
+            &self.nominal,
+            &self.gain_sets[self.fsm.state().index()],
+            input.q.as_slice(),
+            input.qd.as_slice(),
+            Desired { q: rq, qd: rqd, qdd: rqdd },
+            state,
+            te.as_slice(),
+            u.as_mut_slice(),
+            state_dot,
+            work,
+        );
+        u
+    }
+
+    fn after_step(&mut self, input: &ControlInput<'_>, _state: &[f64]) -> ControlFlow<()> {
+        let s = self.sensing.signals(input.q.as_slice(), input.qd.as_slice(), input.forces);
+        self.fsm.update(input.t, &s);
+        ControlFlow::Continue(())
+    }
+}
+
+/// One recorded instant of [`simulate_closed_loop`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoopSample {
+    /// Time (s).
+    pub t_s: f64,
+    /// q1..q4 (m, rad, rad, rad).
+    pub q: [f64; 4],
+    /// q1'..q4'.
+    pub qd: [f64; 4],
+    /// Control u1..u4 (N, N m, N m, N m).
+    pub u: [f64; 4],
+    /// Vertical ground force on the heel (N).
+    pub heel_vertical_n: f64,
+    /// Vertical ground force on the toe (N).
+    pub toe_vertical_n: f64,
+    /// Actuator work per joint since the start, `∫ u_i q_i' dt` (J).
+    pub actuator_work_j: [f64; 4],
+    /// FSM state.
+    pub state: GaitState,
+}
+
+/// Integration settings of [`simulate_closed_loop`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoopSettings {
+    /// ROS2 step (s).
+    pub step_s: f64,
+    /// Number of steps.
+    pub steps: usize,
+    /// Record every this many steps (the first state is recorded too).
+    pub record_every: usize,
+    /// Jacobian refresh period (steps); it is also refreshed at every FSM switch.
+    pub jacobian_every: usize,
+}
+
+/// Simulates the robot `model` on `contact` under `controller` with the
+/// linearly implicit ROS2 method ([`crate::rosenbrock`]) on the
+/// `hiprobot-dynamics` closed-loop system (robot, contact states, energy
+/// accumulators, compensator `z`). The FSM is updated after every step.
+///
+/// # Errors
+/// [`ControlError::Simulation`] when the state becomes non-finite (divergence)
+/// or a setting is invalid.
+pub fn simulate_closed_loop<C: GroundContact>(
+    model: &RobotModel,
+    contact: &C,
+    controller: &mut SwitchedController<'_>,
+    t0_s: f64,
+    q0: &Vector4<f64>,
+    qd0: &Vector4<f64>,
+    settings: &LoopSettings,
+) -> Result<Vec<LoopSample>, crate::ControlError> {
+    use hiprobot_dynamics::kinematics::{LegTrig, foot_kinematics_from_trig};
+    use hiprobot_dynamics::simulate::{ClosedLoopSystem, StateLayout};
+    let sim_err = |t_s: f64, source: ode::OdeError| crate::ControlError::Simulation { t_s, source };
+    if settings.record_every == 0 {
+        return Err(crate::ControlError::InvalidParameter {
+            parameter: "record_every".into(),
+            value: 0.0,
+            reason: "must be >= 1",
+        });
+    }
+    let (mut y, layout) = {
+        let sys = ClosedLoopSystem::new(model, contact, &*controller);
+        let y = sys.initial_state(t0_s, q0, qd0).map_err(|e| {
+            crate::ControlError::InvalidReference { reason: format!("initial state: {e}") }
+        })?;
+        (y, sys.layout())
+    };
+    let mut stepper = crate::rosenbrock::Ros2::new(y.len(), settings.jacobian_every);
+    let mut out = Vec::with_capacity(settings.steps / settings.record_every + 1);
+    let mut scratch = vec![0.0; layout.contact_len.max(layout.controller_len)];
+    let (cs, ce, ke) = (layout.contact_start, layout.controller_start, layout.dim());
+    // Evaluates the controller's view at (t, y): forces, u; optionally steps the FSM.
+    let mut observe = |t: f64,
+                       y: &[f64],
+                       controller: &mut SwitchedController<'_>,
+                       step_fsm: bool,
+                       record: bool| {
+        let q = Vector4::new(y[0], y[1], y[2], y[3]);
+        let qd = Vector4::new(y[4], y[5], y[6], y[7]);
+        let trig = LegTrig::new(&q);
+        let (foot, jac) = foot_kinematics_from_trig(model.params(), &q, &qd, &trig);
+        let forces = contact.forces(t, &foot, &y[cs..ce], &mut scratch[..layout.contact_len]);
+        let input =
+            ControlInput { t, q: &q, qd: &qd, foot: &foot, forces: &forces, jacobians: &jac };
+        let before = controller.fsm().state();
+        if step_fsm {
+            let _ = controller.after_step(&input, &y[ce..ke]);
+        }
+        let sample = record.then(|| {
+            let u = controller.torque(&input, &y[ce..ke], &mut scratch[..layout.controller_len]);
+            let w = StateLayout::ACTUATOR_WORK;
+            LoopSample {
+                t_s: t,
+                q: [y[0], y[1], y[2], y[3]],
+                qd: [y[4], y[5], y[6], y[7]],
+                u: [u[0], u[1], u[2], u[3]],
+                heel_vertical_n: forces.heel.vertical_n,
+                toe_vertical_n: forces.toe.vertical_n,
+                actuator_work_j: [y[w], y[w + 1], y[w + 2], y[w + 3]],
+                state: controller.fsm().state(),
+            }
+        });
+        (sample, controller.fsm().state() != before)
+    };
+    if let (Some(s), _) = observe(t0_s, &y, controller, false, true) {
+        out.push(s);
+    }
+    let h = settings.step_s;
+    for n in 0..settings.steps {
+        let t = t0_s + n as f64 * h;
+        {
+            let sys = ClosedLoopSystem::new(model, contact, &*controller);
+            stepper.step(&sys, t, &mut y, h).map_err(|e| sim_err(t, e))?;
+        }
+        let t_next = t0_s + (n + 1) as f64 * h;
+        let record = (n + 1) % settings.record_every == 0;
+        let (sample, switched) = observe(t_next, &y, controller, true, record);
+        if switched {
+            stepper.invalidate();
+        }
+        if let Some(s) = sample {
+            out.push(s);
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The hip robot under the switched controller, in the air (no contact):
+    //! with exact parameters the closed loop must follow a smooth reference to
+    //! integration accuracy (passivity: r -> 0 and T_IC = 0), with ±10 %
+    //! masses and inertias it must stay close (robust term).
+    use hiprobot_dynamics::contact::NoContact;
+    use hiprobot_dynamics::simulate::{Simulation, SimulationConfig};
+    use hiprobot_dynamics::{HipRobotParams, SlideFriction};
+
+    use super::*;
+    use crate::robust::RobustTerm;
+    use crate::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+
+    fn analytic(t: f64) -> [[f64; 4]; 3] {
+        let w = 2.0 * std::f64::consts::PI;
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let amp = [0.02, 0.3, 0.4, 0.2];
+        let mid = [0.95, -half_pi, -0.5, half_pi];
+        let mut out = [[0.0; 4]; 3];
+        for j in 0..4 {
+            let ph = j as f64 * 0.7;
+            out[0][j] = mid[j] + amp[j] * (w * t + ph).sin();
+            out[1][j] = amp[j] * w * (w * t + ph).cos();
+            out[2][j] = -amp[j] * w * w * (w * t + ph).sin();
+        }
+        out
+    }
+
+    fn reference() -> SampledReference {
+        let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
+        let mut series = [
+            vec![vec![0.0; times.len()]; 4],
+            vec![vec![0.0; times.len()]; 4],
+            vec![vec![0.0; times.len()]; 4],
+        ];
+        for (k, &t) in times.iter().enumerate() {
+            let a = analytic(t);
+            for d in 0..3 {
+                for j in 0..4 {
+                    series[d][j][k] = a[d][j];
+                }
+            }
+        }
+        let [q, qd, qdd] = series;
+        SampledReference::new(times, q, qd, qdd).unwrap()
+    }
+
+    fn model(scale: f64) -> RobotModel {
+        let mut p = HipRobotParams::table_x_example();
+        p.slide_mass_kg *= scale;
+        p.thigh_mass_kg *= scale;
+        p.shank_mass_kg *= scale;
+        p.foot_mass_kg *= scale;
+        p.thigh_inertia_kg_m2 *= scale;
+        p.shank_inertia_kg_m2 *= scale;
+        p.foot_inertia_kg_m2 *= scale;
+        RobotModel::new(p, SlideFriction::smoothed_default()).unwrap()
+    }
+
+    /// Max |q_j - q_d,j| over the run, per joint (ROS2 at `step_s`).
+    fn run(truth: RobotModel, nominal: RobotModel, robust: RobustTerm, step_s: f64) -> [f64; 4] {
+        let r = reference();
+        let law = ControlLaw::new(4, 2, nominal.theta().0.to_vec(), robust).unwrap();
+        let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP).unwrap();
+        let mut c = SwitchedController::new(
+            law,
+            nominal,
+            gains.gain_sets(),
+            &r,
+            HipSensing::robot_frame(),
+            TransitionTable::table_xi(),
+            GaitState::SwingFlexion,
+            0.0,
+        )
+        .unwrap();
+        let a0 = analytic(0.0);
+        let steps = (1.0 / step_s).round() as usize;
+        let settings = LoopSettings { step_s, steps, record_every: 1, jacobian_every: 1 };
+        let rec = simulate_closed_loop(
+            &truth,
+            &NoContact,
+            &mut c,
+            0.0,
+            &Vector4::from(a0[0]),
+            &Vector4::from(a0[1]),
+            &settings,
+        )
+        .unwrap();
+        let mut worst = [0.0f64; 4];
+        for s in &rec {
+            let a = analytic(s.t_s);
+            for j in 0..4 {
+                worst[j] = worst[j].max((s.q[j] - a[0][j]).abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn rk4_diverges_where_ros2_is_stable() {
+        // Why the crate has its own stiff integrator: the same closed loop with
+        // the hiprobot-dynamics RK4 loop blows up at h = 1 ms.
+        let r = reference();
+        let nominal = model(1.0);
+        let law = ControlLaw::new(4, 2, nominal.theta().0.to_vec(), RobustTerm::off()).unwrap();
+        let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP).unwrap();
+        let c = SwitchedController::new(
+            law,
+            nominal,
+            gains.gain_sets(),
+            &r,
+            HipSensing::robot_frame(),
+            TransitionTable::table_xi(),
+            GaitState::SwingFlexion,
+            0.0,
+        )
+        .unwrap();
+        let a0 = analytic(0.0);
+        let mut sim = Simulation::new(nominal, NoContact, c);
+        let cfg = SimulationConfig { step_s: 1e-3, duration_s: 0.2, record_every: 1 };
+        let res = sim.run(0.0, &Vector4::from(a0[0]), &Vector4::from(a0[1]), &cfg);
+        assert!(matches!(res, Err(hiprobot_dynamics::DynamicsError::Integration(_))));
+        let ros2 = run(nominal, nominal, RobustTerm::off(), 1e-3);
+        assert!(ros2.iter().all(|e| *e < 1e-4), "{ros2:?}");
+    }
+
+    #[test]
+    fn plant_impl_regressor_matches_dynamics() {
+        let m = model(1.0);
+        let (mut mm, mut cm, mut y) =
+            (DMatrix::zeros(4, 4), DMatrix::zeros(4, 4), DMatrix::zeros(4, 12));
+        let (mut g, mut r) = ([0.0; 4], [0.0; 4]);
+        for k in 0..10 {
+            let f = k as f64;
+            let q = [0.9 + 0.01 * f, -1.4 + 0.1 * f, -0.6 + 0.07 * f, 1.5 - 0.05 * f];
+            let qd = [0.1 * f.sin(), 1.0 - 0.2 * f, 0.5 * f.cos(), -0.3 + 0.1 * f];
+            let v = [qd[1], qd[0], -qd[3], qd[2]];
+            let a = [1.0 - f, 0.5 * f, 2.0, -1.0];
+            m.mass_matrix(&q, &mut mm);
+            m.coriolis_matrix(&q, &qd, &mut cm);
+            m.gravity(&q, &mut g);
+            m.losses(&qd, &mut r);
+            Plant::regressor(&m, &q, &qd, &v, &a, &mut y);
+            for i in 0..4 {
+                let direct: f64 =
+                    (0..4).map(|j| mm[(i, j)] * a[j] + cm[(i, j)] * v[j]).sum::<f64>()
+                        + g[i]
+                        + r[i];
+                let via: f64 = (0..12).map(|p| y[(i, p)] * m.parameters()[p]).sum();
+                approx::assert_relative_eq!(via, direct, max_relative = 1e-10, epsilon = 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn exact_model_in_the_air_tracks_to_integration_accuracy() {
+        // Started on the reference with z on the manifold and T_IC = 0, the
+        // closed loop stays on r = 0: errors are integration errors only, so
+        // they are small at 1 ms and shrink like h^2 (ROS2 is second order).
+        let robust = RobustTerm::relative_to(model(1.0).parameters(), 0.1).unwrap();
+        let coarse = run(model(1.0), model(1.0), robust, 1e-3);
+        let fine = run(model(1.0), model(1.0), robust, 2.5e-4);
+        for j in 0..4 {
+            assert!(coarse[j] < 5e-5, "joint {j}: max error {} at 1 ms", coarse[j]);
+            assert!(
+                fine[j] < coarse[j] / 8.0,
+                "joint {j}: {} -> {} not second order",
+                coarse[j],
+                fine[j]
+            );
+        }
+    }
+
+    #[test]
+    fn perturbed_masses_stay_close_with_the_robust_term() {
+        // ±10 % on every mass and inertia; ρ = 10 % of |Θ0| covers it. The
+        // errors must stay small (below 0.5 mrad / 0.5 mm) and the robust term
+        // must cut the worst one at least fivefold (measured: 2.1e-3 -> 1.1e-4).
+        // The Lyapunov argument bounds |r| as a whole, not each joint, so the
+        // worst joint is compared (the slide, which carries the 52 kg).
+        let worst = |e: &[f64; 4]| e.iter().copied().fold(0.0, f64::max);
+        for scale in [0.9, 1.1] {
+            let nominal = model(1.0);
+            // ε = 1: a narrow deadzone (the default ε = 100 trades tracking for
+            // knee-energy fidelity; see the robust module docs).
+            let rho = RobustTerm::relative_to(nominal.parameters(), 0.1).unwrap().rho();
+            let robust = RobustTerm::new(rho, 1.0).unwrap();
+            let with = run(model(scale), nominal, robust, 1e-3);
+            let without = run(model(scale), nominal, RobustTerm::off(), 1e-3);
+            assert!(worst(&with) < 5e-4, "scale {scale}: {with:?}");
+            assert!(
+                worst(&with) < 0.2 * worst(&without),
+                "scale {scale}: with {with:?} without {without:?}"
+            );
+        }
+    }
+}

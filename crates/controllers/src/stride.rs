@@ -1,0 +1,476 @@
+//! One closed-loop stride of the Chapter V system and its cost (5.21), and
+//! the 50-gain optimization problem of §5.5.
+//!
+//! [`StrideSetup`] holds everything but the gains: the simulated robot, the
+//! controller's nominal model (Θ0), the treadmill contact, the reference
+//! stride (q1..q4 with derivatives at uniform samples), the measured vertical
+//! GRF at the same samples, the reference knee energy, the FSM table and the
+//! robust term. [`StrideSetup::simulate`] runs the `hiprobot-dynamics`
+//! closed-loop system with the linearly implicit ROS2 method
+//! ([`crate::rosenbrock`]: the loop is too stiff for RK4), `substeps` steps per
+//! reference sample, the FSM updated after every step, from the reference's
+//! first sample, and returns everything recorded at the reference's sample
+//! times.
+//! [`GainProblem`] is the `evo-opt` problem over the 50 gains.
+
+use evo_opt::{Problem, SearchSpace, Variable};
+use hiprobot_dynamics::RobotModel;
+use hiprobot_dynamics::contact::GroundContact;
+use hiprobot_dynamics::kinematics::foot_kinematics;
+use nalgebra::Vector4;
+
+use crate::cost::{StrideCost, StrideSamples, StrideTargets, stride_cost};
+use crate::error::ControlError;
+use crate::fsm::{GaitState, TransitionTable};
+use crate::hip::{
+    HipSensing, LoopSettings, SwitchedController, TreadmillContact, simulate_closed_loop,
+};
+use crate::reference::SampledReference;
+use crate::robust::{ControlLaw, RobustTerm};
+use crate::sim::Reference;
+use crate::switched::{
+    GAIN_COUNT, HipGains, STATE_GAIN_NAMES, SwitchedGains, table_xiii_bounds_50,
+};
+
+/// Everything of a Chapter V stride simulation except the 50 gains.
+#[derive(Debug, Clone)]
+pub struct StrideSetup {
+    /// The simulated robot (true plant).
+    pub plant: RobotModel,
+    /// The controller's model: its Θ is Θ0 of (5.18).
+    pub nominal: RobotModel,
+    /// Ground contact (novel model of Ch. IV).
+    pub contact: TreadmillContact,
+    /// Reference q1..q4 over one stride, uniformly sampled.
+    pub reference: SampledReference,
+    /// Measured vertical GRF at the reference samples (N).
+    pub grf_reference_n: Vec<f64>,
+    /// Reference energy absorbed at the knee, `-∫ P_knee dt` (J).
+    pub reference_energy_j: f64,
+    /// FSM transitions.
+    pub table: TransitionTable,
+    /// Robot coordinates -> FSM signals.
+    pub sensing: HipSensing,
+    /// ρ, ε of (5.19).
+    pub robust: RobustTerm,
+    /// Fixed hip gains (Table XV).
+    pub hip: HipGains,
+    /// ROS2 steps per reference sample interval (>= 1).
+    pub substeps: usize,
+    /// Jacobian refresh period of the ROS2 integrator (steps; also refreshed
+    /// at every FSM switch).
+    pub jacobian_every: usize,
+    /// FSM state at the first sample; `None` classifies the first sample.
+    pub initial_state: Option<GaitState>,
+}
+
+/// Everything recorded over one stride, at the reference's sample times.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StrideRun {
+    /// Sample times (s).
+    pub time_s: Vec<f64>,
+    /// Simulated q1..q4 (m, rad, rad, rad), `[joint][sample]`.
+    pub q: Vec<Vec<f64>>,
+    /// Control u1..u4 (N, N m, N m, N m), `[joint][sample]`.
+    pub u: Vec<Vec<f64>>,
+    /// Vertical heel force (N).
+    pub heel_vertical_n: Vec<f64>,
+    /// Vertical toe force (N).
+    pub toe_vertical_n: Vec<f64>,
+    /// Total vertical GRF (N).
+    pub grf_vertical_n: Vec<f64>,
+    /// Energy absorbed at the knee since the start, `-∫ u3 q3' dt` (J).
+    pub knee_absorbed_j: Vec<f64>,
+    /// FSM state at each sample (thesis state number).
+    pub state: Vec<usize>,
+    /// FSM switches `(t, state)`, the first being the initial state.
+    pub switches: Vec<(f64, GaitState)>,
+    /// RK4 step used (s).
+    pub step_s: f64,
+    /// The cost terms (5.21).
+    pub cost: StrideCost,
+    /// Why the simulation failed, if it did (cost is then `+inf`).
+    pub failure: Option<String>,
+}
+
+impl StrideSetup {
+    /// Checks the setup: uniform reference sampling, GRF length, substeps.
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidReference`] or [`ControlError::InvalidParameter`].
+    pub fn validate(&self) -> Result<f64, ControlError> {
+        let t = self.reference.time_s();
+        crate::error::check_len("grf_reference_n", t.len(), self.grf_reference_n.len())?;
+        let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+        if let Some(k) = t.windows(2).position(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt) {
+            return Err(ControlError::InvalidReference {
+                reason: format!(
+                    "reference samples are not uniform at sample {} (dt = {dt} s)",
+                    k + 1
+                ),
+            });
+        }
+        if self.substeps == 0 || self.jacobian_every == 0 {
+            return Err(ControlError::InvalidParameter {
+                parameter: "substeps / jacobian_every".into(),
+                value: 0.0,
+                reason: "must be >= 1",
+            });
+        }
+        if !self.reference_energy_j.is_finite() {
+            return Err(ControlError::InvalidReference {
+                reason: "reference energy is not finite".into(),
+            });
+        }
+        Ok(dt)
+    }
+
+    /// Reference knee and ankle angles at the samples.
+    pub fn q_reference(&self, joint: usize) -> &[f64] {
+        self.reference.positions(joint)
+    }
+
+    /// The FSM state matching the first reference sample (ground forces from
+    /// the contact model at the reference posture and velocity).
+    pub fn classify_first_sample(&self) -> GaitState {
+        let t0 = self.reference.time_s()[0];
+        let (mut q, mut qd, mut qdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        self.reference.sample(t0, &mut q, &mut qd, &mut qdd);
+        let foot = foot_kinematics(self.plant.params(), &Vector4::from(q), &Vector4::from(qd));
+        let mut s = [0.0; 2];
+        self.contact.initial_state(&foot, &mut s);
+        let mut sd = [0.0; 2];
+        let forces = self.contact.forces(t0, &foot, &s, &mut sd);
+        self.table.classify(&self.sensing.signals(&q, &qd, &forces))
+    }
+
+    /// Simulates one stride with `gains`. A diverging simulation is not an
+    /// error: it returns a run with `cost = +inf` and `failure` set.
+    ///
+    /// # Errors
+    /// Only for an invalid setup (see [`StrideSetup::validate`]).
+    pub fn simulate(&self, gains: &SwitchedGains) -> Result<StrideRun, ControlError> {
+        let dt = self.validate()?;
+        let t = self.reference.time_s();
+        let n = t.len();
+        let t0 = t[0];
+        let initial = self.initial_state.unwrap_or_else(|| self.classify_first_sample());
+        let law = ControlLaw::new(4, 2, self.nominal.theta().0.to_vec(), self.robust)?;
+        let controller = SwitchedController::new(
+            law,
+            self.nominal,
+            gains.gain_sets(),
+            &self.reference,
+            self.sensing,
+            self.table.clone(),
+            initial,
+            t0,
+        )?;
+        let (mut q0, mut qd0, mut qdd0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        self.reference.sample(t0, &mut q0, &mut qd0, &mut qdd0);
+        let mut controller = controller;
+        let step_s = dt / self.substeps as f64;
+        let settings = LoopSettings {
+            step_s,
+            steps: (n - 1) * self.substeps,
+            record_every: self.substeps,
+            jacobian_every: self.jacobian_every,
+        };
+        let result = simulate_closed_loop(
+            &self.plant,
+            &self.contact,
+            &mut controller,
+            t0,
+            &Vector4::from(q0),
+            &Vector4::from(qd0),
+            &settings,
+        );
+        let switches = controller.fsm().switches().to_vec();
+        let record = match result {
+            Ok(r) if r.len() == n => r,
+            Ok(r) => {
+                return Err(ControlError::InvalidReference {
+                    reason: format!("recorded {} samples for {n} reference samples", r.len()),
+                });
+            }
+            Err(e) => return Ok(self.failed_run(step_s, switches, e.to_string())),
+        };
+        let mut q: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
+        let mut u: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
+        let mut heel = Vec::with_capacity(n);
+        let mut toe = Vec::with_capacity(n);
+        let mut grf = Vec::with_capacity(n);
+        let mut absorbed = Vec::with_capacity(n);
+        let mut state = Vec::with_capacity(n);
+        for s in &record {
+            for j in 0..4 {
+                q[j].push(s.q[j]);
+                u[j].push(s.u[j]);
+            }
+            heel.push(s.heel_vertical_n);
+            toe.push(s.toe_vertical_n);
+            grf.push(s.heel_vertical_n + s.toe_vertical_n);
+            absorbed.push(-s.actuator_work_j[2]);
+            state.push(s.state.index());
+        }
+        let delta_e3 = absorbed[n - 1] - absorbed[0];
+        let cost = stride_cost(
+            &StrideSamples {
+                q3_rad: &q[2],
+                q4_rad: &q[3],
+                grf_vertical_n: &grf,
+                delta_e3_j: delta_e3,
+            },
+            &StrideTargets {
+                q3_rad: self.reference.positions(2),
+                q4_rad: self.reference.positions(3),
+                grf_vertical_n: &self.grf_reference_n,
+                reference_energy_j: self.reference_energy_j,
+            },
+        )?;
+        Ok(StrideRun {
+            time_s: t.to_vec(),
+            q,
+            u,
+            heel_vertical_n: heel,
+            toe_vertical_n: toe,
+            grf_vertical_n: grf,
+            knee_absorbed_j: absorbed,
+            state,
+            switches,
+            step_s,
+            failure: cost
+                .diverged
+                .then(|| "ankle jumped more than 10 degrees between samples".to_string()),
+            cost,
+        })
+    }
+
+    fn failed_run(&self, step_s: f64, switches: Vec<(f64, GaitState)>, why: String) -> StrideRun {
+        StrideRun {
+            time_s: self.reference.time_s().to_vec(),
+            q: vec![Vec::new(); 4],
+            u: vec![Vec::new(); 4],
+            heel_vertical_n: Vec::new(),
+            toe_vertical_n: Vec::new(),
+            grf_vertical_n: Vec::new(),
+            knee_absorbed_j: Vec::new(),
+            state: Vec::new(),
+            switches,
+            step_s,
+            cost: StrideCost::diverged(),
+            failure: Some(why),
+        }
+    }
+
+    /// The cost terms of one stride (`+inf` when diverged).
+    ///
+    /// # Errors
+    /// As [`StrideSetup::simulate`].
+    pub fn cost(&self, gains: &SwitchedGains) -> Result<StrideCost, ControlError> {
+        Ok(self.simulate(gains)?.cost)
+    }
+}
+
+/// The 50-gain optimization of Thesis §5.5 as an `evo-opt` problem: Table
+/// XIII bounds per state, cost (5.21).
+#[derive(Debug, Clone)]
+pub struct GainProblem<'a> {
+    setup: &'a StrideSetup,
+    space: SearchSpace,
+}
+
+impl<'a> GainProblem<'a> {
+    /// The problem over `setup`; variable names `state{s}.{gain}`.
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidParameter`] if the search space cannot be
+    /// built (not expected for Table XIII).
+    pub fn new(setup: &'a StrideSetup) -> Result<Self, ControlError> {
+        let vars = table_xiii_bounds_50()
+            .into_iter()
+            .enumerate()
+            .map(|(i, (lo, hi))| {
+                Variable::continuous(
+                    format!("state{}.{}", i / 10, STATE_GAIN_NAMES[i % 10]),
+                    lo,
+                    hi,
+                )
+            })
+            .collect();
+        let space = SearchSpace::new(vars).map_err(|e| ControlError::InvalidParameter {
+            parameter: "search space".into(),
+            value: GAIN_COUNT as f64,
+            reason: if e.to_string().is_empty() {
+                "invalid"
+            } else {
+                "evo-opt rejected Table XIII bounds"
+            },
+        })?;
+        Ok(Self { setup, space })
+    }
+
+    /// The setup.
+    pub fn setup(&self) -> &StrideSetup {
+        self.setup
+    }
+}
+
+impl Problem for GainProblem<'_> {
+    type Param = Vec<f64>;
+    type Error = ControlError;
+
+    fn space(&self) -> &SearchSpace {
+        &self.space
+    }
+
+    fn param(&self, values: &[f64]) -> Vec<f64> {
+        values.to_vec()
+    }
+
+    fn cost(&self, param: &Vec<f64>) -> Result<f64, ControlError> {
+        match SwitchedGains::from_vector(param, self.setup.hip) {
+            Ok(g) => Ok(self.setup.cost(&g)?.cost),
+            // A gain outside (0, inf) cannot be drawn from Table XIII; treat
+            // as infeasible rather than aborting the run.
+            Err(_) => Ok(f64::INFINITY),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! End-to-end check of the stride pipeline on a reference the exact
+    //! closed loop can follow: the hip robot in the air (contact threshold far
+    //! below the foot) tracking smooth sinusoids. Then the GRF error is exactly
+    //! 0, the tracking errors are integration errors, and the knee energy
+    //! must equal the one from inverse dynamics of the reference,
+    //! `-∫ u3 q3' dt` with `u = M q'' + C q' + G + R` (computed here by
+    //! Simpson's rule on the analytic trajectory, independently of the
+    //! simulation).
+    use contact::filter::DerivativeFilter;
+    use contact::model::{Friction, NovelParams};
+    use hiprobot_dynamics::{HipRobotParams, SlideFriction};
+
+    use super::*;
+    use crate::switched::{TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+
+    fn analytic(t: f64) -> [[f64; 4]; 3] {
+        let w = 2.0 * std::f64::consts::PI;
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let amp = [0.02, 0.3, 0.4, 0.2];
+        let mid = [0.95, -half_pi, -0.5, half_pi];
+        let mut out = [[0.0; 4]; 3];
+        for j in 0..4 {
+            let ph = j as f64 * 0.7;
+            out[0][j] = mid[j] + amp[j] * (w * t + ph).sin();
+            out[1][j] = amp[j] * w * (w * t + ph).cos();
+            out[2][j] = -amp[j] * w * w * (w * t + ph).sin();
+        }
+        out
+    }
+
+    fn setup() -> StrideSetup {
+        let model =
+            RobotModel::new(HipRobotParams::table_x_example(), SlideFriction::smoothed_default())
+                .unwrap();
+        let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
+        let mut s = [
+            vec![vec![0.0; times.len()]; 4],
+            vec![vec![0.0; times.len()]; 4],
+            vec![vec![0.0; times.len()]; 4],
+        ];
+        for (k, &t) in times.iter().enumerate() {
+            let a = analytic(t);
+            for d in 0..3 {
+                for j in 0..4 {
+                    s[d][j][k] = a[d][j];
+                }
+            }
+        }
+        let [q, qd, qdd] = s;
+        let reference = SampledReference::new(times.clone(), q, qd, qdd).unwrap();
+        // -∫ u3 q3' dt by Simpson on 1e-4 s panels.
+        let p3 = |t: f64| {
+            let a = analytic(t);
+            let u = model.inverse_dynamics(
+                &Vector4::from(a[0]),
+                &Vector4::from(a[1]),
+                &Vector4::from(a[2]),
+                &Vector4::zeros(),
+            );
+            -u[2] * a[1][2]
+        };
+        let m = 10_000;
+        let h = 1.0 / m as f64;
+        let mut e = p3(0.0) + p3(1.0);
+        for k in 1..m {
+            e += if k % 2 == 1 { 4.0 } else { 2.0 } * p3(k as f64 * h);
+        }
+        let reference_energy_j = e * h / 3.0;
+        let far_below = NovelParams { threshold_m: -5.0, ..NovelParams::table_ix_ab01_003() };
+        let contact =
+            NovelModel::new(far_below, Friction::thesis(-1.0).unwrap(), DerivativeFilter::thesis())
+                .unwrap();
+        StrideSetup {
+            plant: model,
+            nominal: model,
+            contact: TreadmillContact::new(contact),
+            reference,
+            grf_reference_n: vec![0.0; times.len()],
+            reference_energy_j,
+            table: TransitionTable::table_xi(),
+            sensing: HipSensing::robot_frame(),
+            robust: RobustTerm::relative_to(model.theta().0.as_slice(), 0.1).unwrap(),
+            hip: TABLE_XV_HIP,
+            substeps: 10,
+            jacobian_every: 1,
+            initial_state: None,
+        }
+    }
+
+    use contact::model::NovelModel;
+
+    #[test]
+    fn exact_loop_in_the_air_reproduces_reference_energy_and_zero_grf() {
+        let setup = setup();
+        let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[0], TABLE_XV_HIP).unwrap();
+        let run = setup.simulate(&gains).unwrap();
+        assert!(run.failure.is_none(), "{:?}", run.failure);
+        let c = run.cost;
+        assert!(c.q3_rms_rad < 5e-5 && c.q4_rms_rad < 5e-5, "{c:?}");
+        approx::assert_abs_diff_eq!(c.grf_rms_n, 0.0);
+        // The knee works hard on this reference (|E| of several J); the
+        // simulated energy must match inverse dynamics to 1 %.
+        assert!(
+            setup.reference_energy_j.abs() > 0.5,
+            "reference energy {}",
+            setup.reference_energy_j
+        );
+        assert!(
+            c.e3_cost_j < 0.01 * setup.reference_energy_j.abs(),
+            "{c:?} vs {}",
+            setup.reference_energy_j
+        );
+        // Unloaded all along: the FSM starts in a swing state and never
+        // reaches stance.
+        assert!(run.state.iter().all(|&s| s >= 3), "{:?}", run.switches);
+        approx::assert_abs_diff_eq!(
+            c.cost,
+            c.q3_rms_rad + c.q4_rms_rad + c.e3_cost_j / 100.0 + c.grf_rms_n / 200.0,
+            epsilon = 1e-12
+        );
+    }
+
+    #[test]
+    fn divergent_gains_give_infinite_cost_not_an_error() {
+        // Through GainProblem: a gain vector out of (0, inf) is infeasible.
+        let setup = setup();
+        let problem = GainProblem::new(&setup).unwrap();
+        let mut x =
+            SwitchedGains::repeated(TABLE_XIV_CANDIDATES[0], TABLE_XV_HIP).unwrap().to_vector();
+        x[3] = -1.0;
+        assert_eq!(problem.cost(&x).map(f64::is_infinite), Ok(true));
+        assert_eq!(problem.space().dim(), 50);
+    }
+}
