@@ -69,7 +69,7 @@ fn controller(model: RobotModel) -> impl Fn(&ControlInput<'_>) -> Vector4<f64> +
     move |i: &ControlInput<'_>| {
         let (q, qd, qdd) = reference(i.t);
         let a = qdd + (qd - i.qd) * 40.0 + (q - i.q) * 400.0;
-        model.inverse_dynamics(i.q, i.qd, &a, &-i.external_torque_te())
+        model.inverse_dynamics_from_trig(i.trig, i.qd, &a, &-i.external_torque_te())
     }
 }
 

@@ -311,7 +311,19 @@ pub fn regressor(
     gravity_z_m_s2: f64,
     friction: SlideFriction,
 ) -> Regressor {
-    let t = LegTrig::new(q);
+    regressor_from_trig(&LegTrig::new(q), qd, v, a, gravity_z_m_s2, friction)
+}
+
+/// [`regressor`] from precomputed trigonometric terms of `q`.
+#[inline]
+pub fn regressor_from_trig(
+    t: &LegTrig,
+    qd: &Vector4<f64>,
+    v: &Vector4<f64>,
+    a: &Vector4<f64>,
+    gravity_z_m_s2: f64,
+    friction: SlideFriction,
+) -> Regressor {
     let g = gravity_z_m_s2;
     let (q2d, q3d, q4d) = (qd[1], qd[2], qd[3]);
     let w3 = q2d + q3d;
@@ -357,12 +369,21 @@ pub fn regressor(
 }
 
 /// Cholesky factor `L` (lower triangular, `M = L L^T`) of a symmetric
-/// positive definite 4x4 matrix, hand-written for the static size: no
-/// allocation, no inverse, ~40 flops and 4 square roots.
+/// positive definite 4x4 matrix, hand-written and fully unrolled for the
+/// static size: no allocation, no inverse, no bounds checks, 4 square roots
+/// and 4 divisions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cholesky4 {
-    l: Matrix4<f64>,
-    inv_diag: Vector4<f64>,
+    /// Strict lower triangle `(l10, l20, l30, l21, l31, l32)`.
+    lower: [f64; 6],
+    /// Reciprocal diagonal `1 / l_ii`.
+    inv_diag: [f64; 4],
+}
+
+#[inline]
+fn pivot(j: usize, d: f64) -> Result<f64, (usize, f64)> {
+    // `is_finite` rejects NaN and infinity, `<= 0` the rest.
+    if !d.is_finite() || d <= 0.0 { Err((j, d)) } else { Ok(1.0 / d.sqrt()) }
 }
 
 impl Cholesky4 {
@@ -370,57 +391,46 @@ impl Cholesky4 {
     /// value of the first non-positive (or non-finite) pivot on failure.
     #[inline]
     pub fn new(m: &Matrix4<f64>) -> Result<Self, (usize, f64)> {
-        let mut l = Matrix4::zeros();
-        let mut inv_diag = Vector4::zeros();
-        for j in 0..4 {
-            let mut d = m[(j, j)];
-            for k in 0..j {
-                d -= l[(j, k)] * l[(j, k)];
-            }
-            // `is_finite` rejects NaN and infinity, `<= 0` the rest.
-            if !d.is_finite() || d <= 0.0 {
-                return Err((j, d));
-            }
-            let ljj = d.sqrt();
-            l[(j, j)] = ljj;
-            inv_diag[j] = 1.0 / ljj;
-            for i in (j + 1)..4 {
-                let mut s = m[(i, j)];
-                for k in 0..j {
-                    s -= l[(i, k)] * l[(j, k)];
-                }
-                l[(i, j)] = s * inv_diag[j];
-            }
-        }
-        Ok(Self { l, inv_diag })
+        let i0 = pivot(0, m[(0, 0)])?;
+        let l10 = m[(1, 0)] * i0;
+        let l20 = m[(2, 0)] * i0;
+        let l30 = m[(3, 0)] * i0;
+        let i1 = pivot(1, m[(1, 1)] - l10 * l10)?;
+        let l21 = (m[(2, 1)] - l20 * l10) * i1;
+        let l31 = (m[(3, 1)] - l30 * l10) * i1;
+        let i2 = pivot(2, m[(2, 2)] - l20 * l20 - l21 * l21)?;
+        let l32 = (m[(3, 2)] - l30 * l20 - l31 * l21) * i2;
+        let i3 = pivot(3, m[(3, 3)] - l30 * l30 - l31 * l31 - l32 * l32)?;
+        Ok(Self { lower: [l10, l20, l30, l21, l31, l32], inv_diag: [i0, i1, i2, i3] })
     }
 
-    /// The lower-triangular factor `L`.
-    pub fn l(&self) -> &Matrix4<f64> {
-        &self.l
+    /// The lower-triangular factor `L` as a matrix.
+    pub fn l(&self) -> Matrix4<f64> {
+        let [l10, l20, l30, l21, l31, l32] = self.lower;
+        let d = self.inv_diag.map(|v| 1.0 / v);
+        Matrix4::new(
+            d[0], 0.0, 0.0, 0.0, //
+            l10, d[1], 0.0, 0.0, //
+            l20, l21, d[2], 0.0, //
+            l30, l31, l32, d[3],
+        )
     }
 
-    /// Solves `M x = b` by forward and back substitution.
+    /// Solves `M x = b` by forward (`L y = b`) and back (`L^T x = y`)
+    /// substitution.
     #[inline]
     pub fn solve(&self, b: &Vector4<f64>) -> Vector4<f64> {
-        let l = &self.l;
-        let mut y = Vector4::zeros();
-        for i in 0..4 {
-            let mut s = b[i];
-            for k in 0..i {
-                s -= l[(i, k)] * y[k];
-            }
-            y[i] = s * self.inv_diag[i];
-        }
-        let mut x = Vector4::zeros();
-        for i in (0..4).rev() {
-            let mut s = y[i];
-            for k in (i + 1)..4 {
-                s -= l[(k, i)] * x[k];
-            }
-            x[i] = s * self.inv_diag[i];
-        }
-        x
+        let [l10, l20, l30, l21, l31, l32] = self.lower;
+        let [i0, i1, i2, i3] = self.inv_diag;
+        let y0 = b[0] * i0;
+        let y1 = (b[1] - l10 * y0) * i1;
+        let y2 = (b[2] - l20 * y0 - l21 * y1) * i2;
+        let y3 = (b[3] - l30 * y0 - l31 * y1 - l32 * y2) * i3;
+        let x3 = y3 * i3;
+        let x2 = (y2 - l32 * x3) * i2;
+        let x1 = (y1 - l21 * x2 - l31 * x3) * i1;
+        let x0 = (y0 - l10 * x1 - l20 * x2 - l30 * x3) * i0;
+        Vector4::new(x0, x1, x2, x3)
     }
 }
 
@@ -537,7 +547,29 @@ pub fn inverse_dynamics(
     qdd: &Vector4<f64>,
     external_generalized_force: &Vector4<f64>,
 ) -> Vector4<f64> {
-    let terms = DynamicTerms::new(theta, gravity_z_m_s2, q, qd);
+    inverse_dynamics_from_trig(
+        theta,
+        gravity_z_m_s2,
+        friction,
+        &LegTrig::new(q),
+        qd,
+        qdd,
+        external_generalized_force,
+    )
+}
+
+/// [`inverse_dynamics`] from precomputed trigonometric terms of `q`.
+#[inline]
+pub fn inverse_dynamics_from_trig(
+    theta: &Theta,
+    gravity_z_m_s2: f64,
+    friction: SlideFriction,
+    trig: &LegTrig,
+    qd: &Vector4<f64>,
+    qdd: &Vector4<f64>,
+    external_generalized_force: &Vector4<f64>,
+) -> Vector4<f64> {
+    let terms = DynamicTerms::from_trig(theta, gravity_z_m_s2, trig, qd);
     terms.mass * qdd + terms.coriolis * qd + terms.gravity + loss_vector(theta, friction, qd)
         - external_generalized_force
 }
@@ -636,6 +668,26 @@ impl RobotModel {
             self.params.gravity_z_m_s2,
             self.friction,
             q,
+            qd,
+            qdd,
+            external_generalized_force,
+        )
+    }
+
+    /// Inverse dynamics from precomputed trigonometric terms of `q` (e.g.
+    /// [`crate::simulate::ControlInput::trig`]).
+    pub fn inverse_dynamics_from_trig(
+        &self,
+        trig: &LegTrig,
+        qd: &Vector4<f64>,
+        qdd: &Vector4<f64>,
+        external_generalized_force: &Vector4<f64>,
+    ) -> Vector4<f64> {
+        inverse_dynamics_from_trig(
+            &self.theta,
+            self.params.gravity_z_m_s2,
+            self.friction,
+            trig,
             qd,
             qdd,
             external_generalized_force,
@@ -798,7 +850,7 @@ mod tests {
             let x = chol.map(|c| c.solve(&b));
             let x = x.unwrap_or_else(Vector4::zeros);
             approx::assert_relative_eq!(mm * x, b, epsilon = 1e-10, max_relative = 1e-12);
-            let l = chol.map(|c| *c.l()).unwrap_or_else(Matrix4::zeros);
+            let l = chol.map(|c| c.l()).unwrap_or_else(Matrix4::zeros);
             approx::assert_relative_eq!(l * l.transpose(), mm, epsilon = 1e-12);
         }
         let mut bad = Matrix4::identity();

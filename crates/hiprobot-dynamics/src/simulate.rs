@@ -54,6 +54,12 @@ pub struct ControlInput<'a> {
     pub forces: &'a FootForces,
     /// Heel and toe Jacobians (for `T_e = -(J_h^T F_h + J_t^T F_t)`).
     pub jacobians: &'a FootJacobians,
+    /// Sines and cosines of the joint angles, already computed by the plant:
+    /// a model-based controller can build its `M`, `C`, `G` or regressor
+    /// from them without new trigonometric calls
+    /// ([`crate::dynamics::DynamicTerms::from_trig`],
+    /// [`crate::dynamics::regressor_from_trig`]).
+    pub trig: &'a LegTrig,
 }
 
 impl ControlInput<'_> {
@@ -88,6 +94,12 @@ pub trait ControlLaw {
         state_dot: &mut [f64],
     ) -> Vector4<f64>;
 
+    /// Whether [`ControlLaw::after_step`] does anything; `false` lets the
+    /// simulation skip building its input after every step (default `true`).
+    fn has_after_step(&self) -> bool {
+        true
+    }
+
     /// Discrete update after every accepted step (FSM switching, divergence
     /// checks). Returning [`ControlFlow::Break`] ends the simulation early.
     fn after_step(&mut self, input: &ControlInput<'_>, state: &[f64]) -> ControlFlow<()> {
@@ -111,6 +123,9 @@ impl<T: ControlLaw + ?Sized> ControlLaw for &mut T {
     ) -> Vector4<f64> {
         (**self).torque(input, state, state_dot)
     }
+    fn has_after_step(&self) -> bool {
+        (**self).has_after_step()
+    }
     fn after_step(&mut self, input: &ControlInput<'_>, state: &[f64]) -> ControlFlow<()> {
         (**self).after_step(input, state)
     }
@@ -121,6 +136,9 @@ impl<T: ControlLaw + ?Sized> ControlLaw for &mut T {
 pub struct ZeroTorque;
 
 impl ControlLaw for ZeroTorque {
+    fn has_after_step(&self) -> bool {
+        false
+    }
     fn torque(&self, _: &ControlInput<'_>, _: &[f64], _: &mut [f64]) -> Vector4<f64> {
         Vector4::zeros()
     }
@@ -131,6 +149,9 @@ impl ControlLaw for ZeroTorque {
 pub struct ControlFn<F>(pub F);
 
 impl<F: Fn(&ControlInput<'_>) -> Vector4<f64>> ControlLaw for ControlFn<F> {
+    fn has_after_step(&self) -> bool {
+        false
+    }
     fn torque(&self, input: &ControlInput<'_>, _: &[f64], _: &mut [f64]) -> Vector4<f64> {
         (self.0)(input)
     }
@@ -244,8 +265,15 @@ impl<'a, C: GroundContact + ?Sized, K: ControlLaw + ?Sized> ClosedLoopSystem<'a,
         self.contact.initial_state(&foot, &mut y[cs..ce]);
         let mut scratch = vec![0.0; self.layout.contact_len];
         let forces = self.contact.forces(t0, &foot, &y[cs..ce], &mut scratch);
-        let input =
-            ControlInput { t: t0, q: q0, qd: qd0, foot: &foot, forces: &forces, jacobians: &jac };
+        let input = ControlInput {
+            t: t0,
+            q: q0,
+            qd: qd0,
+            foot: &foot,
+            forces: &forces,
+            jacobians: &jac,
+            trig: &t,
+        };
         let ke = self.layout.dim();
         self.controller.initial_state(&input, &mut y[ce..ke]);
         Ok(y)
@@ -266,8 +294,15 @@ impl<'a, C: GroundContact + ?Sized, K: ControlLaw + ?Sized> ClosedLoopSystem<'a,
         let forces =
             self.contact.forces(t, &foot, &y[l.contact_start..l.controller_start], contact_dot);
         let q_ext = generalized_contact_force(&jac, &forces);
-        let input =
-            ControlInput { t, q: &q, qd: &qd, foot: &foot, forces: &forces, jacobians: &jac };
+        let input = ControlInput {
+            t,
+            q: &q,
+            qd: &qd,
+            foot: &foot,
+            forces: &forces,
+            jacobians: &jac,
+            trig: &trig,
+        };
         let u = self.controller.torque(&input, &y[l.controller_start..l.dim()], controller_dot);
         let theta = self.model.theta();
         let terms = DynamicTerms::from_trig(theta, params.gravity_z_m_s2, &trig, &qd);
@@ -553,7 +588,11 @@ impl<C: GroundContact, K: ControlLaw> Simulation<C, K> {
                 stepper.step(&system, t, &mut y, h)?;
             }
             taken = n + 1;
-            let flow = after_step(&self.model, &self.contact, &mut self.controller, t_next, &y);
+            let flow = if self.controller.has_after_step() {
+                after_step(&self.model, &self.contact, &mut self.controller, t_next, &y)
+            } else {
+                ControlFlow::Continue(())
+            };
             let last = n + 1 == steps || flow.is_break();
             if last || (n + 1) % config.record_every == 0 {
                 let system = ClosedLoopSystem::new(&self.model, &self.contact, &self.controller);
@@ -598,7 +637,15 @@ fn after_step<C: GroundContact, K: ControlLaw>(
     };
     let forces =
         contact.forces(t, &foot, &y[layout.contact_start..layout.controller_start], scratch);
-    let input = ControlInput { t, q: &q, qd: &qd, foot: &foot, forces: &forces, jacobians: &jac };
+    let input = ControlInput {
+        t,
+        q: &q,
+        qd: &qd,
+        foot: &foot,
+        forces: &forces,
+        jacobians: &jac,
+        trig: &trig,
+    };
     controller.after_step(&input, &y[layout.controller_start..layout.dim()])
 }
 
