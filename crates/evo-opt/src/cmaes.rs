@@ -29,12 +29,21 @@
 //! - `C <- (1 + c_1 delta(h_sigma) - c_1 - c_mu) C + c_1 p_c p_c^T + c_mu sum_i w_i y_i y_i^T`;
 //! - `sigma <- sigma exp(min(1, (c_sigma / d_sigma) (|p_sigma| / E|N(0, I)| - 1)))`.
 //!
+//! Discrete variables get a floor on their standard deviation (0.3 index
+//! steps, applied as `C <- S C S` with a diagonal `S`), so that the step size
+//! cannot collapse on the plateaus a rounded variable creates and the search
+//! keeps trying neighbouring values; this is a simplified form of the
+//! "margin" of Hamano et al. (2022) and of `pycma`'s integer handling.
+//!
 //! Infeasible candidates (`+inf`) rank last. If the distribution becomes
 //! numerically degenerate (non-finite `C` or `sigma`), it is reset to the
 //! initial step size around the best point found, and the run continues.
 //!
 //! # References
 //! - N. Hansen, "The CMA Evolution Strategy: A Tutorial", arXiv:1604.00772, 2016.
+//! - R. Hamano, S. Saito, M. Nomura, S. Shirakawa, "CMA-ES with margin:
+//!   lower-bounding marginal probability for mixed-integer black-box
+//!   optimization", GECCO 2022.
 //! - N. Hansen, A. Ostermeier, "Completely derandomized self-adaptation in
 //!   evolution strategies", Evol. Comput. 9(2), 2001, pp. 159-195.
 
@@ -134,6 +143,11 @@ impl Cmaes {
         run::drive(self, problem, options)
     }
 }
+
+/// Minimum standard deviation of a discrete gene, in index steps (one step
+/// is `1 / m` of the normalized range): a candidate centred on one value still
+/// tries a neighbour with a probability of about 5 % per sample.
+const DISCRETE_MIN_STD: f64 = 0.3;
 
 /// Strategy constants of Hansen (2016), Table 1, for dimension `n` and `lambda`.
 #[derive(Debug, Clone)]
@@ -345,9 +359,24 @@ impl Engine for Cmaes {
             c += (k.c_mu * w) * &ys[i] * ys[i].transpose();
         }
         // Exact symmetry before the eigendecomposition.
-        let c = 0.5 * (&c + c.transpose());
+        let mut c = 0.5 * (&c + c.transpose());
 
         let sigma = st.sigma * ((k.c_sigma / k.d_sigma) * (norm_ps / k.chi_n - 1.0)).min(1.0).exp();
+
+        // Discrete margin: keep the standard deviation of a discrete gene at
+        // least DISCRETE_MIN_STD index steps, by C <- S C S with S diagonal
+        // (S_jj >= 1), which keeps C symmetric positive definite.
+        for j in 0..n {
+            if let Some(m) = space.discrete_len(j) {
+                let target = DISCRETE_MIN_STD / m as f64;
+                let std = sigma * c[(j, j)].sqrt();
+                if std > 0.0 && std < target {
+                    let f = target / std;
+                    c.row_mut(j).scale_mut(f);
+                    c.column_mut(j).scale_mut(f);
+                }
+            }
+        }
 
         st.mean = new_mean.as_slice().to_vec();
         st.p_sigma = p_sigma.as_slice().to_vec();
@@ -500,6 +529,41 @@ mod tests {
         // Constrained optimum at x0 = x1 = 0.25, cost 0.125.
         approx::assert_abs_diff_eq!(r.best_cost, 0.125, epsilon = 1e-4);
         assert!(r.infeasible_evaluations() > 0);
+    }
+
+    /// Mixed problem with four ballscrew leads whose optimum 5.08 sits
+    /// between 5 and 6: without the discrete margin the step size collapses on
+    /// the rounding plateaus and leads stay at a neighbour value.
+    #[test]
+    fn discrete_leads_are_found() {
+        let leads = vec![1.0, 1.25, 2.0, 2.5, 3.0, 4.0, 5.0, 5.08, 6.0, 6.35];
+        let space = SearchSpace::new(
+            (0..8)
+                .map(|i| {
+                    if i % 2 == 0 {
+                        crate::Variable::continuous(format!("x{i}"), -5.0, 5.0)
+                    } else {
+                        crate::Variable::discrete(format!("lead{i}"), leads.clone())
+                    }
+                })
+                .collect(),
+        )
+        .unwrap();
+        let f = |v: &[f64]| -> f64 {
+            v.iter()
+                .enumerate()
+                .map(|(i, x)| if i % 2 == 0 { (x - 1.0).powi(2) } else { (x - 5.08).abs() })
+                .sum()
+        };
+        let problem = FnProblem::new(space, f);
+        let r = Cmaes::new(CmaesSettings::hansen_default(8, 600))
+            .unwrap()
+            .minimize(&problem, RunOptions::seeded(6))
+            .unwrap();
+        for i in (1..8).step_by(2) {
+            assert_eq!(r.best_values[i].to_bits(), 5.08f64.to_bits(), "{:?}", r.best_values);
+        }
+        assert!(r.best_cost < 1e-6, "{}", r.best_cost);
     }
 
     #[test]

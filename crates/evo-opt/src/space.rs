@@ -200,6 +200,14 @@ impl SearchSpace {
         }
     }
 
+    /// Number of values of variable `i` if it is discrete.
+    pub(crate) fn discrete_len(&self, i: usize) -> Option<usize> {
+        match &self.variables[i] {
+            Variable::Continuous { .. } => None,
+            Variable::Discrete { values, .. } => Some(values.len()),
+        }
+    }
+
     /// A uniformly random gene for variable `i`: continuous uniform in the
     /// bounds; discrete a uniform index (integer if `integer_discrete`, else
     /// uniform in `[-0.5, m - 0.5)`).
