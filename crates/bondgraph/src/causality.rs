@@ -3,8 +3,10 @@
 //! Order (Karnopp, Margolis & Rosenberg, *System Dynamics*, §5.2):
 //! 1. sources get their fixed causality, and each assignment is propagated
 //!    through junctions, TF and GY;
-//! 2. each storage element still unassigned gets integral causality
-//!    (C imposes effort, I imposes flow), propagated;
+//! 2. each storage element still unassigned, **in creation order**, gets
+//!    integral causality (C imposes effort, I imposes flow), propagated (so
+//!    when two storage elements compete, as the motor inertia and the
+//!    ballnut mass of Appendix B, the one created first becomes the state);
 //! 3. each R still unassigned gets an arbitrary causality (resistance: flow
 //!    in, effort out), propagated; every such choice signals an algebraic
 //!    loop;

@@ -44,7 +44,7 @@
 //! }
 //! let model = g.compile()?;
 //! assert_eq!(model.dim(), 2); // flux linkage of L, charge of C
-//! let run = model.simulate_rk4(0.0, &[0.0, 0.0], 1e-3, 1e-6, |_, _| std::ops::ControlFlow::Continue(()))?;
+//! let run = model.simulate_rk4(0.0, &[0.0, 0.0], 1e-3, 1e-7, |_, _| std::ops::ControlFlow::Continue(()))?;
 //! assert!(run.balance.relative_residual < 1e-9);
 //! # Ok::<(), bondgraph::BondGraphError>(())
 //! ```

@@ -182,6 +182,10 @@ pub fn actuator_graph(
         Modulus::modulated(move |x, _t| modulus_g(x.get(spring))),
         TfConvention::EffortInToOut,
     )?;
+    // SCAP assigns storage in creation order: the motor inertia is created
+    // before the nut mass so that it is the state (as in the thesis) and
+    // the nut mass is in derivative causality.
+    let jm = g.add_i("J_m", Constitutive::Linear(p.motor_inertia_kg_m2))?;
     let nut = g.add_one("nut");
     let mass = g.add_i("m", Constitutive::Linear(p.nut_mass_kg))?;
     let lead = Modulus::Constant(p.lead_m_per_rad);
@@ -192,7 +196,6 @@ pub fn actuator_graph(
         _ => g.add_tf("l", lead, TfConvention::EffortInToOut)?,
     };
     let motor = g.add_one("motor");
-    let jm = g.add_i("J_m", Constitutive::Linear(p.motor_inertia_kg_m2))?;
     let gy = g.add_gy("alpha", Modulus::Constant(p.motor_constant_nm_per_a))?;
     let fric = match friction {
         ScrewFriction::Coulomb { extension_torque_nm, compression_torque_nm } => {

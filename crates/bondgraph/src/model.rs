@@ -72,7 +72,7 @@ impl Scratch {
         let nz = plan.tears.len();
         Self {
             v: vec![0.0; plan.n_slots],
-            tan: vec![0.0; plan.n_slots],
+            tan: vec![0.0; plan.n_slots * plan.tears.len().max(1)],
             dcache: vec![0.0; plan.cone_ops.len()],
             z: vec![0.0; nz],
             r: vec![0.0; nz],
@@ -187,6 +187,10 @@ fn run_value(op: &Op, v: &mut [f64], terms: &[(f64, u32)], plan: &Plan) -> f64 {
             v[dst as usize] = acc;
             0.0
         }
+        Op::Scale { dst, src, coef } => {
+            v[dst as usize] = coef * v[src as usize];
+            0.0
+        }
         Op::Mul { dst, src, factor, coef } => {
             v[dst as usize] = coef * v[factor as usize] * v[src as usize];
             0.0
@@ -207,6 +211,30 @@ fn run_value(op: &Op, v: &mut [f64], terms: &[(f64, u32)], plan: &Plan) -> f64 {
             v[dst as usize] = k * v[rate as usize];
             k
         }
+    }
+}
+
+/// Tangent of `op`'s output in the lane starting at `base` of `tan`;
+/// `k` is what [`run_value`] returned for the op (`cout·cin` for a law, the
+/// frozen factor for a law rate).
+#[inline]
+fn tangent(op: &Op, tan: &[f64], base: usize, v: &[f64], k: f64, plan: &Plan) -> f64 {
+    let tv = |s: u32| tan[base + s as usize];
+    match *op {
+        Op::Lin { start, len, .. } => {
+            let mut acc = 0.0;
+            for &(c, s) in &plan.terms[start as usize..(start + len) as usize] {
+                acc += c * tv(s);
+            }
+            acc
+        }
+        Op::Scale { src, coef, .. } => coef * tv(src),
+        Op::Mul { src, factor, coef, .. } => coef * v[factor as usize] * tv(src),
+        Op::Div { src, factor, coef, .. } => coef * tv(src) / v[factor as usize],
+        Op::Law { src, law, cin, .. } => {
+            k * plan.laws[law as usize].derivative(cin * v[src as usize]) * tv(src)
+        }
+        Op::LawRate { rate, .. } => k * tv(rate),
     }
 }
 
@@ -364,10 +392,13 @@ impl Model {
     }
 
     fn solve_loops(&self, sc: &mut Scratch, t: f64) -> Result<(), BondGraphError> {
+        if self.plan.cone_linear {
+            return self.solve_linear_loops(sc, t);
+        }
         let plan = &*self.plan;
         let nz = plan.tears.len();
         let mut worst = f64::NAN;
-        for iter in 0..MAX_NEWTON {
+        for _ in 0..MAX_NEWTON {
             self.cone_values(sc);
             worst = 0.0;
             for (j, tear) in plan.tears.iter().enumerate() {
@@ -380,45 +411,23 @@ impl Model {
                 // up in the derivatives.
                 return Ok(());
             }
-            if worst <= NEWTON_TOL && (iter > 0 || !plan.cone_linear) {
+            if worst <= NEWTON_TOL {
                 return Ok(());
             }
-            // Jacobian of computed(z) by tangent sweeps, one lane per tear.
+            // Jacobian of computed(z) by tangent sweeps, one lane at a time.
             for lane in 0..nz {
                 for (j, tear) in plan.tears.iter().enumerate() {
                     sc.tan[tear.guess as usize] = if j == lane { 1.0 } else { 0.0 };
                 }
                 for (i, op) in plan.cone_ops.iter().enumerate() {
-                    let tv = &mut sc.tan;
-                    let val = match *op {
-                        Op::Lin { start, len, .. } => {
-                            let mut acc = 0.0;
-                            for &(c, s) in &plan.terms[start as usize..(start + len) as usize] {
-                                acc += c * tv[s as usize];
-                            }
-                            acc
-                        }
-                        Op::Mul { src, factor, coef, .. } => {
-                            coef * sc.v[factor as usize] * tv[src as usize]
-                        }
-                        Op::Div { src, factor, coef, .. } => {
-                            coef * tv[src as usize] / sc.v[factor as usize]
-                        }
-                        Op::Law { src, law, cin, .. } => {
-                            let l = &plan.laws[law as usize];
-                            // dcache holds cout·cin for Law ops.
-                            sc.dcache[i] * l.derivative(cin * sc.v[src as usize]) * tv[src as usize]
-                        }
-                        Op::LawRate { rate, .. } => sc.dcache[i] * tv[rate as usize],
-                    };
-                    tv[op.dst() as usize] = val;
+                    let d = tangent(op, &sc.tan, 0, &sc.v, sc.dcache[i], plan);
+                    sc.tan[op.dst() as usize] = d;
                 }
                 for (j, tear) in plan.tears.iter().enumerate() {
-                    let d = sc.tan[tear.var as usize] - if j == lane { 1.0 } else { 0.0 };
-                    sc.jac[j * nz + lane] = d;
+                    sc.jac[j * nz + lane] =
+                        sc.tan[tear.var as usize] - if j == lane { 1.0 } else { 0.0 };
                 }
             }
-            // Solve J dz = -r in place.
             for r in sc.r.iter_mut() {
                 *r = -*r;
             }
@@ -428,12 +437,62 @@ impl Model {
             for j in 0..nz {
                 sc.z[j] += sc.r[j];
             }
-            if plan.cone_linear {
-                self.cone_values(sc);
-                return Ok(());
-            }
         }
         Err(BondGraphError::LoopNotConverged { t, iterations: MAX_NEWTON, residual: worst })
+    }
+
+    /// Linear loops: one fused value-and-tangent sweep at `z = 0` gives
+    /// `computed(z) = a + B z`; solve `(I - B) z = a` and update the loop
+    /// variables as `v(z) = v(0) + Σ z_k ∂v/∂z_k` (exact, since every op in
+    /// the cone is linear in the guesses).
+    fn solve_linear_loops(&self, sc: &mut Scratch, t: f64) -> Result<(), BondGraphError> {
+        let plan = &*self.plan;
+        let nz = plan.tears.len();
+        let ns = plan.n_slots;
+        for (j, tear) in plan.tears.iter().enumerate() {
+            sc.v[tear.guess as usize] = 0.0;
+            for lane in 0..nz {
+                sc.tan[lane * ns + tear.guess as usize] = if j == lane { 1.0 } else { 0.0 };
+            }
+        }
+        for (i, op) in plan.cone_ops.iter().enumerate() {
+            let k = run_value(op, &mut sc.v, &plan.terms, plan);
+            sc.dcache[i] = k;
+            for lane in 0..nz {
+                let d = tangent(op, &sc.tan, lane * ns, &sc.v, k, plan);
+                sc.tan[lane * ns + op.dst() as usize] = d;
+            }
+        }
+        for (j, tear) in plan.tears.iter().enumerate() {
+            sc.r[j] = -sc.v[tear.var as usize];
+            for lane in 0..nz {
+                let delta = if j == lane { 1.0 } else { 0.0 };
+                sc.jac[j * nz + lane] = sc.tan[lane * ns + tear.var as usize] - delta;
+            }
+        }
+        if !solve_small(&mut sc.jac, &mut sc.r, nz) {
+            return Err(BondGraphError::SingularLoop { t });
+        }
+        for (j, tear) in plan.tears.iter().enumerate() {
+            sc.z[j] = sc.r[j];
+            sc.v[tear.guess as usize] = sc.r[j];
+        }
+        for op in &plan.cone_ops {
+            let dst = op.dst() as usize;
+            let mut acc = sc.v[dst];
+            for lane in 0..nz {
+                acc += sc.z[lane] * sc.tan[lane * ns + dst];
+            }
+            sc.v[dst] = acc;
+        }
+        Ok(())
+    }
+
+    /// Runs the aliased copies so that every bond variable slot is filled.
+    fn materialize(&self, sc: &mut Scratch) {
+        for &(dst, src) in &self.plan.copies {
+            sc.v[dst as usize] = sc.v[src as usize];
+        }
     }
 
     /// Writes `x' = f(x, t)` into `dx`.
@@ -463,7 +522,8 @@ impl Model {
     pub fn snapshot(&self, t: f64, x: &[f64]) -> Result<Snapshot, BondGraphError> {
         let mut dx = vec![0.0; self.dim()];
         self.derivatives(t, x, &mut dx)?;
-        let sc = self.scratch.borrow();
+        let mut sc = self.scratch.borrow_mut();
+        self.materialize(&mut sc);
         let nb = self.plan.n_bonds;
         let effort = sc.v[..nb].to_vec();
         let flow = sc.v[nb..2 * nb].to_vec();
@@ -535,7 +595,8 @@ impl Model {
             });
         }
         self.derivatives(t, x, dx)?;
-        let sc = self.scratch.borrow();
+        let mut sc = self.scratch.borrow_mut();
+        self.materialize(&mut sc);
         let nb = self.plan.n_bonds;
         for (o, ports) in out.iter_mut().zip(&self.plan.ports) {
             let mut p = 0.0;

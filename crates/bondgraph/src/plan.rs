@@ -27,6 +27,8 @@ use crate::{BondGraphError, Constitutive};
 pub(crate) enum Op {
     /// `v[dst] = Σ c_k v[s_k]` over `terms[start..start+len]`.
     Lin { dst: u32, start: u32, len: u32 },
+    /// `v[dst] = coef · v[src]`.
+    Scale { dst: u32, src: u32, coef: f64 },
     /// `v[dst] = coef · v[factor] · v[src]`.
     Mul { dst: u32, src: u32, factor: u32, coef: f64 },
     /// `v[dst] = coef · v[src] / v[factor]`.
@@ -41,6 +43,7 @@ impl Op {
     pub(crate) fn dst(&self) -> u32 {
         match *self {
             Op::Lin { dst, .. }
+            | Op::Scale { dst, .. }
             | Op::Mul { dst, .. }
             | Op::Div { dst, .. }
             | Op::Law { dst, .. }
@@ -126,6 +129,9 @@ pub(crate) struct Plan {
     pub(crate) cone_linear: bool,
     pub(crate) tears: Vec<Tear>,
     pub(crate) outputs: Vec<Output>,
+    /// Aliased copies `(dst, src)`, run only when every bond variable is
+    /// read (snapshots, power).
+    pub(crate) copies: Vec<(u32, u32)>,
     /// Per element, `(bond, sign into element)` for power accounting.
     pub(crate) ports: Vec<Vec<(usize, f64)>>,
 }
@@ -429,7 +435,10 @@ impl Builder<'_> {
     fn deps(op: &BOp) -> Vec<u32> {
         match op.op {
             Op::Lin { .. } => op.terms.iter().map(|t| t.1).collect(),
-            Op::Mul { src, .. } | Op::Div { src, .. } | Op::Law { src, .. } => vec![src],
+            Op::Scale { src, .. }
+            | Op::Mul { src, .. }
+            | Op::Div { src, .. }
+            | Op::Law { src, .. } => vec![src],
             Op::LawRate { at, rate, .. } => vec![at, rate],
         }
     }
@@ -443,7 +452,10 @@ impl Builder<'_> {
                     }
                 }
             }
-            Op::Mul { src, .. } | Op::Div { src, .. } | Op::Law { src, .. } => {
+            Op::Scale { src, .. }
+            | Op::Mul { src, .. }
+            | Op::Div { src, .. }
+            | Op::Law { src, .. } => {
                 if *src == from {
                     *src = to;
                 }
@@ -634,8 +646,12 @@ pub(crate) fn compile(graph: &BondGraph) -> Result<Plan, BondGraphError> {
             _ => outputs.push(Output { slot: (nb + b) as u32, coef: 1.0 }),
         }
     }
-    // Split into pre and cone ops, flatten terms.
+    // Alias pure copies (`v[dst] = v[src]`, junction flows and efforts),
+    // turn single terms into scalings, split into pre and cone ops, and
+    // flatten the terms.
     let n_slots = bld.n_slots as usize;
+    let mut alias: Vec<u32> = (0..n_slots as u32).collect();
+    let mut copies = Vec::new();
     let mut in_cone = vec![false; n_slots];
     for t in &bld.tears {
         in_cone[t.guess as usize] = true;
@@ -644,17 +660,43 @@ pub(crate) fn compile(graph: &BondGraph) -> Result<Plan, BondGraphError> {
     let mut pre_ops = Vec::new();
     let mut cone_ops = Vec::new();
     let mut cone_linear = true;
-    for bop in &bld.ops {
-        let deps = Builder::deps(bop);
-        let cone = deps.iter().any(|&d| in_cone[d as usize]);
-        let mut op = bop.op;
-        if let Op::Lin { start, len, .. } = &mut op {
-            *start = terms.len() as u32;
-            *len = bop.terms.len() as u32;
-            terms.extend_from_slice(&bop.terms);
+    for bop in &mut bld.ops {
+        for d in Builder::deps(bop) {
+            let a = alias[d as usize];
+            if a != d {
+                Builder::rewrite(bop, d, a);
+            }
         }
-        if cone {
-            in_cone[op.dst() as usize] = true;
+        let dst = bop.op.dst();
+        let op = match bop.op {
+            Op::Lin { .. } if bop.terms.len() == 1 => {
+                let (coef, src) = bop.terms[0];
+                if coef.to_bits() == 1.0f64.to_bits() {
+                    alias[dst as usize] = src;
+                    copies.push((dst, src));
+                    continue;
+                }
+                Op::Scale { dst, src, coef }
+            }
+            Op::Lin { .. } => {
+                let start = terms.len() as u32;
+                terms.extend_from_slice(&bop.terms);
+                Op::Lin { dst, start, len: bop.terms.len() as u32 }
+            }
+            op => op,
+        };
+        let deps: Vec<u32> = match op {
+            Op::Lin { start, len, .. } => {
+                terms[start as usize..(start + len) as usize].iter().map(|t| t.1).collect()
+            }
+            Op::Scale { src, .. }
+            | Op::Mul { src, .. }
+            | Op::Div { src, .. }
+            | Op::Law { src, .. } => vec![src],
+            Op::LawRate { at, rate, .. } => vec![at, rate],
+        };
+        if deps.iter().any(|&d| in_cone[d as usize]) {
+            in_cone[dst as usize] = true;
             match op {
                 Op::Law { .. } => cone_linear = false,
                 Op::LawRate { at, .. } if in_cone[at as usize] => cone_linear = false,
@@ -664,6 +706,16 @@ pub(crate) fn compile(graph: &BondGraph) -> Result<Plan, BondGraphError> {
         } else {
             pre_ops.push(op);
         }
+    }
+    for t in &mut bld.tears {
+        t.var = alias[t.var as usize];
+    }
+    for o in &mut outputs {
+        o.slot = alias[o.slot as usize];
+    }
+    for l in &mut bld.lossy {
+        l.e_from = alias[l.e_from as usize];
+        l.f_from = alias[l.f_from as usize];
     }
     report.algebraic_loops = std::mem::take(&mut bld.loops);
     let mut ports = vec![Vec::new(); ne];
@@ -690,6 +742,7 @@ pub(crate) fn compile(graph: &BondGraph) -> Result<Plan, BondGraphError> {
         cone_linear,
         tears: bld.tears,
         outputs,
+        copies,
         ports,
     })
 }
