@@ -5,8 +5,9 @@
 //! The reference is a thesis-like stride (period 1.1 s; hip height 0.90 m
 //! +- 2 cm twice per stride, hip +-20 deg about vertical, knee 0..63 deg
 //! flexion, ankle +-9 deg), smooth so that RK4 keeps its fourth order.
-//! `gait-data`'s aligned reference of the bundled trial was not yet available
-//! when this test was written (see the crate's closing note).
+//! The same check on the bundled CSU reference trajectories (through
+//! `gait-data`) is `tests/bundled_reference.rs`; this file keeps a closed-form
+//! reference so the order of convergence is not limited by spline knots.
 //!
 //! - Open loop (`u(t) = M(q_d) q_d'' + C(q_d, q_d') q_d' + G(q_d) + R(q_d')`):
 //!   the exact solution is `q_d`, so the error is the RK4 global error: it
