@@ -176,7 +176,7 @@ impl BondGraph {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn run_value(op: &Op, v: &mut [f64], terms: &[(f64, u32)], plan: &Plan) -> f64 {
     match *op {
         Op::Lin { dst, start, len } => {
@@ -189,6 +189,10 @@ fn run_value(op: &Op, v: &mut [f64], terms: &[(f64, u32)], plan: &Plan) -> f64 {
         }
         Op::Scale { dst, src, coef } => {
             v[dst as usize] = coef * v[src as usize];
+            0.0
+        }
+        Op::Lin2 { dst, a, b, ca, cb } => {
+            v[dst as usize] = ca * v[a as usize] + cb * v[b as usize];
             0.0
         }
         Op::Mul { dst, src, factor, coef } => {
@@ -217,7 +221,7 @@ fn run_value(op: &Op, v: &mut [f64], terms: &[(f64, u32)], plan: &Plan) -> f64 {
 /// Tangent of `op`'s output in the lane starting at `base` of `tan`;
 /// `k` is what [`run_value`] returned for the op (`cout·cin` for a law, the
 /// frozen factor for a law rate).
-#[inline]
+#[inline(always)]
 fn tangent(op: &Op, tan: &[f64], base: usize, v: &[f64], k: f64, plan: &Plan) -> f64 {
     let tv = |s: u32| tan[base + s as usize];
     match *op {
@@ -229,6 +233,7 @@ fn tangent(op: &Op, tan: &[f64], base: usize, v: &[f64], k: f64, plan: &Plan) ->
             acc
         }
         Op::Scale { src, coef, .. } => coef * tv(src),
+        Op::Lin2 { a, b, ca, cb, .. } => ca * tv(a) + cb * tv(b),
         Op::Mul { src, factor, coef, .. } => coef * v[factor as usize] * tv(src),
         Op::Div { src, factor, coef, .. } => coef * tv(src) / v[factor as usize],
         Op::Law { src, law, cin, .. } => {

@@ -29,6 +29,8 @@ pub(crate) enum Op {
     Lin { dst: u32, start: u32, len: u32 },
     /// `v[dst] = coef · v[src]`.
     Scale { dst: u32, src: u32, coef: f64 },
+    /// `v[dst] = ca · v[a] + cb · v[b]` (a 3-port junction sum).
+    Lin2 { dst: u32, a: u32, b: u32, ca: f64, cb: f64 },
     /// `v[dst] = coef · v[factor] · v[src]`.
     Mul { dst: u32, src: u32, factor: u32, coef: f64 },
     /// `v[dst] = coef · v[src] / v[factor]`.
@@ -44,6 +46,7 @@ impl Op {
         match *self {
             Op::Lin { dst, .. }
             | Op::Scale { dst, .. }
+            | Op::Lin2 { dst, .. }
             | Op::Mul { dst, .. }
             | Op::Div { dst, .. }
             | Op::Law { dst, .. }
@@ -435,6 +438,7 @@ impl Builder<'_> {
     fn deps(op: &BOp) -> Vec<u32> {
         match op.op {
             Op::Lin { .. } => op.terms.iter().map(|t| t.1).collect(),
+            Op::Lin2 { .. } => unreachable!("only built after the search"),
             Op::Scale { src, .. }
             | Op::Mul { src, .. }
             | Op::Div { src, .. }
@@ -460,6 +464,7 @@ impl Builder<'_> {
                     *src = to;
                 }
             }
+            Op::Lin2 { .. } => unreachable!("only built after the search"),
             Op::LawRate { at, rate, .. } => {
                 if *at == from {
                     *at = to;
@@ -678,6 +683,10 @@ pub(crate) fn compile(graph: &BondGraph) -> Result<Plan, BondGraphError> {
                 }
                 Op::Scale { dst, src, coef }
             }
+            Op::Lin { .. } if bop.terms.len() == 2 => {
+                let ((ca, a), (cb, b)) = (bop.terms[0], bop.terms[1]);
+                Op::Lin2 { dst, a, b, ca, cb }
+            }
             Op::Lin { .. } => {
                 let start = terms.len() as u32;
                 terms.extend_from_slice(&bop.terms);
@@ -689,6 +698,7 @@ pub(crate) fn compile(graph: &BondGraph) -> Result<Plan, BondGraphError> {
             Op::Lin { start, len, .. } => {
                 terms[start as usize..(start + len) as usize].iter().map(|t| t.1).collect()
             }
+            Op::Lin2 { a, b, .. } => vec![a, b],
             Op::Scale { src, .. }
             | Op::Mul { src, .. }
             | Op::Div { src, .. }
