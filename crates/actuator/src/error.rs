@@ -38,6 +38,16 @@ pub enum Infeasibility {
         /// The non-positive q_C^2 (C^2).
         charge_squared: f64,
     },
+    /// The open-loop simulation drifted from the reference by more than
+    /// [`crate::simulate::TRACKING_GUARD_RAD`]: a numerical guard of this
+    /// implementation (not in the thesis), see `docs/chapter3.md`.
+    #[error("tracking lost at t = {time_s} s (knee angle error {error_rad} rad)")]
+    TrackingLost {
+        /// Time in the stride (s).
+        time_s: f64,
+        /// |phi_ref - phi_sim| (rad).
+        error_rad: f64,
+    },
     /// The inverted converter ratio violates `|u| <= 1` (§3.3.1).
     #[error("converter ratio |u| = {u_abs} > 1 at t = {time_s} s")]
     ConverterRatioOutOfRange {

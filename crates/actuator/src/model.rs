@@ -143,6 +143,35 @@ pub struct Actuator {
     /// Friction torque magnitudes on extension / compression (N m).
     tau_extension: f64,
     tau_compression: f64,
+    k: Constants,
+}
+
+/// Derived constants, precomputed so the hot path has few divisions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Constants {
+    alpha: f64,
+    jm: f64,
+    m: f64,
+    l: f64,
+    spring: f64,
+    inv_c: f64,
+    inv_r: f64,
+    alpha2_over_r: f64,
+    alpha_over_rc: f64,
+    rc_over_alpha: f64,
+    inv_l: f64,
+    /// 1/(a d), and the geometry terms of (3.4).
+    inv_ad: f64,
+    two_ad: f64,
+    s_const: f64,
+    c_cos_gamma: f64,
+    pi_minus_phi_l: f64,
+    /// eta when back-driven / driven (1, 1 without generalized friction).
+    eta_back: f64,
+    eta_driven: f64,
+    /// 1/(J_m + m eta l^2) for the two etas.
+    inv_j_back: f64,
+    inv_j_driven: f64,
 }
 
 impl Actuator {
@@ -198,7 +227,38 @@ impl Actuator {
             gamma_rad: design.gamma_rad,
             phi_l_rad: design.phi_l_rad,
         };
-        Ok(Self { fixed, design, friction, geometry, lead, tau_extension, tau_compression })
+        let (alpha, r, c) =
+            (fixed.motor_constant_nm_per_a, fixed.armature_resistance_ohm, design.capacitance_f);
+        let (jm, m) = (fixed.motor_inertia_kg_m2, fixed.nut_mass_kg);
+        let (eta_back, eta_driven) = match friction {
+            Friction::Generalized { efficiency } => (efficiency, 1.0 / efficiency),
+            _ => (1.0, 1.0),
+        };
+        let (a, d, cl) = (design.link_a_m, design.link_d_m, fixed.link_c_m);
+        let sg = design.gamma_rad.sin();
+        let k = Constants {
+            alpha,
+            jm,
+            m,
+            l: lead,
+            spring: design.spring_stiffness_nm_per_rad,
+            inv_c: 1.0 / c,
+            inv_r: 1.0 / r,
+            alpha2_over_r: alpha * alpha / r,
+            alpha_over_rc: alpha / (r * c),
+            rc_over_alpha: r * c / alpha,
+            inv_l: 1.0 / lead,
+            inv_ad: 1.0 / (a * d),
+            two_ad: 2.0 * a * d,
+            s_const: a * a + d * d - cl * cl * sg * sg,
+            c_cos_gamma: cl * design.gamma_rad.cos(),
+            pi_minus_phi_l: std::f64::consts::PI - design.phi_l_rad,
+            eta_back,
+            eta_driven,
+            inv_j_back: 1.0 / (jm + m * eta_back * lead * lead),
+            inv_j_driven: 1.0 / (jm + m * eta_driven * lead * lead),
+        };
+        Ok(Self { fixed, design, friction, geometry, lead, tau_extension, tau_compression, k })
     }
 
     /// The basic model (Figure 13) with Table I.
@@ -278,27 +338,26 @@ impl Actuator {
         }
     }
 
-    /// The generalized model's efficiency for a given sign of the power
-    /// through the screw TF (nut -> motor positive): `eta` when back-driven,
-    /// `1/eta` when driven by the motor; 1 for the other models.
-    #[inline]
-    fn eta_for_power(&self, power_sign: f64) -> f64 {
-        match self.friction {
-            Friction::Generalized { efficiency } => {
-                if power_sign >= 0.0 {
-                    efficiency
-                } else {
-                    1.0 / efficiency
-                }
-            }
-            _ => 1.0,
-        }
-    }
-
     /// Crank-slider modulus at a knee angle, with feasibility.
     #[inline]
     pub fn modulus(&self, knee_angle_rad: f64) -> Result<Modulus, Infeasibility> {
         self.geometry.modulus(knee_angle_rad)
+    }
+
+    /// `G` alone at a knee angle: the plant's hot path (one `sin_cos`, one
+    /// `sqrt`, one division); same value and checks as [`Self::modulus`].
+    #[inline]
+    fn g_only(&self, knee_angle_rad: f64) -> Result<f64, Infeasibility> {
+        let k = &self.k;
+        let theta2 = k.pi_minus_phi_l - knee_angle_rad;
+        let (sn, cs) = theta2.sin_cos();
+        let s = k.s_const - k.two_ad * cs;
+        if s.is_nan() || s <= 0.0 || sn * sn <= 0.0 {
+            return Err(self.modulus(knee_angle_rad).err().unwrap_or(
+                Infeasibility::ModulusNotReal { theta2_rad: theta2, acos_argument: -cs },
+            ));
+        }
+        Ok(s.sqrt() * k.inv_ad / sn.abs())
     }
 
     /// The state equations of this model at one state (thesis eqs.
@@ -313,37 +372,30 @@ impl Actuator {
         knee_moment_nm: f64,
         u: f64,
     ) -> Result<Evaluation, Infeasibility> {
-        let FixedParams {
-            motor_constant_nm_per_a: alpha,
-            armature_resistance_ohm: r,
-            motor_inertia_kg_m2: jm,
-            nut_mass_kg: m,
-            ..
-        } = self.fixed;
-        let c = self.design.capacitance_f;
-        let k = self.design.spring_stiffness_nm_per_rad;
-        let l = self.lead;
+        let k = &self.k;
         let phi = state.knee_angle_rad;
         let omega = state.motor_speed_rad_per_s;
         let q = state.capacitor_charge_c;
-        let g = self.modulus(phi)?.g_rad_per_m;
-        let axial = g * (knee_moment_nm - k * phi);
+        let g = self.g_only(phi)?;
+        let axial = g * (knee_moment_nm - k.spring * phi);
         let friction = self.friction_torque_nm(omega);
         // Electrical torque on the motor junction (and, complex model, the friction R):
-        let electrical = -alpha * alpha / r * omega + alpha * u * q / (r * c) - friction;
-        // eta from the sign of e6 * l * omega, e6 = (J_m F - m l E)/(J_m + m eta l^2).
-        let eta = self.eta_for_power((jm * axial - m * l * electrical) * omega);
-        // (3.8)/(3.13)/(3.21):
-        let accel = (eta * l * axial + electrical) / (jm + m * eta * l * l);
-        let screw_force = axial - m * l * accel;
-        let armature = (alpha * omega - u * q / c) / r;
+        let electrical = -k.alpha2_over_r * omega + k.alpha_over_rc * u * q - friction;
+        // eta from the sign of e6 * l * omega, e6 = (J_m F - m l E)/(J_m + m eta l^2),
+        // whose sign does not depend on eta.
+        let back = (k.jm * axial - k.m * k.l * electrical) * omega >= 0.0;
+        let (eta, inv_j) =
+            if back { (k.eta_back, k.inv_j_back) } else { (k.eta_driven, k.inv_j_driven) };
+        // (3.8) / (3.13) / (3.21):
+        let accel = (eta * k.l * axial + electrical) * inv_j;
+        let armature = (k.alpha * omega - u * q * k.inv_c) * k.inv_r;
         Ok(Evaluation {
-            knee_velocity_rad_per_s: g * l * omega, // (3.7)
-            motor_acceleration_rad_per_s2: accel,   // (3.8)
-            capacitor_current_a: u * armature,      // (3.9) = alpha u w/R - u^2 q/(R C)
+            knee_velocity_rad_per_s: g * k.l * omega, // (3.7)
+            motor_acceleration_rad_per_s2: accel,
+            capacitor_current_a: u * armature, // (3.9) = alpha u w/R - u^2 q/(R C)
             modulus_rad_per_m: g,
             axial_force_n: axial,
-            screw_force_n: screw_force,
+            screw_force_n: axial - k.m * k.l * accel,
             eta,
             friction_torque_nm: friction,
             armature_current_a: armature,
@@ -356,33 +408,25 @@ impl Actuator {
     /// [`Infeasibility`] if the geometry is infeasible at the reference angle.
     #[inline]
     pub fn inversion_terms(&self, reference: &KneeSample) -> Result<InversionTerms, Infeasibility> {
-        let FixedParams {
-            motor_constant_nm_per_a: alpha,
-            armature_resistance_ohm: r,
-            motor_inertia_kg_m2: jm,
-            nut_mass_kg: m,
-            ..
-        } = self.fixed;
-        let c = self.design.capacitance_f;
-        let k = self.design.spring_stiffness_nm_per_rad;
-        let l = self.lead;
+        let k = &self.k;
         let md = self.modulus(reference.knee_angle_rad)?;
         let g = md.g_rad_per_m;
+        let inv_gl = k.inv_l / g;
         let dphi = reference.knee_velocity_rad_per_s;
-        let omega = dphi / (g * l);
+        let omega = dphi * inv_gl;
         let accel =
-            (reference.knee_acceleration_rad_per_s2 - dphi * dphi * md.dg_dphi_per_m / g) / (g * l);
-        let axial = g * (reference.knee_moment_nm - k * reference.knee_angle_rad);
+            (reference.knee_acceleration_rad_per_s2 - dphi * dphi * md.dg_dphi_per_m / g) * inv_gl;
+        let axial = g * (reference.knee_moment_nm - k.spring * reference.knee_angle_rad);
         // Power through the TF from the nut: e6 l omega with e6 = F - m l theta_m''.
-        let eta = self.eta_for_power((axial - m * l * accel) * omega);
+        let back = (axial - k.m * k.l * accel) * omega >= 0.0;
+        let (eta, inv_j) =
+            if back { (k.eta_back, k.inv_j_back) } else { (k.eta_driven, k.inv_j_driven) };
         let friction = self.friction_torque_nm(omega);
-        // (C.9):
-        let w = r * c / alpha
-            * ((jm + m * eta * l * l) * accel - eta * l * axial
-                + alpha * alpha / r * omega
-                + friction);
-        // (C.8), differentiated:
-        let rate = 2.0 * (-w * w / (r * c) + alpha * w * omega / r);
+        // (C.9): w = u q_C = (R C/alpha)(J theta_m'' - eta l G (M_k - K phi_k) + alpha^2/R theta_m' + Phi)
+        let w = k.rc_over_alpha
+            * (accel / inv_j - eta * k.l * axial + k.alpha2_over_r * omega + friction);
+        // (C.8), differentiated: d(q_C^2)/dt = 2 (-w^2/(R C) + alpha w theta_m'/R)
+        let rate = 2.0 * w * (k.alpha * omega - w * k.inv_c) * k.inv_r;
         Ok(InversionTerms {
             u_times_charge_c: w,
             charge_squared_rate: rate,

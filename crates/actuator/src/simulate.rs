@@ -52,12 +52,23 @@ pub struct StrideSystem<'a> {
     outputs: Outputs,
     /// The first infeasibility met at any stage (rhs cannot return errors).
     infeasible: Cell<Option<Infeasibility>>,
+    /// One-entry memo of the inversion terms `(t, w, d(q^2)/dt)`: RK4 stages
+    /// 2 and 3 share a time, and stage 4 is the next step's stage 1, so the
+    /// reference-side inversion is computed twice per step instead of four
+    /// times.
+    memo: Cell<(f64, f64, f64)>,
 }
 
 impl<'a> StrideSystem<'a> {
     /// A simulation of `actuator` on `reference`.
     pub fn new(actuator: &'a Actuator, reference: &'a StrideReference, outputs: Outputs) -> Self {
-        Self { actuator, reference, outputs, infeasible: Cell::new(None) }
+        Self {
+            actuator,
+            reference,
+            outputs,
+            infeasible: Cell::new(None),
+            memo: Cell::new((f64::NAN, 0.0, 0.0)),
+        }
     }
 
     /// Initial state: the reference angle, the reference motor speed, `q_C0`,
@@ -91,16 +102,20 @@ impl<'a> StrideSystem<'a> {
     /// with the feasibility checks of §3.3.1.
     #[inline]
     fn control(&self, t: f64, charge_squared: f64) -> Result<(f64, f64), Infeasibility> {
-        let r = self.reference.at(t);
-        let inv = self.actuator.inversion_terms(&r)?;
+        let (t_memo, mut w, mut rate) = self.memo.get();
+        if t.to_bits() != t_memo.to_bits() {
+            let inv = self.actuator.inversion_terms(&self.reference.at(t))?;
+            (w, rate) = (inv.u_times_charge_c, inv.charge_squared_rate);
+            self.memo.set((t, w, rate));
+        }
         if charge_squared.is_nan() || charge_squared <= 0.0 {
             return Err(Infeasibility::ChargeNotReal { time_s: t, charge_squared });
         }
-        let u = inv.u_times_charge_c / charge_squared.sqrt();
+        let u = w / charge_squared.sqrt();
         if u.is_nan() || u.abs() > 1.0 {
             return Err(Infeasibility::ConverterRatioOutOfRange { time_s: t, u_abs: u.abs() });
         }
-        Ok((u, inv.charge_squared_rate))
+        Ok((u, rate))
     }
 
     /// Converter ratio, plant evaluation and reference moment at a state.
@@ -202,6 +217,13 @@ pub fn check_reference_geometry(
     }
     Ok(())
 }
+
+/// Largest knee-angle error (rad) a cost evaluation accepts before it calls
+/// the design infeasible. Exact inversion tracks to ~1e-7 rad; a larger
+/// error means the step is too coarse for this candidate's dynamics (for
+/// example a very large `G l` making the spring mode fast), and its charge
+/// gain would be a numerical artefact the optimizer could exploit.
+pub const TRACKING_GUARD_RAD: f64 = 1e-3;
 
 thread_local! {
     static COST_STEPPER: RefCell<Rk4> = RefCell::new(Rk4::new(4));

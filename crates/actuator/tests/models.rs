@@ -64,7 +64,6 @@ fn instantaneous_power_balance_at_random_states() {
                 Friction::None => 0.0,
                 Friction::Complex(_) => e.friction_torque_nm * w,
                 Friction::Generalized { .. } => (1.0 - e.eta) * e.screw_force_n * l * w,
-                _ => unreachable!(),
             };
             assert!(p_fric >= 0.0, "friction generates power: {p_fric}");
             let scale = p_human.abs() + p_arm + p_cap.abs() + p_kinetic.abs() + 1.0;

@@ -9,30 +9,11 @@ use actuator::reference::{KneeSample, StrideReference};
 use gait_data::spline::SplineDerivatives;
 use std::path::Path;
 
-/// Body mass of Orthotrak subject 1 (kg), from the data README.
-pub const CC_SUBJECT_MASS_KG: f64 = 78.0;
-
-/// (time s, knee flexion rad, knee moment N m extensor +) of the CC stride.
-pub fn read_cc_stride(dir: &Path) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let path = dir.join("ccf-orthotrak").join("orthotrak_sub1_fast_walk.csv");
-    let text = std::fs::read_to_string(&path).expect("CC stride file");
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let (it, ia, im) = (col("time_s"), col("knee_angle_deg"), col("knee_flex_moment_Nm_per_kg"));
-    let (mut t, mut a, mut m) = (vec![], vec![], vec![]);
-    for line in lines.filter(|l| !l.trim().is_empty()) {
-        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        t.push(f[it]);
-        a.push(f[ia].to_radians());
-        m.push(f[im] * CC_SUBJECT_MASS_KG);
-    }
-    (t, a, m)
-}
-
 /// The CC stride as a reference with `substeps` RK4 steps per 1/60 s.
-pub fn cc_reference(dir: &Path, substeps: usize) -> StrideReference {
-    let (t, a, m) = read_cc_stride(dir);
+pub(crate) fn cc_reference(dir: &Path, substeps: usize) -> StrideReference {
+    let cc = gait_data::readers::orthotrak::read_cc_knee_stride(dir).unwrap();
+    assert!((cc.body_mass_kg - 78.0).abs() < 1e-12, "subject 1 mass");
+    let (t, a, m) = (cc.time_s, cc.knee_angle_rad, cc.knee_moment_nm);
     let angle = SplineDerivatives::fit(&t, &a).unwrap();
     let moment = gait_data::spline::spline(&t, &m).unwrap();
     let (t0, t1) = (t[0], *t.last().unwrap());
@@ -48,7 +29,7 @@ pub fn cc_reference(dir: &Path, substeps: usize) -> StrideReference {
 /// A smooth synthetic stride (no data needed): phi = 0.6 + 0.45 sin(2 pi t)
 /// rad, M = 35 sin(2 pi t + 0.6) - 8 N m, over one second, `substeps` RK4
 /// steps per 1/50 s.
-pub fn synthetic_reference(substeps: usize) -> StrideReference {
+pub(crate) fn synthetic_reference(substeps: usize) -> StrideReference {
     let w = 2.0 * std::f64::consts::PI;
     StrideReference::from_fn(0.0, 1.0, 50, substeps, |t| KneeSample {
         knee_angle_rad: 0.6 + 0.45 * (w * t).sin(),
@@ -60,11 +41,11 @@ pub fn synthetic_reference(substeps: usize) -> StrideReference {
 }
 
 /// A small deterministic generator for test inputs (xorshift64*).
-pub struct TestRng(pub u64);
+pub(crate) struct TestRng(pub(crate) u64);
 
 impl TestRng {
     /// Uniform in [lo, hi).
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+    pub(crate) fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
