@@ -3,14 +3,19 @@
 
 use std::ops::ControlFlow;
 
-use crate::graph::{ElementId, ElementKind};
-use crate::{BondGraphError, Model};
+use crate::graph::{BondId, ElementId, ElementKind};
+use crate::{BondGraph, BondGraphError, Model};
 
-/// The model's states followed by the energy into every element (J), as one
-/// [`ode::OdeSystem`]: `E_k' = Σ_bonds s·e·f` for element `k` (`s = +1` for
-/// bonds pointing into it). Integrating the energies with the same method
+/// The model's states followed by the energy into every element (J) and,
+/// per bond, the energy carried along and against its half arrow (J), as
+/// one [`ode::OdeSystem`]: `E_k' = Σ_bonds s·e·f` for element `k`
+/// (`s = +1` for bonds pointing into it), `E_b+' = max(e f, 0)`,
+/// `E_b-' = max(-e f, 0)`. Integrating the energies with the same method
 /// and step as the states makes the bookkeeping as accurate as the
-/// simulation.
+/// simulation (the half-wave parts lose smoothness where a bond's power
+/// changes sign, so their accuracy is that of the step there).
+///
+/// Layout: `[x (n), element energies (n_elements), (E_b+, E_b-) per bond]`.
 #[derive(Debug, Clone, Copy)]
 pub struct WithEnergy<'m> {
     model: &'m Model,
@@ -24,19 +29,23 @@ impl<'m> WithEnergy<'m> {
     /// The augmented initial state: `x0` followed by zero energies.
     pub fn initial_state(&self, x0: &[f64]) -> Vec<f64> {
         let mut y = x0.to_vec();
-        y.resize(self.model.dim() + self.model.graph().elements().len(), 0.0);
+        y.resize(ode::OdeSystem::dim(self), 0.0);
         y
     }
 }
 
+fn augmented_dim(model: &Model) -> usize {
+    model.dim() + model.graph().elements().len() + 2 * model.graph().bonds().len()
+}
+
 impl ode::OdeSystem for WithEnergy<'_> {
     fn dim(&self) -> usize {
-        self.model.dim() + self.model.graph().elements().len()
+        augmented_dim(self.model)
     }
     fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) {
         let n = self.model.dim();
         let (dx, de) = dydt.split_at_mut(n);
-        if self.model.derivatives_and_power(t, &y[..n], dx, de).is_err() {
+        if self.model.energy_rates(t, &y[..n], dx, de).is_err() {
             dydt.fill(f64::NAN);
         }
     }
@@ -56,6 +65,17 @@ pub struct ElementEnergy {
     /// For storage: change of stored energy computed from the state at the
     /// two ends (J), when the stored energy is known from the state.
     pub stored_change_j: Option<f64>,
+}
+
+/// Energy carried by one bond over a simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BondEnergy {
+    /// The bond.
+    pub bond: BondId,
+    /// Energy carried along the half arrow (J, ≥ 0).
+    pub along_j: f64,
+    /// Energy carried against the half arrow (J, ≥ 0).
+    pub against_j: f64,
 }
 
 /// The energy balance of a simulation.
@@ -84,6 +104,52 @@ pub struct EnergyBalance {
     pub relative_residual: f64,
     /// Per element.
     pub elements: Vec<ElementEnergy>,
+    /// Per bond.
+    pub bonds: Vec<BondEnergy>,
+}
+
+impl EnergyBalance {
+    /// Energy that entered and left `element` through its bonds, ignoring
+    /// the bonds to the elements in `excluding`: `(entering_j, leaving_j)`.
+    pub fn through(
+        &self,
+        graph: &BondGraph,
+        element: ElementId,
+        excluding: &[ElementId],
+    ) -> (f64, f64) {
+        let (mut entering, mut leaving) = (0.0, 0.0);
+        let Ok(el) = graph.element(element) else { return (0.0, 0.0) };
+        for b in el.bonds() {
+            let bond = graph.bonds()[b.index()];
+            let other = if bond.to == element { bond.from } else { bond.to };
+            if excluding.contains(&other) {
+                continue;
+            }
+            let e = self.bonds[b.index()];
+            if bond.to == element {
+                entering += e.along_j;
+                leaving += e.against_j;
+            } else {
+                entering += e.against_j;
+                leaving += e.along_j;
+            }
+        }
+        (entering, leaving)
+    }
+
+    /// The efficiency `leaving / entering` of the energy through `element`
+    /// ignoring the bonds to `excluding`, as the thesis computes the
+    /// ballscrew efficiency around the friction 1-junction (§3.3.2) or the
+    /// lossy screw TF (§3.3.3); `None` if no energy entered.
+    pub fn through_efficiency(
+        &self,
+        graph: &BondGraph,
+        element: ElementId,
+        excluding: &[ElementId],
+    ) -> Option<f64> {
+        let (entering, leaving) = self.through(graph, element, excluding);
+        (entering > 0.0).then(|| leaving / entering)
+    }
 }
 
 /// The result of [`Model::simulate_rk4`].
@@ -115,10 +181,11 @@ impl Model {
     ) -> Result<EnergyBalance, BondGraphError> {
         let n = self.dim();
         let ne = self.graph().elements().len();
-        if y_final.len() != n + ne {
+        let expected = augmented_dim(self);
+        if y_final.len() != expected {
             return Err(BondGraphError::DimensionMismatch {
                 what: "y_final",
-                expected: n + ne,
+                expected,
                 found: y_final.len(),
             });
         }
@@ -167,6 +234,15 @@ impl Model {
             residual_j: residual,
             relative_residual: residual.abs() / scale,
             elements,
+            bonds: y_final[n + ne..]
+                .chunks_exact(2)
+                .enumerate()
+                .map(|(b, pair)| BondEnergy {
+                    bond: BondId(b),
+                    along_j: pair[0],
+                    against_j: pair[1],
+                })
+                .collect(),
         })
     }
 

@@ -67,7 +67,7 @@ pub mod model;
 mod plan;
 
 pub use causality::{AlgebraicLoop, BondVariable, CausalityReport, LoopCause};
-pub use energy::{ElementEnergy, EnergyBalance, EnergyRun, WithEnergy};
+pub use energy::{BondEnergy, ElementEnergy, EnergyBalance, EnergyRun, WithEnergy};
 pub use error::BondGraphError;
 pub use graph::{
     Bond, BondGraph, BondId, Constitutive, Element, ElementId, ElementKind, Law, Modulus,

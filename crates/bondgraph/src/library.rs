@@ -119,6 +119,10 @@ pub struct ActuatorGraph {
     pub screw: ElementId,
     /// Coulomb friction R, when present.
     pub friction: Option<ElementId>,
+    /// The motor-shaft 1-junction (where the Coulomb friction R sits; the
+    /// thesis' ballscrew efficiency is the energy through it, excluding the
+    /// friction bond, §3.3.2).
+    pub motor_shaft: ElementId,
     /// Bonds in thesis numbering: `bonds[k - 1]` is bond k.
     pub bonds: Vec<BondId>,
 }
@@ -246,6 +250,7 @@ pub fn actuator_graph(
         capacitor: cap,
         screw,
         friction: fric,
+        motor_shaft: motor,
         bonds,
     })
 }

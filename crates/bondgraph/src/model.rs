@@ -614,6 +614,39 @@ impl Model {
     }
 }
 
+impl Model {
+    /// The energy rates integrated by [`crate::WithEnergy`]: the power into
+    /// every element, then for every bond the positive and negative parts of
+    /// its power, `max(P, 0)` and `max(-P, 0)`.
+    pub(crate) fn energy_rates(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        rates: &mut [f64],
+    ) -> Result<(), BondGraphError> {
+        let ne = self.plan.ports.len();
+        let nb = self.plan.n_bonds;
+        self.derivatives(t, x, dx)?;
+        let mut sc = self.scratch.borrow_mut();
+        self.materialize(&mut sc);
+        let (el, bonds) = rates.split_at_mut(ne);
+        for (o, ports) in el.iter_mut().zip(&self.plan.ports) {
+            let mut p = 0.0;
+            for &(b, s) in ports {
+                p += s * sc.v[b] * sc.v[nb + b];
+            }
+            *o = p;
+        }
+        for (b, pair) in bonds.chunks_exact_mut(2).enumerate() {
+            let p = sc.v[b] * sc.v[nb + b];
+            pair[0] = p.max(0.0);
+            pair[1] = (-p).max(0.0);
+        }
+        Ok(())
+    }
+}
+
 impl ode::OdeSystem for Model {
     fn dim(&self) -> usize {
         self.plan.states.len()

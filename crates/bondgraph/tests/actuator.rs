@@ -203,6 +203,18 @@ fn actuator_causality_is_the_thesis_one() {
     assert!(report.algebraic_loops[0].bonds.contains(&act.bonds[4])); // bond 5
     let dot = act.graph.to_dot(Some(&report));
     assert!(dot.contains("I: m\", fontcolor=red"));
+    // Figure 15: the Coulomb friction R changes neither the states nor adds
+    // an algebraic loop (§3.1.2).
+    let coulomb = ScrewFriction::Coulomb { extension_torque_nm: 0.01, compression_torque_nm: 0.01 };
+    let act_f = actuator_graph(&ActuatorParams::thesis_table_iv(), inputs(), coulomb).unwrap();
+    let report_f = act_f.graph.causality().unwrap();
+    assert_eq!(
+        report_f.integral_storage,
+        vec![act_f.knee_spring, act_f.motor_inertia, act_f.capacitor]
+    );
+    assert_eq!(report_f.algebraic_loops.len(), 1);
+    assert_eq!(report_f.algebraic_loops[0].cause, LoopCause::DerivativeCausality);
+    assert!(report_f.arbitrary_resistors.is_empty());
 }
 
 /// An RK4 stride-length simulation of every variant: the energy balance
@@ -229,5 +241,31 @@ fn actuator_energy_balance_closes() {
             assert!(loss > 0.0, "{friction:?}: the screw friction must dissipate, got {loss} J");
         }
         assert_eq!(model.mode_conflicts(), 0);
+        match friction {
+            ScrewFriction::Efficiency { .. } => {
+                // Energy leaving the lossy screw is 0.9 of the energy
+                // entering it, in whichever direction it flows.
+                let eff = bal.through_efficiency(&act.graph, act.screw, &[]).unwrap();
+                assert!((eff - 0.9).abs() < 1e-12, "screw efficiency {eff}");
+            }
+            ScrewFriction::Coulomb { .. } => {
+                // Thesis §3.3.2: energy in and out of the friction junction,
+                // excluding the friction bond; the difference is the friction
+                // loss, and the efficiency lies in (0, 1).
+                let fric = act.friction.unwrap();
+                let (entering, leaving) = bal.through(&act.graph, act.motor_shaft, &[fric]);
+                let loss = bal.elements[fric.index()].energy_in_j;
+                assert!(
+                    ((entering - leaving) - loss).abs() <= 1e-9 * entering,
+                    "{entering} - {leaving} vs {loss}"
+                );
+                let eff = leaving / entering;
+                assert!(eff > 0.0 && eff < 1.0, "ballscrew efficiency {eff}");
+            }
+            ScrewFriction::None => {
+                let eff = bal.through_efficiency(&act.graph, act.screw, &[]).unwrap();
+                assert!((eff - 1.0).abs() < 1e-12, "lossless screw efficiency {eff}");
+            }
+        }
     }
 }
