@@ -14,6 +14,32 @@
 //! - Gravity is stored as the *signed* z component of the gravitational
 //!   acceleration, [`HipRobotParams::gravity_z_m_s2`] = -9.81 m/s², so that the
 //!   gravity vector reads exactly as printed in Appendix I (`G(1) = -g Theta1`).
+//!
+//! # From a subject's dimensions
+//! `gait-data` measures the subject (thesis (2.1)-(2.6)) and maps the foot to
+//! the robot frame with the same conventions as here (x forward, z up, signed
+//! `ah`); this crate does not depend on it, so the caller copies the fields:
+//!
+//! ```
+//! use gait_data::foot::RobotLeg;
+//! use gait_data::subject::SubjectDimensions;
+//! use hiprobot_dynamics::{FootGeometry, HipRobotParams, LinkLengths};
+//! let dims = SubjectDimensions {
+//!     thigh_length_m: 0.41, shank_length_m: 0.44, foot_length_m: 0.18,
+//!     ankle_to_toe_m: 0.14, ankle_to_heel_m: 0.054, ankle_height_m: 0.036,
+//! };
+//! let leg = RobotLeg::from_dimensions(&dims)?;
+//! let params = HipRobotParams::table_x(
+//!     LinkLengths { thigh_m: leg.thigh_length_m, shank_m: leg.shank_length_m, foot_m: dims.foot_length_m },
+//!     FootGeometry {
+//!         heel_distance_m: leg.foot.heel_distance_m,
+//!         toe_distance_m: leg.foot.toe_distance_m,
+//!         sole_height_m: leg.foot.sole_height_m, // -0.036 m: sole below the ankle
+//!     },
+//! )?;
+//! assert!(params.foot.sole_height_m < 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use crate::DynamicsError;
 

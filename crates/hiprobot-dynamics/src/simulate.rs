@@ -4,8 +4,8 @@
 //! record of everything a Chapter V cost needs.
 //!
 //! # State layout
-//! `y = [q (4), q' (4), W_u (4), D_slide, D_hip, W_contact, contact states,
-//! controller states]`, see [`StateLayout`]. The energy accumulators are
+//! `y = [q (4), q' (4), W_u (4), D_slide, D_hip, W_contact, A_u (4),
+//! contact states, controller states]`, see [`StateLayout`]. The energy accumulators are
 //! integrated with the same RK4 as the motion, so the energy balance
 //!
 //! ```text
@@ -16,7 +16,10 @@
 //! it. `W_u,i = int u_i q_i' dt` is the actuator work at joint `i` (positive
 //! when the actuator delivers energy; at the knee, negative work is the
 //! energy available for regeneration), `D_slide = int R(1) q1' dt >= 0`,
-//! `D_hip = int Theta11 q2'^2 dt >= 0`, `W_contact = int Q_ext . q' dt`.
+//! `D_hip = int Theta11 q2'^2 dt >= 0`, `W_contact = int Q_ext . q' dt`, and
+//! `A_u,i = int max(0, -u_i q_i') dt` is the energy absorbed by actuator `i`
+//! (its kink at zero power costs RK4 a little accuracy in that accumulator
+//! only).
 //!
 //! # Order of evaluation in one right-hand side
 //! kinematics → contact law (ground forces) → control law (sees the current
@@ -158,7 +161,7 @@ impl<F: Fn(&ControlInput<'_>) -> Vector4<f64>> ControlLaw for ControlFn<F> {
 }
 
 /// Indices of the parts of the closed-loop state vector.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct StateLayout {
     /// First contact-law state.
     pub contact_start: usize,
@@ -183,8 +186,11 @@ impl StateLayout {
     pub const HIP_LOSS: usize = 13;
     /// Work done by the ground (J).
     pub const CONTACT_WORK: usize = 14;
+    /// Energy absorbed by each actuator, `int max(0, -u_i q_i') dt`, occupies
+    /// `15..19` (J).
+    pub const ABSORBED_WORK: usize = 15;
     /// Number of robot and energy states.
-    pub const ROBOT_LEN: usize = 15;
+    pub const ROBOT_LEN: usize = 19;
 
     fn new(contact_len: usize, controller_len: usize) -> Self {
         Self {
@@ -357,7 +363,9 @@ impl<C: GroundContact + ?Sized, K: ControlLaw + ?Sized> ode::OdeSystem
         robot_dot[0..4].copy_from_slice(&y[4..8]);
         robot_dot[4..8].copy_from_slice(qdd.as_slice());
         for i in 0..4 {
-            robot_dot[StateLayout::ACTUATOR_WORK + i] = e.u[i] * y[4 + i];
+            let power = e.u[i] * y[4 + i];
+            robot_dot[StateLayout::ACTUATOR_WORK + i] = power;
+            robot_dot[StateLayout::ABSORBED_WORK + i] = (-power).max(0.0);
         }
         robot_dot[StateLayout::SLIDE_LOSS] = e.acceleration.slide_friction_n * y[4];
         robot_dot[StateLayout::HIP_LOSS] = self.model.theta().0[10] * y[5] * y[5];
@@ -436,8 +444,13 @@ pub struct Sample {
     pub toe_contact: bool,
     /// Karnopp slide friction in its stick branch.
     pub slide_stuck: bool,
-    /// Actuator work per joint since the start, `int u_i q_i' dt` (J).
+    /// Actuator work per joint since the start, `int u_i q_i' dt` (J):
+    /// net energy delivered by the actuator to the joint.
     pub actuator_work_j: [f64; 4],
+    /// Energy absorbed by each actuator since the start,
+    /// `int max(0, -u_i q_i') dt` (J): at the knee, the energy available for
+    /// regeneration (thesis Delta E3 is the net `-actuator_work_j[2]`).
+    pub absorbed_work_j: [f64; 4],
     /// Slide friction dissipation since the start (J).
     pub slide_friction_loss_j: f64,
     /// Hip damping dissipation since the start (J).
@@ -475,9 +488,32 @@ pub struct SimulationRecord {
     pub stopped_by_controller: bool,
     /// Final full state vector (layout [`StateLayout`]).
     pub final_state: Vec<f64>,
+    /// Where each part lives in a state vector.
+    pub layout: StateLayout,
+    /// The full state at every sample, row after row (`samples.len()` rows
+    /// of `layout.dim()`): contact-law and controller states included.
+    pub state_history: Vec<f64>,
 }
 
 impl SimulationRecord {
+    /// The full state vector at sample `k` (`None` past the end).
+    pub fn state(&self, k: usize) -> Option<&[f64]> {
+        let n = self.layout.dim();
+        self.state_history.get(k * n..(k + 1) * n)
+    }
+
+    /// The contact law's internal states at sample `k`.
+    pub fn contact_states(&self, k: usize) -> Option<&[f64]> {
+        let l = self.layout;
+        self.state(k).map(|y| &y[l.contact_start..l.controller_start])
+    }
+
+    /// The controller's continuous states at sample `k`.
+    pub fn controller_states(&self, k: usize) -> Option<&[f64]> {
+        let l = self.layout;
+        self.state(k).map(|y| &y[l.controller_start..l.dim()])
+    }
+
     /// Energy balance residual at the last sample (J):
     /// `E(t) - E(0) - (sum W_u + W_contact - D_slide - D_hip)`; zero up to
     /// integration error.
@@ -568,15 +604,19 @@ impl<C: GroundContact, K: ControlLaw> Simulation<C, K> {
         }
         let steps = ((config.duration_s / config.step_s) * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = config.duration_s / steps as f64;
-        let mut y = ClosedLoopSystem::new(&self.model, &self.contact, &self.controller)
-            .initial_state(t0, q0, qd0)?;
+        let (mut y, layout) = {
+            let system = ClosedLoopSystem::new(&self.model, &self.contact, &self.controller);
+            (system.initial_state(t0, q0, qd0)?, system.layout())
+        };
         let dim = y.len();
         let mut stepper = ode::Rk4::new(dim);
         let mut samples = Vec::with_capacity(steps / config.record_every + 2);
+        let mut state_history = Vec::with_capacity((steps / config.record_every + 2) * dim);
         let mut aux = vec![0.0; dim - StateLayout::ROBOT_LEN];
         {
             let system = ClosedLoopSystem::new(&self.model, &self.contact, &self.controller);
             samples.push(record(&system, t0, &y, &mut aux));
+            state_history.extend_from_slice(&y);
         }
         let mut stopped_by_controller = false;
         let mut taken = 0;
@@ -597,6 +637,7 @@ impl<C: GroundContact, K: ControlLaw> Simulation<C, K> {
             if last || (n + 1) % config.record_every == 0 {
                 let system = ClosedLoopSystem::new(&self.model, &self.contact, &self.controller);
                 samples.push(record(&system, t_next, &y, &mut aux));
+                state_history.extend_from_slice(&y);
             }
             if flow.is_break() {
                 stopped_by_controller = true;
@@ -609,6 +650,8 @@ impl<C: GroundContact, K: ControlLaw> Simulation<C, K> {
             step_s: h,
             stopped_by_controller,
             final_state: y,
+            layout,
+            state_history,
         })
     }
 }
@@ -674,6 +717,7 @@ fn record<C: GroundContact + ?Sized, K: ControlLaw + ?Sized>(
         toe_contact: e.forces.toe.vertical_n > 0.0,
         slide_stuck: e.acceleration.stuck,
         actuator_work_j: a(StateLayout::ACTUATOR_WORK),
+        absorbed_work_j: a(StateLayout::ABSORBED_WORK),
         slide_friction_loss_j: y[StateLayout::SLIDE_LOSS],
         hip_damping_loss_j: y[StateLayout::HIP_LOSS],
         contact_work_j: y[StateLayout::CONTACT_WORK],

@@ -140,3 +140,31 @@ fn energy_balance_closes_with_friction_damping_contact_and_control() {
         );
     }
 }
+
+#[test]
+fn absorbed_work_is_the_negative_part_of_joint_power() {
+    // A knee-only damper u3 = -b q3' (pure absorption: u3 q3' = -b q3'^2 <= 0)
+    // on a leg released swinging: absorbed = -net at the knee, both > 0; the other
+    // joints are unactuated and absorb nothing.
+    let m = model(HipRobotParams::table_x_example(), SlideFriction::smoothed_default());
+    let damper = ControlFn(|i: &ControlInput<'_>| Vector4::new(0.0, 0.0, -5.0 * i.qd[2], 0.0));
+    let mut sim = Simulation::new(m, NoContact, damper);
+    let q0 = Vector4::new(1.0, -1.2, -0.9, 1.7);
+    let cfg = SimulationConfig { step_s: 1e-3, duration_s: 0.5, record_every: 10 };
+    let qd0 = Vector4::new(0.0, 2.0, -3.0, 1.0);
+    let rec = sim.run(0.0, &q0, &qd0, &cfg).unwrap_or_else(|e| panic!("{e}"));
+    let last = rec.samples.last().unwrap_or_else(|| panic!("no samples"));
+    assert!(last.absorbed_work_j[2] > 0.1, "{:?}", last.absorbed_work_j);
+    approx::assert_relative_eq!(
+        last.absorbed_work_j[2],
+        -last.actuator_work_j[2],
+        max_relative = 1e-12
+    );
+    for k in [0, 1, 3] {
+        approx::assert_relative_eq!(last.absorbed_work_j[k], 0.0);
+    }
+    // The state history holds every recorded state.
+    assert_eq!(rec.state_history.len(), rec.samples.len() * rec.layout.dim());
+    let y = rec.state(rec.samples.len() - 1).unwrap_or_else(|| panic!("no state"));
+    approx::assert_relative_eq!(y[2], last.q[2]);
+}
