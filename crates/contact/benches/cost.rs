@@ -12,7 +12,10 @@ use contact::model::NovelParams;
 use criterion::{Criterion, criterion_group, criterion_main};
 use evo_opt::{Pso, PsoSettings, RunOptions};
 
-fn stride(n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+/// Time, heel height, toe height, horizontal velocity and vertical GRF.
+type Series = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+fn stride(n: usize) -> Series {
     let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
     let phase = |t: f64| (std::f64::consts::PI * t / 1.2).sin();
     let heel: Vec<f64> = t.iter().map(|&t| 0.07 - 0.03 * phase(t).powi(3)).collect();
