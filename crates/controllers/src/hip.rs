@@ -364,8 +364,15 @@ pub fn simulate_closed_loop<C: GroundContact>(
         let trig = LegTrig::new(&q);
         let (foot, jac) = foot_kinematics_from_trig(model.params(), &q, &qd, &trig);
         let forces = contact.forces(t, &foot, &y[cs..ce], &mut scratch[..layout.contact_len]);
-        let input =
-            ControlInput { t, q: &q, qd: &qd, foot: &foot, forces: &forces, jacobians: &jac };
+        let input = ControlInput {
+            t,
+            q: &q,
+            qd: &qd,
+            foot: &foot,
+            forces: &forces,
+            jacobians: &jac,
+            trig: &trig,
+        };
         let before = controller.fsm().state();
         if step_fsm {
             let _ = controller.after_step(&input, &y[ce..ke]);

@@ -338,24 +338,36 @@ impl Problem for GainProblem<'_> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    //! End-to-end check of the stride pipeline on a reference the exact
-    //! closed loop can follow: the hip robot in the air (contact threshold far
-    //! below the foot) tracking smooth sinusoids. Then the GRF error is exactly
-    //! 0, the tracking errors are integration errors, and the knee energy
-    //! must equal the one from inverse dynamics of the reference,
-    //! `-∫ u3 q3' dt` with `u = M q'' + C q' + G + R` (computed here by
-    //! Simpson's rule on the analytic trajectory, independently of the
-    //! simulation).
+/// A self-contained demonstration setup (for examples, benches and tests):
+/// the Table X robot with illustrative link lengths
+/// ([`HipRobotParams::table_x_example`]) tracking 1 Hz sinusoids in all four
+/// joints over 1 s sampled at 100 Hz, Table IX's AB01 contact stiffnesses
+/// with the contact threshold at `threshold_m` (`None`: 5 m below, no
+/// contact), and the knee energy of the reference from inverse dynamics
+/// (Simpson's rule, 1e-4 s panels). The GRF reference is zero.
+///
+/// # Errors
+/// Only if the constants were invalid (they are not).
+///
+/// # Example
+/// ```
+/// use controllers::stride::demo_setup;
+/// use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+/// let setup = demo_setup(None)?;
+/// let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[0], TABLE_XV_HIP)?;
+/// let run = setup.simulate(&gains)?;
+/// assert!(run.cost.q3_rms_rad < 1e-4);
+/// # Ok::<(), controllers::ControlError>(())
+/// ```
+pub fn demo_setup(threshold_m: Option<f64>) -> Result<StrideSetup, ControlError> {
     use contact::filter::DerivativeFilter;
-    use contact::model::{Friction, NovelParams};
+    use contact::model::{Friction, NovelModel, NovelParams};
     use hiprobot_dynamics::{HipRobotParams, SlideFriction};
-
-    use super::*;
-    use crate::switched::{TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
-
-    fn analytic(t: f64) -> [[f64; 4]; 3] {
+    let bad = |e: &dyn std::fmt::Display| ControlError::InvalidReference { reason: e.to_string() };
+    let model =
+        RobotModel::new(HipRobotParams::table_x_example(), SlideFriction::smoothed_default())
+            .map_err(|e| bad(&e))?;
+    let analytic = |t: f64| {
         let w = 2.0 * std::f64::consts::PI;
         let half_pi = std::f64::consts::FRAC_PI_2;
         let amp = [0.02, 0.3, 0.4, 0.2];
@@ -368,68 +380,79 @@ mod tests {
             out[2][j] = -amp[j] * w * w * (w * t + ph).sin();
         }
         out
-    }
-
-    fn setup() -> StrideSetup {
-        let model =
-            RobotModel::new(HipRobotParams::table_x_example(), SlideFriction::smoothed_default())
-                .unwrap();
-        let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
-        let mut s = [
-            vec![vec![0.0; times.len()]; 4],
-            vec![vec![0.0; times.len()]; 4],
-            vec![vec![0.0; times.len()]; 4],
-        ];
-        for (k, &t) in times.iter().enumerate() {
-            let a = analytic(t);
-            for d in 0..3 {
-                for j in 0..4 {
-                    s[d][j][k] = a[d][j];
-                }
+    };
+    let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
+    let mut s = [
+        vec![vec![0.0; times.len()]; 4],
+        vec![vec![0.0; times.len()]; 4],
+        vec![vec![0.0; times.len()]; 4],
+    ];
+    for (k, &t) in times.iter().enumerate() {
+        let a = analytic(t);
+        for d in 0..3 {
+            for j in 0..4 {
+                s[d][j][k] = a[d][j];
             }
         }
-        let [q, qd, qdd] = s;
-        let reference = SampledReference::new(times.clone(), q, qd, qdd).unwrap();
-        // -∫ u3 q3' dt by Simpson on 1e-4 s panels.
-        let p3 = |t: f64| {
-            let a = analytic(t);
-            let u = model.inverse_dynamics(
-                &Vector4::from(a[0]),
-                &Vector4::from(a[1]),
-                &Vector4::from(a[2]),
-                &Vector4::zeros(),
-            );
-            -u[2] * a[1][2]
-        };
-        let m = 10_000;
-        let h = 1.0 / m as f64;
-        let mut e = p3(0.0) + p3(1.0);
-        for k in 1..m {
-            e += if k % 2 == 1 { 4.0 } else { 2.0 } * p3(k as f64 * h);
-        }
-        let reference_energy_j = e * h / 3.0;
-        let far_below = NovelParams { threshold_m: -5.0, ..NovelParams::table_ix_ab01_003() };
-        let contact =
-            NovelModel::new(far_below, Friction::thesis(-1.0).unwrap(), DerivativeFilter::thesis())
-                .unwrap();
-        StrideSetup {
-            plant: model,
-            nominal: model,
-            contact: TreadmillContact::new(contact),
-            reference,
-            grf_reference_n: vec![0.0; times.len()],
-            reference_energy_j,
-            table: TransitionTable::table_xi(),
-            sensing: HipSensing::robot_frame(),
-            robust: RobustTerm::relative_to(model.theta().0.as_slice(), 0.1).unwrap(),
-            hip: TABLE_XV_HIP,
-            substeps: 10,
-            jacobian_every: 1,
-            initial_state: None,
-        }
     }
+    let [q, qd, qdd] = s;
+    let reference = SampledReference::new(times.clone(), q, qd, qdd)?;
+    let p3 = |t: f64| {
+        let a = analytic(t);
+        let u = model.inverse_dynamics(
+            &Vector4::from(a[0]),
+            &Vector4::from(a[1]),
+            &Vector4::from(a[2]),
+            &Vector4::zeros(),
+        );
+        -u[2] * a[1][2]
+    };
+    let m = 10_000;
+    let h = 1.0 / m as f64;
+    let mut e = p3(0.0) + p3(1.0);
+    for k in 1..m {
+        e += if k % 2 == 1 { 4.0 } else { 2.0 } * p3(k as f64 * h);
+    }
+    let params = NovelParams {
+        threshold_m: threshold_m.unwrap_or(-5.0),
+        ..NovelParams::table_ix_ab01_003()
+    };
+    let friction = Friction::thesis(-1.0).map_err(|e| bad(&e))?;
+    let contact =
+        NovelModel::new(params, friction, DerivativeFilter::thesis()).map_err(|e| bad(&e))?;
+    Ok(StrideSetup {
+        plant: model,
+        nominal: model,
+        contact: TreadmillContact::new(contact),
+        reference,
+        grf_reference_n: vec![0.0; times.len()],
+        reference_energy_j: e * h / 3.0,
+        table: TransitionTable::table_xi(),
+        sensing: HipSensing::robot_frame(),
+        robust: RobustTerm::relative_to(model.theta().0.as_slice(), 0.1)?,
+        hip: crate::switched::TABLE_XV_HIP,
+        substeps: 10,
+        jacobian_every: 1,
+        initial_state: None,
+    })
+}
 
-    use contact::model::NovelModel;
+#[cfg(test)]
+mod tests {
+    //! End-to-end check of the stride pipeline on a reference the exact
+    //! closed loop can follow: the hip robot in the air (contact threshold far
+    //! below the foot) tracking smooth sinusoids. Then the GRF error is exactly
+    //! 0, the tracking errors are integration errors, and the knee energy
+    //! must equal the one from inverse dynamics of the reference,
+    //! `-∫ u3 q3' dt` with `u = M q'' + C q' + G + R` (computed here by
+    //! Simpson's rule on the analytic trajectory, independently of the
+    //! simulation).
+    use super::*;
+    use crate::switched::{TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+
+    fn setup() -> StrideSetup {
+        demo_setup(None).unwrap()
+    }
 
     #[test]
     fn exact_loop_in_the_air_reproduces_reference_energy_and_zero_grf() {

@@ -1,0 +1,36 @@
+//! Criterion bench: one closed-loop stride of the Chapter V system (hip robot,
+//! contact, switched controller, ROS2 at 1 ms) on the demonstration setup,
+//! in the air and with heel/toe contact for part of the cycle.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use controllers::stride::demo_setup;
+use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+
+fn config() -> Criterion {
+    Criterion::default()
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(2))
+        .warm_up_time(Duration::from_millis(300))
+}
+
+fn stride(c: &mut Criterion) {
+    let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP)
+        .expect("Table XIV gains are valid");
+    let mut group = c.benchmark_group("closed_loop_stride_1s");
+    for (name, threshold, jacobian_every) in
+        [("air_jac1", None, 1), ("contact_jac1", Some(0.16), 1), ("contact_jac5", Some(0.16), 5)]
+    {
+        let mut setup = demo_setup(threshold).expect("demo setup is valid");
+        setup.jacobian_every = jacobian_every;
+        group.bench_with_input(BenchmarkId::from_parameter(name), &setup, |b, s| {
+            b.iter(|| black_box(s.simulate(black_box(&gains)).expect("valid setup").cost.cost))
+        });
+    }
+    group.finish();
+}
+
+criterion_group! { name = benches; config = config(); targets = stride }
+criterion_main!(benches);
