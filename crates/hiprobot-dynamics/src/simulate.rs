@@ -205,6 +205,14 @@ impl StateLayout {
     pub fn dim(&self) -> usize {
         self.controller_start + self.controller_len
     }
+
+    /// Whether any right-hand side depends on state `index`. The energy
+    /// accumulators (`8..19`) are pure outputs: their columns of the
+    /// Jacobian `df/dy` are identically zero, so an implicit integrator can
+    /// skip them when it differentiates numerically.
+    pub fn feeds_back(&self, index: usize) -> bool {
+        !(Self::ACTUATOR_WORK..Self::ROBOT_LEN).contains(&index) && index < self.dim()
+    }
 }
 
 /// Everything computed at one state (one right-hand side evaluation).
@@ -744,6 +752,32 @@ mod tests {
         {
             Ok(m) => m,
             Err(e) => panic!("{e}"),
+        }
+    }
+
+    #[test]
+    fn energy_accumulators_do_not_feed_back() {
+        // Perturbing an accumulator leaves f unchanged; perturbing q or q'
+        // does not (the foot is on a floor, so even q1 matters).
+        let m = model();
+        let ctl = ControlFn(|i: &ControlInput<'_>| -i.qd * 3.0);
+        let q0 = Vector4::new(1.0, -1.2, -0.4, 1.7);
+        let floor = crate::contact::PenaltyGround::stiff_floor(
+            crate::kinematics::toe_position(m.params(), &q0).y + 0.01,
+        );
+        let sys = ClosedLoopSystem::new(&m, &floor, &ctl);
+        let l = sys.layout();
+        let y = sys.initial_state(0.0, &q0, &Vector4::new(0.01, 0.1, -0.2, 0.05));
+        let y = y.unwrap_or_else(|e| panic!("{e}"));
+        let mut f0 = vec![0.0; l.dim()];
+        ode::OdeSystem::rhs(&sys, 0.0, &y, &mut f0);
+        for i in 0..l.dim() {
+            let mut yp = y.clone();
+            yp[i] += 1e-3;
+            let mut f1 = vec![0.0; l.dim()];
+            ode::OdeSystem::rhs(&sys, 0.0, &yp, &mut f1);
+            let changed = f0.iter().zip(&f1).any(|(a, b)| (a - b).abs() > 0.0);
+            assert_eq!(changed, l.feeds_back(i), "state {i}");
         }
     }
 
