@@ -23,7 +23,7 @@ use crate::graph::{BondGraph, BondId, ElementId, ElementKind};
 use crate::{BondGraphError, Constitutive};
 
 /// Which variable of a bond.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
 pub enum BondVariable {
     /// Effort `e`.
     Effort,
@@ -36,7 +36,7 @@ pub enum BondVariable {
 }
 
 /// Why an algebraic loop exists.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum LoopCause {
     /// A storage element in derivative causality: its effort (I) or flow (C)
     /// depends on the rates of the states it depends on.
@@ -47,7 +47,7 @@ pub enum LoopCause {
 
 /// One algebraic loop: the variable the plan tears (solves for) and the
 /// bonds whose variables lie on the cycle.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct AlgebraicLoop {
     /// The torn bond.
     pub tear_bond: BondId,
@@ -60,7 +60,7 @@ pub struct AlgebraicLoop {
 }
 
 /// The result of SCAP on a graph.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CausalityReport {
     /// For each bond, the element that imposes the effort on it (the other
     /// end imposes the flow; the causal stroke sits at the other end).

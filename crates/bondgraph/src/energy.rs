@@ -52,7 +52,7 @@ impl ode::OdeSystem for WithEnergy<'_> {
 }
 
 /// Energy through one element over a simulation.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ElementEnergy {
     /// The element.
     pub element: ElementId,
@@ -68,7 +68,7 @@ pub struct ElementEnergy {
 }
 
 /// Energy carried by one bond over a simulation.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct BondEnergy {
     /// The bond.
     pub bond: BondId,
@@ -89,7 +89,7 @@ pub struct BondEnergy {
 ///   causality), else from its integrated power;
 /// - `dissipated_j` is the integrated input power of R elements, lossy
 ///   transformers, and (ideally zero) lossless two-ports and junctions.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct EnergyBalance {
     /// Energy delivered by the sources (J).
     pub supplied_j: f64,
@@ -153,7 +153,7 @@ impl EnergyBalance {
 }
 
 /// The result of [`Model::simulate_rk4`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct EnergyRun {
     /// Final time (s).
     pub t_final: f64,

@@ -27,7 +27,7 @@ pub type ScalarFn = Arc<dyn Fn(f64) -> f64 + Send + Sync>;
 pub type ModulusFn = Arc<dyn Fn(&StateView<'_>, f64) -> f64 + Send + Sync>;
 
 /// Identifies an element of one [`BondGraph`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
 pub struct ElementId(pub(crate) usize);
 
 impl ElementId {
@@ -39,7 +39,7 @@ impl ElementId {
 
 /// Identifies a bond of one [`BondGraph`]. Bonds are numbered in creation
 /// order from 0 (the thesis numbers them from 1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
 pub struct BondId(pub(crate) usize);
 
 impl BondId {

@@ -117,7 +117,7 @@ impl fmt::Debug for Model {
 }
 
 /// Every bond variable at one instant.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Snapshot {
     /// Time (s).
     pub t: f64,
