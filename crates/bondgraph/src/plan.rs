@@ -290,10 +290,20 @@ impl Builder<'_> {
                     };
                 // Effort: e_to = k e_from. Flow: f_from = m f_to.
                 let (mul_dst, mul_src) = if effort_side { (to, from) } else { (from, to) };
-                if b == mul_dst {
-                    single(Op::Mul { dst: var, src: same(mul_src), factor, coef: 1.0 })
-                } else {
-                    single(Op::Div { dst: var, src: same(mul_dst), factor, coef: 1.0 })
+                let constant = match pm.modulus {
+                    Modulus::Constant(m) if factor == mod_slot => Some(m),
+                    _ => None,
+                };
+                match (b == mul_dst, constant) {
+                    // Constant moduli are folded into a scaling (or a copy).
+                    (true, Some(m)) => lin(var, vec![(m, same(mul_src))]),
+                    (false, Some(m)) => lin(var, vec![(1.0 / m, same(mul_dst))]),
+                    (true, None) => {
+                        single(Op::Mul { dst: var, src: same(mul_src), factor, coef: 1.0 })
+                    }
+                    (false, None) => {
+                        single(Op::Div { dst: var, src: same(mul_dst), factor, coef: 1.0 })
+                    }
                 }
             }
             ElementKind::Gy { modulus } => {
@@ -318,6 +328,14 @@ impl Builder<'_> {
                 }
                 // e_b = m f_o ; f_b = e_o / m (rates alike).
                 let other = |k: usize| -> u32 { (k * nb + o) as u32 };
+                if let Modulus::Constant(m) = self.moduli[self.modulus_of[el]].modulus {
+                    return Ok(match kind {
+                        0 => lin(var, vec![(m, other(1))]),
+                        1 => lin(var, vec![(1.0 / m, other(0))]),
+                        2 => lin(var, vec![(m, other(3))]),
+                        _ => lin(var, vec![(1.0 / m, other(2))]),
+                    });
+                }
                 match kind {
                     0 => single(Op::Mul { dst: var, src: other(1), factor, coef: 1.0 }),
                     1 => single(Op::Div { dst: var, src: other(0), factor, coef: 1.0 }),
