@@ -208,7 +208,7 @@ fn duffing_oscillator_energy_balance_closes() {
     assert!((from_state - spring_entry.energy_in_j).abs() < 1e-9);
 }
 
-/// A coil in derivative causality: two capacitors in parallel on one node
+/// A capacitor in derivative causality: two capacitors in parallel on one node
 /// share the same voltage, so the second is in derivative causality; the
 /// discharge through R has time constant `R (C1 + C2)`.
 #[test]
@@ -230,4 +230,58 @@ fn parallel_capacitors_derivative_causality() {
         check_close("q1", *t, x[0], c1 * v0 * (-t / tau).exp(), 1e-13);
     }
     assert!(rel < 1e-9, "energy balance relative residual {rel}");
+}
+
+/// The same oscillator through the adaptive Dormand–Prince integrator of
+/// the `ode` crate, with the energy-augmented system: the model is a plain
+/// `OdeSystem`, and the balance closes to the integrator's tolerance.
+#[test]
+fn adaptive_integration_with_energy_bookkeeping() {
+    let (m, k, b) = (1.0, 9.0, 0.4);
+    let mut g = BondGraph::new();
+    let v = g.add_one("v");
+    let mass = g.add_i("m", Constitutive::Linear(m)).unwrap();
+    let spring = g.add_c("k", Constitutive::Linear(1.0 / k)).unwrap();
+    let damper = g.add_r("b", Constitutive::Linear(b)).unwrap();
+    for e in [mass, spring, damper] {
+        g.bond(v, e).unwrap();
+    }
+    let model = g.compile().unwrap();
+    let system = bondgraph::WithEnergy::new(&model);
+    let x0 = [0.0, 0.2];
+    let y0 = system.initial_state(&x0);
+    let sol = ode::solve_dopri5(
+        &system,
+        0.0,
+        &y0,
+        4.0,
+        ode::Dopri5Options::with_tolerances(1e-11, 1e-13),
+        &[],
+    )
+    .unwrap();
+    let y_end = sol.y.last().unwrap();
+    let bal = model.energy_balance(0.0, &x0, 4.0, y_end).unwrap();
+    assert!(bal.relative_residual < 1e-8, "{bal:?}");
+    // Free vibration: everything stored initially is dissipated or still stored.
+    assert!(bal.supplied_j.abs() < 1e-300);
+    assert!(bal.dissipated_j > 0.0);
+}
+
+/// A compiled model can move to another thread (one clone per thread).
+#[test]
+fn model_is_send() {
+    fn assert_send<T: Send>(_: &T) {}
+    let mut g = BondGraph::new();
+    let se = g.add_se("F", Source::constant(1.0));
+    let mass = g.add_i("m", Constitutive::Linear(1.0)).unwrap();
+    g.bond(se, mass).unwrap();
+    let model = g.compile().unwrap();
+    assert_send(&model);
+    let copy = model.clone();
+    let handle = std::thread::spawn(move || {
+        let mut dp = [0.0];
+        copy.derivatives(0.0, &[0.0], &mut dp).unwrap();
+        dp[0]
+    });
+    assert!((handle.join().unwrap() - 1.0).abs() < 1e-15);
 }
