@@ -39,6 +39,7 @@
 
 use crate::error::{GaitDataError, Result};
 use crate::filter::filtfilt_rt;
+use crate::readers::orthotrak::KneeStride;
 use crate::table::Trial2d;
 
 /// Winter's anthropometric parameters of one segment.
@@ -169,6 +170,63 @@ pub struct InverseDynamics {
     pub ankle: JointResult,
     /// Lengths of trunk, thigh, shank and foot axes.
     pub segment_lengths: [SegmentLength; 4],
+}
+
+impl InverseDynamics {
+    /// The knee of frames `frames` as a [`KneeStride`] in the convention of
+    /// the thesis' CC stride (what Chapters III and V consume): time from the
+    /// first frame (s), knee flexion angle (rad, flexion positive), knee moment
+    /// M_k in N m **extensor positive** (= −flexion moment × mass), and knee
+    /// power in W (× mass; the sign of power does not depend on the convention).
+    ///
+    /// # Errors
+    /// [`GaitDataError::InvalidParameter`] for an empty or out-of-range
+    /// frame range or a bad mass.
+    ///
+    /// # Example
+    /// ```
+    /// use gait_data::{data_dirs::bundled_csu_trial, readers::csu::read_csu_trial};
+    /// use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
+    /// use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
+    /// let trial = read_csu_trial(&bundled_csu_trial(), 67.2)?;
+    /// let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0))?;
+    /// let fy = &trial.force_plate()?.fy_n;
+    /// let events = detect_events(&trial.source, &trial.time_s, fy, &EventConfig::default_50n())?;
+    /// let stride = strides(&events, StrideBoundary::HeelStrike)[0];
+    /// let knee = id.knee_stride(stride.samples(), trial.body_mass_kg, &trial.source)?;
+    /// assert_eq!(knee.time_s.len(), stride.samples().len());
+    /// # Ok::<(), gait_data::error::GaitDataError>(())
+    /// ```
+    pub fn knee_stride(
+        &self,
+        frames: std::ops::Range<usize>,
+        body_mass_kg: f64,
+        source: &std::path::Path,
+    ) -> Result<KneeStride> {
+        crate::readers::csu::check_mass(body_mass_kg)?;
+        if frames.is_empty() || frames.end > self.time_s.len() {
+            return Err(GaitDataError::InvalidParameter {
+                parameter: "frames.end",
+                value: frames.end as f64,
+                reason: format!("need a non-empty range within 0..{}", self.time_s.len()),
+            });
+        }
+        let t0 = self.time_s[frames.start];
+        Ok(KneeStride {
+            source: source.to_owned(),
+            time_s: self.time_s[frames.clone()].iter().map(|t| t - t0).collect(),
+            knee_angle_rad: self.knee.angle_rad[frames.clone()].to_vec(),
+            knee_moment_nm: self.knee.moment_nm_per_kg[frames.clone()]
+                .iter()
+                .map(|m| -m * body_mass_kg)
+                .collect(),
+            knee_power_w: self.knee.power_w_per_kg[frames]
+                .iter()
+                .map(|p| p * body_mass_kg)
+                .collect(),
+            body_mass_kg,
+        })
+    }
 }
 
 /// Filtered marker: positions, velocities and accelerations at every frame.

@@ -538,6 +538,47 @@ impl Trial2d {
         median_step_s(&self.time_s, &self.source)
     }
 
+    /// The frames `frames` (e.g. one stride, [`crate::events::Stride::samples`])
+    /// as a trial of their own; times and file lines are kept.
+    ///
+    /// # Errors
+    /// [`GaitDataError::InvalidParameter`] for an empty or out-of-range range.
+    pub fn slice_frames(&self, frames: std::ops::Range<usize>) -> Result<Trial2d> {
+        if frames.is_empty() || frames.end > self.len() {
+            return Err(GaitDataError::InvalidParameter {
+                parameter: "frames.end",
+                value: frames.end as f64,
+                reason: format!("need a non-empty range within 0..{}", self.len()),
+            });
+        }
+        let r = frames.clone();
+        Ok(Trial2d {
+            source: self.source.clone(),
+            time_s: self.time_s[r.clone()].to_vec(),
+            row_lines: if self.row_lines.is_empty() {
+                Vec::new()
+            } else {
+                self.row_lines[r.clone()].to_vec()
+            },
+            markers: self
+                .markers
+                .iter()
+                .map(|(k, m)| {
+                    (
+                        k.clone(),
+                        Marker2d { x_m: m.x_m[r.clone()].to_vec(), y_m: m.y_m[r.clone()].to_vec() },
+                    )
+                })
+                .collect(),
+            force_plate: self.force_plate.as_ref().map(|f| ForcePlate2d {
+                fx_n: f.fx_n[r.clone()].to_vec(),
+                fy_n: f.fy_n[r.clone()].to_vec(),
+                mz_nm: f.mz_nm[r.clone()].to_vec(),
+            }),
+            body_mass_kg: self.body_mass_kg,
+        })
+    }
+
     /// Check that the named markers (all markers when `names` is empty) and
     /// the force plate hold no NaN.
     ///

@@ -66,3 +66,44 @@ fn long_vertical_grf_record_has_46_heel_strikes() {
     let ev0 = detect_events(&path, table.time_s(), fy, &plain).unwrap();
     assert_eq!(ev0.heel_strikes().len(), 46);
 }
+
+#[test]
+fn opensim_grf_right_and_left_foot_events() {
+    // README §3: right stance 0.618-1.410 s, next right HS 1.853 s; left
+    // stance 1.247-2.018 s, left HS 2.460 s (600 Hz record). Those times
+    // correspond to a 20 N threshold (the file's vy is 20.2 N at 0.6183 s and
+    // 17.8 N at 1.41 s), so this test uses 20 N with ±10 N hysteresis.
+    use gait_data::readers::mot::read_mot;
+    let Some(dir) = shared_data_dir_or_skip("opensim_grf_right_and_left_foot_events") else {
+        return;
+    };
+    let path = dir.join("opensim-subject01/subject01_walk1_grf.mot");
+    let mot = read_mot(&path).unwrap();
+    let t = mot.table.time_s();
+    let config = EventConfig { threshold_n: 20.0, hysteresis_n: 10.0 };
+    let right =
+        detect_events(&path, t, mot.table.values("ground_force_vy").unwrap(), &config).unwrap();
+    let left =
+        detect_events(&path, t, mot.table.values("1_ground_force_vy").unwrap(), &config).unwrap();
+    for (name, ev, hs, to) in [
+        ("right", &right, vec![0.618, 1.853], vec![1.410]),
+        ("left", &left, vec![1.247, 2.460], vec![2.018]),
+    ] {
+        let got_hs: Vec<f64> = ev.heel_strikes().iter().map(|e| e.time_s).collect();
+        let got_to: Vec<f64> = ev.toe_offs().iter().map(|e| e.time_s).collect();
+        eprintln!("{name}: HS {got_hs:?} TO {got_to:?}");
+        // Both feet are in stance at t = 0 (right vy = 745 N, left rising), so
+        // each has a toe off before its first heel strike (right 0.16 s, left
+        // 0.79 s) that the README does not list: compare the later ones.
+        let got_to: Vec<f64> = got_to.into_iter().filter(|&t| t > got_hs[0]).collect();
+        assert_eq!(got_hs.len(), hs.len(), "{name} {got_hs:?}");
+        assert_eq!(got_to.len(), to.len(), "{name} {got_to:?}");
+        // README times are quoted to 1 ms; allow 10 ms for the threshold it used.
+        for (g, w) in got_hs.iter().zip(&hs).chain(got_to.iter().zip(&to)) {
+            assert!((g - w).abs() < 0.01, "{name}: {g} vs {w}");
+        }
+    }
+    let s = strides(&right, StrideBoundary::HeelStrike);
+    assert_eq!(s.len(), 1);
+    assert!((s[0].duration_s() - (1.853 - 0.618)).abs() < 0.01);
+}

@@ -287,3 +287,36 @@ fn static_hanging_leg_matches_hand_statics() {
     let shank = -std::f64::consts::FRAC_PI_2;
     assert!((id.knee.angle_rad[0] - (thigh - shank)).abs() < 1e-12);
 }
+
+/// The knee of each CSU stride in the CC convention (extensor-positive N m):
+/// M_k = −(flexion moment) × mass, power × mass, and the CC sign relation
+/// P = −M_k · dφ_k/dt holds sample by sample.
+#[test]
+fn csu_knee_strides_in_cc_convention() {
+    use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
+    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
+    let fy = &trial.force_plate().unwrap().fy_n;
+    let ev = detect_events(&trial.source, &trial.time_s, fy, &EventConfig::default_50n()).unwrap();
+    let s = strides(&ev, StrideBoundary::HeelStrike);
+    assert_eq!(s.len(), 2);
+    for stride in &s {
+        let k = id.knee_stride(stride.samples(), 67.2, &trial.source).unwrap();
+        assert!(k.time_s[0].abs() < 1e-15);
+        // README: knee extensor peak 0.62 N m/kg = 41.7 N m at 67.2 kg.
+        let peak = k.knee_moment_nm.iter().fold(0.0f64, |a, &m| a.max(m));
+        assert!(peak > 0.5 * 67.2 && peak < 0.65 * 67.2, "{peak}");
+        for (i, f) in stride.samples().enumerate() {
+            let p = -k.knee_moment_nm[i] * id.knee.velocity_rad_per_s[f];
+            assert!((p - k.knee_power_w[i]).abs() < 1e-9);
+        }
+        let sub = trial.slice_frames(stride.samples()).unwrap();
+        assert_eq!(sub.len(), k.time_s.len());
+        assert_eq!(sub.line_of_frame(0), trial.line_of_frame(stride.start.index));
+    }
+    assert!(matches!(
+        id.knee_stride(0..1000, 67.2, &trial.source),
+        Err(GaitDataError::InvalidParameter { .. })
+    ));
+    assert!(matches!(trial.slice_frames(5..5), Err(GaitDataError::InvalidParameter { .. })));
+}
