@@ -277,3 +277,18 @@ fn dot_output_shows_strokes_and_loops() {
     let plain = lad.graph.to_dot(None);
     assert!(!plain.contains("tee"));
 }
+
+/// Reports serialize to JSON (for the `regen-leg` report writers), with
+/// element and bond ids as their indices.
+#[test]
+fn reports_serialize_to_json() {
+    let lad = ladder(Constitutive::Linear(R2));
+    let report = lad.graph.causality().unwrap();
+    let json = serde_json::to_value(&report).unwrap();
+    assert_eq!(json["arbitrary_resistors"], serde_json::json!([lad.r2.index()]));
+    assert_eq!(json["algebraic_loops"][0]["cause"], "Resistive");
+    let model = lad.graph.compile().unwrap();
+    let snap = model.snapshot(0.0, &[0.1, 0.01]).unwrap();
+    let json = serde_json::to_value(&snap).unwrap();
+    assert_eq!(json["power"].as_array().unwrap().len(), lad.graph.bonds().len());
+}
