@@ -215,6 +215,23 @@ pub fn foot_kinematics_from_trig(
     )
 }
 
+/// Centre of mass of the moving parts (slide, thigh, shank, foot) `(x, z)`
+/// (m), from the CG positions of the `dynamics` module doc; the slide's CG is
+/// taken at `(0, q1)` (its fixed offset is immaterial to the dynamics).
+pub fn center_of_mass(params: &HipRobotParams, q: &Vector4<f64>) -> Vector2<f64> {
+    let t = LegTrig::new(q);
+    let (l2, l3) = (params.lengths.thigh_m, params.lengths.shank_m);
+    let (c2, c3, c4) = (params.thigh_cg_m, params.shank_cg_m, params.foot_cg_m);
+    let (m1, m2, m3, m4) =
+        (params.slide_mass_kg, params.thigh_mass_kg, params.shank_mass_kg, params.foot_mass_kg);
+    let thigh = Vector2::new(c2 * t.c2, q[0] + c2 * t.s2);
+    let knee = Vector2::new(l2 * t.c2, q[0] + l2 * t.s2);
+    let shank = knee + Vector2::new(c3 * t.c23, c3 * t.s23);
+    let ankle = knee + Vector2::new(l3 * t.c23, l3 * t.s23);
+    let foot = ankle + Vector2::new(c4 * t.c234, c4 * t.s234);
+    (Vector2::new(0.0, q[0]) * m1 + thigh * m2 + shank * m3 + foot * m4) / (m1 + m2 + m3 + m4)
+}
+
 /// The foot geometry's contact-point angles of (2.19)-(2.22):
 /// `(pi/2 + acos(ah/aH), pi/2 - acos(ah/aT))` (rad), for readers who want the
 /// thesis form.
@@ -338,6 +355,22 @@ mod tests {
                 approx::assert_relative_eq!(j.heel.column(k).into_owned(), dh, epsilon = 1e-8);
                 approx::assert_relative_eq!(j.toe.column(k).into_owned(), dt, epsilon = 1e-8);
             }
+        }
+    }
+
+    #[test]
+    fn center_of_mass_height_matches_the_gravity_terms() {
+        // Theta1 z_cm = Th1 q1 + Th2 sin th2 + Th4 sin th3 + Th3 sin th4 (the
+        // potential of the dynamics module divided by -g_z).
+        let p = params();
+        let th = p.theta();
+        for q in configurations() {
+            let z = center_of_mass(&p, &q).y * th.get(1);
+            let expected = th.get(1) * q[0]
+                + th.get(2) * q[1].sin()
+                + th.get(4) * (q[1] + q[2]).sin()
+                + th.get(3) * (q[1] + q[2] + q[3]).sin();
+            approx::assert_relative_eq!(z, expected, epsilon = 1e-12);
         }
     }
 
