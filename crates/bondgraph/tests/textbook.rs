@@ -285,3 +285,67 @@ fn model_is_send() {
     });
     assert!((handle.join().unwrap() - 1.0).abs() < 1e-15);
 }
+
+/// Power direction per bond: reversing the half arrows of the passive
+/// elements (C, I, R) leaves the dynamics unchanged, because their laws are
+/// written with power into the element; reversing a source's bond reverses
+/// its action on the junction (the same as negating the source).
+#[test]
+fn reversing_bonds_keeps_passive_laws() {
+    let (m, k, b, force) = (2.0, 50.0, 1.5, 3.0);
+    let build = |reverse_passive: bool, reverse_source: bool, f: f64| {
+        let mut g = BondGraph::new();
+        let se = g.add_se("F", Source::constant(f));
+        let v = g.add_one("v");
+        let mass = g.add_i("m", Constitutive::Linear(m)).unwrap();
+        let spring = g.add_c("k", Constitutive::Linear(1.0 / k)).unwrap();
+        let damper = g
+            .add_r(
+                "b",
+                Constitutive::Nonlinear(bondgraph::Law::new(move |w| b * w + 0.3 * w * w * w)),
+            )
+            .unwrap();
+        for e in [mass, spring, damper] {
+            if reverse_passive {
+                g.bond(e, v).unwrap()
+            } else {
+                g.bond(v, e).unwrap()
+            };
+        }
+        if reverse_source {
+            g.bond(v, se).unwrap()
+        } else {
+            g.bond(se, v).unwrap()
+        };
+        g.compile().unwrap()
+    };
+    let reference = build(false, false, force);
+    let reversed = build(true, false, force);
+    let source_reversed = build(false, true, force);
+    let negated = build(false, false, -force);
+    let (mut d1, mut d2, mut d3, mut d4) = ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]);
+    for s in 0..20 {
+        let x = [0.7 * (s as f64).sin(), 0.05 * (1.7 * s as f64).cos()];
+        reference.derivatives(0.0, &x, &mut d1).unwrap();
+        reversed.derivatives(0.0, &x, &mut d2).unwrap();
+        source_reversed.derivatives(0.0, &x, &mut d3).unwrap();
+        negated.derivatives(0.0, &x, &mut d4).unwrap();
+        for i in 0..2 {
+            assert!(
+                (d1[i] - d2[i]).abs() <= 1e-14 * (1.0 + d1[i].abs()),
+                "passive reversal changed x'[{i}]"
+            );
+            assert!(
+                (d3[i] - d4[i]).abs() <= 1e-14 * (1.0 + d3[i].abs()),
+                "source reversal is not negation"
+            );
+        }
+        // And the reference is the textbook equation m v' = F - k x - Φ(v).
+        let vel = x[0] / m;
+        let want = force - k * x[1] - (b * vel + 0.3 * vel.powi(3));
+        assert!((d1[0] - want).abs() <= 1e-13 * (1.0 + want.abs()));
+    }
+    // The energy balance also holds with reversed bonds.
+    let run = reversed.simulate_rk4(0.0, &[0.0, 0.1], 2.0, 1e-4, go).unwrap();
+    assert!(run.balance.relative_residual < 1e-9, "{:?}", run.balance);
+}
