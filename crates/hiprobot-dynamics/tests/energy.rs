@@ -42,6 +42,7 @@ fn energy_is_conserved_without_gravity_friction_damping_or_contact() {
     assert!(e0 > 1.0, "non-trivial initial energy: {e0} J");
     let worst =
         rec.samples.iter().map(|s| ((s.mechanical_energy_j() - e0) / e0).abs()).fold(0.0, f64::max);
+    eprintln!("no gravity: E0 = {e0:.3} J, max relative drift over 2 s = {worst:e}");
     assert!(worst < 1e-8, "relative energy drift {worst:e}");
     // The motion is not trivial: the knee turned through more than a radian.
     let q3_span = rec.samples.iter().map(|s| s.q[2]).fold(f64::NEG_INFINITY, f64::max)
@@ -78,6 +79,7 @@ fn energy_is_conserved_with_gravity_and_the_centre_of_mass_falls_freely() {
         .iter()
         .map(|s| (s.mechanical_energy_j() - e0).abs() / t_max)
         .fold(0.0, f64::max);
+    eprintln!("gravity: T_max = {t_max:.1} J, max drift / T_max over 2 s = {worst:e}");
     assert!(worst < 1e-8, "relative energy drift {worst:e} (T_max = {t_max} J)");
     // Falls toward the treadmill: the slide ends far below its start.
     let last = rec.samples.last().unwrap_or_else(|| panic!("no samples"));
@@ -134,6 +136,7 @@ fn energy_balance_closes_with_friction_damping_contact_and_control() {
         assert!(last.contact_work_j < -1.0, "the damped floor absorbs energy");
         assert!(rec.samples.iter().any(|s| s.heel_contact || s.toe_contact));
         let residual = rec.energy_balance_residual_j();
+        eprintln!("{friction:?}: balance residual {residual:e} J of gross flow {gross:.3} J");
         assert!(
             residual.abs() < 1e-6 * gross,
             "{friction:?}: residual {residual:e} J of gross {gross} J"
