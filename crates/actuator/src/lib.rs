@@ -17,3 +17,4 @@ pub mod design;
 pub mod model;
 pub mod reference;
 pub mod simulate;
+pub mod bond_graph;
