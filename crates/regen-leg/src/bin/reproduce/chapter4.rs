@@ -788,8 +788,9 @@ fn load_datasets(args: &Args) -> Result<(Vec<Dataset>, Vec<String>), Box<dyn Err
         &[],
         &gait_data::gaps::GapPolicy::default_for_markers(),
     )?;
-    let mut datasets =
-        vec![with_ik_kinematics(&csu_markers, "csu-bundled", &csu, "R")?, csu_markers];
+    let csu_ik = with_ik_kinematics(&csu_markers, "csu-bundled", &csu, "R")?;
+    let csu_leveled = leveled_heel(&csu_ik, "csu-bundled-leveled");
+    let mut datasets = vec![csu_ik, csu_leveled, csu_markers];
     match gait_data::data_dirs::shared_data_dir() {
         None => skipped.push(format!(
             "shared data: {} is not set, only the bundled trial is fitted",
@@ -847,8 +848,9 @@ fn load_datasets(args: &Args) -> Result<(Vec<Dataset>, Vec<String>), Box<dyn Err
             ] {
                 renamed.markers.insert(to.to_owned(), winter.marker(from)?.clone());
             }
-            datasets.push(with_ik_kinematics(&wm, "winter-appendix-a", &renamed, "")?);
-            datasets.push(wm);
+            let winter_ik = with_ik_kinematics(&wm, "winter-appendix-a", &renamed, "")?;
+            let winter_leveled = leveled_heel(&winter_ik, "winter-appendix-a-leveled");
+            datasets.extend([winter_ik, winter_leveled, wm]);
             datasets.push(load_opensim(&dir.join("opensim-subject01"))?);
             skipped.push(
                 "opensim-subject01 IK path: the walking trial has no trochanter, knee or ankle markers; heel/toe markers used directly"
@@ -1054,6 +1056,56 @@ fn dataset_from_trial(
         treadmill,
         labelled_events: None,
     })
+}
+
+/// Thesis §4.4's proposed remedy for non-level marker sets: shift the heel
+/// down by the median heel-over-toe height in mid-stance (the middle third
+/// of every stance, stance = vertical GRF above [`EVENT_LEVEL_N`]), when the
+/// foot is flat, so that heel and toe are level then.
+fn leveled_heel(base: &Dataset, name: &str) -> Dataset {
+    let n = base.time_s.len();
+    let mut d = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if base.grf_vertical_n[i] > EVENT_LEVEL_N {
+            let start = i;
+            while i < n && base.grf_vertical_n[i] > EVENT_LEVEL_N {
+                i += 1;
+            }
+            let len = i - start;
+            // Only complete stances (not cut by the start or end of the record).
+            if start > 0 && i < n && len >= 6 {
+                d.extend(
+                    (start + len / 3..start + 2 * len / 3)
+                        .map(|k| base.heel_z_m[k] - base.toe_z_m[k]),
+                );
+            }
+        } else {
+            i += 1;
+        }
+    }
+    d.sort_by(f64::total_cmp);
+    let offset = d.get(d.len() / 2).copied().unwrap_or(0.0);
+    Dataset {
+        name: name.to_owned(),
+        source: base.source.clone(),
+        kinematics: format!(
+            "{}; heel lowered by {:.1} mm to level it with the toe in foot-flat stance (thesis §4.4)",
+            base.kinematics,
+            1e3 * offset
+        ),
+        time_s: base.time_s.clone(),
+        heel_z_m: base.heel_z_m.iter().map(|z| z - offset).collect(),
+        toe_z_m: base.toe_z_m.clone(),
+        heel_vx: base.heel_vx.clone(),
+        toe_vx: base.toe_vx.clone(),
+        grf_vertical_n: base.grf_vertical_n.clone(),
+        grf_horizontal_n: base.grf_horizontal_n.clone(),
+        body_mass_kg: base.body_mass_kg,
+        belt_surface_velocity_m_per_s: base.belt_surface_velocity_m_per_s,
+        treadmill: base.treadmill,
+        labelled_events: base.labelled_events.clone(),
+    }
 }
 
 /// Central differences (one-sided at the ends), any sample spacing.
