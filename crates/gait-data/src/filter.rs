@@ -265,6 +265,24 @@ mod tests {
     }
 
     #[test]
+    fn states_obey_the_trapezoidal_rule_exactly() {
+        // The filter integrates y' = ẏ by the trapezoidal rule, so its outputs
+        // satisfy y_k − y_{k−1} = h (ẏ_k + ẏ_{k−1}) / 2 and ÿ_k = (ẏ_k − ẏ_{k−1}) / h
+        // to rounding, on irregular time steps (8.7–11.2 ms like D-Flow).
+        let mut t = vec![2.0];
+        for i in 1..300 {
+            t.push(t[i - 1] + 0.0087 + 0.0025 * ((i * 7919) % 100) as f64 / 100.0);
+        }
+        let x: Vec<f64> = t.iter().map(|t| (3.0 * t).sin() + 0.3 * (17.0 * t).cos()).collect();
+        let f = filtfilt_rt(&t, &x, 6.0).unwrap();
+        for k in 1..t.len() {
+            let h = t[k] - t[k - 1];
+            assert!((f.y[k] - f.y[k - 1] - 0.5 * h * (f.yd[k] + f.yd[k - 1])).abs() < 1e-13, "{k}");
+            assert!((f.ydd[k] - (f.yd[k] - f.yd[k - 1]) / h).abs() < 1e-9, "{k}");
+        }
+    }
+
+    #[test]
     fn restart_when_time_goes_back() {
         let mut f = RealTimeButterworth::new(5.0).unwrap();
         f.step(0.0, 0.0);

@@ -28,6 +28,18 @@
 //!    flexion, knee flexion, ankle plantarflexion positive**, internal; joint
 //!    power = moment × angular velocity (W/kg, positive = generation).
 //!
+//! **Known properties, kept for fidelity to `leg2d.m`.**
+//! * The filter starts from rest at the first sample (ẏ = 0), so the first
+//!   and last ~0.1 s carry start-up transients in velocities, accelerations
+//!   and hence moments (on Winter's trial, which starts in swing, the hip
+//!   moment is off by up to 2 N m/kg in the first 5 frames). Analyse strides
+//!   away from the record's ends.
+//! * Inside bridged marker gaps, filtered position, velocity and acceleration
+//!   are interpolated independently, so they are not mutually consistent there.
+//! * The force plate is low-passed at the marker cutoff (set
+//!   [`InverseDynamicsConfig::filter_force_plate`] to `false` for Winter's
+//!   unfiltered practice); this smears the heel-strike impact over ~0.1 s.
+//!
 //! # References
 //! * `leg2d.m` in GaitAnalysisToolKit 0.2.0
 //!   (`gaitanalysis/octave/2d_inverse_dynamics/`), Apache-2.0, CSU Human

@@ -320,3 +320,35 @@ fn csu_knee_strides_in_cc_convention() {
     ));
     assert!(matches!(trial.slice_frames(5..5), Err(GaitDataError::InvalidParameter { .. })));
 }
+
+/// The angular velocities come from the filter states, not from differencing:
+/// they must still agree with a central difference of the output angles
+/// in the form the trapezoidal filter implies: for its states,
+/// `y_{k+1} − y_{k−1} = h (ẏ_{k+1} + 2ẏ_k + ẏ_{k−1})/2` exactly, so the
+/// central difference of the angle should equal `(ω_{k+1} + 2ω_k + ω_{k−1})/4`
+/// up to the curvature of atan2,
+/// away from the record's ends and from bridged marker gaps (there, as in
+/// `leg2d`, filtered position and velocity are interpolated independently,
+/// so they need not be consistent: up to 0.09 rad/s at the RLEK gap).
+#[test]
+fn velocities_match_central_differences_of_angles() {
+    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
+    let t = &id.time_s;
+    let near_gap =
+        |i: usize| trial.markers.values().any(|m| (i - 2..=i + 2).any(|k| m.x_m[k].is_nan()));
+    for (name, j) in [("hip", &id.hip), ("knee", &id.knee), ("ankle", &id.ankle)] {
+        let (mut raw, mut worst) = (0.0f64, 0.0f64);
+        let w = &j.velocity_rad_per_s;
+        for i in (20..t.len() - 20).filter(|&i| !near_gap(i)) {
+            let h = 0.5 * (t[i + 1] - t[i - 1]);
+            let fd = (j.angle_rad[i + 1] - j.angle_rad[i - 1]) / (2.0 * h);
+            raw = raw.max((fd - w[i]).abs());
+            worst = worst.max((fd - 0.25 * (w[i + 1] + 2.0 * w[i] + w[i - 1])).abs());
+        }
+        eprintln!(
+            "{name}: max |central difference - velocity| = {raw:.2e} rad/s, {worst:.2e} against the trapezoidal mean"
+        );
+        assert!(worst < 1e-2, "{name}: {worst}"); // 10x below the naive mismatch
+    }
+}

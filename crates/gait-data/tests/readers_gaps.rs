@@ -53,3 +53,67 @@ fn bundled_trial_gaps_found_filled_and_reported() {
     assert!(matches!(e, GaitDataError::GapTooLong { gap_samples: 3.., .. }), "{e}");
     assert!(e.to_string().contains("rawdata.txt:"), "{e}");
 }
+
+/// OpenSim's walking trial is complete; knock out frames of the heel (as
+/// NaN) and the toe (as exact zeros), fill them, and compare with the truth.
+/// Markers on the foot move up to ~4 m/s in swing; a 4-frame (67 ms) spline
+/// fill at 60 Hz must stay within 5 mm, and the spline must beat the line
+/// on average.
+#[test]
+fn opensim_trc_knocked_out_frames_are_recovered() {
+    use gait_data::data_dirs::shared_data_dir_or_skip;
+    use gait_data::gaps::GapKind;
+    use gait_data::readers::trc::{read_trc, trc_to_trial2d};
+    let Some(dir) = shared_data_dir_or_skip("opensim_trc_knocked_out_frames_are_recovered") else {
+        return;
+    };
+    let trc = read_trc(&dir.join("opensim-subject01/subject01_walk1.trc")).unwrap();
+    let truth = trc_to_trial2d(&trc, 72.6).unwrap();
+    assert!(find_trial_gaps(&truth, true).is_empty());
+    let stat = trc_to_trial2d(
+        &read_trc(&dir.join("opensim-subject01/subject01_static.trc")).unwrap(),
+        72.6,
+    )
+    .unwrap();
+    assert!(find_trial_gaps(&stat, true).is_empty());
+
+    let starts = [20, 50, 80, 110];
+    let mut holed = truth.clone();
+    for &s in &starts {
+        for f in s..s + 4 {
+            let heel = holed.markers.get_mut("R.Heel").unwrap();
+            heel.x_m[f] = f64::NAN;
+            let toe = holed.markers.get_mut("R.Toe.Tip").unwrap();
+            toe.x_m[f] = 0.0;
+            toe.y_m[f] = 0.0;
+        }
+    }
+    let gaps = find_trial_gaps(&holed, true);
+    assert_eq!(gaps.len(), 8);
+    assert!(gaps.iter().all(|g| g.len == 4));
+    assert!(gaps.iter().any(|g| g.column == "R.Toe.Tip" && g.kind == GapKind::Zero));
+    let mut errors = Vec::new();
+    for method in [FillMethod::Spline, FillMethod::Linear] {
+        let mut t = holed.clone();
+        let policy = GapPolicy { method, ..GapPolicy::default_for_markers() };
+        let report = fill_trial_gaps(&mut t, &[], &policy).unwrap();
+        assert_eq!(report.filled_samples(), 32);
+        let (mut worst, mut sum2, mut count) = (0.0f64, 0.0, 0);
+        for name in ["R.Heel", "R.Toe.Tip"] {
+            let (a, b) = (&t.markers[name], &truth.markers[name]);
+            for &s in &starts {
+                for f in s..s + 4 {
+                    let e = (a.x_m[f] - b.x_m[f]).hypot(a.y_m[f] - b.y_m[f]);
+                    worst = worst.max(e);
+                    sum2 += e * e;
+                    count += 1;
+                }
+            }
+        }
+        let rms = (sum2 / count as f64).sqrt();
+        eprintln!("{method:?}: worst {:.2} mm, rms {:.2} mm", worst * 1e3, rms * 1e3);
+        errors.push((worst, rms));
+    }
+    assert!(errors[0].0 < 0.005, "spline worst {}", errors[0].0);
+    assert!(errors[0].1 < errors[1].1, "spline rms {} vs linear {}", errors[0].1, errors[1].1);
+}
