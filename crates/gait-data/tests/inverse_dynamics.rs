@@ -3,7 +3,9 @@
 //! 1. `csu-leg2d/leg2d_port_reference_6Hz.csv`: the output of the current
 //!    `leg2d.m` algorithm (6 Hz, correct inertias, 67.2 kg) on `rawdata.txt`
 //!    — what a faithful port must give (to the file's 6 significant digits).
-//! 2. Winter's Appendix A: raw markers (A.1) and ground reaction (A.5) in,
+//! 2. `csu-leg2d/refresults.csv`: the lab's own 2013 `leg2d` output (4 Hz and
+//!    the old inertia bug, per the data README), reproduced to 6 digits too.
+//! 3. Winter's Appendix A: raw markers (A.1) and ground reaction (A.5) in,
 //!    his moments (A.5) and powers (A.7) out. Winter filtered and defined
 //!    the foot differently, so only a bound on the RMS difference is asserted;
 //!    the numbers are printed (`cargo test -- --nocapture`).
@@ -18,6 +20,18 @@ use gait_data::table::TimeSeriesTable;
 fn rms(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
     (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
+}
+
+/// The reference files have 6 significant digits: every value must agree to
+/// within half a unit of its last printed digit (plus 1e-12).
+#[track_caller]
+fn assert_equal_to_printed_digits(name: &str, ours: &[f64], reference: &[f64]) {
+    assert_eq!(ours.len(), reference.len());
+    for (i, (o, v)) in ours.iter().zip(reference).enumerate() {
+        let half_digit =
+            if v.abs() > 0.0 { 0.5 * 10f64.powf(v.abs().log10().floor() - 5.0) } else { 0.0 };
+        assert!((o - v).abs() <= half_digit * 1.0001 + 1e-12, "{name} row {i}: {o} vs {v}");
+    }
 }
 
 fn max_abs(a: &[f64], b: &[f64]) -> f64 {
@@ -59,16 +73,10 @@ fn matches_leg2d_port_reference() {
     assert_eq!(reference.len(), id.time_s.len());
     for (name, ours) in columns(&id) {
         let r = reference.values(name).unwrap();
-        // The file has 6 significant digits: every value must agree to within
-        // half a unit of its last printed digit (plus 1e-12).
         let scale = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let (e_rms, e_max) = (rms(ours, r), max_abs(ours, r));
         eprintln!("leg2d {name:42} rms {e_rms:.2e} max {e_max:.2e} (scale {scale:.3})");
-        for (i, (o, v)) in ours.iter().zip(r).enumerate() {
-            let half_digit =
-                if v.abs() > 0.0 { 0.5 * 10f64.powf(v.abs().log10().floor() - 5.0) } else { 0.0 };
-            assert!((o - v).abs() <= half_digit * 1.0001 + 1e-12, "{name} row {i}: {o} vs {v}");
-        }
+        assert_equal_to_printed_digits(name, ours, r);
     }
 }
 
@@ -350,5 +358,36 @@ fn velocities_match_central_differences_of_angles() {
             "{name}: max |central difference - velocity| = {raw:.2e} rad/s, {worst:.2e} against the trapezoidal mean"
         );
         assert!(worst < 1e-2, "{name}: {worst}"); // 10x below the naive mismatch
+    }
+}
+
+/// `refresults.csv` is the lab's own `leg2d` output from December 2013 (not
+/// a re-implementation). The data README found it was made with a 4 Hz
+/// cutoff and the old inertia bug (every segment with the foot's mass
+/// fraction 0.0145 and radius of gyration 0.475); with those settings our
+/// port must reproduce it to the file's 6 significant digits.
+#[test]
+fn matches_legacy_refresults_with_4hz_and_old_inertia_bug() {
+    use gait_data::inverse_dynamics::WINTER_FOOT;
+    let Some(dir) =
+        shared_data_dir_or_skip("matches_legacy_refresults_with_4hz_and_old_inertia_bug")
+    else {
+        return;
+    };
+    let trial = read_csu_trial(&dir.join("csu-leg2d/rawdata.txt"), 67.2).unwrap();
+    let mut config = InverseDynamicsConfig::leg2d_csu_right(4.0);
+    for seg in [&mut config.thigh, &mut config.shank] {
+        seg.parameters.mass_fraction = WINTER_FOOT.mass_fraction;
+        seg.parameters.gyration_fraction = WINTER_FOOT.gyration_fraction;
+    }
+    let id = inverse_dynamics_2d(&trial, &config).unwrap();
+    let reference =
+        read_csv_table(&dir.join("csu-leg2d/refresults.csv"), &CsvOptions::with_header("time_s"))
+            .unwrap();
+    for (name, ours) in columns(&id) {
+        let r = reference.values(name).unwrap();
+        let (e_rms, e_max) = (rms(ours, r), max_abs(ours, r));
+        eprintln!("refresults {name:42} rms {e_rms:.2e} max {e_max:.2e}");
+        assert_equal_to_printed_digits(name, ours, r);
     }
 }
