@@ -13,8 +13,8 @@ pub mod geometry;
 pub mod params;
 
 pub use error::{ActuatorError, Infeasibility};
+pub mod bond_graph;
 pub mod design;
 pub mod model;
 pub mod reference;
 pub mod simulate;
-pub mod bond_graph;

@@ -254,6 +254,13 @@ pub fn charge_gain(actuator: &Actuator, reference: &StrideReference) -> Result<f
             if let Some(why) = sys.infeasibility() {
                 return Err(ActuatorError::Infeasible(why));
             }
+            let error_rad = (y[0] - reference.at_step(n + 1).knee_angle_rad).abs();
+            if error_rad.is_nan() || error_rad > TRACKING_GUARD_RAD {
+                return Err(ActuatorError::Infeasible(Infeasibility::TrackingLost {
+                    time_s: t + h,
+                    error_rad,
+                }));
+            }
         }
         // The end point's control must be feasible too.
         sys.control(reference.t_end_s(), y[3])?;
@@ -355,6 +362,10 @@ pub struct StrideSummary {
     pub tracking_rms_rad: f64,
     /// Root-mean-square tracking error over every step (rad).
     pub tracking_rms_per_step_rad: f64,
+    /// Largest |phi_ref - phi_sim| over the steps (rad); above
+    /// [`TRACKING_GUARD_RAD`] the open-loop control has lost the reference
+    /// (an unstable design, rejected by [`charge_gain`]).
+    pub max_tracking_error_rad: f64,
     /// Lowest cumulative screw efficiency after the first 5 % of the stride.
     pub min_screw_efficiency: f64,
     /// Largest |u| (-).
@@ -475,6 +486,7 @@ pub fn simulate_stride(
         peak_axial_force_n: rec.axial_force_n.iter().fold(0.0, |a: f64, f| a.max(f.abs())),
         tracking_rms_rad,
         tracking_rms_per_step_rad,
+        max_tracking_error_rad: (0..=n).map(sq).fold(0.0, f64::max).sqrt(),
         min_screw_efficiency: if min_eff.is_finite() { min_eff } else { 1.0 },
         max_abs_converter_ratio: rec.converter_ratio.iter().fold(0.0, |a: f64, u| a.max(u.abs())),
     };

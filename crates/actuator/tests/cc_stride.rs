@@ -70,3 +70,41 @@ fn generalized_model_reproduces_table_v_trial_1() {
     assert!(g.tracking_rms_rad < 1.1e-3, "tracking {}", g.tracking_rms_rad);
     within("TF efficiency", g.min_screw_efficiency, 0.9, 1e-9);
 }
+
+/// A design the BBO found before the tracking guard existed (seed 3 of the
+/// generalized trials): `theta2` near pi makes `G` and `dG/dphi` large, the
+/// open-loop plant is unstable (the knee leaves the reference at ~0.35 s
+/// whatever the step, h = 4.2 ms .. 0.26 ms) and the simulated "gain" was
+/// +51.7 C at the BBO step and -10.2 C at h/2. The cost must reject it.
+#[test]
+fn open_loop_unstable_design_is_rejected() {
+    let Some(dir) = shared_data_dir_or_skip("open_loop_unstable_design_is_rejected") else {
+        return;
+    };
+    let d = DesignParams {
+        capacitance_f: 115.29758902260102,
+        spring_stiffness_nm_per_rad: 33.778477847142476,
+        link_a_m: 0.05713522532546011,
+        link_d_m: 0.04469200091633176,
+        gamma_rad: 0.7264301878093367,
+        phi_l_rad: 0.01653840171318345,
+        lead_mm_per_rev: 5.0,
+        initial_charge_c: 3660.1123086103407,
+    };
+    let act = Actuator::generalized(d).unwrap();
+    for substeps in [8, 16] {
+        let r = common::cc_reference(&dir, substeps);
+        let res = actuator::simulate::charge_gain(&act, &r);
+        assert!(
+            matches!(
+                res,
+                Err(actuator::ActuatorError::Infeasible(
+                    actuator::Infeasibility::TrackingLost { .. }
+                ))
+            ),
+            "{res:?}"
+        );
+        let sim = simulate_stride(&act, &r).unwrap();
+        assert!(sim.summary.max_tracking_error_rad > actuator::simulate::TRACKING_GUARD_RAD);
+    }
+}
