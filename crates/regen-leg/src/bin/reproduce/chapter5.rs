@@ -1,7 +1,840 @@
-//! Chapter 5 reproduction. **Not implemented yet.**
+//! Chapter 5 reproduction: the switched robust tracking/impedance controller
+//! on the hip robot with the novel contact model, its 50 gains tuned by BBO
+//! (Thesis §5.4-§5.6, Tables XII-XVII, Figures 40-45).
+//!
+//! Data: the bundled CSU trial (the thesis' VA AB01 trial 003 is not public).
+//! Its markers go through gait-data's IK and alignment (§2.2) to robot-frame
+//! q1..q4 with derivatives; the first toe-off to toe-off stride (vertical GRF
+//! crossing 50 N) is the reference, as in Chapter IV. The contact model is
+//! fitted to that stride by PSO (Table VII, best of 3 seeds + Nelder-Mead
+//! polish), the robot gets the subject's link lengths (Table X otherwise), and
+//! the reference knee energy is `-∫ P_knee dt` from gait-data's 2-D inverse
+//! dynamics over the same stride.
+//!
+//! Usage: `reproduce chapter5 [--trials N] [--generations G] [--population P]
+//! [--first-seed S] [--evaluate-only]`. Defaults are the thesis' (5 trials,
+//! 50 x 200). Each trial checkpoints to `target/reproduce/chapter5/` and
+//! resumes from there.
 
 use std::error::Error;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
 
-pub(crate) fn run(_args: &[String]) -> Result<(), Box<dyn Error>> {
-    Err("reproduce chapter5 is not implemented yet".into())
+use contact::filter::DerivativeFilter;
+use contact::fit::{
+    ContactFitProblem, ModelVariant, ParameterRanges, PreparedStride, StrideInput, level_crossings,
+};
+use contact::model::{Friction, NovelModel};
+use controllers::cost::StrideCost;
+use controllers::fsm::{DEFAULT_MIN_DWELL_S, GaitState, TransitionTable};
+use controllers::hip::{HipSensing, TreadmillContact};
+use controllers::reference::SampledReference;
+use controllers::robust::RobustTerm;
+use controllers::stride::{GainProblem, StrideRun, StrideSetup};
+use controllers::switched::{
+    STATE_GAIN_NAMES, SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII,
+};
+use evo_opt::{
+    Bbo, BboSettings, Checkpoint, GenerationRecord, Observer, Pso, PsoSettings, RunOptions,
+};
+use hiprobot_dynamics::{RobotModel, SlideFriction};
+use regen_leg::report::{CsvTable, Figure, LinePlot, output_dir, write_atomic, write_json};
+use serde::Serialize;
+
+/// Body mass of the bundled CSU subject (kg), as in Chapters III and IV.
+const CSU_BODY_MASS_KG: f64 = 67.2;
+/// Vertical GRF level that defines heel strike / toe off (N), as Chapter IV.
+const EVENT_LEVEL_N: f64 = 50.0;
+/// Filter warm-up before the stride for the contact fit (s), as Chapter IV.
+const FILTER_LEAD_IN_S: f64 = 0.3;
+/// Inverse-dynamics low-pass cutoff (Hz), as Chapter III.
+const ID_CUTOFF_HZ: f64 = 6.0;
+/// ROS2 steps per 10 ms reference sample: 1 ms steps.
+const SUBSTEPS: usize = 10;
+/// Gravity for body weight (m/s²).
+const G: f64 = 9.806_65;
+
+struct Args {
+    trials: usize,
+    generations: usize,
+    population: usize,
+    first_seed: u64,
+    evaluate_only: bool,
+}
+
+fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
+    let mut a =
+        Args { trials: 5, generations: 200, population: 50, first_seed: 1, evaluate_only: false };
+    let mut it = args.iter();
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
+        match flag.as_str() {
+            "--trials" => a.trials = value()?.parse()?,
+            "--generations" => a.generations = value()?.parse()?,
+            "--population" => a.population = value()?.parse()?,
+            "--first-seed" => a.first_seed = value()?.parse()?,
+            "--evaluate-only" => a.evaluate_only = true,
+            other => {
+                return Err(format!(
+                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only]"
+                )
+                .into());
+            }
+        }
+    }
+    if a.trials == 0 || a.generations == 0 || a.population < 3 {
+        return Err("need --trials >= 1, --generations >= 1, --population >= 3".into());
+    }
+    Ok(a)
+}
+
+/// The reference stride and everything derived from the data.
+struct Reference {
+    setup: StrideSetup,
+    contact_cost_n: f64,
+    contact_params: contact::model::NovelParams,
+    body_weight_n: f64,
+    stride_s: (f64, f64),
+    link_lengths_m: [f64; 3],
+    belt_surface_velocity_m_per_s: f64,
+    knee_power_w: Vec<f64>,
+}
+
+fn load_reference() -> Result<Reference, Box<dyn Error>> {
+    use gait_data::alignment::{AlignmentOptions, ReferenceTrajectories, align};
+    use gait_data::ik::{IkMethod, InitialGuess, MarkerModel, WalkingDirection, solve_trial};
+    use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
+    use gait_data::subject::{LegMarkers, SubjectDimensions};
+
+    let bundled = gait_data::data_dirs::bundled_csu_trial();
+    let mut trial = gait_data::readers::csu::read_csu_trial(&bundled, CSU_BODY_MASS_KG)?;
+    gait_data::gaps::fill_trial_gaps(
+        &mut trial,
+        &[],
+        &gait_data::gaps::GapPolicy::default_for_markers(),
+    )?;
+    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(ID_CUTOFF_HZ))?;
+    let markers = LegMarkers::from_trial(&trial, "R")?;
+    let dims = SubjectDimensions::from_walking(&markers)?.dimensions;
+    let direction = WalkingDirection::detect(&markers);
+    let model = MarkerModel::new(&dims, direction)?;
+    let ik =
+        solve_trial(&model, &markers, &IkMethod::levenberg_marquardt(), InitialGuess::FromMarkers)?;
+    let aligned = align(&ik, direction, AlignmentOptions::lab_origin())?;
+    let reference = ReferenceTrajectories::from_aligned(&aligned, 3)?;
+    let leg = gait_data::foot::RobotLeg::from_dimensions(&dims)?;
+    let params = hiprobot_dynamics::HipRobotParams::table_x(
+        hiprobot_dynamics::LinkLengths {
+            thigh_m: leg.thigh_length_m,
+            shank_m: leg.shank_length_m,
+            foot_m: dims.foot_length_m,
+        },
+        hiprobot_dynamics::FootGeometry {
+            heel_distance_m: leg.foot.heel_distance_m,
+            toe_distance_m: leg.foot.toe_distance_m,
+            sole_height_m: leg.foot.sole_height_m,
+        },
+    )?;
+    let robot = RobotModel::new(params, SlideFriction::smoothed_default())?;
+    let t = &reference.time_s;
+    let n = t.len();
+    let plate = trial.force_plate()?;
+    if plate.fy_n.len() != n || id.time_s.len() != n {
+        return Err(format!(
+            "reference has {n} samples, force plate {}, inverse dynamics {}",
+            plate.fy_n.len(),
+            id.time_s.len()
+        )
+        .into());
+    }
+    let grf = plate.fy_n.clone();
+    // Heel/toe kinematics of the reference posture (for the contact fit).
+    let (mut hz, mut tz, mut hvx, mut tvx) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    for k in 0..n {
+        let q = nalgebra::Vector4::from(reference.position(k));
+        let qd = nalgebra::Vector4::from(reference.velocity(k));
+        let f = hiprobot_dynamics::kinematics::foot_kinematics(&params, &q, &qd);
+        hz.push(f.heel.z_m);
+        tz.push(f.toe.z_m);
+        hvx.push(f.heel.vx_m_s);
+        tvx.push(f.toe.vx_m_s);
+    }
+    // First toe-off to toe-off stride.
+    let to: Vec<_> =
+        level_crossings(t, &grf, EVENT_LEVEL_N).into_iter().filter(|c| !c.rising).collect();
+    let [a, b, ..] = to.as_slice() else {
+        return Err("the bundled trial has fewer than two toe offs".into());
+    };
+    let (i0, i1) = (a.index, b.index.min(n - 1));
+    // Belt surface velocity: median horizontal velocity of the lower contact
+    // point while the foot carries more than half the body weight.
+    let body_weight_n = CSU_BODY_MASS_KG * G;
+    let mut v: Vec<f64> = (0..n)
+        .filter(|&i| grf[i] > 0.5 * body_weight_n)
+        .map(|i| if hz[i] <= tz[i] { hvx[i] } else { tvx[i] })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    let belt = v.get(v.len() / 2).copied().unwrap_or(0.0);
+    // Contact fit on this stride (Chapter IV method).
+    let lead = t.iter().position(|&x| x >= t[i0] - FILTER_LEAD_IN_S).unwrap_or(0);
+    let r = lead..i1 + 1;
+    let window = (i0 - lead)..(i1 + 1 - lead);
+    let input = StrideInput {
+        time_s: &t[r.clone()],
+        heel_height_m: &hz[r.clone()],
+        toe_height_m: &tz[r.clone()],
+        heel_horizontal_velocity_m_per_s: &hvx[r.clone()],
+        toe_horizontal_velocity_m_per_s: &tvx[r.clone()],
+        measured_vertical_grf_n: &grf[r.clone()],
+        cost_window: window.clone(),
+    };
+    let filter = DerivativeFilter::thesis();
+    let prepared = PreparedStride::new(&input, filter)?;
+    let low = window
+        .clone()
+        .map(|i| input.heel_height_m[i].min(input.toe_height_m[i]))
+        .fold(f64::INFINITY, f64::min);
+    let ranges = ParameterRanges::table_viii().with_threshold(low - 0.01, low + 0.06);
+    let problem = ContactFitProblem::new(prepared, ModelVariant::Novel, ranges)?;
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for seed in 1..=3 {
+        let pso = Pso::new(PsoSettings::thesis_contact())?;
+        let res =
+            pso.minimize(&problem, RunOptions { parallel: false, ..RunOptions::seeded(seed) })?;
+        let polished = problem.polish(&res.best_values, 5)?;
+        if best.as_ref().is_none_or(|(c, _)| polished.cost_n < *c) {
+            best = Some((polished.cost_n, polished.values));
+        }
+    }
+    let (contact_cost_n, x) = best.ok_or("no contact fit")?;
+    let contact_params = problem.decode(&x)?;
+    let contact = NovelModel::new(contact_params, Friction::thesis(belt)?, filter)?;
+    // Reference trajectories over the stride.
+    let slice = |v: &[f64]| v[i0..=i1].to_vec();
+    let q: Vec<Vec<f64>> = (0..4).map(|j| slice(&reference.joints[j].position)).collect();
+    let qd: Vec<Vec<f64>> = (0..4).map(|j| slice(&reference.joints[j].velocity)).collect();
+    let qdd: Vec<Vec<f64>> = (0..4).map(|j| slice(&reference.joints[j].acceleration)).collect();
+    let time = slice(t);
+    let knee_power_w: Vec<f64> =
+        id.knee.power_w_per_kg[i0..=i1].iter().map(|p| p * CSU_BODY_MASS_KG).collect();
+    // Trapezoid: the energy absorbed at the knee, -∫ P dt.
+    let reference_energy_j = -(1..time.len())
+        .map(|k| 0.5 * (knee_power_w[k] + knee_power_w[k - 1]) * (time[k] - time[k - 1]))
+        .sum::<f64>();
+    let setup = StrideSetup {
+        plant: robot,
+        nominal: robot,
+        contact: TreadmillContact::new(contact),
+        reference: SampledReference::new(time.clone(), q, qd, qdd)?,
+        grf_reference_n: slice(&grf),
+        reference_energy_j,
+        table: TransitionTable::table_xi(),
+        sensing: HipSensing::robot_frame(),
+        robust: RobustTerm::relative_to(robot.theta().0.as_slice(), 0.1)?,
+        hip: TABLE_XV_HIP,
+        substeps: SUBSTEPS,
+        jacobian_every: 1,
+        initial_state: None,
+    };
+    Ok(Reference {
+        setup,
+        contact_cost_n,
+        contact_params,
+        body_weight_n,
+        stride_s: (time[0], time[time.len() - 1]),
+        link_lengths_m: [leg.thigh_length_m, leg.shank_length_m, dims.foot_length_m],
+        belt_surface_velocity_m_per_s: belt,
+        knee_power_w,
+    })
+}
+
+#[derive(Serialize)]
+struct TrialOut {
+    seed: u64,
+    q3_rms_rad: f64,
+    q4_rms_rad: f64,
+    e3_cost_j: f64,
+    grf_rms_n: f64,
+    cost: f64,
+    delta_e3_j: f64,
+    delta_e3_minus_reference_j: f64,
+    wall_time_s: f64,
+    evaluations: usize,
+    infeasible_evaluations: usize,
+    gains: Vec<f64>,
+    fsm: FsmCheck,
+    robustness: Vec<RobustnessOut>,
+}
+
+#[derive(Serialize, Clone)]
+struct FsmCheck {
+    /// States entered, in order (thesis numbers).
+    sequence: Vec<usize>,
+    /// Every state visited exactly once, in ring order from the first.
+    once_in_order: bool,
+    /// Shortest dwell (s) among completed states.
+    min_dwell_s: f64,
+    /// No dwell shorter than the table's minimum.
+    no_chattering: bool,
+}
+
+#[derive(Serialize)]
+struct RobustnessOut {
+    mass_inertia_scale: f64,
+    q3_rms_rad: f64,
+    q4_rms_rad: f64,
+    e3_cost_j: f64,
+    grf_rms_n: f64,
+    cost: f64,
+    delta_e3_j: f64,
+    diverged: bool,
+}
+
+#[derive(Serialize)]
+struct BaselineOut {
+    name: String,
+    q3_rms_rad: f64,
+    q4_rms_rad: f64,
+    e3_cost_j: f64,
+    grf_rms_n: f64,
+    cost: f64,
+    delta_e3_j: f64,
+    diverged: bool,
+    failure: Option<String>,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    reference_energy_j: f64,
+    trials: Vec<TrialOut>,
+    baselines: Vec<BaselineOut>,
+    data: DataOut,
+    bbo: BboSettings,
+    controller: ControllerOut,
+    thesis: ThesisOut,
+    wall_time_s: f64,
+}
+
+#[derive(Serialize)]
+struct DataOut {
+    source: &'static str,
+    stride_start_s: f64,
+    stride_end_s: f64,
+    samples: usize,
+    body_weight_n: f64,
+    link_lengths_m: [f64; 3],
+    belt_surface_velocity_m_per_s: f64,
+    contact_fit_cost_n: f64,
+    contact_params: contact::model::NovelParams,
+    initial_fsm_state: usize,
+}
+
+#[derive(Serialize)]
+struct ControllerOut {
+    rho: f64,
+    epsilon: f64,
+    compensator_rate_per_s: f64,
+    fsm_min_dwell_s: f64,
+    hip_gains: controllers::switched::HipGains,
+    integrator: &'static str,
+    step_s: f64,
+}
+
+#[derive(Serialize)]
+struct ThesisOut {
+    q3_rms_rad: [f64; 2],
+    q4_rms_rad: [f64; 2],
+    grf_rms_n: [f64; 2],
+    delta_e3_tolerance_j: f64,
+    reference_energy_j: f64,
+}
+
+fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
+    let c = run.cost;
+    BaselineOut {
+        name: name.to_owned(),
+        q3_rms_rad: c.q3_rms_rad,
+        q4_rms_rad: c.q4_rms_rad,
+        e3_cost_j: c.e3_cost_j,
+        grf_rms_n: c.grf_rms_n,
+        cost: c.cost,
+        delta_e3_j: c.delta_e3_j,
+        diverged: c.diverged,
+        failure: run.failure.clone(),
+    }
+}
+
+fn fsm_check(run: &StrideRun, t_end: f64) -> FsmCheck {
+    let sequence: Vec<usize> = run.switches.iter().map(|(_, s)| s.index()).collect();
+    let first = sequence.first().copied().unwrap_or(0);
+    let once_in_order =
+        sequence.len() == 5 && sequence.iter().enumerate().all(|(k, &s)| s == (first + k) % 5);
+    let mut dwell = f64::INFINITY;
+    for w in run.switches.windows(2) {
+        dwell = dwell.min(w[1].0 - w[0].0);
+    }
+    let _ = t_end;
+    FsmCheck {
+        sequence,
+        once_in_order,
+        min_dwell_s: dwell,
+        no_chattering: dwell >= DEFAULT_MIN_DWELL_S - 1e-9,
+    }
+}
+
+fn scaled_plant(setup: &StrideSetup, scale: f64) -> Result<StrideSetup, Box<dyn Error>> {
+    let mut p = *setup.plant.params();
+    p.slide_mass_kg *= scale;
+    p.thigh_mass_kg *= scale;
+    p.shank_mass_kg *= scale;
+    p.foot_mass_kg *= scale;
+    p.thigh_inertia_kg_m2 *= scale;
+    p.shank_inertia_kg_m2 *= scale;
+    p.foot_inertia_kg_m2 *= scale;
+    let mut s = setup.clone();
+    s.plant = RobotModel::new(p, setup.plant.friction())?;
+    Ok(s)
+}
+
+/// Progress and per-generation history for the convergence plot.
+struct Progress {
+    label: String,
+    history: Vec<GenerationRecord>,
+    started: Instant,
+}
+
+impl Observer for Progress {
+    fn observe(&mut self, r: &GenerationRecord) -> std::ops::ControlFlow<()> {
+        if r.generation % 10 == 0 {
+            eprintln!(
+                "{}: generation {} best {:.5} mean {:.4e} infeasible {} ({:.0} s)",
+                self.label,
+                r.generation,
+                r.best_cost,
+                r.mean_cost,
+                r.infeasible,
+                self.started.elapsed().as_secs_f64()
+            );
+        }
+        self.history.push(r.clone());
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
+pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
+    let started = Instant::now();
+    let args = parse_args(args)?;
+    let out_dir = output_dir("chapter5");
+    std::fs::create_dir_all(&out_dir)?;
+    eprintln!("chapter5: loading the bundled CSU trial, IK, inverse dynamics, contact fit ...");
+    let r = load_reference()?;
+    let setup = &r.setup;
+    let initial = setup.classify_first_sample();
+    eprintln!(
+        "chapter5: stride {:.2}-{:.2} s ({} samples), reference knee energy {:.3} J, contact fit {:.1} N RMS, initial state {}",
+        r.stride_s.0,
+        r.stride_s.1,
+        setup.reference.time_s().len(),
+        setup.reference_energy_j,
+        r.contact_cost_n,
+        initial.name()
+    );
+    // Baselines: the Table XIV seeds and the thesis' own optimized gains.
+    let mut baselines = Vec::new();
+    for (k, cand) in TABLE_XIV_CANDIDATES.iter().enumerate() {
+        let g = SwitchedGains::repeated(*cand, TABLE_XV_HIP)?;
+        let t0 = Instant::now();
+        let run = setup.simulate(&g)?;
+        eprintln!(
+            "chapter5: Table XIV candidate {}: cost {:.4} ({:.3} s)",
+            k + 1,
+            run.cost.cost,
+            t0.elapsed().as_secs_f64()
+        );
+        baselines.push(baseline(&format!("Table XIV candidate {}", k + 1), &run));
+    }
+    for (k, trial) in TABLE_XVII.iter().enumerate() {
+        let g = SwitchedGains::new(TABLE_XV_HIP, *trial)?;
+        let run = setup.simulate(&g)?;
+        eprintln!("chapter5: thesis Table XVII trial {} gains: cost {:.4}", k + 1, run.cost.cost);
+        baselines.push(baseline(&format!("Table XVII trial {} gains", k + 1), &run));
+    }
+    let problem = GainProblem::new(setup)?;
+    let settings = BboSettings {
+        population_size: args.population,
+        generations: args.generations,
+        ..BboSettings::thesis_controller()
+    };
+    let bbo = Bbo::new(settings.clone())?;
+    let seeds: Vec<Vec<f64>> = TABLE_XIV_CANDIDATES
+        .iter()
+        .map(|c| SwitchedGains::repeated(*c, TABLE_XV_HIP).map(|g| g.to_vector()))
+        .collect::<Result<_, _>>()?;
+    let mut trials = Vec::new();
+    let mut best_runs = Vec::new();
+    let mut histories = Vec::new();
+    if !args.evaluate_only {
+        for k in 0..args.trials {
+            let seed = args.first_seed + k as u64;
+            let t0 = Instant::now();
+            let mut progress = Progress {
+                label: format!("chapter5 trial {} (seed {seed})", k + 1),
+                history: Vec::new(),
+                started: t0,
+            };
+            let checkpoint = Checkpoint {
+                path: out_dir.join(format!(
+                    "checkpoint_seed{seed}_{}x{}.json",
+                    args.population, args.generations
+                )),
+                every_generations: 5,
+            };
+            let result = bbo.minimize(
+                &problem,
+                RunOptions {
+                    initial_candidates: seeds.clone(),
+                    observer: Some(&mut progress),
+                    checkpoint: Some(checkpoint),
+                    ..RunOptions::seeded(seed)
+                },
+            )?;
+            let wall = t0.elapsed().as_secs_f64();
+            let gains = SwitchedGains::from_vector(&result.best_values, TABLE_XV_HIP)?;
+            let run = setup.simulate(&gains)?;
+            let c = run.cost;
+            let mut robustness = Vec::new();
+            for scale in [0.9, 1.1] {
+                let rc = scaled_plant(setup, scale)?.cost(&gains)?;
+                robustness.push(RobustnessOut {
+                    mass_inertia_scale: scale,
+                    q3_rms_rad: rc.q3_rms_rad,
+                    q4_rms_rad: rc.q4_rms_rad,
+                    e3_cost_j: rc.e3_cost_j,
+                    grf_rms_n: rc.grf_rms_n,
+                    cost: rc.cost,
+                    delta_e3_j: rc.delta_e3_j,
+                    diverged: rc.diverged,
+                });
+            }
+            eprintln!("chapter5: trial {} done: cost {:.4} in {wall:.1} s", k + 1, c.cost);
+            trials.push(TrialOut {
+                seed,
+                q3_rms_rad: c.q3_rms_rad,
+                q4_rms_rad: c.q4_rms_rad,
+                e3_cost_j: c.e3_cost_j,
+                grf_rms_n: c.grf_rms_n,
+                cost: c.cost,
+                delta_e3_j: c.delta_e3_j,
+                delta_e3_minus_reference_j: c.delta_e3_j - setup.reference_energy_j,
+                wall_time_s: wall,
+                evaluations: result.evaluations,
+                infeasible_evaluations: result.infeasible_evaluations(),
+                gains: result.best_values.clone(),
+                fsm: fsm_check(&run, r.stride_s.1),
+                robustness,
+            });
+            histories.push(if progress.history.is_empty() {
+                result.history.clone()
+            } else {
+                progress.history
+            });
+            best_runs.push((gains, run));
+        }
+    }
+    write_tables(&out_dir, setup, &trials)?;
+    if let Some(k) =
+        trials.iter().enumerate().min_by(|a, b| a.1.cost.total_cmp(&b.1.cost)).map(|(k, _)| k)
+    {
+        write_figures(&out_dir, setup, &r, &best_runs[k].1, &histories[k])?;
+    } else if let Some(b) = TABLE_XIV_CANDIDATES.first() {
+        // Evaluate-only: figures of the first seed candidate.
+        let run = setup.simulate(&SwitchedGains::repeated(*b, TABLE_XV_HIP)?)?;
+        write_figures(&out_dir, setup, &r, &run, &[])?;
+    }
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let summary = Summary {
+        reference_energy_j: setup.reference_energy_j,
+        trials,
+        baselines,
+        data: DataOut {
+            source: "bundled CSU trial (gaitanalysistoolkit 0.2.0), right leg, first toe-off to toe-off stride",
+            stride_start_s: r.stride_s.0,
+            stride_end_s: r.stride_s.1,
+            samples: setup.reference.time_s().len(),
+            body_weight_n: r.body_weight_n,
+            link_lengths_m: r.link_lengths_m,
+            belt_surface_velocity_m_per_s: r.belt_surface_velocity_m_per_s,
+            contact_fit_cost_n: r.contact_cost_n,
+            contact_params: r.contact_params,
+            initial_fsm_state: initial.index(),
+        },
+        bbo: settings,
+        controller: ControllerOut {
+            rho: setup.robust.rho(),
+            epsilon: setup.robust.epsilon(),
+            compensator_rate_per_s: controllers::robust::DEFAULT_COMPENSATOR_RATE,
+            fsm_min_dwell_s: setup.table.min_dwell_s(),
+            hip_gains: TABLE_XV_HIP,
+            integrator: "ROS2 (linearly implicit, 2nd order), Jacobian every step",
+            step_s: (setup.reference.time_s()[1] - setup.reference.time_s()[0]) / SUBSTEPS as f64,
+        },
+        thesis: ThesisOut {
+            q3_rms_rad: [0.003954, 0.012917],
+            q4_rms_rad: [0.004577, 0.010621],
+            grf_rms_n: [51.01, 59.12],
+            delta_e3_tolerance_j: 0.05,
+            reference_energy_j: 9.565,
+        },
+        wall_time_s,
+    };
+    write_json(&out_dir.join("summary.json"), &summary)?;
+    println!("wrote {} ({wall_time_s:.1} s)", out_dir.display());
+    Ok(())
+}
+
+fn write_tables(
+    out_dir: &Path,
+    setup: &StrideSetup,
+    trials: &[TrialOut],
+) -> Result<(), Box<dyn Error>> {
+    let mut md = String::new();
+    writeln!(md, "Table XVI (shape): cost terms and knee energy of the optimized controllers")?;
+    writeln!(
+        md,
+        "reference energy absorbed at the knee: {:.4} J (thesis AB01: 9.565 J)",
+        setup.reference_energy_j
+    )?;
+    writeln!(md)?;
+    write!(md, "| measure |")?;
+    for (k, t) in trials.iter().enumerate() {
+        write!(md, " trial {} (seed {}) |", k + 1, t.seed)?;
+    }
+    writeln!(md, " thesis range |")?;
+    write!(md, "|---|")?;
+    for _ in trials {
+        write!(md, "---|")?;
+    }
+    writeln!(md, "---|")?;
+    let rows: [(&str, fn(&TrialOut) -> f64, &str, &str); 7] = [
+        ("q3 cost (rad)", |t| t.q3_rms_rad, "{:.6}", "0.0040-0.0129"),
+        ("q4 cost (rad)", |t| t.q4_rms_rad, "{:.6}", "0.0046-0.0106"),
+        ("E3 cost (J)", |t| t.e3_cost_j, "{:.4}", "0.0010-0.0491"),
+        ("GRF cost (N)", |t| t.grf_rms_n, "{:.2}", "51.01-59.12"),
+        ("cost", |t| t.cost, "{:.4}", "0.2708-0.3131"),
+        ("ΔE3 (J)", |t| t.delta_e3_j, "{:.4}", "9.5606-9.6141"),
+        ("ΔE3 - reference (J)", |t| t.delta_e3_minus_reference_j, "{:+.4}", "within ±0.05"),
+    ];
+    for (name, f, fmt, thesis) in rows {
+        write!(md, "| {name} |")?;
+        for t in trials {
+            let v = f(t);
+            let s = match fmt {
+                "{:.6}" => format!("{v:.6}"),
+                "{:.4}" => format!("{v:.4}"),
+                "{:.2}" => format!("{v:.2}"),
+                _ => format!("{v:+.4}"),
+            };
+            write!(md, " {s} |")?;
+        }
+        writeln!(md, " {thesis} |")?;
+    }
+    writeln!(md)?;
+    writeln!(
+        md,
+        "Robustness (plant masses and inertias scaled, controller Θ0 nominal): cost at 0.9 / 1.1"
+    )?;
+    for (k, t) in trials.iter().enumerate() {
+        let c: Vec<String> = t
+            .robustness
+            .iter()
+            .map(|r| format!("{:.4}{}", r.cost, if r.diverged { " (diverged)" } else { "" }))
+            .collect();
+        writeln!(md, "- trial {}: nominal {:.4}, {}", k + 1, t.cost, c.join(" / "))?;
+    }
+    writeln!(md)?;
+    writeln!(
+        md,
+        "FSM on the optimized runs (sequence of states entered; once in order; min dwell):"
+    )?;
+    for (k, t) in trials.iter().enumerate() {
+        writeln!(
+            md,
+            "- trial {}: {:?}, once in order: {}, min dwell {:.3} s",
+            k + 1,
+            t.fsm.sequence,
+            t.fsm.once_in_order,
+            t.fsm.min_dwell_s
+        )?;
+    }
+    // Table XVII: gains per state and trial.
+    writeln!(md)?;
+    writeln!(md, "Table XVII (shape): optimized gains")?;
+    writeln!(md)?;
+    write!(md, "| state | gain |")?;
+    for k in 0..trials.len() {
+        write!(md, " trial {} |", k + 1)?;
+    }
+    writeln!(md)?;
+    write!(md, "|---|---|")?;
+    for _ in trials {
+        write!(md, "---|")?;
+    }
+    writeln!(md)?;
+    let mut gains_csv = CsvTable::new();
+    for s in 0..5 {
+        for (g, name) in STATE_GAIN_NAMES.iter().enumerate() {
+            write!(
+                md,
+                "| {} | {name} |",
+                if g == 0 { format!("State {s}") } else { String::new() }
+            )?;
+            for t in trials {
+                write!(md, " {:.2} |", t.gains[10 * s + g])?;
+            }
+            writeln!(md)?;
+        }
+    }
+    for (k, t) in trials.iter().enumerate() {
+        gains_csv = gains_csv.column(
+            &format!("trial{}_seed{} (state-major, Table XIII order)", k + 1, t.seed),
+            &t.gains,
+        )?;
+    }
+    let mut csv = CsvTable::new();
+    let col = |f: fn(&TrialOut) -> f64| trials.iter().map(f).collect::<Vec<f64>>();
+    csv = csv
+        .column("seed (-)", &col(|t| t.seed as f64))?
+        .column("q3_rms (rad)", &col(|t| t.q3_rms_rad))?
+        .column("q4_rms (rad)", &col(|t| t.q4_rms_rad))?
+        .column("e3_cost (J)", &col(|t| t.e3_cost_j))?
+        .column("grf_rms (N)", &col(|t| t.grf_rms_n))?
+        .column("cost (-)", &col(|t| t.cost))?
+        .column("delta_e3 (J)", &col(|t| t.delta_e3_j))?
+        .column("wall_time (s)", &col(|t| t.wall_time_s))?;
+    if !trials.is_empty() {
+        csv.write(&out_dir.join("table_xvi.csv"))?;
+        gains_csv.write(&out_dir.join("table_xvii.csv"))?;
+    }
+    write_atomic(&out_dir.join("tables.md"), md.as_bytes())?;
+    print!("{md}");
+    Ok(())
+}
+
+fn write_figures(
+    out_dir: &Path,
+    setup: &StrideSetup,
+    r: &Reference,
+    run: &StrideRun,
+    history: &[GenerationRecord],
+) -> Result<(), Box<dyn Error>> {
+    let t = &run.time_s;
+    if run.q[0].len() != t.len() {
+        eprintln!("chapter5: the plotted run failed ({:?}); no trajectory figures", run.failure);
+        return Ok(());
+    }
+    // Figure 40: convergence of the best cost and its terms (terms
+    // re-evaluated for the best candidate of each generation).
+    if !history.is_empty() {
+        let gens: Vec<f64> = history.iter().map(|h| h.generation as f64).collect();
+        let mut terms: Vec<StrideCost> = Vec::with_capacity(history.len());
+        let mut last: Option<(Vec<f64>, StrideCost)> = None;
+        for h in history {
+            let c = match &last {
+                Some((v, c)) if *v == h.best_values => *c,
+                _ => {
+                    let c = setup.cost(&SwitchedGains::from_vector(&h.best_values, setup.hip)?)?;
+                    last = Some((h.best_values.clone(), c));
+                    c
+                }
+            };
+            terms.push(c);
+        }
+        let pick = |f: fn(&StrideCost) -> f64| terms.iter().map(f).collect::<Vec<f64>>();
+        Figure::new(2)
+            .panel(LinePlot::new("best cost (5.21)", "generation", "cost").series(
+                "cost",
+                &gens,
+                &pick(|c| c.cost),
+            ))
+            .panel(
+                LinePlot::new("tracking terms", "generation", "RMS (rad)")
+                    .series("q3", &gens, &pick(|c| c.q3_rms_rad))
+                    .series("q4", &gens, &pick(|c| c.q4_rms_rad)),
+            )
+            .panel(LinePlot::new("energy term", "generation", "E3 cost (J)").series(
+                "E3",
+                &gens,
+                &pick(|c| c.e3_cost_j),
+            ))
+            .panel(LinePlot::new("GRF term", "generation", "GRF RMS (N)").series(
+                "GRF",
+                &gens,
+                &pick(|c| c.grf_rms_n),
+            ))
+            .write(&out_dir.join("fig40_convergence.svg"))?;
+    }
+    // Figure 41: tracking of all four joints.
+    let names = ["q1 hip slide (m)", "q2 hip (rad)", "q3 knee (rad)", "q4 ankle (rad)"];
+    let mut fig = Figure::new(2);
+    for j in 0..4 {
+        fig = fig.panel(
+            LinePlot::new(names[j], "time (s)", names[j])
+                .series("simulated", t, &run.q[j])
+                .dashed_series("reference", t, setup.reference.positions(j)),
+        );
+    }
+    fig.write(&out_dir.join("fig41_tracking.svg"))?;
+    // Figure 42: vertical GRF.
+    LinePlot::new("vertical GRF", "time (s)", "force (N)")
+        .series("simulated total", t, &run.grf_vertical_n)
+        .series("heel", t, &run.heel_vertical_n)
+        .series("toe", t, &run.toe_vertical_n)
+        .dashed_series("measured", t, &setup.grf_reference_n)
+        .write(&out_dir.join("fig42_grf.svg"))?;
+    // Figure 43: FSM state.
+    let states: Vec<f64> = run.state.iter().map(|&s| s as f64).collect();
+    LinePlot::new("gait state (0 early stance .. 4 swing extension)", "time (s)", "state")
+        .series("state", t, &states)
+        .write(&out_dir.join("fig43_states.svg"))?;
+    // Figure 44: control efforts.
+    let mut fig = Figure::new(2);
+    let unames = ["u1 slide (N)", "u2 hip (N m)", "u3 knee (N m)", "u4 ankle (N m)"];
+    for j in 0..4 {
+        fig = fig.panel(LinePlot::new(unames[j], "time (s)", unames[j]).series("u", t, &run.u[j]));
+    }
+    fig.write(&out_dir.join("fig44_torques.svg"))?;
+    // Figure 45: ΔE3 over the stride vs the reference.
+    let mut e_ref = vec![0.0; t.len()];
+    for k in 1..t.len() {
+        e_ref[k] =
+            e_ref[k - 1] - 0.5 * (r.knee_power_w[k] + r.knee_power_w[k - 1]) * (t[k] - t[k - 1]);
+    }
+    LinePlot::new("energy absorbed at the knee", "time (s)", "ΔE3 (J)")
+        .series("simulated -∫u3 q3' dt", t, &run.knee_absorbed_j)
+        .dashed_series("reference -∫P_knee dt", t, &e_ref)
+        .write(&out_dir.join("fig45_delta_e3.svg"))?;
+    let mut csv = CsvTable::new()
+        .column("time (s)", t)?
+        .column("q1 (m)", &run.q[0])?
+        .column("q2 (rad)", &run.q[1])?
+        .column("q3 (rad)", &run.q[2])?
+        .column("q4 (rad)", &run.q[3])?
+        .column("q3_ref (rad)", setup.reference.positions(2))?
+        .column("q4_ref (rad)", setup.reference.positions(3))?
+        .column("u3 (N m)", &run.u[2])?
+        .column("u4 (N m)", &run.u[3])?
+        .column("grf_sim (N)", &run.grf_vertical_n)?
+        .column("grf_ref (N)", &setup.grf_reference_n)?
+        .column("delta_e3_sim (J)", &run.knee_absorbed_j)?
+        .column("delta_e3_ref (J)", &e_ref)?;
+    csv = csv.column("state (-)", &states)?;
+    csv.write(&out_dir.join("best_run.csv"))?;
+    let _ = GaitState::ALL;
+    Ok(())
 }
