@@ -155,7 +155,9 @@ fn winter_id(foot_axis_from_ankle: bool, filter_force_plate: bool) -> Option<Win
         &w.join("winter_A5_reaction_forces_moments.csv"),
     )
     .unwrap();
-    trial.time_s = (0..trial.len()).map(|i| i as f64 / 69.9).collect();
+    trial.time_s = (0..trial.len())
+        .map(|i| i as f64 / gait_data::readers::winter::WINTER_FRAME_RATE_HZ)
+        .collect();
     let mut config = InverseDynamicsConfig::leg2d(
         6.0,
         ["ribcage", "gtro_hip", "lek_knee", "lm_ankle", "heel", "mt5"],

@@ -24,6 +24,12 @@ use crate::table::{ForcePlate2d, Marker2d, TimeSeriesTable, Trial2d, Unit};
 /// Body mass of Winter's subject (kg).
 pub const WINTER_BODY_MASS_KG: f64 = 56.7;
 
+/// Frame rate of Winter's film data (frames/s). The tables' time column is
+/// rounded to 1 ms (steps of 0.014 and 0.015 s); for derivatives use the
+/// uniform time `(frame − 1) / WINTER_FRAME_RATE_HZ` instead
+/// ([`read_winter_trial`] keeps the file's column).
+pub const WINTER_FRAME_RATE_HZ: f64 = 69.9;
+
 /// Marker names of Table A.1, as in the CSV column prefixes.
 pub const WINTER_MARKERS: [&str; 8] =
     ["ribcage", "gtro_hip", "lek_knee", "fibula_head", "lm_ankle", "heel", "mt5", "toe"];
