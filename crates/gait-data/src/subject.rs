@@ -86,20 +86,30 @@ impl LegMarkers {
     /// [`GaitDataError::MissingSample`] at the first NaN, naming the marker,
     /// file line and time.
     pub fn from_trial(trial: &Trial2d, side: &str) -> Result<Self, GaitDataError> {
+        let names: [String; 5] = MARKER_NAMES.map(|m| format!("{side}{m}"));
+        Self::from_trial_named(trial, &names.each_ref().map(String::as_str))
+    }
+
+    /// Like [`LegMarkers::from_trial`] with the trial's own names of the five
+    /// markers in model order GTRO, LEK, LM, HEE, MT5 (e.g. Winter's
+    /// `["gtro_hip", "lek_knee", "lm_ankle", "heel", "mt5"]`).
+    ///
+    /// # Errors
+    /// As [`LegMarkers::from_trial`].
+    pub fn from_trial_named(trial: &Trial2d, names: &[&str; 5]) -> Result<Self, GaitDataError> {
         let mut tracks = Vec::with_capacity(5);
-        for name in MARKER_NAMES {
-            let full = format!("{side}{name}");
-            let marker = trial.markers.get(&full).ok_or_else(|| GaitDataError::MissingColumn {
+        for full in names {
+            let marker = trial.markers.get(*full).ok_or_else(|| GaitDataError::MissingColumn {
                 path: trial.source.clone(),
                 line: 0,
-                column: format!("{full}.PosX"),
+                column: (*full).to_owned(),
             })?;
             for (k, (x, z)) in marker.x_m.iter().zip(&marker.y_m).enumerate() {
                 if !(x.is_finite() && z.is_finite()) {
                     return Err(GaitDataError::MissingSample {
                         path: trial.source.clone(),
                         line: trial.row_lines.get(k).copied().unwrap_or(0),
-                        column: full,
+                        column: (*full).to_owned(),
                         time_s: trial.time_s[k],
                     });
                 }

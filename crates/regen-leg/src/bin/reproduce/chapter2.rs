@@ -2,7 +2,7 @@
 //! trajectories, moments and powers out (thesis Ch. II).
 //!
 //! ```text
-//! reproduce chapter2 [--input FILE --mass KG] [--side R|L] [--decimation N]
+//! reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N]
 //! ```
 //!
 //! Without `--input` it runs on the bundled CSU trial (67.2 kg). The
@@ -38,6 +38,7 @@ use gait_data::ik::{
 use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
 use gait_data::readers::orthotrak::read_cc_knee_stride;
 use gait_data::readers::read_trial2d;
+use gait_data::readers::winter::read_winter_trial;
 use gait_data::resample::{THESIS_DECIMATION_FACTOR, resample_signal};
 use gait_data::spline::SplineDerivatives;
 use gait_data::subject::{DIMENSION_NAMES, LegMarkers, MARKER_NAMES, SubjectDimensions};
@@ -53,6 +54,7 @@ struct Args {
     input: PathBuf,
     mass_kg: f64,
     side: Option<String>,
+    markers: Option<Vec<String>>,
     decimation: usize,
 }
 
@@ -60,6 +62,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
     let mut input = None;
     let mut mass = None;
     let mut side = None;
+    let mut markers = None;
     let mut decimation = THESIS_DECIMATION_FACTOR;
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -73,13 +76,21 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
                     Some(v.parse::<f64>().map_err(|_| format!("--mass: `{v}` is not a number"))?);
             }
             "--side" => side = Some(value("--side")?),
+            "--markers" => {
+                let v: Vec<String> =
+                    value("--markers")?.split(',').map(|s| s.trim().to_owned()).collect();
+                if !(v.len() == 5 || v.len() == 6) {
+                    return Err(format!("--markers needs 5 or 6 comma-separated names (GTRO,LEK,LM,HEE,MT5[,SHO]), got {}", v.len()).into());
+                }
+                markers = Some(v);
+            }
             "--decimation" => {
                 let v = value("--decimation")?;
                 decimation =
                     v.parse().map_err(|_| format!("--decimation: `{v}` is not a whole number"))?;
             }
             "-h" | "--help" => {
-                return Err("usage: reproduce chapter2 [--input FILE --mass KG] [--side R|L] [--decimation N]".into());
+                return Err("usage: reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N]".into());
             }
             other => return Err(format!("chapter2: unknown argument `{other}`").into()),
         }
@@ -93,7 +104,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
     if !(mass_kg.is_finite() && mass_kg > 0.0) {
         return Err(format!("--mass must be positive, got {mass_kg}").into());
     }
-    Ok(Args { input, mass_kg, side, decimation })
+    Ok(Args { input, mass_kg, side, markers, decimation })
 }
 
 /// One solver's run over the whole trial, for the comparison in `ik.json`.
@@ -177,32 +188,19 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     std::fs::create_dir_all(&out)?;
     let out = out.canonicalize().unwrap_or(out);
     eprintln!("chapter2: reading {}", args.input.display());
-    let mut trial = read_trial2d(&args.input, args.mass_kg)?;
+    let mut trial = read_any_trial(&args.input, args.mass_kg)?;
 
-    // Leg side: given, or the one whose five markers are present.
-    let side = match &args.side {
-        Some(s) => s.clone(),
-        None => ["R", "L"]
-            .into_iter()
-            .find(|s| MARKER_NAMES.iter().all(|m| trial.markers.contains_key(&format!("{s}{m}"))))
-            .ok_or_else(|| {
-                format!(
-                    "{}: no side has all of the markers {:?} (R or L prefix); name it with --side",
-                    args.input.display(),
-                    MARKER_NAMES
-                )
-            })?
-            .to_owned(),
-    };
-    let leg_names: Vec<String> = MARKER_NAMES.iter().map(|m| format!("{side}{m}")).collect();
+    // The leg's markers: named with --markers, or a side prefix (given or
+    // detected) on GTRO, LEK, LM, HEE, MT5 (+ SHO), or Winter's names.
+    let (label, leg_names, shoulder) = leg_marker_names(&args, &trial)?;
     let mut fill_names: Vec<&str> = leg_names.iter().map(String::as_str).collect();
-    let shoulder = format!("{side}SHO");
     if trial.markers.contains_key(&shoulder) {
         fill_names.push(&shoulder);
     }
     let gaps = fill_trial_gaps(&mut trial, &fill_names, &GapPolicy::default_for_markers())?;
     eprint!("chapter2: {gaps}");
-    let markers = LegMarkers::from_trial(&trial, &side)?;
+    let markers = LegMarkers::from_trial_named(&trial, &leg_names.each_ref().map(String::as_str))?;
+    let side = label;
 
     // §2.2.1 subject dimensions (no standing trial: robust walking statistics).
     let subject = SubjectDimensions::from_walking(&markers)?;
@@ -323,11 +321,9 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let mut knee_rms_diff = None;
     let mut knee_work = Vec::new();
     if trial.force_plate.is_some() && trial.markers.contains_key(&shoulder) {
-        let m = |s: &str| format!("{side}{s}");
-        let config = InverseDynamicsConfig::leg2d(
-            ID_CUTOFF_HZ,
-            [&m("SHO"), &m("GTRO"), &m("LEK"), &m("LM"), &m("HEE"), &m("MT5")],
-        );
+        let [gtro, lek, lm, hee, mt5] = leg_names.each_ref().map(String::as_str);
+        let config =
+            InverseDynamicsConfig::leg2d(ID_CUTOFF_HZ, [&shoulder, gtro, lek, lm, hee, mt5]);
         let id = inverse_dynamics_2d(&trial, &config)?;
         let fp = trial.force_plate.as_ref().ok_or("force plate vanished")?;
         let mass = args.mass_kg;
@@ -489,6 +485,57 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     write_json(&out.join("summary.json"), &summary)?;
     print_summary(&summary, &subject.spread, [&lm_run, &nm_thesis_run, &nm_precise_run], &out);
     Ok(())
+}
+
+/// Winter's Table A.1 names of the five leg markers and the trunk marker.
+const WINTER_NAMES: [&str; 6] = ["gtro_hip", "lek_knee", "lm_ankle", "heel", "mt5", "ribcage"];
+
+/// Reads a trial in any supported format: Winter's Table A.1 CSV (with the
+/// A.5 forces beside it) by file name, otherwise `read_trial2d` (CSU
+/// tab-separated, OpenSim `.trc`).
+fn read_any_trial(path: &Path, mass_kg: f64) -> Result<gait_data::table::Trial2d, Box<dyn Error>> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    if name.starts_with("winter_A1") {
+        let a5 = path.with_file_name("winter_A5_reaction_forces_moments.csv");
+        let mut trial = read_winter_trial(path, &a5)?;
+        trial.body_mass_kg = mass_kg;
+        return Ok(trial);
+    }
+    Ok(read_trial2d(path, mass_kg)?)
+}
+
+/// `(label, [GTRO, LEK, LM, HEE, MT5] names, shoulder name)` for the trial.
+fn leg_marker_names(
+    args: &Args,
+    trial: &gait_data::table::Trial2d,
+) -> Result<(String, [String; 5], String), Box<dyn Error>> {
+    if let Some(m) = &args.markers {
+        let names = [m[0].clone(), m[1].clone(), m[2].clone(), m[3].clone(), m[4].clone()];
+        return Ok(("named".into(), names, m.get(5).cloned().unwrap_or_default()));
+    }
+    let has = |n: &str| trial.markers.contains_key(n);
+    let sides: Vec<String> = match &args.side {
+        Some(s) => vec![s.clone()],
+        None => vec!["R".into(), "L".into()],
+    };
+    for s in sides {
+        if MARKER_NAMES.iter().all(|m| has(&format!("{s}{m}"))) {
+            return Ok((s.clone(), MARKER_NAMES.map(|m| format!("{s}{m}")), format!("{s}SHO")));
+        }
+    }
+    if args.side.is_none() && WINTER_NAMES[..5].iter().all(|m| has(m)) {
+        return Ok((
+            "Winter".into(),
+            std::array::from_fn(|i| WINTER_NAMES[i].to_owned()),
+            WINTER_NAMES[5].into(),
+        ));
+    }
+    Err(format!(
+        "{}: no side has all of the markers {:?} (R or L prefix); name them with --markers",
+        trial.source.display(),
+        MARKER_NAMES
+    )
+    .into())
 }
 
 /// Thesis §2.1: spline the CC knee angle, derive velocity and acceleration by
