@@ -211,6 +211,24 @@ fn roulette(mu: &[f64], r: f64) -> usize {
     index
 }
 
+/// Migration (synchronous: emigrants come from the old population, sorted
+/// best first): for each island `k` and variable `j`, with probability
+/// `lambda_k` the variable is copied from an emigrant drawn by roulette on `mu`.
+fn migrate(population: &[Vec<f64>], sorted_costs: &[f64], rng: &mut Rng) -> Vec<Vec<f64>> {
+    let (lambda, mu) = migration_rates(sorted_costs);
+    let mu_sum: f64 = mu.iter().sum();
+    let mut islands = population.to_vec();
+    for (k, island) in islands.iter_mut().enumerate() {
+        for (j, gene) in island.iter_mut().enumerate() {
+            if rng.next_f64() < lambda[k] {
+                let emigrant = roulette(&mu, rng.next_f64() * mu_sum);
+                *gene = population[emigrant][j];
+            }
+        }
+    }
+    islands
+}
+
 fn same_genome(a: &[f64], b: &[f64]) -> bool {
     a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
@@ -283,18 +301,7 @@ impl Engine for Bbo {
             .map(|i| (state.population[i].clone(), state.costs[i]))
             .collect();
 
-        // Migration (synchronous: emigrants come from the old population).
-        let (lambda, mu) = migration_rates(&state.costs);
-        let mu_sum: f64 = mu.iter().sum();
-        let mut islands = state.population.clone();
-        for (k, island) in islands.iter_mut().enumerate() {
-            for (j, gene) in island.iter_mut().enumerate() {
-                if rng.next_f64() < lambda[k] {
-                    let emigrant = roulette(&mu, rng.next_f64() * mu_sum);
-                    *gene = state.population[emigrant][j];
-                }
-            }
-        }
+        let mut islands = migrate(&state.population, &state.costs, rng);
         // Mutation: each variable redrawn uniformly with the mutation probability.
         for island in &mut islands {
             for (j, gene) in island.iter_mut().enumerate() {
@@ -364,6 +371,45 @@ mod tests {
         assert_eq!(roulette(&mu, 1.2499), 1);
         // All-infeasible population: sum(mu) = 0, the draw is 0, the best is picked.
         assert_eq!(roulette(&[0.0, 0.0], 0.0), 0);
+    }
+
+    /// The migration model, measured: 5 candidates tagged by their index,
+    /// 20 000 migrations of 1 variable. Island k keeps its own tag with
+    /// probability (1 - lambda_k) + lambda_k mu_k / sum(mu), and receives tag
+    /// i != k with probability lambda_k mu_i / sum(mu), with lambda = 1 - k/n and
+    /// mu = (n - 1 - i)/n (n = 5, sum(mu) = 2). Tolerance 0.015 is about 5
+    /// standard deviations of a frequency from 20 000 draws.
+    #[test]
+    fn migration_frequencies_match_the_linear_model() {
+        let n = 5;
+        let population: Vec<Vec<f64>> = (0..n).map(|i| vec![i as f64]).collect();
+        let costs: Vec<f64> = (0..n).map(|i| i as f64).collect();
+        let mut counts = vec![vec![0usize; n]; n];
+        let mut rng = Rng::seed_from_u64(17);
+        let trials = 20_000;
+        for _ in 0..trials {
+            let islands = migrate(&population, &costs, &mut rng);
+            for (k, island) in islands.iter().enumerate() {
+                counts[k][island[0] as usize] += 1;
+            }
+        }
+        let nf = n as f64;
+        let mu: Vec<f64> = (0..n).map(|i| (nf - 1.0 - i as f64) / nf).collect();
+        let mu_sum: f64 = mu.iter().sum();
+        for k in 0..n {
+            let lambda = 1.0 - mu[k];
+            for i in 0..n {
+                let mut expected = lambda * mu[i] / mu_sum;
+                if i == k {
+                    expected += 1.0 - lambda;
+                }
+                let measured = counts[k][i] as f64 / trials as f64;
+                assert!(
+                    (measured - expected).abs() < 0.015,
+                    "island {k} from {i}: {measured} vs {expected}"
+                );
+            }
+        }
     }
 
     /// Duplicates of an elite or of an earlier island are changed in exactly
@@ -527,6 +573,16 @@ mod tests {
         }
         let problem = Failing(SearchSpace::uniform(1, 0.0, 1.0).unwrap());
         let r = small(50, 5).minimize(&problem, RunOptions::seeded(4));
+        assert!(matches!(r, Err(EvoOptError::Cost { generation: 0, .. })), "{r:?}");
+    }
+
+    /// A cost of -inf would win every comparison: it is reported, not used.
+    #[test]
+    fn negative_infinite_cost_is_an_error() {
+        let problem = FnProblem::new(SearchSpace::uniform(1, 0.0, 1.0).unwrap(), |x: &[f64]| {
+            if x[0] > 0.5 { f64::NEG_INFINITY } else { x[0] }
+        });
+        let r = small(20, 3).minimize(&problem, RunOptions::seeded(1));
         assert!(matches!(r, Err(EvoOptError::Cost { generation: 0, .. })), "{r:?}");
     }
 

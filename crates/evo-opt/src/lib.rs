@@ -51,6 +51,15 @@ pub mod rng;
 pub mod run;
 pub mod space;
 
+/// What a typical optimization program writes.
+pub mod prelude {
+    pub use crate::{
+        Bbo, BboSettings, Checkpoint, Cmaes, CmaesSettings, EvoOptError, FnProblem,
+        GenerationRecord, OptimizationResult, Problem, ProgressLog, Pso, PsoSettings, RunOptions,
+        SearchSpace, Variable,
+    };
+}
+
 pub use bbo::{Bbo, BboSettings};
 pub use checkpoint::Checkpoint;
 pub use cmaes::{Cmaes, CmaesSettings};
