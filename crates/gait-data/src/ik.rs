@@ -247,12 +247,15 @@ pub struct LevenbergMarquardtOptions {
 }
 
 impl LevenbergMarquardtOptions {
-    /// Tight defaults for marker IK: 100 iterations, steps below 1e-12,
-    /// gradient below 1e-15 m², initial damping 1e-3.
+    /// Tight defaults for marker IK: 100 iterations, steps below 1e-10
+    /// (relative to `1 + max|q|`, so about 1e-10 m or rad), gradient below
+    /// 1e-15 m², initial damping 1e-3. With skin-marker residuals of a few
+    /// millimetres Gauss-Newton converges linearly (about a factor 50 per
+    /// iteration), so a warm-started frame takes 5 to 8 iterations.
     pub fn precise() -> Self {
         Self {
             max_iterations: 100,
-            step_tolerance: 1e-12,
+            step_tolerance: 1e-10,
             gradient_tolerance: 1e-15,
             initial_damping: 1e-3,
         }
