@@ -313,6 +313,10 @@ pub struct LoopSettings {
     pub record_every: usize,
     /// Jacobian refresh period (steps); it is also refreshed at every FSM switch.
     pub jacobian_every: usize,
+    /// Stop early (returning the samples so far) when q4 moves more than
+    /// this between consecutive recorded samples: the thesis' divergence rule
+    /// (§5.5), checked during the run so a diverged candidate costs little.
+    pub stop_on_ankle_jump_rad: Option<f64>,
 }
 
 /// Simulates the robot `model` on `contact` under `controller` with the
@@ -410,7 +414,14 @@ pub fn simulate_closed_loop<C: GroundContact>(
             stepper.invalidate();
         }
         if let Some(s) = sample {
+            let jumped = match (settings.stop_on_ankle_jump_rad, out.last()) {
+                (Some(max), Some(prev)) => (s.q[3] - prev.q[3]).abs() > max,
+                _ => false,
+            };
             out.push(s);
+            if jumped {
+                break;
+            }
         }
     }
     Ok(out)
@@ -494,7 +505,13 @@ mod tests {
         .unwrap();
         let a0 = analytic(0.0);
         let steps = (1.0 / step_s).round() as usize;
-        let settings = LoopSettings { step_s, steps, record_every: 1, jacobian_every: 1 };
+        let settings = LoopSettings {
+            step_s,
+            steps,
+            record_every: 1,
+            jacobian_every: 1,
+            stop_on_ankle_jump_rad: None,
+        };
         let rec = simulate_closed_loop(
             &truth,
             &NoContact,
@@ -577,7 +594,7 @@ mod tests {
         // closed loop stays on r = 0: errors are integration errors only, so
         // they are small at 1 ms and shrink like h^2 (ROS2 is second order).
         let robust = RobustTerm::relative_to(model(1.0).parameters(), 0.1).unwrap();
-        let coarse = run(model(1.0), model(1.0), robust, 1e-3);
+        let coarse = run(model(1.0), model(1.0), robust.clone(), 1e-3);
         let fine = run(model(1.0), model(1.0), robust, 2.5e-4);
         for j in 0..4 {
             assert!(coarse[j] < 5e-5, "joint {j}: max error {} at 1 ms", coarse[j]);

@@ -36,20 +36,21 @@
 //!   every passivity loop `K/M` of the hip robot, fast enough to forget an
 //!   initial `z` within half a second, and it keeps `K_p = k - a I Λ` and
 //!   `K_d = b - I Λ - a I` moderate for the gains of Table XIII.
-//! - **ρ and ε.** Not given in the thesis. ρ bounds `|Θ - Θ0|`; the default
-//!   ([`RobustTerm::relative_to`]) is 10 % of `|Θ0|`, which covers every
-//!   parameter being off by 10 % (the robustness study perturbs masses and
-//!   inertias by ±10 %). With the deadzone, the Lyapunov derivative obeys
-//!   `V' <= -r^T K r + ρ ε / 4`, so `|r|` is ultimately bounded by
-//!   `sqrt(ρ ε / (4 K_min))`. Inside the deadzone the term is a gain
-//!   `(ρ/ε) Y Y^T` on `r`; for the hip robot `|Y|²` is about 1e4 (gravity and
-//!   accelerations of tens of rad/s²), so ε = 1 would add a gain of ~1e5,
-//!   three orders above `K`, whose effort on integration-level errors alone
-//!   changes the knee energy by 2 % on a smooth test stride. The default
-//!   ε = 100 ([`DEFAULT_EPSILON`]) makes that extra gain about `10 ρ`, i.e.
-//!   comparable with `K`: on that test stride the knee-energy artifact is
-//!   below 0.01 J, and with ±10 % masses the hip slide still tracks to 2 mm
-//!   (worst-case bound `|r| <= 1.3 1/s` for ρ = 10, K = 150).
+//! - **ρ and ε.** Not given in the thesis. A single ball `|Θ - Θ0| <= ρ` is
+//!   a poor uncertainty model for the hip robot: `|Θ0|` is dominated by the
+//!   slide mass (52.5 kg) and friction (83 N), so a ρ covering 10 % of those
+//!   lets the robust term move the foot parameters (Θ3, Θ8, Θ10 ≈ 0.04-0.1)
+//!   by ±10 units, and outside the deadzone `|Y δθ| = ρ |Y|` reached 200 N m at
+//!   the ankle in swing on the bundled stride. The default
+//!   ([`RobustTerm::relative_to`]) therefore bounds each parameter,
+//!   `|Θ_k - Θ0_k| <= ρ_k = 10 % |Θ0_k|` (an ellipsoid, see [`RobustTerm`]),
+//!   which covers the ±10 % mass/inertia study; [`RobustTerm::new`] keeps the
+//!   printed scalar form. With the deadzone, `V' <= -r^T K r + ε/4`, so `|r|`
+//!   is ultimately bounded by `sqrt(ε / (4 K_min))`; inside the deadzone the
+//!   term is a gain `Y diag(ρ_k²) Y^T / ε` on `r`. The default ε = 10 W
+//!   ([`DEFAULT_EPSILON`]) makes that gain comparable with `K` on the slide
+//!   (whose `|ρ_k Y_k|` is ~50 N) and negligible at the ankle; it bounds `|r|`
+//!   by 0.13 1/s for `K_min = 150`.
 //!
 //! # References
 //! - Thesis §5.2 (eq. (5.5)-(5.19)), after Azimi, Simon and Richter.
@@ -67,19 +68,30 @@ pub const DEFAULT_COMPENSATOR_RATE: f64 = 10.0;
 /// Default ρ as a fraction of `|Θ0|`; see the module docs.
 pub const DEFAULT_RHO_FRACTION: f64 = 0.1;
 
-/// Default deadzone width ε (units of `|Y^T r|`); see the module docs.
-pub const DEFAULT_EPSILON: f64 = 100.0;
+/// Default deadzone width ε of the per-parameter form (W); see the module docs.
+pub const DEFAULT_EPSILON: f64 = 10.0;
 
 /// The robust term (5.18)-(5.19): uncertainty bound ρ and deadzone ε.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+///
+/// Two forms:
+/// - **scalar** ([`RobustTerm::new`]): exactly (5.19), for `|Θ - Θ0| <= ρ`;
+/// - **per parameter** ([`RobustTerm::per_parameter`], and the default
+///   [`RobustTerm::relative_to`]): for `Θ - Θ0 = diag(ρ_k) ψ`, `|ψ| <= 1`,
+///   with `w = diag(ρ_k) Y^T r`,
+///   `δθ = -diag(ρ_k) w / |w|` if `|w| > ε`, else `-diag(ρ_k) w / ε`.
+///   With all `ρ_k = ρ` this is (5.19) with deadzone `ε / ρ`. The Lyapunov
+///   argument is unchanged (`r^T Y (Θ~ + δθ) <= 0` outside the deadzone,
+///   `V' <= -r^T K r + ε/4` inside), and `|w|` is a power (W).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RobustTerm {
     rho: f64,
     epsilon: f64,
+    bounds: Option<Vec<f64>>,
 }
 
 impl RobustTerm {
-    /// A robust term with bound `rho >= 0` (0 switches it off) and deadzone
-    /// `epsilon > 0`.
+    /// A scalar robust term with bound `rho >= 0` (0 switches it off) and
+    /// deadzone `epsilon > 0` (units of `|Y^T r|`), exactly (5.19).
     ///
     /// # Errors
     /// [`ControlError::InvalidParameter`] for a negative or non-finite ρ or a
@@ -93,26 +105,52 @@ impl RobustTerm {
             });
         }
         check_positive("epsilon", epsilon)?;
-        Ok(Self { rho, epsilon })
+        Ok(Self { rho, epsilon, bounds: None })
     }
 
-    /// ρ = `fraction * |theta0|`, ε = [`DEFAULT_EPSILON`].
+    /// Per-parameter bounds `ρ_k >= 0` (units of each Θ_k) and a deadzone
+    /// `epsilon > 0` on `|diag(ρ_k) Y^T r|` (W).
     ///
     /// # Errors
-    /// As [`RobustTerm::new`].
+    /// [`ControlError::InvalidParameter`] naming `rho[k]` or `epsilon`.
+    pub fn per_parameter(bounds: Vec<f64>, epsilon: f64) -> Result<Self, ControlError> {
+        for (k, &b) in bounds.iter().enumerate() {
+            if !(b.is_finite() && b >= 0.0) {
+                return Err(ControlError::InvalidParameter {
+                    parameter: format!("rho[{k}]"),
+                    value: b,
+                    reason: "must be finite and >= 0",
+                });
+            }
+        }
+        check_positive("epsilon", epsilon)?;
+        let rho = bounds.iter().map(|b| b * b).sum::<f64>().sqrt();
+        Ok(Self { rho, epsilon, bounds: Some(bounds) })
+    }
+
+    /// The default: `ρ_k = fraction * |Θ0_k|` per parameter, ε =
+    /// [`DEFAULT_EPSILON`] W.
+    ///
+    /// # Errors
+    /// As [`RobustTerm::per_parameter`].
     pub fn relative_to(theta0: &[f64], fraction: f64) -> Result<Self, ControlError> {
-        let norm = theta0.iter().map(|t| t * t).sum::<f64>().sqrt();
-        Self::new(fraction * norm, DEFAULT_EPSILON)
+        Self::per_parameter(theta0.iter().map(|t| fraction * t.abs()).collect(), DEFAULT_EPSILON)
     }
 
     /// No robust term (ρ = 0).
     pub fn off() -> Self {
-        Self { rho: 0.0, epsilon: 1.0 }
+        Self { rho: 0.0, epsilon: 1.0, bounds: None }
     }
 
-    /// The bound ρ on `|Θ - Θ0|`.
+    /// The bound on `|Θ - Θ0|` (scalar form), or the norm of the
+    /// per-parameter bounds.
     pub fn rho(&self) -> f64 {
         self.rho
+    }
+
+    /// The per-parameter bounds, if any.
+    pub fn bounds(&self) -> Option<&[f64]> {
+        self.bounds.as_deref()
     }
 
     /// The deadzone width ε.
@@ -120,13 +158,25 @@ impl RobustTerm {
         self.epsilon
     }
 
-    /// Writes δθ of (5.19) for `w = Y^T r` into `out` (same length).
-    pub fn delta_theta(&self, w: &[f64], out: &mut [f64]) {
-        let norm = w.iter().map(|x| x * x).sum::<f64>().sqrt();
-        // (5.19): outside the deadzone -ρ w/|w|, inside -(ρ/ε) w.
-        let scale = if norm > self.epsilon { -self.rho / norm } else { -self.rho / self.epsilon };
-        for (o, &x) in out.iter_mut().zip(w) {
-            *o = scale * x;
+    /// Writes δθ of (5.19) for `yt_r = Y^T r` into `out` (same length).
+    pub fn delta_theta(&self, yt_r: &[f64], out: &mut [f64]) {
+        match &self.bounds {
+            None => {
+                let norm = yt_r.iter().map(|x| x * x).sum::<f64>().sqrt();
+                // (5.19): outside the deadzone -ρ w/|w|, inside -(ρ/ε) w.
+                let scale =
+                    if norm > self.epsilon { -self.rho / norm } else { -self.rho / self.epsilon };
+                for (o, &x) in out.iter_mut().zip(yt_r) {
+                    *o = scale * x;
+                }
+            }
+            Some(b) => {
+                let norm = yt_r.iter().zip(b).map(|(x, r)| (r * x) * (r * x)).sum::<f64>().sqrt();
+                let scale = if norm > self.epsilon { -1.0 / norm } else { -1.0 / self.epsilon };
+                for ((o, &x), r) in out.iter_mut().zip(yt_r).zip(b) {
+                    *o = scale * r * r * x;
+                }
+            }
         }
     }
 }
@@ -342,8 +392,8 @@ impl ControlLaw {
     }
 
     /// The robust term.
-    pub fn robust(&self) -> RobustTerm {
-        self.robust
+    pub fn robust(&self) -> &RobustTerm {
+        &self.robust
     }
 
     /// Compensator matrices of IC joint `j` for `gains`: `(A, K_p, K_d)` of
@@ -497,10 +547,11 @@ mod tests {
         let arm = TwoLinkArm::new(TwoLinkParams::leg_like()).unwrap();
         let theta0 = arm.parameters().to_vec();
         for robust in [RobustTerm::off(), RobustTerm::relative_to(&theta0, 0.1).unwrap()] {
+            let rho = robust.rho();
             let law = ControlLaw::new(2, 2, theta0.clone(), robust).unwrap();
             let y0 = [-1.0, 0.3, 0.0, 0.0];
             let err = max_error_after(&arm, &law, &motion_gains(), &y0, 3.0, 4.0);
-            assert!(err < 1e-6, "rho = {}: error {err} rad after 3 s", robust.rho());
+            assert!(err < 1e-6, "rho = {rho}: error {err} rad after 3 s");
         }
     }
 
@@ -524,7 +575,7 @@ mod tests {
             let gains = motion_gains();
             let y0 = [-1.2, 0.1, 0.0, 0.0];
             let law_off = ControlLaw::new(2, 2, theta0.clone(), RobustTerm::off()).unwrap();
-            let law_on = ControlLaw::new(2, 2, theta0.clone(), robust).unwrap();
+            let law_on = ControlLaw::new(2, 2, theta0.clone(), robust.clone()).unwrap();
             let err_off = max_error_after(&truth, &law_off, &gains, &y0, 2.0, 4.0);
             let err_on = max_error_after(&truth, &law_on, &gains, &y0, 2.0, 4.0);
             let k_min = 15.0;
@@ -648,6 +699,26 @@ mod tests {
         term.delta_theta(&[3.0, 4.0], &mut outside);
         approx::assert_abs_diff_eq!(outside[0], -1.2, epsilon = 1e-12);
         approx::assert_abs_diff_eq!(outside[1], -1.6, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn uniform_per_parameter_bounds_are_the_printed_law_with_scaled_deadzone() {
+        // diag(ρ) with all ρ_k = ρ and deadzone ε equals (5.19) with ε/ρ,
+        // inside and outside the deadzone.
+        let (rho, eps) = (2.5, 3.0);
+        let per = RobustTerm::per_parameter(vec![rho; 3], eps).unwrap();
+        let scalar = RobustTerm::new(rho, eps / rho).unwrap();
+        for w in [[0.1, -0.2, 0.3], [3.0, -4.0, 12.0]] {
+            let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+            per.delta_theta(&w, &mut a);
+            scalar.delta_theta(&w, &mut b);
+            for k in 0..3 {
+                approx::assert_relative_eq!(a[k], b[k], max_relative = 1e-12);
+            }
+        }
+        assert!(
+            matches!(RobustTerm::per_parameter(vec![1.0, -1.0], 1.0), Err(ControlError::InvalidParameter { parameter, .. }) if parameter == "rho[1]")
+        );
     }
 
     #[test]

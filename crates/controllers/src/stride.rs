@@ -155,7 +155,7 @@ impl StrideSetup {
         let n = t.len();
         let t0 = t[0];
         let initial = self.initial_state.unwrap_or_else(|| self.classify_first_sample());
-        let law = ControlLaw::new(4, 2, self.nominal.theta().0.to_vec(), self.robust)?;
+        let law = ControlLaw::new(4, 2, self.nominal.theta().0.to_vec(), self.robust.clone())?;
         let controller = SwitchedController::new(
             law,
             self.nominal,
@@ -175,6 +175,7 @@ impl StrideSetup {
             steps: (n - 1) * self.substeps,
             record_every: self.substeps,
             jacobian_every: self.jacobian_every,
+            stop_on_ankle_jump_rad: Some(crate::cost::MAX_ANKLE_JUMP_RAD),
         };
         let result = simulate_closed_loop(
             &self.plant,
@@ -188,6 +189,14 @@ impl StrideSetup {
         let switches = controller.fsm().switches().to_vec();
         let record = match result {
             Ok(r) if r.len() == n => r,
+            Ok(r) if r.len() < n => {
+                let t = r.last().map_or(t0, |s| s.t_s);
+                return Ok(self.failed_run(
+                    step_s,
+                    switches,
+                    format!("ankle jumped more than 10 degrees between samples at t = {t:.3} s"),
+                ));
+            }
             Ok(r) => {
                 return Err(ControlError::InvalidReference {
                     reason: format!("recorded {} samples for {n} reference samples", r.len()),

@@ -61,11 +61,18 @@ struct Args {
     population: usize,
     first_seed: u64,
     evaluate_only: bool,
+    jacobian_every: usize,
 }
 
 fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
-    let mut a =
-        Args { trials: 5, generations: 200, population: 50, first_seed: 1, evaluate_only: false };
+    let mut a = Args {
+        trials: 5,
+        generations: 200,
+        population: 50,
+        first_seed: 1,
+        evaluate_only: false,
+        jacobian_every: 1,
+    };
     let mut it = args.iter();
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
@@ -75,9 +82,10 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             "--population" => a.population = value()?.parse()?,
             "--first-seed" => a.first_seed = value()?.parse()?,
             "--evaluate-only" => a.evaluate_only = true,
+            "--jacobian-every" => a.jacobian_every = value()?.parse()?,
             other => {
                 return Err(format!(
-                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only]"
+                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--jacobian-every N]"
                 )
                 .into());
             }
@@ -343,6 +351,7 @@ struct ControllerOut {
     fsm_min_dwell_s: f64,
     hip_gains: controllers::switched::HipGains,
     integrator: &'static str,
+    jacobian_every: usize,
     step_s: f64,
 }
 
@@ -433,7 +442,8 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let out_dir = output_dir("chapter5");
     std::fs::create_dir_all(&out_dir)?;
     eprintln!("chapter5: loading the bundled CSU trial, IK, inverse dynamics, contact fit ...");
-    let r = load_reference()?;
+    let mut r = load_reference()?;
+    r.setup.jacobian_every = args.jacobian_every.max(1);
     let setup = &r.setup;
     let initial = setup.classify_first_sample();
     eprintln!(
@@ -457,6 +467,33 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             run.cost.cost,
             t0.elapsed().as_secs_f64()
         );
+        if args.evaluate_only {
+            // Integration check: the same stride with the Jacobian every step
+            // and at half the step.
+            for (every, substeps) in
+                [(1, SUBSTEPS), (1, 2 * SUBSTEPS), (1, 4 * SUBSTEPS), (1, 8 * SUBSTEPS)]
+            {
+                let mut fine = setup.clone();
+                fine.jacobian_every = every;
+                fine.substeps = substeps;
+                let t1 = Instant::now();
+                let c = fine.cost(&g)?;
+                eprintln!(
+                    "chapter5:   jacobian every {every}, {substeps} steps/sample: cost {:.6} (q3 {:.6} q4 {:.6} E3 {:.4} GRF {:.3}) vs {:.6} (q3 {:.6} q4 {:.6} E3 {:.4} GRF {:.3}) ({:.3} s)",
+                    c.cost,
+                    c.q3_rms_rad,
+                    c.q4_rms_rad,
+                    c.e3_cost_j,
+                    c.grf_rms_n,
+                    run.cost.cost,
+                    run.cost.q3_rms_rad,
+                    run.cost.q4_rms_rad,
+                    run.cost.e3_cost_j,
+                    run.cost.grf_rms_n,
+                    t1.elapsed().as_secs_f64()
+                );
+            }
+        }
         baselines.push(baseline(&format!("Table XIV candidate {}", k + 1), &run));
     }
     for (k, trial) in TABLE_XVII.iter().enumerate() {
@@ -581,7 +618,8 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             compensator_rate_per_s: controllers::robust::DEFAULT_COMPENSATOR_RATE,
             fsm_min_dwell_s: setup.table.min_dwell_s(),
             hip_gains: TABLE_XV_HIP,
-            integrator: "ROS2 (linearly implicit, 2nd order), Jacobian every step",
+            integrator: "ROS2 (linearly implicit, 2nd order), finite-difference Jacobian every `jacobian_every` steps and at FSM switches",
+            jacobian_every: setup.jacobian_every,
             step_s: (setup.reference.time_s()[1] - setup.reference.time_s()[0]) / SUBSTEPS as f64,
         },
         thesis: ThesisOut {
