@@ -3,9 +3,10 @@
 //! - `overhead_per_evaluation`: whole runs on a trivial cost (the sphere), so
 //!   that the time is the optimizer's own work; criterion reports it as
 //!   evaluations per second (throughput), i.e. the overhead per evaluation.
-//! - `thread_speedup`: one BBO generation of 32 candidates on a cost of about
-//!   1 ms (calibrated busy work), serial and in rayon pools of 1 and 2
-//!   threads; the ratio of medians is the speed-up.
+//! - `thread_speedup`: one BBO generation (32 evaluations with the initial
+//!   population) on a cost of about 1 ms of calibrated busy work, serial and
+//!   in rayon pools of 1 and 2 threads, and on a cost that sleeps 1 ms, in
+//!   pools of 1, 2 and 4 threads; the ratio of medians is the speed-up.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -80,13 +81,18 @@ fn busy(x: &[f64], n: u64) -> f64 {
     s.sin() + sphere(x)
 }
 
-/// Iterations of `busy` that take about 1 ms on this machine.
+/// Iterations of `busy` that take about 1 ms on this machine (fastest of 5
+/// timings, so that a busy machine does not shrink the cost).
 fn calibrate() -> u64 {
-    let n = 1_000_000;
-    let start = Instant::now();
-    black_box(busy(&[0.5], n));
-    let per_iter = start.elapsed().as_secs_f64() / n as f64;
-    ((1e-3 / per_iter) as u64).max(1)
+    let n = 200_000;
+    let fastest = (0..5)
+        .map(|_| {
+            let start = Instant::now();
+            black_box(busy(&[0.5], n));
+            start.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min);
+    ((1e-3 * n as f64 / fastest) as u64).max(1)
 }
 
 fn thread_speedup(c: &mut Criterion) {
@@ -108,6 +114,20 @@ fn thread_speedup(c: &mut Criterion) {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         group.bench_function(BenchmarkId::new("bbo_32_evals_1ms/threads", threads), |b| {
             b.iter(|| pool.install(|| black_box(bbo.minimize(&p, RunOptions::seeded(3)).unwrap())))
+        });
+    }
+    // The same generation on a cost that sleeps 1 ms: it needs no CPU, so the
+    // ratio shows how well the evaluations overlap even on a loaded machine.
+    let sleepy = FnProblem::new(SearchSpace::uniform(8, -5.0, 5.0).unwrap(), |x: &[f64]| {
+        std::thread::sleep(Duration::from_millis(1));
+        sphere(x)
+    });
+    for threads in [1usize, 2, 4] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        group.bench_function(BenchmarkId::new("bbo_32_evals_sleep_1ms/threads", threads), |b| {
+            b.iter(|| {
+                pool.install(|| black_box(bbo.minimize(&sleepy, RunOptions::seeded(3)).unwrap()))
+            })
         });
     }
     group.finish();

@@ -25,7 +25,8 @@ use crate::{EvoOptError, SearchSpace};
 /// settings, search space and seed); otherwise it starts fresh. The file is
 /// rewritten every `every_generations` generations, when the observer stops
 /// the run, and after the last generation (resuming a finished run returns its
-/// result without evaluating anything).
+/// result without evaluating anything). On resume, the observer sees only the
+/// generations run after the checkpoint; the result's history is complete.
 ///
 /// # Example
 /// ```
