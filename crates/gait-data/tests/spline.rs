@@ -119,6 +119,7 @@ fn matches_scipy_not_a_knot_to_1e_12() {
     };
     let cases = json["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 4);
+    let mut worst = 0.0_f64;
     for case in cases {
         let name = case["name"].as_str().unwrap();
         let x = floats(&case["x"]);
@@ -136,6 +137,7 @@ fn matches_scipy_not_a_knot_to_1e_12() {
             for ((tk, e), g) in t.iter().zip(&expected).zip(&got) {
                 // Absolute for values of order 1, relative for the larger derivatives.
                 let err = (e - g).abs() / e.abs().max(1.0);
+                worst = worst.max(err);
                 assert!(
                     err < tol,
                     "{name} {key} at t = {tk}: scipy {e}, ours {g}, rel err {err:e}"
@@ -143,6 +145,7 @@ fn matches_scipy_not_a_knot_to_1e_12() {
             }
         }
     }
+    eprintln!("largest difference from SciPy (absolute, relative above 1): {worst:.2e}");
 }
 
 #[test]
