@@ -37,12 +37,14 @@ fn problem() -> FnProblem<impl Fn(&[f64]) -> f64 + Sync> {
     })
 }
 
+/// A fresh directory per test (tests run concurrently, and each checks that
+/// no temporary file is left in its own directory).
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("evo-opt-checkpoint-{}", std::process::id()));
+    let dir =
+        std::env::temp_dir().join(format!("evo-opt-checkpoint-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    let _ = std::fs::remove_file(&path);
-    path
+    dir.join(name)
 }
 
 /// Runs once uninterrupted, then in two pieces (stopped by the observer at
