@@ -235,6 +235,13 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let started = Instant::now();
     let args = parse_args(args)?;
     let out_dir = output_dir("chapter4");
+    // Per-fit files go to `fits/`, emptied first so that no stale fit of an
+    // earlier run (other data or options) is left beside this run's.
+    let fits_dir = out_dir.join("fits");
+    if fits_dir.is_dir() {
+        std::fs::remove_dir_all(&fits_dir)?;
+    }
+    std::fs::create_dir_all(&fits_dir)?;
     let (datasets, skipped) = load_datasets(&args)?;
     for s in &skipped {
         eprintln!("chapter4: skipped {s}");
@@ -275,7 +282,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         for (window, events) in [("TO-TO", &to), ("HS-HS", &hs)] {
             for (k, pair) in events.windows(2).enumerate() {
                 let fit =
-                    fit_stride(ds, window, k + 1, pair[0], pair[1], filter, args.seeds, &out_dir)?;
+                    fit_stride(ds, window, k + 1, pair[0], pair[1], filter, args.seeds, &fits_dir)?;
                 fits.push(fit);
             }
         }
@@ -331,7 +338,8 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         wall_time_s,
     };
     write_json(&out_dir.join("summary.json"), &summary)?;
-    println!("wrote {} ({wall_time_s:.2} s)", out_dir.display());
+    let shown = out_dir.canonicalize().unwrap_or(out_dir);
+    println!("wrote {} ({wall_time_s:.2} s)", shown.display());
     Ok(())
 }
 
@@ -408,7 +416,7 @@ fn fit_stride(
     end: &Crossing,
     filter: DerivativeFilter,
     seeds: u64,
-    out_dir: &Path,
+    fits_dir: &Path,
 ) -> Result<FitOut, Box<dyn Error>> {
     // Stride samples: from the sample at the first event to the sample at the
     // next one, both included; the filter starts FILTER_LEAD_IN_S earlier.
@@ -521,7 +529,7 @@ fn fit_stride(
         .column("toe_height_m", &w(input.toe_height_m))?
         .column("heel_filtered_penetration_rate_m_per_s", &fit.heel_rate)?
         .column("toe_filtered_penetration_rate_m_per_s", &fit.toe_rate)?
-        .write(&out_dir.join(format!("{id}.csv")))?;
+        .write(&fits_dir.join(format!("{id}.csv")))?;
     let tl = "time from stride start (s)";
     let vertical = |title: &str, s: &FitSeries| {
         LinePlot::new(title, tl, "vertical force (N)")
@@ -533,13 +541,13 @@ fn fit_stride(
     Figure::new(1)
         .panel(vertical(&format!("{id}: novel model, PSO (Table VII) fit (cf. Figs. 36-38)"), &fit))
         .panel(vertical(&format!("{id}: novel model, PSO + Nelder-Mead polish"), &pol))
-        .write(&out_dir.join(format!("{id}_vertical.svg")))?;
+        .write(&fits_dir.join(format!("{id}_vertical.svg")))?;
     vertical(&format!("{id}: initial model without damping, PSO fit (cf. Fig. 31)"), &ini)
-        .write(&out_dir.join(format!("{id}_vertical_initial_model.svg")))?;
+        .write(&fits_dir.join(format!("{id}_vertical_initial_model.svg")))?;
     LinePlot::new(&format!("{id}: horizontal GRF (cf. Fig. 32)"), tl, "horizontal force (N)")
         .dashed_series("measured", &rel_t, &measured_h)
         .series("model (4.3), PSO fit", &rel_t, &fit.horizontal)
-        .write(&out_dir.join(format!("{id}_horizontal.svg")))?;
+        .write(&fits_dir.join(format!("{id}_horizontal.svg")))?;
     let thr = vec![novel_params.threshold_m; rel_t.len()];
     Figure::new(1)
         .panel(
@@ -557,7 +565,7 @@ fn fit_stride(
                 .series("heel", &rel_t, &fit.heel_rate)
                 .series("toe", &rel_t, &fit.toe_rate),
         )
-        .write(&out_dir.join(format!("{id}_trajectories.svg")))?;
+        .write(&fits_dir.join(format!("{id}_trajectories.svg")))?;
     let history = |r: &OptimizationResult, f: fn(&evo_opt::GenerationRecord) -> f64| {
         r.history.iter().map(f).collect::<Vec<f64>>()
     };
@@ -575,13 +583,13 @@ fn fit_stride(
     .series("novel model, best", &gx, &gb)
     .dashed_series("novel model, swarm mean (clipped at 5x best)", &gx, &gm_clipped)
     .series("initial model, best", &ix, &ib)
-    .write(&out_dir.join(format!("{id}_convergence.svg")))?;
+    .write(&fits_dir.join(format!("{id}_convergence.svg")))?;
     CsvTable::new()
         .column("generation", &gx)?
         .column("novel_best_cost_N", &gb)?
         .column("novel_mean_cost_N", &gm)?
         .column("initial_best_cost_N", &ib)?
-        .write(&out_dir.join(format!("{id}_convergence.csv")))?;
+        .write(&fits_dir.join(format!("{id}_convergence.csv")))?;
 
     let body_weight_n = ds.body_mass_kg * G;
     let percent = |c: f64| 100.0 * c / body_weight_n;
