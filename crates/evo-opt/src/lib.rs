@@ -10,13 +10,21 @@
 //!   and returns a cost. `+inf` marks an infeasible or diverged candidate (the
 //!   thesis' penalty); NaN is treated as `+inf` and counted; an `Err` aborts.
 //!   [`FnProblem`] wraps a closure.
-//! - Settings are checked once when the optimizer is built ([`Bbo::new`]),
-//!   with an [`EvoOptError::InvalidSetting`] naming the bad setting.
+//! - Settings are plain structs with the thesis' tables as named
+//!   constructors ([`BboSettings::thesis_actuator`] Table II,
+//!   [`BboSettings::thesis_controller`] Table XII,
+//!   [`PsoSettings::thesis_contact`] Table VII, [`CmaesSettings::hansen_default`]);
+//!   they are checked once when the optimizer is built ([`Bbo::new`],
+//!   [`Pso::new`], [`Cmaes::new`]), with an [`EvoOptError::InvalidSetting`]
+//!   naming the bad setting.
 //! - [`RunOptions`] gives the seed, user-seeded initial candidates, the
 //!   parallel switch, an [`Observer`] and a [`Checkpoint`].
 //! - The population is evaluated with rayon; all random numbers come from one
 //!   seeded [`Rng`] drawn in a fixed order outside the parallel section, so a
-//!   run is bit-identical whatever the thread count.
+//!   run is bit-identical whatever the thread count (on a given platform:
+//!   `ln`, `exp`, `sin`, `cos` come from the platform's math library).
+//! - A [`Checkpoint`] saves the whole state as JSON (temp file + rename); a
+//!   resumed run is bit-identical to an uninterrupted one.
 //! - The [`OptimizationResult`] carries the best candidate and one
 //!   [`GenerationRecord`] per generation (best and mean cost, best candidate,
 //!   infeasible and NaN counts).
