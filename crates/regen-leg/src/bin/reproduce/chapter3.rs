@@ -51,6 +51,8 @@ const REPORT_SUBSTEPS: usize = 16;
 /// charge gain differs from the h/8 value by ~1e-6 C (see docs/chapter3.md);
 /// every optimum is re-simulated at [`REPORT_SUBSTEPS`].
 const BBO_SUBSTEPS: usize = 8;
+/// Nelder-Mead polish budget per BBO optimum (evaluations; not in the thesis).
+const POLISH_EVALUATIONS: usize = 4000;
 /// Body mass of the bundled CSU trial's subject (kg).
 const BUNDLED_MASS_KG: f64 = 67.2;
 /// Inverse-dynamics cutoff for the bundled trial (Hz), as the CSU lab's test.
@@ -369,6 +371,25 @@ fn bbo(
     Ok((result, design, start.elapsed().as_secs_f64()))
 }
 
+/// Simulate a BBO optimum at the report step; an optimum on the `|u| <= 1`
+/// boundary can be infeasible there by ~1e-6, in which case it is simulated
+/// at the BBO step it was found at (and the log says so).
+fn resimulate(
+    actuator: &Actuator,
+    report: &StrideReference,
+    bbo: &StrideReference,
+) -> Result<StrideSimulation, Box<dyn Error>> {
+    match simulate_stride(actuator, report) {
+        Ok(s) => Ok(s),
+        Err(e) => {
+            eprintln!(
+                "chapter3: optimum infeasible at the report step ({e}); simulated at the BBO step"
+            );
+            Ok(simulate_stride(actuator, bbo)?)
+        }
+    }
+}
+
 fn row(what: &str, ours: f64, thesis: Option<f64>) -> String {
     match thesis {
         Some(th) => {
@@ -431,6 +452,13 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let (basic_run, basic_best, basic_secs) =
         bbo(&basic_problem, &settings, args.seed, "bbo basic")?;
     write_history(&dir, "bbo_basic", &basic_run)?;
+    let basic_bbo_design = basic_best;
+    let basic_bbo_sim = resimulate(&Actuator::basic(basic_best)?, &report_ref, &bbo_ref)?;
+    // The polish works at the report step, so that its boundary optimum
+    // (|u| = 1 to within 1e-7) stays feasible where it is reported.
+    let basic_polish = DesignProblem::new(report_ref.clone(), Friction::None)?
+        .polish(&basic_best, POLISH_EVALUATIONS)?;
+    let basic_best = basic_polish.design;
     let basic_best_sim = simulate_stride(&Actuator::basic(basic_best)?, &report_ref)?;
     write_simulation(&dir, "bbo_basic_best", &basic_best_sim)?;
     write_figures(
@@ -440,10 +468,13 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         ["17o", "18o", "21o", "22o", "23o"],
         &basic_best_sim,
     )?;
+    // The complex model at the BBO optimum (before the polish, which puts
+    // |u| on its bound so that any added friction makes it infeasible).
     let preload_opt = ComplexFrictionParams::preload_from_peak_axial_force(
-        basic_best_sim.summary.peak_axial_force_n,
+        basic_bbo_sim.summary.peak_axial_force_n,
     );
-    let complex_opt = simulate_stride(&Actuator::complex(basic_best, preload_opt)?, &report_ref);
+    let complex_opt =
+        simulate_stride(&Actuator::complex(basic_bbo_design, preload_opt)?, &report_ref);
     if let Ok(s) = &complex_opt {
         write_simulation(&dir, "complex_at_bbo_basic", s)?;
         write_figures(
@@ -459,6 +490,10 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         bbo_ref.clone(),
         Friction::Generalized { efficiency: GENERALIZED_SCREW_EFFICIENCY },
     )?;
+    let gen_polish_problem = DesignProblem::new(
+        report_ref.clone(),
+        Friction::Generalized { efficiency: GENERALIZED_SCREW_EFFICIENCY },
+    )?;
     let mut gen_trials = Vec::new();
     let mut convergence = LinePlot::new(
         "Figure 24: BBO generalized friction, best cost per generation",
@@ -469,7 +504,14 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         let seed = args.seed + trial;
         let (run, best, secs) = bbo(&gen_problem, &settings, seed, "bbo generalized")?;
         write_history(&dir, &format!("bbo_generalized_trial{}", trial + 1), &run)?;
-        let sim = simulate_stride(&Actuator::generalized(best)?, &report_ref)?;
+        let sim = resimulate(&Actuator::generalized(best)?, &report_ref, &bbo_ref)?;
+        let polished = gen_polish_problem.polish(&best, POLISH_EVALUATIONS)?;
+        let polished_sim = simulate_stride(&Actuator::generalized(polished.design)?, &report_ref)?;
+        write_simulation(
+            &dir,
+            &format!("bbo_generalized_trial{}_polished", trial + 1),
+            &polished_sim,
+        )?;
         write_simulation(&dir, &format!("bbo_generalized_trial{}", trial + 1), &sim)?;
         if trial == 0 {
             write_figures(
@@ -483,7 +525,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         let g: Vec<f64> = run.history.iter().map(|h| h.generation as f64).collect();
         let c: Vec<f64> = run.history.iter().map(|h| h.best_cost).collect();
         convergence = convergence.series(&format!("seed {seed}"), &g, &c);
-        gen_trials.push((seed, run, best, sim, secs));
+        gen_trials.push((seed, run, best, sim, secs, polished, polished_sim));
     }
     convergence.write(&dir.join("fig24_bbo_generalized_convergence.svg"))?;
     let g: Vec<f64> = basic_run.history.iter().map(|h| h.generation as f64).collect();
@@ -507,12 +549,20 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     };
     let gen_list: Vec<Value> = gen_trials
         .iter()
-        .map(|(seed, run, best, sim, secs)| {
+        .map(|(seed, run, best, sim, secs, polished, polished_sim)| {
             json!({
                 "seed": seed,
                 "charge_gain_C": sim.summary.charge_gain_c,
                 "energy_gain_J": sim.summary.capacitor_energy_gain_j,
                 "friction_loss_J": sim.summary.friction_loss_j,
+                "polished": {
+                    "charge_gain_C": polished_sim.summary.charge_gain_c,
+                    "energy_gain_J": polished_sim.summary.capacitor_energy_gain_j,
+                    "friction_loss_J": polished_sim.summary.friction_loss_j,
+                    "evaluations": polished.evaluations,
+                    "design": design_json(&polished.design),
+                    "summary": polished_sim.summary,
+                },
                 "bbo_best_cost_C": run.best_cost,
                 "evaluations": run.evaluations,
                 "infeasible_evaluations": run.infeasible_evaluations(),
@@ -525,6 +575,10 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let gains: Vec<f64> = gen_trials.iter().map(|t| t.3.summary.charge_gain_c).collect();
     let (gmin, gmax) =
         gains.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &g| (a.min(g), b.max(g)));
+    let polished_gains: Vec<f64> = gen_trials.iter().map(|t| t.6.summary.charge_gain_c).collect();
+    let (pmin, pmax) = polished_gains
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &g| (a.min(g), b.max(g)));
     let total_secs = wall.elapsed().as_secs_f64();
     let summary = json!({
         "input": stride.source,
@@ -563,7 +617,9 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             "summary": sim_json(&gen_v1),
         },
         "bbo_basic": {
-            "best_charge_gain_C": basic_best_sim.summary.charge_gain_c,
+            "best_charge_gain_C": basic_bbo_sim.summary.charge_gain_c,
+            "polished_charge_gain_C": basic_best_sim.summary.charge_gain_c,
+            "polish_evaluations": basic_polish.evaluations,
             "seed": args.seed,
             "bbo_best_cost_C": basic_run.best_cost,
             "evaluations": basic_run.evaluations,
@@ -574,12 +630,15 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             "summary": basic_best_sim.summary,
             "complex_at_optimum": {
                 "preload_N": preload_opt,
-                "peak_axial_force_N": basic_best_sim.summary.peak_axial_force_n,
+                "peak_axial_force_N": basic_bbo_sim.summary.peak_axial_force_n,
+                "design": "the BBO optimum before the polish",
                 "summary": sim_json(&complex_opt),
             },
         },
         "bbo_generalized": gen_list,
         "bbo_generalized_spread_C": { "min": gmin, "max": gmax },
+        "bbo_generalized_polished_spread_C": { "min": pmin, "max": pmax },
+        "polish": "Nelder-Mead (fminsearch) from each BBO optimum over the continuous variables, lead fixed, not in the thesis",
         "wall_time_s": total_secs,
         "thesis": {
             "basic_table_iv": { "charge_gain_C": thesis::BASIC_CHARGE_C, "energy_gain_J": thesis::BASIC_ENERGY_J, "human_energy_J": thesis::HUMAN_ENERGY_J, "peak_axial_force_N": thesis::PEAK_AXIAL_FORCE_N, "tracking_rms_rad": thesis::BASIC_RMS_RAD },
@@ -728,7 +787,15 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     push(
         &mut out,
         row(
-            "best charge gain (C)",
+            "best charge gain, BBO (C)",
+            basic_bbo_sim.summary.charge_gain_c,
+            th(thesis::BASIC_CHARGE_C),
+        ),
+    );
+    push(
+        &mut out,
+        row(
+            "best charge gain, BBO + polish (C)",
             basic_best_sim.summary.charge_gain_c,
             th(thesis::BASIC_CHARGE_C),
         ),
@@ -750,7 +817,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             settings.population_size, settings.generations
         ),
     );
-    for (k, (seed, _, best, sim, secs)) in gen_trials.iter().enumerate() {
+    for (k, (seed, _, best, sim, secs, _, polished_sim)) in gen_trials.iter().enumerate() {
         let (tq, te, tf) = thesis::TABLE_V[k];
         push(
             &mut out,
@@ -766,11 +833,26 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             row("   capacitor energy gain (J)", sim.summary.capacitor_energy_gain_j, th(te)),
         );
         push(&mut out, row("   friction loss (J)", sim.summary.friction_loss_j, th(tf)));
+        push(
+            &mut out,
+            row("   after polish: charge gain (C)", polished_sim.summary.charge_gain_c, th(tq)),
+        );
     }
     push(
         &mut out,
         format!(
             "five-trial charge gain spread: {gmin:.5} .. {gmax:.5} C (thesis 0.055 .. 0.060 C)"
+        ),
+    );
+    push(&mut out, format!("after Nelder-Mead polish:      {pmin:.5} .. {pmax:.5} C"));
+    push(
+        &mut out,
+        format!(
+            "complex at the BBO basic optimum: {}",
+            match &complex_opt {
+                Ok(_) => "feasible".to_string(),
+                Err(e) => e.to_string(),
+            }
         ),
     );
     push(&mut out, format!("wall time: {total_secs:.1} s; outputs in {}", dir.display()));

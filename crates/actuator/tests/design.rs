@@ -1,0 +1,66 @@
+//! The BBO design problem (Table III, cost (3.23)) on the synthetic stride:
+//! the cost is minus the simulated charge gain, infeasible designs cost
+//! +inf, a seeded run is reproducible and never worse than its seeded
+//! start (elitism), and the Nelder-Mead polish never makes a design worse.
+
+mod common;
+
+use actuator::design::{DesignProblem, design_from_values, values_from_design};
+use actuator::model::{Actuator, Friction};
+use actuator::params::DesignParams;
+use actuator::simulate::charge_gain;
+use evo_opt::{Bbo, BboSettings, Problem, RunOptions};
+
+/// Inside Table III, feasible on the synthetic stride (52.7 V).
+fn start() -> DesignParams {
+    DesignParams { capacitance_f: 150.0, initial_charge_c: 7900.0, ..DesignParams::table_iv() }
+}
+
+#[test]
+fn cost_is_minus_charge_gain_and_infeasible_is_infinite() {
+    let r = common::synthetic_reference(4);
+    let p = DesignProblem::new(r.clone(), Friction::None).unwrap();
+    let gain = charge_gain(&Actuator::basic(start()).unwrap(), &r).unwrap();
+    assert!((p.design_cost(&start()) + gain).abs() < 1e-15);
+    let mut bad = start();
+    bad.link_a_m = 0.0; // Table III lower bound: invalid, not a panic or NaN
+    assert!(p.design_cost(&bad).is_infinite());
+    bad = start();
+    bad.initial_charge_c = 1.0; // |u| > 1
+    assert!(p.design_cost(&bad).is_infinite());
+    let v = values_from_design(&start());
+    assert_eq!(design_from_values(&v), start());
+    assert_eq!(p.space().dim(), 8);
+}
+
+#[test]
+fn seeded_bbo_is_reproducible_and_keeps_its_elite() {
+    let r = common::synthetic_reference(4);
+    let p = DesignProblem::new(r, Friction::None).unwrap();
+    let settings =
+        BboSettings { population_size: 20, generations: 5, ..BboSettings::thesis_actuator() };
+    let run = |seed| {
+        let options = RunOptions {
+            initial_candidates: vec![values_from_design(&start())],
+            ..RunOptions::seeded(seed)
+        };
+        Bbo::new(settings.clone()).unwrap().minimize(&p, options).unwrap()
+    };
+    let (a, b) = (run(7), run(7));
+    assert_eq!(a.best_cost.to_bits(), b.best_cost.to_bits());
+    assert!(a.best_cost <= p.design_cost(&start()));
+    assert!(a.best_cost.is_finite());
+}
+
+#[test]
+fn polish_never_worsens_and_keeps_the_lead() {
+    let r = common::synthetic_reference(4);
+    let p = DesignProblem::new(r, Friction::None).unwrap();
+    let before = p.design_cost(&start());
+    let polished = p.polish(&start(), 300).unwrap();
+    assert!(polished.cost <= before, "{} > {before}", polished.cost);
+    assert!((polished.cost - p.design_cost(&polished.design)).abs() < 1e-15);
+    assert!((polished.design.lead_mm_per_rev - 5.08).abs() < 1e-15);
+    // A real improvement: 52.7 V is far above the voltage the stride needs.
+    assert!(polished.cost < before - 1e-3, "{} vs {before}", polished.cost);
+}
