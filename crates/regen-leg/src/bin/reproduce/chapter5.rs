@@ -278,6 +278,9 @@ struct TrialOut {
     gains: Vec<f64>,
     fsm: FsmCheck,
     robustness: Vec<RobustnessOut>,
+    /// The same gains re-simulated at 1/8 of the optimization step (0.125 ms):
+    /// the integration sensitivity of each term.
+    fine_step: RobustnessOut,
 }
 
 #[derive(Serialize, Clone)]
@@ -420,7 +423,7 @@ struct Progress {
 
 impl Observer for Progress {
     fn observe(&mut self, r: &GenerationRecord) -> std::ops::ControlFlow<()> {
-        if r.generation % 10 == 0 {
+        if r.generation.is_multiple_of(10) {
             eprintln!(
                 "{}: generation {} best {:.5} mean {:.4e} infeasible {} ({:.0} s)",
                 self.label,
@@ -559,7 +562,27 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
                     diverged: rc.diverged,
                 });
             }
-            eprintln!("chapter5: trial {} done: cost {:.4} in {wall:.1} s", k + 1, c.cost);
+            let mut fine = setup.clone();
+            fine.substeps = 8 * SUBSTEPS;
+            let fc = fine.cost(&gains)?;
+            let fine_step = RobustnessOut {
+                mass_inertia_scale: 1.0,
+                q3_rms_rad: fc.q3_rms_rad,
+                q4_rms_rad: fc.q4_rms_rad,
+                e3_cost_j: fc.e3_cost_j,
+                grf_rms_n: fc.grf_rms_n,
+                cost: fc.cost,
+                delta_e3_j: fc.delta_e3_j,
+                diverged: fc.diverged,
+            };
+            eprintln!(
+                "chapter5: trial {} done: cost {:.4} in {wall:.1} s (at 0.125 ms: {:.4}, ΔE3 {:.3} vs {:.3} J)",
+                k + 1,
+                c.cost,
+                fc.cost,
+                fc.delta_e3_j,
+                c.delta_e3_j
+            );
             trials.push(TrialOut {
                 seed,
                 q3_rms_rad: c.q3_rms_rad,
@@ -575,6 +598,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
                 gains: result.best_values.clone(),
                 fsm: fsm_check(&run, r.stride_s.1),
                 robustness,
+                fine_step,
             });
             histories.push(if progress.history.is_empty() {
                 result.history.clone()
@@ -659,7 +683,8 @@ fn write_tables(
         write!(md, "---|")?;
     }
     writeln!(md, "---|")?;
-    let rows: [(&str, fn(&TrialOut) -> f64, &str, &str); 7] = [
+    type Row = (&'static str, fn(&TrialOut) -> f64, &'static str, &'static str);
+    let rows: [Row; 7] = [
         ("q3 cost (rad)", |t| t.q3_rms_rad, "{:.6}", "0.0040-0.0129"),
         ("q4 cost (rad)", |t| t.q4_rms_rad, "{:.6}", "0.0046-0.0106"),
         ("E3 cost (J)", |t| t.e3_cost_j, "{:.4}", "0.0010-0.0491"),
@@ -694,6 +719,24 @@ fn write_tables(
             .map(|r| format!("{:.4}{}", r.cost, if r.diverged { " (diverged)" } else { "" }))
             .collect();
         writeln!(md, "- trial {}: nominal {:.4}, {}", k + 1, t.cost, c.join(" / "))?;
+    }
+    writeln!(md)?;
+    writeln!(
+        md,
+        "Integration check: the optimized gains at 0.125 ms instead of 1 ms (cost; ΔE3 J):"
+    )?;
+    for (k, t) in trials.iter().enumerate() {
+        writeln!(
+            md,
+            "- trial {}: {:.4} vs {:.4}; ΔE3 {:.4} vs {:.4}; GRF {:.2} vs {:.2} N",
+            k + 1,
+            t.fine_step.cost,
+            t.cost,
+            t.fine_step.delta_e3_j,
+            t.delta_e3_j,
+            t.fine_step.grf_rms_n,
+            t.grf_rms_n
+        )?;
     }
     writeln!(md)?;
     writeln!(
@@ -820,12 +863,13 @@ fn write_figures(
     // Figure 41: tracking of all four joints.
     let names = ["q1 hip slide (m)", "q2 hip (rad)", "q3 knee (rad)", "q4 ankle (rad)"];
     let mut fig = Figure::new(2);
-    for j in 0..4 {
-        fig = fig.panel(
-            LinePlot::new(names[j], "time (s)", names[j])
-                .series("simulated", t, &run.q[j])
-                .dashed_series("reference", t, setup.reference.positions(j)),
-        );
+    for (j, name) in names.iter().enumerate() {
+        fig =
+            fig.panel(
+                LinePlot::new(name, "time (s)", name)
+                    .series("simulated", t, &run.q[j])
+                    .dashed_series("reference", t, setup.reference.positions(j)),
+            );
     }
     fig.write(&out_dir.join("fig41_tracking.svg"))?;
     // Figure 42: vertical GRF.
@@ -843,8 +887,8 @@ fn write_figures(
     // Figure 44: control efforts.
     let mut fig = Figure::new(2);
     let unames = ["u1 slide (N)", "u2 hip (N m)", "u3 knee (N m)", "u4 ankle (N m)"];
-    for j in 0..4 {
-        fig = fig.panel(LinePlot::new(unames[j], "time (s)", unames[j]).series("u", t, &run.u[j]));
+    for (j, name) in unames.iter().enumerate() {
+        fig = fig.panel(LinePlot::new(name, "time (s)", name).series("u", t, &run.u[j]));
     }
     fig.write(&out_dir.join("fig44_torques.svg"))?;
     // Figure 45: ΔE3 over the stride vs the reference.
