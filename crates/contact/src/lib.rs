@@ -22,7 +22,15 @@
 //! [`fit::PreparedStride`] takes one stride of plain slices and evaluates the
 //! cost (4.10), the RMS of the total vertical force error, in one pass;
 //! [`fit::ContactFitProblem`] exposes Table VIII's decision variables to an
-//! optimizer.
+//! optimizer (it implements [`evo_opt::Problem`], so the thesis' PSO of
+//! Table VII runs on it directly), [`fit::ContactFitProblem::polish`] refines a
+//! result by Nelder-Mead, and [`fit::level_crossings`] finds contact onset and
+//! release for comparing modelled and measured heel strike and toe off.
+//!
+//! # Conventions
+//! z up; vertical forces are the ground's force on the foot, up positive;
+//! stiffnesses of the novel model are negative (Table VIII); the initial
+//! model keeps its own z-down frame (Table VI). See [`model`].
 //!
 //! # Example
 //! ```
