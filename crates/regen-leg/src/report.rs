@@ -89,16 +89,24 @@ pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Resul
     write_atomic(path, text.as_bytes())
 }
 
+/// Environment variable that moves the reproduction outputs: when set,
+/// chapter `c` writes to `$REGEN_LEG_REPRODUCE_DIR/c` instead of
+/// `target/reproduce/c` (used by the tests of the `reproduce` binary).
+pub const REPRODUCE_DIR_ENV: &str = "REGEN_LEG_REPRODUCE_DIR";
+
 /// The output folder of a chapter reproduction: `target/reproduce/<chapter>`
-/// under the workspace root (or under `$CARGO_TARGET_DIR/..` is not used:
-/// results always land in the workspace's own `target/`).
+/// under the workspace root, or `$REGEN_LEG_REPRODUCE_DIR/<chapter>` when
+/// that variable is set and not empty.
 pub fn output_dir(chapter: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("..")
-        .join("target")
-        .join("reproduce")
-        .join(chapter)
+    match std::env::var_os(REPRODUCE_DIR_ENV) {
+        Some(dir) if !dir.is_empty() => PathBuf::from(dir).join(chapter),
+        _ => Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join("..")
+            .join("target")
+            .join("reproduce")
+            .join(chapter),
+    }
 }
 
 /// A table of numeric columns written as CSV; headers carry the unit
