@@ -14,9 +14,14 @@
 //! on step boundaries (the spline's second derivative has kinks there, which
 //! would cost RK4 its order inside a step). The stiffest plant mode is the
 //! motor's electrical damping, time constant `J R / alpha^2 ~ 3.7 ms` for
-//! Table I; RK4 is stable below `2.8 tau ~ 10 ms`. `substeps = 16`
-//! (h = 1.04 ms) keeps the charge gain within 1e-5 C of the h/16 result (test
-//! `charge_gain_converges_with_step`), and is what the BBO uses.
+//! Table I; RK4 is stable below `2.8 tau ~ 10 ms`. On the CC stride at
+//! Table IV, `substeps = 16` (h = 1.04 ms) gives 0.3930311 C, h/4 gives
+//! 0.3930309 C and 2h (the BBO's step) 0.3930337 C: fourth order, because
+//! the basic model is smooth between grid points. The Coulomb jump
+//! (complex) and the eta switch (generalized) fall inside steps, where RK4
+//! drops to first order: the generalized gain at Table V trial 1 moves by
+//! 1.8e-4 C (0.3 %) from 2h to h (tests `charge_gain_converges_with_step`,
+//! `bbo_step_charge_gain_matches_report_step`).
 //!
 //! # Energy accounting
 //! With [`Outputs::Full`] four more states integrate the human input

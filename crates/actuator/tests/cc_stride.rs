@@ -108,3 +108,26 @@ fn open_loop_unstable_design_is_rejected() {
         assert!(sim.summary.max_tracking_error_rad > actuator::simulate::TRACKING_GUARD_RAD);
     }
 }
+
+/// The BBO evaluates at 8 RK4 steps per data interval (h = 2.08 ms), the
+/// reports at 16. Basic model: the charge gain agrees to 1e-5 C (RK4 is
+/// fourth order on the knot-aligned grid; measured 2.6e-6 C). Generalized
+/// model: the eta switch falls inside steps, so convergence is only first
+/// order there; measured 1.8e-4 C (0.3 %), bound 5e-4 C. Either is far
+/// below the spread between BBO trials.
+#[test]
+fn bbo_step_charge_gain_matches_report_step() {
+    let Some(dir) = shared_data_dir_or_skip("bbo_step_charge_gain_matches_report_step") else {
+        return;
+    };
+    let (coarse, fine) = (common::cc_reference(&dir, 8), common::cc_reference(&dir, 16));
+    for (act, tol) in [
+        (Actuator::basic(DesignParams::table_iv()).unwrap(), 1e-5),
+        (Actuator::generalized(DesignParams::table_v_trial(1).unwrap()).unwrap(), 5e-4),
+    ] {
+        let a = actuator::simulate::charge_gain(&act, &coarse).unwrap();
+        let b = actuator::simulate::charge_gain(&act, &fine).unwrap();
+        eprintln!("{:?}: h = 2.08 ms {a:.9} C, h = 1.04 ms {b:.9} C", act.kind());
+        assert!((a - b).abs() < tol, "{:?}: {a} vs {b}", act.kind());
+    }
+}
