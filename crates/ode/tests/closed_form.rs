@@ -40,6 +40,7 @@ fn rk4_converges_with_order_four() {
     let errors: Vec<f64> = steps.iter().map(|&h| rk4_decay_error(h)).collect();
     for pair in errors.windows(2) {
         let order = (pair[0] / pair[1]).log2();
+        eprintln!("RK4 observed order {order:.3} (errors {:.3e} -> {:.3e})", pair[0], pair[1]);
         assert!((3.8..4.2).contains(&order), "observed order {order} from errors {errors:?}");
     }
 }
@@ -128,6 +129,7 @@ fn dopri5_step_count_scales_like_a_fifth_order_method() {
         .accepted_steps as f64
     };
     let ratio = steps(1e-12) / steps(1e-7);
+    eprintln!("DOPRI5 steps at tol 1e-12 / 1e-7: {ratio:.2} (fifth order predicts 10^(5/5) = 10)");
     assert!((6.0..16.0).contains(&ratio), "step ratio {ratio}");
 }
 
