@@ -74,7 +74,9 @@ struct Dataset {
 #[derive(Serialize)]
 struct ParamsOut {
     threshold_m: f64,
+    #[serde(rename = "k_heel_N_per_m")]
     k_heel_n_per_m: f64,
+    #[serde(rename = "k_toe_N_per_m")]
     k_toe_n_per_m: f64,
     b_heel: f64,
     b_toe: f64,
