@@ -24,7 +24,8 @@ pub enum Infeasibility {
         "crank-slider modulus G not real/finite at theta2 = {theta2_rad} rad (arccos argument {acos_argument})"
     )]
     ModulusNotReal {
-        /// Crank angle theta2 (rad).
+        /// Crank angle theta2 (rad); NaN when the check started from a screw
+        /// length (the inverse (3.3)), where theta2 is the unknown.
         theta2_rad: f64,
         /// The arccos argument of (3.3), `-cos(theta2)`.
         acos_argument: f64,
