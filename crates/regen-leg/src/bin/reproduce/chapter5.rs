@@ -62,6 +62,7 @@ struct Args {
     first_seed: u64,
     evaluate_only: bool,
     jacobian_every: usize,
+    check_integration: bool,
 }
 
 fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
@@ -72,6 +73,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
         first_seed: 1,
         evaluate_only: false,
         jacobian_every: 1,
+        check_integration: false,
     };
     let mut it = args.iter();
     while let Some(flag) = it.next() {
@@ -83,9 +85,10 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             "--first-seed" => a.first_seed = value()?.parse()?,
             "--evaluate-only" => a.evaluate_only = true,
             "--jacobian-every" => a.jacobian_every = value()?.parse()?,
+            "--check-integration" => a.check_integration = true,
             other => {
                 return Err(format!(
-                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--jacobian-every N]"
+                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--jacobian-every N] [--check-integration]"
                 )
                 .into());
             }
@@ -448,6 +451,9 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let mut r = load_reference()?;
     r.setup.jacobian_every = args.jacobian_every.max(1);
     let setup = &r.setup;
+    if args.check_integration {
+        return check_integration(&out_dir, setup);
+    }
     let initial = setup.classify_first_sample();
     eprintln!(
         "chapter5: stride {:.2}-{:.2} s ({} samples), reference knee energy {:.3} J, contact fit {:.1} N RMS, initial state {}",
@@ -918,5 +924,71 @@ fn write_figures(
     csv = csv.column("state (-)", &states)?;
     csv.write(&out_dir.join("best_run.csv"))?;
     let _ = GaitState::ALL;
+    Ok(())
+}
+
+/// Re-simulates the gains of `summary.json`'s trials at 1, 1/2, 1/4, 1/8 and
+/// 1/16 ms steps and writes `integration_check.md` / `.json`.
+fn check_integration(out_dir: &Path, setup: &StrideSetup) -> Result<(), Box<dyn Error>> {
+    #[derive(Serialize)]
+    struct Row {
+        trial: usize,
+        step_ms: f64,
+        q3_rms_rad: f64,
+        q4_rms_rad: f64,
+        grf_rms_n: f64,
+        delta_e3_j: f64,
+        cost: f64,
+    }
+    let text = std::fs::read_to_string(out_dir.join("summary.json"))?;
+    let summary: serde_json::Value = serde_json::from_str(&text)?;
+    let trials = summary["trials"].as_array().ok_or("summary.json has no trials")?;
+    let mut rows = Vec::new();
+    let mut md = String::from(
+        "| trial | step (ms) | q3 RMS (rad) | q4 RMS (rad) | GRF RMS (N) | ΔE3 (J) | cost |\n|---|---|---|---|---|---|---|\n",
+    );
+    for (k, t) in trials.iter().enumerate() {
+        let gains: Vec<f64> = t["gains"]
+            .as_array()
+            .ok_or("trial without gains")?
+            .iter()
+            .filter_map(serde_json::Value::as_f64)
+            .collect();
+        let g = SwitchedGains::from_vector(&gains, setup.hip)?;
+        for factor in [1, 2, 4, 8, 16] {
+            let mut s = setup.clone();
+            s.substeps = SUBSTEPS * factor;
+            let c = s.cost(&g)?;
+            let step_ms = 10.0 / s.substeps as f64;
+            writeln!(
+                md,
+                "| {} | {step_ms} | {:.6} | {:.6} | {:.2} | {:.4} | {:.4} |",
+                k + 1,
+                c.q3_rms_rad,
+                c.q4_rms_rad,
+                c.grf_rms_n,
+                c.delta_e3_j,
+                c.cost
+            )?;
+            eprintln!(
+                "chapter5: trial {} at {step_ms} ms: cost {:.4}, ΔE3 {:.4} J",
+                k + 1,
+                c.cost,
+                c.delta_e3_j
+            );
+            rows.push(Row {
+                trial: k + 1,
+                step_ms,
+                q3_rms_rad: c.q3_rms_rad,
+                q4_rms_rad: c.q4_rms_rad,
+                grf_rms_n: c.grf_rms_n,
+                delta_e3_j: c.delta_e3_j,
+                cost: c.cost,
+            });
+        }
+    }
+    write_atomic(&out_dir.join("integration_check.md"), md.as_bytes())?;
+    write_json(&out_dir.join("integration_check.json"), &rows)?;
+    print!("{md}");
     Ok(())
 }
