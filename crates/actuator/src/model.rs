@@ -372,18 +372,40 @@ impl Actuator {
         knee_moment_nm: f64,
         u: f64,
     ) -> Result<Evaluation, Infeasibility> {
+        self.evaluate_on_branch(state, knee_moment_nm, u, None)
+    }
+
+    /// [`Self::evaluate`] with the switch branch optionally imposed:
+    /// `Some(true)` = the model's switching function is positive (complex:
+    /// `theta_m' > 0`, compression torque; generalized: back-driven,
+    /// `eta = 0.9`), `Some(false)` the other side, `None` = chosen from the
+    /// state. A stride simulation imposes the branch of the reference on
+    /// each sub-step between the located switch instants, so that every RK4
+    /// stage of a sub-step sees one smooth right-hand side
+    /// ([`crate::simulate`]).
+    #[inline]
+    pub(crate) fn evaluate_on_branch(
+        &self,
+        state: &ActuatorState,
+        knee_moment_nm: f64,
+        u: f64,
+        branch: Option<bool>,
+    ) -> Result<Evaluation, Infeasibility> {
         let k = &self.k;
         let phi = state.knee_angle_rad;
         let omega = state.motor_speed_rad_per_s;
         let q = state.capacitor_charge_c;
         let g = self.g_only(phi)?;
         let axial = g * (knee_moment_nm - k.spring * phi);
-        let friction = self.friction_torque_nm(omega);
+        let friction = match branch {
+            None => self.friction_torque_nm(omega),
+            Some(positive) => self.friction_on_branch(positive),
+        };
         // Electrical torque on the motor junction (and, complex model, the friction R):
         let electrical = -k.alpha2_over_r * omega + k.alpha_over_rc * u * q - friction;
         // eta from the sign of e6 * l * omega, e6 = (J_m F - m l E)/(J_m + m eta l^2),
         // whose sign does not depend on eta.
-        let back = (k.jm * axial - k.m * k.l * electrical) * omega >= 0.0;
+        let back = branch.unwrap_or((k.jm * axial - k.m * k.l * electrical) * omega >= 0.0);
         let (eta, inv_j) =
             if back { (k.eta_back, k.inv_j_back) } else { (k.eta_driven, k.inv_j_driven) };
         // (3.8) / (3.13) / (3.21):
@@ -408,6 +430,58 @@ impl Actuator {
     /// [`Infeasibility`] if the geometry is infeasible at the reference angle.
     #[inline]
     pub fn inversion_terms(&self, reference: &KneeSample) -> Result<InversionTerms, Infeasibility> {
+        self.inversion_terms_on_branch(reference, None)
+    }
+
+    /// Friction torque on an imposed branch (see [`Self::evaluate_on_branch`]).
+    #[inline]
+    fn friction_on_branch(&self, positive: bool) -> f64 {
+        if positive { self.tau_compression } else { -self.tau_extension }
+    }
+
+    /// The switching function of this model along the reference, as its two
+    /// factors `(theta_m', e6)`: the branch is `theta_m' > 0` (complex) or
+    /// `e6 theta_m' >= 0` (generalized, `e6 = G (M_k - K phi_k) - m l
+    /// theta_m''` the nut-side screw force). `None` for the basic model,
+    /// which has no switch. Both factors are smooth functions of time on a
+    /// smooth reference, so their roots are the switch instants.
+    ///
+    /// # Errors
+    /// [`Infeasibility`] if the geometry is infeasible at the reference angle.
+    #[inline]
+    pub fn switching_factors(
+        &self,
+        reference: &KneeSample,
+    ) -> Result<Option<(f64, f64)>, Infeasibility> {
+        let k = &self.k;
+        match self.friction {
+            Friction::None => Ok(None),
+            Friction::Complex(_) => {
+                let g = self.g_only(reference.knee_angle_rad)?;
+                Ok(Some((reference.knee_velocity_rad_per_s * k.inv_l / g, 1.0)))
+            }
+            Friction::Generalized { .. } => {
+                let md = self.modulus(reference.knee_angle_rad)?;
+                let g = md.g_rad_per_m;
+                let inv_gl = k.inv_l / g;
+                let dphi = reference.knee_velocity_rad_per_s;
+                let accel = (reference.knee_acceleration_rad_per_s2
+                    - dphi * dphi * md.dg_dphi_per_m / g)
+                    * inv_gl;
+                let axial = g * (reference.knee_moment_nm - k.spring * reference.knee_angle_rad);
+                Ok(Some((dphi * inv_gl, axial - k.m * k.l * accel)))
+            }
+        }
+    }
+
+    /// [`Self::inversion_terms`] with the switch branch optionally imposed
+    /// (see [`Self::evaluate_on_branch`]).
+    #[inline]
+    pub(crate) fn inversion_terms_on_branch(
+        &self,
+        reference: &KneeSample,
+        branch: Option<bool>,
+    ) -> Result<InversionTerms, Infeasibility> {
         let k = &self.k;
         let md = self.modulus(reference.knee_angle_rad)?;
         let g = md.g_rad_per_m;
@@ -418,10 +492,13 @@ impl Actuator {
             (reference.knee_acceleration_rad_per_s2 - dphi * dphi * md.dg_dphi_per_m / g) * inv_gl;
         let axial = g * (reference.knee_moment_nm - k.spring * reference.knee_angle_rad);
         // Power through the TF from the nut: e6 l omega with e6 = F - m l theta_m''.
-        let back = (axial - k.m * k.l * accel) * omega >= 0.0;
+        let back = branch.unwrap_or((axial - k.m * k.l * accel) * omega >= 0.0);
         let (eta, inv_j) =
             if back { (k.eta_back, k.inv_j_back) } else { (k.eta_driven, k.inv_j_driven) };
-        let friction = self.friction_torque_nm(omega);
+        let friction = match branch {
+            None => self.friction_torque_nm(omega),
+            Some(positive) => self.friction_on_branch(positive),
+        };
         // (C.9): w = u q_C = (R C/alpha)(J theta_m'' - eta l G (M_k - K phi_k) + alpha^2/R theta_m' + Phi)
         let w = k.rc_over_alpha
             * (accel / inv_j - eta * k.l * axial + k.alpha2_over_r * omega + friction);

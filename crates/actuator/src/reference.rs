@@ -29,7 +29,9 @@ pub struct KneeSample {
 }
 
 /// A reference stride on a uniform grid of spacing `step / 2`, with the
-/// data samples on every `substeps`-th step.
+/// data samples on every `substeps`-th step, plus the knee moment at every
+/// quarter step (so that [`Self::at`] is exact for piecewise cubics with
+/// knots on step boundaries, such as the splines of §2.1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StrideReference {
     t_start_s: f64,
@@ -38,11 +40,14 @@ pub struct StrideReference {
     substeps: usize,
     /// Samples at t_start + j step/2, j = 0 ..= 2 steps.
     samples: Vec<KneeSample>,
+    /// Knee moment at t_start + (n + 1/4) step, n = 0 .. steps (N m).
+    quarter_moments_nm: Vec<f64>,
 }
 
 impl StrideReference {
     /// Sample `f(t)` on `[t_start, t_end]` split into `data_intervals *
-    /// substeps` RK4 steps (and their midpoints). `data_intervals` is the
+    /// substeps` RK4 steps (and their midpoints; the moment also at the
+    /// first quarter of every step). `data_intervals` is the
     /// number of intervals between the original data samples, so that the
     /// spline knots fall on step boundaries and [`Self::data_sample_indices`]
     /// are the original sample times.
@@ -97,7 +102,18 @@ impl StrideReference {
             }
             samples.push(s);
         }
-        Ok(Self { t_start_s, step_s, steps, substeps, samples })
+        let mut quarter_moments_nm = Vec::with_capacity(steps);
+        for n in 0..steps {
+            let t = t_start_s + (n as f64 + 0.25) * step_s;
+            let m = f(t).knee_moment_nm;
+            if !m.is_finite() {
+                return Err(ActuatorError::InvalidReference {
+                    reason: format!("knee moment at t = {t} s is not finite: {m}"),
+                });
+            }
+            quarter_moments_nm.push(m);
+        }
+        Ok(Self { t_start_s, step_s, steps, substeps, samples, quarter_moments_nm })
     }
 
     /// Start time (s).
@@ -138,8 +154,14 @@ impl StrideReference {
     }
 
     /// The reference at time `t`: exact on the half-step grid (RK4 stages
-    /// land there), linear between grid points otherwise, clamped to the
-    /// interval.
+    /// land there); between grid points, on the step `[t_n, t_n + h]`
+    /// holding `t`, a local interpolant that is exact for piecewise cubics
+    /// with knots on step boundaries (the not-a-knot splines of §2.1): the
+    /// angle by the cubic Hermite of the end values and velocities, velocity
+    /// and acceleration by the quadratic through `t_n, t_n + h/2, t_n + h`,
+    /// the moment by the cubic through `t_n, t_n + h/4, t_n + h/2, t_n + h`.
+    /// Clamped to the interval. Split RK4 steps (switch instants of the
+    /// friction models, [`crate::simulate`]) evaluate it off the grid.
     #[inline]
     pub fn at(&self, t: f64) -> KneeSample {
         let x = (t - self.t_start_s) / (0.5 * self.step_s);
@@ -148,21 +170,40 @@ impl StrideReference {
             return self.samples[0];
         }
         let j = x.round();
-        if (x - j).abs() < 1e-6 {
+        if (x - j).abs() < 1e-9 {
             return self.samples[(j as usize).min(last)];
         }
-        let j0 = (x.floor() as usize).min(last - 1);
-        let w = x - j0 as f64;
-        let (a, b) = (&self.samples[j0], &self.samples[j0 + 1]);
-        let lerp = |p: f64, q: f64| p + w * (q - p);
+        let n = ((0.5 * x).floor() as usize).min(self.steps - 1);
+        let s = (0.5 * x - n as f64).clamp(0.0, 1.0);
+        let (a, mid, b) =
+            (&self.samples[2 * n], &self.samples[2 * n + 1], &self.samples[2 * n + 2]);
+        let h = self.step_s;
+        // Cubic Hermite basis.
+        let (s2, s3) = (s * s, s * s * s);
+        let (h00, h10, h01, h11) =
+            (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, 3.0 * s2 - 2.0 * s3, s3 - s2);
+        // Quadratic Lagrange basis on 0, 1/2, 1.
+        let (q0, qm, q1) = (2.0 * (s - 0.5) * (s - 1.0), -4.0 * s * (s - 1.0), 2.0 * s * (s - 0.5));
+        // Cubic Lagrange basis on 0, 1/4, 1/2, 1.
+        let c0 = (s - 0.25) * (s - 0.5) * (s - 1.0) / -0.125;
+        let cq = s * (s - 0.5) * (s - 1.0) / 0.046875;
+        let cm = s * (s - 0.25) * (s - 1.0) / -0.0625;
+        let c1 = s * (s - 0.25) * (s - 0.5) / 0.375;
         KneeSample {
-            knee_angle_rad: lerp(a.knee_angle_rad, b.knee_angle_rad),
-            knee_velocity_rad_per_s: lerp(a.knee_velocity_rad_per_s, b.knee_velocity_rad_per_s),
-            knee_acceleration_rad_per_s2: lerp(
-                a.knee_acceleration_rad_per_s2,
-                b.knee_acceleration_rad_per_s2,
-            ),
-            knee_moment_nm: lerp(a.knee_moment_nm, b.knee_moment_nm),
+            knee_angle_rad: h00 * a.knee_angle_rad
+                + h10 * h * a.knee_velocity_rad_per_s
+                + h01 * b.knee_angle_rad
+                + h11 * h * b.knee_velocity_rad_per_s,
+            knee_velocity_rad_per_s: q0 * a.knee_velocity_rad_per_s
+                + qm * mid.knee_velocity_rad_per_s
+                + q1 * b.knee_velocity_rad_per_s,
+            knee_acceleration_rad_per_s2: q0 * a.knee_acceleration_rad_per_s2
+                + qm * mid.knee_acceleration_rad_per_s2
+                + q1 * b.knee_acceleration_rad_per_s2,
+            knee_moment_nm: c0 * a.knee_moment_nm
+                + cq * self.quarter_moments_nm[n]
+                + cm * mid.knee_moment_nm
+                + c1 * b.knee_moment_nm,
         }
     }
 }
@@ -171,19 +212,45 @@ impl StrideReference {
 mod tests {
     use super::*;
 
+    /// A piecewise cubic with a knot at t = 0.4 (a step boundary): the
+    /// off-grid lookup must reproduce it, its derivatives and the cubic
+    /// moment to rounding (1e-12), i.e. be exact, not merely close.
     #[test]
-    fn grid_lookup_is_exact_on_nodes_and_linear_between() {
-        let r = StrideReference::from_fn(0.0, 1.0, 5, 2, |t| KneeSample {
-            knee_angle_rad: t * t,
-            ..KneeSample::default()
-        })
-        .unwrap();
+    fn off_grid_lookup_is_exact_for_piecewise_cubics() {
+        let angle = |t: f64| {
+            let k = (t - 0.4).max(0.0);
+            (
+                0.3 + 0.5 * t - 2.0 * t * t + 1.5 * t * t * t + 4.0 * k * k * k,
+                { 0.5 - 4.0 * t + 4.5 * t * t + 12.0 * k * k },
+                -4.0 + 9.0 * t + 24.0 * k,
+            )
+        };
+        let moment = |t: f64| 10.0 - 30.0 * t + 7.0 * t * t * t - 20.0 * (t - 0.4).max(0.0).powi(3);
+        let f = |t: f64| {
+            let (p, v, a) = angle(t);
+            KneeSample {
+                knee_angle_rad: p,
+                knee_velocity_rad_per_s: v,
+                knee_acceleration_rad_per_s2: a,
+                knee_moment_nm: moment(t),
+            }
+        };
+        let r = StrideReference::from_fn(0.0, 1.0, 5, 2, f).unwrap();
         let h = r.step_s();
-        assert!((r.at(3.0 * h + 0.5 * h).knee_angle_rad - (3.5 * h).powi(2)).abs() < 1e-15);
-        let mid = r.at(0.25 * h).knee_angle_rad; // between 0 and h/2
-        assert!((mid - 0.5 * (0.5 * h).powi(2)).abs() < 1e-15);
+        assert!((h - 0.1).abs() < 1e-15);
+        for k in 0..=997 {
+            let t = k as f64 * 1e-3 + 1.3e-4;
+            let (got, want) = (r.at(t), f(t));
+            assert!((got.knee_angle_rad - want.knee_angle_rad).abs() < 1e-12, "t {t}");
+            assert!((got.knee_velocity_rad_per_s - want.knee_velocity_rad_per_s).abs() < 1e-12);
+            assert!(
+                (got.knee_acceleration_rad_per_s2 - want.knee_acceleration_rad_per_s2).abs()
+                    < 1e-11
+            );
+            assert!((got.knee_moment_nm - want.knee_moment_nm).abs() < 1e-11, "t {t}");
+        }
         assert_eq!(r.data_sample_indices().collect::<Vec<_>>(), vec![0, 2, 4, 6, 8, 10]);
-        assert!((r.at(2.0).knee_angle_rad - 1.0).abs() < 1e-15);
+        assert!((r.at(2.0).knee_angle_rad - f(1.0).knee_angle_rad).abs() < 1e-15);
     }
 
     #[test]

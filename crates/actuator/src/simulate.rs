@@ -16,12 +16,27 @@
 //! motor's electrical damping, time constant `J R / alpha^2 ~ 3.7 ms` for
 //! Table I; RK4 is stable below `2.8 tau ~ 10 ms`. On the CC stride at
 //! Table IV, `substeps = 16` (h = 1.04 ms) gives 0.3930311 C, h/4 gives
-//! 0.3930309 C and 2h (the BBO's step) 0.3930337 C: fourth order, because
-//! the basic model is smooth between grid points. The Coulomb jump
-//! (complex) and the eta switch (generalized) fall inside steps, where RK4
-//! drops to first order: the generalized gain at Table V trial 1 moves by
-//! 1.8e-4 C (0.3 %) from 2h to h (tests `charge_gain_converges_with_step`,
-//! `bbo_step_charge_gain_matches_report_step`).
+//! 0.3930309 C and 2h (the BBO's step) 0.3930337 C: fourth order.
+//!
+//! # Switch instants (complex and generalized friction)
+//! The Coulomb torque jumps where `theta_m'` changes sign, and `eta` where
+//! the power through the screw `e6 l theta_m'` does. A jump inside an RK4
+//! step costs the method its order (first order: the generalized gain at
+//! Table V trial 1 moved by 1.8e-4 C from 2h to h). With exact tracking the
+//! plant follows the reference, so the switch instants are known in advance:
+//! they are the roots of the two factors of
+//! [`Actuator::switching_factors`] along the reference. Each step is
+//! checked for a sign change of either factor between `t_n`, `t_n + h/2` and
+//! `t_n + h`; a bracketed root is refined by the Illinois variant of regula
+//! falsi on the reference's exact piecewise-cubic interpolant
+//! ([`StrideReference::at`]) to `1e-10 h`, and the step is split there. On
+//! each sub-step the branch of the reference at its midpoint is imposed on
+//! every RK4 stage (plant and inversion), so every stage sees one smooth
+//! right-hand side and the order is four again. Two roots of one factor less
+//! than `h/2` apart are not bracketed (the sign test sees no change); the
+//! step then loses its order locally, as before. The plant's own branch
+//! choice ([`Actuator::evaluate`]) agrees with the imposed one except within
+//! the tracking error of an instant; the records use the plant's own.
 //!
 //! # Energy accounting
 //! With [`Outputs::Full`] four more states integrate the human input
@@ -31,7 +46,6 @@
 //! state, so the balance residual is the integration error alone.
 
 use std::cell::{Cell, RefCell};
-use std::ops::ControlFlow;
 
 use ode::{OdeSystem, Rk4};
 
@@ -60,8 +74,65 @@ pub struct StrideSystem<'a> {
     /// One-entry memo of the inversion terms `(t, w, d(q^2)/dt)`: RK4 stages
     /// 2 and 3 share a time, and stage 4 is the next step's stage 1, so the
     /// reference-side inversion is computed twice per step instead of four
-    /// times.
-    memo: Cell<(f64, f64, f64)>,
+    /// times. Keyed by time and imposed branch (a split step evaluates the
+    /// switch instant on both sides).
+    memo: Cell<(f64, u8, f64, f64)>,
+    /// The switch branch imposed on the current sub-step (see the module doc).
+    branch: Cell<Option<bool>>,
+    /// Switching factors at the end node of the last step `(node, theta_m', e6)`.
+    factors_carry: Cell<(usize, f64, f64)>,
+}
+
+/// Boundaries and imposed branches of the sub-steps of one RK4 step.
+#[derive(Debug, Clone, Copy)]
+struct SubSteps {
+    bounds: [f64; MAX_SUBSTEPS + 1],
+    branch: [Option<bool>; MAX_SUBSTEPS],
+    count: usize,
+}
+
+/// At most two bracketed roots per factor and half step.
+const MAX_SUBSTEPS: usize = 5;
+
+#[inline]
+fn branch_code(b: Option<bool>) -> u8 {
+    match b {
+        None => 0,
+        Some(false) => 1,
+        Some(true) => 2,
+    }
+}
+
+#[inline]
+fn branch_of(omega: f64, e6: f64) -> bool {
+    omega * e6 >= 0.0
+}
+
+/// Root of `g` bracketed by `(a, fa)`, `(b, fb)`, `fa fb < 0`: Illinois
+/// regula falsi to an interval below `tol`.
+fn illinois(
+    mut g: impl FnMut(f64) -> Result<f64, Infeasibility>,
+    (mut a, mut fa): (f64, f64),
+    (mut b, mut fb): (f64, f64),
+    tol: f64,
+) -> Result<f64, Infeasibility> {
+    for _ in 0..100 {
+        let c = (a * fb - b * fa) / (fb - fa);
+        let fc = g(c)?;
+        if fc == 0.0 {
+            return Ok(c);
+        }
+        if fc * fb < 0.0 {
+            (a, fa) = (b, fb);
+        } else {
+            fa *= 0.5;
+        }
+        (b, fb) = (c, fc);
+        if (b - a).abs() < tol {
+            break;
+        }
+    }
+    Ok(b)
 }
 
 impl<'a> StrideSystem<'a> {
@@ -72,8 +143,89 @@ impl<'a> StrideSystem<'a> {
             reference,
             outputs,
             infeasible: Cell::new(None),
-            memo: Cell::new((f64::NAN, 0.0, 0.0)),
+            memo: Cell::new((f64::NAN, 0, 0.0, 0.0)),
+            branch: Cell::new(None),
+            factors_carry: Cell::new((usize::MAX, 0.0, 0.0)),
         }
+    }
+
+    /// Switching factors at step node `n` (carried over from the previous
+    /// step's end node when possible).
+    fn factors_at_node(&self, n: usize) -> Result<Option<(f64, f64)>, Infeasibility> {
+        let (node, w, e6) = self.factors_carry.get();
+        if node == n {
+            return Ok(Some((w, e6)));
+        }
+        self.actuator.switching_factors(self.reference.at_step(n))
+    }
+
+    /// The sub-steps of step `n`: split at the switch instants located on
+    /// the reference (module doc).
+    fn sub_steps(&self, n: usize) -> Result<SubSteps, Infeasibility> {
+        let h = self.reference.step_s();
+        let t0 = self.reference.time_of_step(n);
+        let mut out =
+            SubSteps { bounds: [t0 + h; MAX_SUBSTEPS + 1], branch: [None; MAX_SUBSTEPS], count: 1 };
+        out.bounds[0] = t0;
+        let Some(f0) = self.factors_at_node(n)? else {
+            return Ok(out);
+        };
+        let samples = self.reference.samples();
+        let fm = self.actuator.switching_factors(&samples[2 * n + 1])?.unwrap_or(f0);
+        let f1 = self.actuator.switching_factors(&samples[2 * n + 2])?.unwrap_or(f0);
+        self.factors_carry.set((n + 1, f1.0, f1.1));
+        let points = [(t0, f0), (t0 + 0.5 * h, fm), (t0 + h, f1)];
+        let mut roots = [0.0; MAX_SUBSTEPS - 1];
+        let mut count = 0;
+        let tol = 1e-10 * h;
+        for half in 0..2 {
+            let ((ta, fa), (tb, fb)) = (points[half], points[half + 1]);
+            for factor in 0..2 {
+                let pick = |f: (f64, f64)| if factor == 0 { f.0 } else { f.1 };
+                let (ga, gb) = (pick(fa), pick(fb));
+                if ga * gb < 0.0 && count < roots.len() {
+                    let g = |t: f64| {
+                        Ok(self
+                            .actuator
+                            .switching_factors(&self.reference.at(t))?
+                            .map_or(1.0, pick))
+                    };
+                    roots[count] = illinois(g, (ta, ga), (tb, gb), tol)?;
+                    count += 1;
+                }
+            }
+        }
+        if count == 0 {
+            out.branch[0] = Some(branch_of(fm.0, fm.1));
+            return Ok(out);
+        }
+        let roots = &mut roots[..count];
+        roots.sort_unstable_by(f64::total_cmp);
+        out.count = count + 1;
+        out.bounds[1..=count].copy_from_slice(roots);
+        for k in 0..out.count {
+            let mid = 0.5 * (out.bounds[k] + out.bounds[k + 1]);
+            let (w, e6) = self.actuator.switching_factors(&self.reference.at(mid))?.unwrap_or(fm);
+            out.branch[k] = Some(branch_of(w, e6));
+        }
+        Ok(out)
+    }
+
+    /// Advance `y` over RK4 step `n`, split at the switch instants.
+    fn advance(&self, stepper: &mut Rk4, n: usize, y: &mut [f64]) -> Result<(), ActuatorError> {
+        let plan = self.sub_steps(n)?;
+        for k in 0..plan.count {
+            let (ta, tb) = (plan.bounds[k], plan.bounds[k + 1]);
+            if tb <= ta {
+                continue;
+            }
+            self.branch.set(plan.branch[k]);
+            stepper
+                .step(self, ta, y, tb - ta)
+                .map_err(|e| ActuatorError::Integration(e.to_string()))?;
+        }
+        self.branch.set(None);
+        Ok(())
     }
 
     /// Initial state: the reference angle, the reference motor speed, `q_C0`,
@@ -107,11 +259,13 @@ impl<'a> StrideSystem<'a> {
     /// with the feasibility checks of §3.3.1.
     #[inline]
     fn control(&self, t: f64, charge_squared: f64) -> Result<(f64, f64), Infeasibility> {
-        let (t_memo, mut w, mut rate) = self.memo.get();
-        if t.to_bits() != t_memo.to_bits() {
-            let inv = self.actuator.inversion_terms(&self.reference.at(t))?;
+        let branch = self.branch.get();
+        let code = branch_code(branch);
+        let (t_memo, code_memo, mut w, mut rate) = self.memo.get();
+        if t.to_bits() != t_memo.to_bits() || code != code_memo {
+            let inv = self.actuator.inversion_terms_on_branch(&self.reference.at(t), branch)?;
             (w, rate) = (inv.u_times_charge_c, inv.charge_squared_rate);
-            self.memo.set((t, w, rate));
+            self.memo.set((t, code, w, rate));
         }
         if charge_squared.is_nan() || charge_squared <= 0.0 {
             return Err(Infeasibility::ChargeNotReal { time_s: t, charge_squared });
@@ -123,11 +277,13 @@ impl<'a> StrideSystem<'a> {
         Ok((u, rate))
     }
 
-    /// Converter ratio, plant evaluation and reference moment at a state.
+    /// Converter ratio, plant evaluation and reference moment at a state,
+    /// with the branch chosen by the plant itself.
     ///
     /// # Errors
     /// [`Infeasibility`] from the inversion or the geometry.
     pub fn evaluate(&self, t: f64, y: &[f64]) -> Result<(f64, Evaluation, f64), Infeasibility> {
+        self.branch.set(None);
         let (u, _) = self.control(t, y[3])?;
         let m_k = self.reference.at(t).knee_moment_nm;
         let state = ActuatorState {
@@ -155,7 +311,9 @@ impl OdeSystem for StrideSystem<'_> {
                 motor_speed_rad_per_s: y[1],
                 capacitor_charge_c: y[2],
             };
-            self.actuator.evaluate(&state, m_k, u).map(|e| (u, rate, m_k, e))
+            self.actuator
+                .evaluate_on_branch(&state, m_k, u, self.branch.get())
+                .map(|e| (u, rate, m_k, e))
         });
         match result {
             Ok((_u, rate, m_k, e)) => {
@@ -253,9 +411,7 @@ pub fn charge_gain(actuator: &Actuator, reference: &StrideReference) -> Result<f
         let mut stepper = cell.borrow_mut();
         for n in 0..reference.steps() {
             let t = reference.time_of_step(n);
-            stepper
-                .step(&sys, t, &mut y, h)
-                .map_err(|e| ActuatorError::Integration(e.to_string()))?;
+            sys.advance(&mut stepper, n, &mut y)?;
             if let Some(why) = sys.infeasibility() {
                 return Err(ActuatorError::Infeasible(why));
             }
@@ -405,63 +561,56 @@ pub fn simulate_stride(
     let (c, k) = (design.capacitance_f, design.spring_stiffness_nm_per_rad);
     let (jm, m) = (fixed.motor_inertia_kg_m2, fixed.nut_mass_kg);
     let mut rec = StrideRecord::default();
-    let mut failure: Option<Infeasibility> = None;
     let mut step = 0usize;
-    let run = ode::integrate_rk4(
-        &sys,
-        reference.t_start_s(),
-        &y0,
-        reference.t_end_s(),
-        reference.step_s(),
-        |t, y| {
-            if let Some(why) = sys.infeasibility() {
-                failure = Some(why);
-                return ControlFlow::Break(());
-            }
-            let (u, e, m_k) = match sys.evaluate(t, y) {
-                Ok(v) => v,
-                Err(why) => {
-                    failure = Some(why);
-                    return ControlFlow::Break(());
-                }
-            };
-            let (phi, w, q) = (y[0], y[1], y[2]);
-            let r = reference.at_step(step.min(reference.steps()));
-            step += 1;
-            rec.time_s.push(t);
-            rec.knee_angle_ref_rad.push(r.knee_angle_rad);
-            rec.knee_angle_rad.push(phi);
-            rec.motor_speed_rad_per_s.push(w);
-            rec.capacitor_charge_c.push(q);
-            rec.capacitor_voltage_v.push(q / c);
-            rec.capacitor_current_a.push(e.capacitor_current_a);
-            rec.converter_ratio.push(u);
-            rec.axial_force_n.push(e.axial_force_n);
-            rec.screw_force_n.push(e.screw_force_n);
-            rec.eta.push(e.eta);
-            rec.power_human_w.push(m_k * e.knee_velocity_rad_per_s);
-            rec.power_spring_w.push(k * phi * e.knee_velocity_rad_per_s);
-            rec.power_nut_w.push(m * l * l * w * e.motor_acceleration_rad_per_s2);
-            rec.power_motor_inertia_w.push(jm * w * e.motor_acceleration_rad_per_s2);
-            rec.power_armature_w.push(fixed.armature_resistance_ohm * e.armature_current_a.powi(2));
-            rec.power_friction_w.push(friction_power(actuator, w, &e));
-            rec.power_capacitor_w.push(q / c * e.capacitor_current_a);
-            rec.energy_human_j.push(y[4]);
-            rec.energy_spring_j.push(0.5 * k * (phi * phi - y0[0] * y0[0]));
-            rec.energy_nut_j.push(0.5 * m * l * l * (w * w - y0[1] * y0[1]));
-            rec.energy_motor_inertia_j.push(0.5 * jm * (w * w - y0[1] * y0[1]));
-            rec.energy_armature_j.push(y[5]);
-            rec.energy_friction_j.push(y[6]);
-            rec.energy_capacitor_j.push((q * q - y0[2] * y0[2]) / (2.0 * c));
-            ControlFlow::Continue(())
-        },
-    )
-    .map_err(|e| ActuatorError::Integration(e.to_string()))?;
-    if let Some(why) = failure.or(sys.infeasibility()) {
-        return Err(ActuatorError::Infeasible(why));
+    let mut observe = |t: f64, y: &[f64]| -> Result<(), Infeasibility> {
+        let (u, e, m_k) = sys.evaluate(t, y)?;
+        let (phi, w, q) = (y[0], y[1], y[2]);
+        let r = reference.at_step(step.min(reference.steps()));
+        step += 1;
+        rec.time_s.push(t);
+        rec.knee_angle_ref_rad.push(r.knee_angle_rad);
+        rec.knee_angle_rad.push(phi);
+        rec.motor_speed_rad_per_s.push(w);
+        rec.capacitor_charge_c.push(q);
+        rec.capacitor_voltage_v.push(q / c);
+        rec.capacitor_current_a.push(e.capacitor_current_a);
+        rec.converter_ratio.push(u);
+        rec.axial_force_n.push(e.axial_force_n);
+        rec.screw_force_n.push(e.screw_force_n);
+        rec.eta.push(e.eta);
+        rec.power_human_w.push(m_k * e.knee_velocity_rad_per_s);
+        rec.power_spring_w.push(k * phi * e.knee_velocity_rad_per_s);
+        rec.power_nut_w.push(m * l * l * w * e.motor_acceleration_rad_per_s2);
+        rec.power_motor_inertia_w.push(jm * w * e.motor_acceleration_rad_per_s2);
+        rec.power_armature_w.push(fixed.armature_resistance_ohm * e.armature_current_a.powi(2));
+        rec.power_friction_w.push(friction_power(actuator, w, &e));
+        rec.power_capacitor_w.push(q / c * e.capacitor_current_a);
+        rec.energy_human_j.push(y[4]);
+        rec.energy_spring_j.push(0.5 * k * (phi * phi - y0[0] * y0[0]));
+        rec.energy_nut_j.push(0.5 * m * l * l * (w * w - y0[1] * y0[1]));
+        rec.energy_motor_inertia_j.push(0.5 * jm * (w * w - y0[1] * y0[1]));
+        rec.energy_armature_j.push(y[5]);
+        rec.energy_friction_j.push(y[6]);
+        rec.energy_capacitor_j.push((q * q - y0[2] * y0[2]) / (2.0 * c));
+        Ok(())
+    };
+    let mut y = y0.clone();
+    let mut stepper = Rk4::new(y.len());
+    observe(reference.t_start_s(), &y)?;
+    for n in 0..reference.steps() {
+        sys.advance(&mut stepper, n, &mut y)?;
+        if let Some(why) = sys.infeasibility() {
+            return Err(ActuatorError::Infeasible(why));
+        }
+        if y.iter().any(|v| !v.is_finite()) {
+            return Err(ActuatorError::Integration(format!(
+                "state not finite after step {n}: {y:?}"
+            )));
+        }
+        observe(reference.time_of_step(n + 1), &y)?;
     }
     rec.screw_efficiency = screw_efficiency(actuator, &rec);
-    let yf = &run.y_final;
+    let yf = &y;
     let n = rec.time_s.len() - 1;
     let stored = rec.energy_spring_j[n]
         + rec.energy_nut_j[n]

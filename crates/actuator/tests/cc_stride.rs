@@ -110,24 +110,79 @@ fn open_loop_unstable_design_is_rejected() {
 }
 
 /// The BBO evaluates at 8 RK4 steps per data interval (h = 2.08 ms), the
-/// reports at 16. Basic model: the charge gain agrees to 1e-5 C (RK4 is
-/// fourth order on the knot-aligned grid; measured 2.6e-6 C). Generalized
-/// model: the eta switch falls inside steps, so convergence is only first
-/// order there; measured 1.8e-4 C (0.3 %), bound 5e-4 C. Either is far
-/// below the spread between BBO trials.
+/// reports at 16. With the switch instants located and the steps split there
+/// (`simulate` module doc) every model is fourth order: the charge-gain
+/// difference between h and h/2 must shrink by at least 10x per halving
+/// (RK4: 16x), for substeps 4 -> 8 -> 16 -> 32, and the BBO step must rank
+/// as the report step to 2e-5 C. Before the split the generalized model was
+/// first order (1.8e-4 C between 2h and h). Energy balance at every step:
+/// imbalance = friction loss to 1e-3 J (generalized), residual below 1e-6 of
+/// the energy moved (basic, complex), at the report step and at half of it.
 #[test]
-fn bbo_step_charge_gain_matches_report_step() {
-    let Some(dir) = shared_data_dir_or_skip("bbo_step_charge_gain_matches_report_step") else {
+fn every_model_converges_fourth_order_across_its_switches() {
+    let Some(dir) =
+        shared_data_dir_or_skip("every_model_converges_fourth_order_across_its_switches")
+    else {
         return;
     };
-    let (coarse, fine) = (common::cc_reference(&dir, 8), common::cc_reference(&dir, 16));
-    for (act, tol) in [
-        (Actuator::basic(DesignParams::table_iv()).unwrap(), 1e-5),
-        (Actuator::generalized(DesignParams::table_v_trial(1).unwrap()).unwrap(), 5e-4),
+    let refs: Vec<_> = [4, 8, 16, 32].iter().map(|&s| common::cc_reference(&dir, s)).collect();
+    for act in [
+        Actuator::basic(DesignParams::table_iv()).unwrap(),
+        Actuator::complex(DesignParams::table_iv(), 142.24).unwrap(),
+        Actuator::generalized(DesignParams::table_v_trial(1).unwrap()).unwrap(),
     ] {
-        let a = actuator::simulate::charge_gain(&act, &coarse).unwrap();
-        let b = actuator::simulate::charge_gain(&act, &fine).unwrap();
-        eprintln!("{:?}: h = 2.08 ms {a:.9} C, h = 1.04 ms {b:.9} C", act.kind());
-        assert!((a - b).abs() < tol, "{:?}: {a} vs {b}", act.kind());
+        let gains: Vec<f64> =
+            refs.iter().map(|r| actuator::simulate::charge_gain(&act, r).unwrap()).collect();
+        let diffs: Vec<f64> = gains.windows(2).map(|w| (w[0] - w[1]).abs()).collect();
+        eprintln!(
+            "{:?}: gains {gains:.10?}, |differences| {:.3e} {:.3e} {:.3e}, ratios {:.1} {:.1}",
+            act.kind(),
+            diffs[0],
+            diffs[1],
+            diffs[2],
+            diffs[0] / diffs[1],
+            diffs[1] / diffs[2]
+        );
+        // Below ~1e-10 C the differences are rounding, not truncation.
+        for k in 0..2 {
+            assert!(
+                diffs[k + 1] < 1e-10 || diffs[k] / diffs[k + 1] > 10.0,
+                "{:?}: differences {diffs:?}",
+                act.kind()
+            );
+        }
+        assert!(diffs[1] < 2e-5, "{:?}: BBO step vs report step {}", act.kind(), diffs[1]);
+        for r in &refs[2..] {
+            let s = simulate_stride(&act, r).unwrap().summary;
+            if act.kind() == actuator::model::ModelKind::GeneralizedFriction {
+                assert!((s.imbalance_without_friction_j - s.friction_loss_j).abs() < 1e-3);
+            } else {
+                assert!(s.energy_residual_j.abs() < 1e-6 * s.energy_moved_j, "{s:?}");
+            }
+        }
     }
+}
+
+/// The simulation imposes the reference's branch on each sub-step; the
+/// plant's own choice of `eta` (the records) must agree with it at every
+/// node of the Table V trial 1 stride (no node lies within the 1e-7 rad
+/// tracking error of a switch instant).
+#[test]
+fn imposed_eta_branch_agrees_with_the_plants_own() {
+    let Some(dir) = shared_data_dir_or_skip("imposed_eta_branch_agrees_with_the_plants_own") else {
+        return;
+    };
+    let r = common::cc_reference(&dir, 16);
+    let act = Actuator::generalized(DesignParams::table_v_trial(1).unwrap()).unwrap();
+    let sim = simulate_stride(&act, &r).unwrap();
+    let (mut switches, mut previous) = (0, None);
+    for (n, eta) in sim.record.eta.iter().enumerate() {
+        let (w, e6) = act.switching_factors(r.at_step(n)).unwrap().unwrap();
+        let back = w * e6 >= 0.0;
+        let expected = if back { 0.9 } else { 1.0 / 0.9 };
+        assert!((eta - expected).abs() < 1e-12, "node {n}: plant eta {eta}, reference {expected}");
+        switches += usize::from(previous.is_some_and(|p| p != back));
+        previous = Some(back);
+    }
+    assert!(switches >= 4, "the stride switches eta {switches} times");
 }

@@ -14,7 +14,7 @@
 
 mod common;
 
-use actuator::model::{Actuator, ActuatorState, Friction, ModelKind};
+use actuator::model::{Actuator, ActuatorState, Friction};
 use actuator::params::{DesignParams, FixedParams};
 use actuator::reference::KneeSample;
 use actuator::simulate::{charge_gain, simulate_stride};
@@ -148,10 +148,9 @@ fn stride_energy_balance_and_tracking() {
         let sim = simulate_stride(&act, &r).unwrap();
         let s = sim.summary;
         let kind = act.kind();
-        // The Coulomb jump (complex) and the eta switch (generalized) fall
-        // inside a step (O(h) local error there); the basic model is smooth
-        // on the grid.
-        let tracking_tol = if kind == ModelKind::Basic { 1e-6 } else { 1e-4 };
+        // The steps are split at the Coulomb jump (complex) and the eta
+        // switch (generalized), so every model tracks like the smooth one.
+        let tracking_tol = 1e-6;
         assert!(s.tracking_rms_rad < tracking_tol, "{kind:?}: tracking {}", s.tracking_rms_rad);
         match act.friction() {
             Friction::Generalized { .. } => {
