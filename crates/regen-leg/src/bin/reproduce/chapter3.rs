@@ -17,10 +17,12 @@
 //!
 //! Runs: the basic model at Table IV; the complex-friction model at Table IV
 //! with the preload 10 % of the basic model's peak axial force (3.25); the
-//! generalized model at Table V trial 1; the BBO design of the basic model
-//! (Table II settings, one seed) and the complex model at that optimum; five
-//! seeded BBO trials of the generalized model. `--quick` shrinks the BBO to
-//! 40 x 20 (a smoke test).
+//! generalized model at Table V trial 1; five seeded BBO trials of the basic
+//! model (Table II settings, seeds N..N+4) and the complex model at the best
+//! of them; five seeded BBO trials of the generalized model. The ten trials
+//! run in parallel across trials (one per core; each trial is bit-identical
+//! whatever the scheduling). `--quick` shrinks the BBO to 40 x 20 (a smoke
+//! test).
 //!
 //! Outputs (atomic) under `target/reproduce/chapter3/`: `summary.json`,
 //! one CSV per simulation and per BBO history, SVG figures shaped like
@@ -28,9 +30,11 @@
 
 use std::error::Error;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use actuator::design::{DesignProblem, values_from_design};
+use actuator::design::{DesignProblem, Polished, values_from_design};
 use actuator::model::{Actuator, Friction, GENERALIZED_SCREW_EFFICIENCY};
 use actuator::params::{ComplexFrictionParams, DesignParams};
 use actuator::reference::{KneeSample, StrideReference};
@@ -53,6 +57,8 @@ const REPORT_SUBSTEPS: usize = 16;
 const BBO_SUBSTEPS: usize = 8;
 /// Nelder-Mead polish budget per BBO optimum (evaluations; not in the thesis).
 const POLISH_EVALUATIONS: usize = 4000;
+/// Seeded BBO trials per model (issue: "five seeded trials per model").
+const TRIALS: u64 = 5;
 /// Body mass of the bundled CSU trial's subject (kg).
 const BUNDLED_MASS_KG: f64 = 67.2;
 /// Inverse-dynamics cutoff for the bundled trial (Hz), as the CSU lab's test.
@@ -357,18 +363,75 @@ fn write_history(
     Ok(())
 }
 
-fn bbo(
-    problem: &DesignProblem,
-    settings: &BboSettings,
+/// One seeded BBO trial: the run, its best design, its wall time (s) and,
+/// if asked, the Nelder-Mead polish of that design (not in the thesis).
+struct Trial {
     seed: u64,
-    label: &str,
-) -> Result<(OptimizationResult, DesignParams, f64), Box<dyn Error>> {
+    run: OptimizationResult,
+    best: DesignParams,
+    secs: f64,
+    polished: Option<Polished>,
+}
+
+/// A BBO trial to run: the problem, the seed, a log label and the problem
+/// (at the report step) to polish its optimum on, if any.
+struct TrialJob<'a> {
+    problem: &'a DesignProblem,
+    seed: u64,
+    label: &'static str,
+    polish_on: Option<&'a DesignProblem>,
+}
+
+fn bbo(
+    job: &TrialJob<'_>,
+    settings: &BboSettings,
+    parallel: bool,
+) -> Result<Trial, Box<dyn Error>> {
     let start = Instant::now();
-    let mut log = ProgressLog { label: format!("{label} seed {seed}"), every: 10 };
-    let options = RunOptions { observer: Some(&mut log), ..RunOptions::seeded(seed) };
-    let result = Bbo::new(settings.clone())?.minimize(problem, options)?;
-    let design = actuator::design::design_from_values(&result.best_values);
-    Ok((result, design, start.elapsed().as_secs_f64()))
+    let mut log = ProgressLog { label: format!("{} seed {}", job.label, job.seed), every: 25 };
+    let options = RunOptions { observer: Some(&mut log), parallel, ..RunOptions::seeded(job.seed) };
+    let run = Bbo::new(settings.clone())?.minimize(job.problem, options)?;
+    let best = actuator::design::design_from_values(&run.best_values);
+    let polished = match job.polish_on {
+        Some(p) => Some(p.polish(&best, POLISH_EVALUATIONS)?),
+        None => None,
+    };
+    Ok(Trial { seed: job.seed, run, best, secs: start.elapsed().as_secs_f64(), polished })
+}
+
+/// Run independent BBO trials in parallel, one per thread (as many threads
+/// as cores). Each trial is a pure function of its seed (evo-opt runs are
+/// bit-identical for any thread count), so the results do not depend on the
+/// scheduling; they are returned in job order.
+fn bbo_trials(jobs: &[TrialJob<'_>], settings: &BboSettings) -> Result<Vec<Trial>, Box<dyn Error>> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(jobs.len());
+    // With several trials per thread pool, evaluate each population serially.
+    let inner_parallel = threads <= 1;
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Result<Trial, String>>>> =
+        jobs.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..threads.max(1) {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(job) = jobs.get(i) else { break };
+                    let result = bbo(job, settings, inner_parallel).map_err(|e| e.to_string());
+                    if let Ok(mut slot) = slots[i].lock() {
+                        *slot = Some(result);
+                    }
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|slot| match slot.into_inner().ok().flatten() {
+            Some(Ok(trial)) => Ok(trial),
+            Some(Err(e)) => Err(e.into()),
+            None => Err("a BBO trial thread panicked".into()),
+        })
+        .collect()
 }
 
 /// Simulate a BBO optimum at the report step; an optimum on the `|u| <= 1`
@@ -449,15 +512,69 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         BboSettings::thesis_actuator()
     };
     let basic_problem = DesignProblem::new(bbo_ref.clone(), Friction::None)?;
-    let (basic_run, basic_best, basic_secs) =
-        bbo(&basic_problem, &settings, args.seed, "bbo basic")?;
-    write_history(&dir, "bbo_basic", &basic_run)?;
-    let basic_bbo_design = basic_best;
-    let basic_bbo_sim = resimulate(&Actuator::basic(basic_best)?, &report_ref, &bbo_ref)?;
+    let gen_problem = DesignProblem::new(
+        bbo_ref.clone(),
+        Friction::Generalized { efficiency: GENERALIZED_SCREW_EFFICIENCY },
+    )?;
+    let gen_polish_problem = DesignProblem::new(
+        report_ref.clone(),
+        Friction::Generalized { efficiency: GENERALIZED_SCREW_EFFICIENCY },
+    )?;
+    // Five seeded trials per model, all ten run in parallel across trials.
+    let bbo_start = Instant::now();
+    let mut jobs: Vec<TrialJob<'_>> = (0..TRIALS)
+        .map(|k| TrialJob {
+            problem: &basic_problem,
+            seed: args.seed + k,
+            label: "bbo basic",
+            polish_on: None,
+        })
+        .collect();
+    jobs.extend((0..TRIALS).map(|k| TrialJob {
+        problem: &gen_problem,
+        seed: args.seed + k,
+        label: "bbo generalized",
+        polish_on: Some(&gen_polish_problem),
+    }));
+    let mut trials = bbo_trials(&jobs, &settings)?;
+    let bbo_secs = bbo_start.elapsed().as_secs_f64();
+    let gen_runs = trials.split_off(TRIALS as usize);
+    let basic_runs = trials;
+
+    // Basic model: every trial re-simulated at the report step; the best of
+    // the five is the reported optimum (polished, complex model at it).
+    let mut basic_trials = Vec::new();
+    let mut basic_convergence = LinePlot::new(
+        "Figure 16: BBO basic model, best cost per generation",
+        "generation",
+        "cost -(q_final - q_initial) (C)",
+    );
+    for (k, trial) in basic_runs.into_iter().enumerate() {
+        write_history(&dir, &format!("bbo_basic_trial{}", k + 1), &trial.run)?;
+        let sim = resimulate(&Actuator::basic(trial.best)?, &report_ref, &bbo_ref)?;
+        let g: Vec<f64> = trial.run.history.iter().map(|h| h.generation as f64).collect();
+        let c: Vec<f64> = trial.run.history.iter().map(|h| h.best_cost).collect();
+        basic_convergence = basic_convergence.series(&format!("seed {}", trial.seed), &g, &c);
+        basic_trials.push((trial, sim));
+    }
+    basic_convergence.write(&dir.join("fig16_bbo_basic_convergence.svg"))?;
+    let best_k = (0..basic_trials.len())
+        .max_by(|&a, &b| {
+            basic_trials[a]
+                .1
+                .summary
+                .charge_gain_c
+                .total_cmp(&basic_trials[b].1.summary.charge_gain_c)
+        })
+        .ok_or("no basic BBO trial")?;
+    let (basic_trial, basic_bbo_sim) = &basic_trials[best_k];
+    let basic_bbo_design = basic_trial.best;
+    let basic_seed = basic_trial.seed;
+    write_history(&dir, "bbo_basic", &basic_trial.run)?;
     // The polish works at the report step, so that its boundary optimum
     // (|u| = 1 to within 1e-7) stays feasible where it is reported.
     let basic_polish = DesignProblem::new(report_ref.clone(), Friction::None)?
-        .polish(&basic_best, POLISH_EVALUATIONS)?;
+        .polish(&basic_bbo_design, POLISH_EVALUATIONS)?;
     let basic_best = basic_polish.design;
     let basic_best_sim = simulate_stride(&Actuator::basic(basic_best)?, &report_ref)?;
     write_simulation(&dir, "bbo_basic_best", &basic_best_sim)?;
@@ -486,34 +603,25 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         )?;
     }
 
-    let gen_problem = DesignProblem::new(
-        bbo_ref.clone(),
-        Friction::Generalized { efficiency: GENERALIZED_SCREW_EFFICIENCY },
-    )?;
-    let gen_polish_problem = DesignProblem::new(
-        report_ref.clone(),
-        Friction::Generalized { efficiency: GENERALIZED_SCREW_EFFICIENCY },
-    )?;
     let mut gen_trials = Vec::new();
     let mut convergence = LinePlot::new(
         "Figure 24: BBO generalized friction, best cost per generation",
         "generation",
         "cost -(q_final - q_initial) (C)",
     );
-    for trial in 0..5u64 {
-        let seed = args.seed + trial;
-        let (run, best, secs) = bbo(&gen_problem, &settings, seed, "bbo generalized")?;
-        write_history(&dir, &format!("bbo_generalized_trial{}", trial + 1), &run)?;
+    for (trial_index, trial) in gen_runs.into_iter().enumerate() {
+        let Trial { seed, run, best, secs, polished } = trial;
+        let polished = polished.ok_or("generalized trial without its polish")?;
+        write_history(&dir, &format!("bbo_generalized_trial{}", trial_index + 1), &run)?;
         let sim = resimulate(&Actuator::generalized(best)?, &report_ref, &bbo_ref)?;
-        let polished = gen_polish_problem.polish(&best, POLISH_EVALUATIONS)?;
         let polished_sim = simulate_stride(&Actuator::generalized(polished.design)?, &report_ref)?;
         write_simulation(
             &dir,
-            &format!("bbo_generalized_trial{}_polished", trial + 1),
+            &format!("bbo_generalized_trial{}_polished", trial_index + 1),
             &polished_sim,
         )?;
-        write_simulation(&dir, &format!("bbo_generalized_trial{}", trial + 1), &sim)?;
-        if trial == 0 {
+        write_simulation(&dir, &format!("bbo_generalized_trial{}", trial_index + 1), &sim)?;
+        if trial_index == 0 {
             write_figures(
                 &dir,
                 "bbo_generalized_trial1",
@@ -528,15 +636,6 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         gen_trials.push((seed, run, best, sim, secs, polished, polished_sim));
     }
     convergence.write(&dir.join("fig24_bbo_generalized_convergence.svg"))?;
-    let g: Vec<f64> = basic_run.history.iter().map(|h| h.generation as f64).collect();
-    let c: Vec<f64> = basic_run.history.iter().map(|h| h.best_cost).collect();
-    LinePlot::new(
-        "Figure 16: BBO basic model, best cost per generation",
-        "generation",
-        "cost -(q_final - q_initial) (C)",
-    )
-    .series(&format!("seed {}", args.seed), &g, &c)
-    .write(&dir.join("fig16_bbo_basic_convergence.svg"))?;
 
     // summary.json
     let sim_json = |s: &Result<StrideSimulation, actuator::ActuatorError>| match s {
@@ -572,6 +671,27 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             })
         })
         .collect();
+    let basic_list: Vec<Value> = basic_trials
+        .iter()
+        .map(|(t, sim)| {
+            json!({
+                "seed": t.seed,
+                "charge_gain_C": sim.summary.charge_gain_c,
+                "energy_gain_J": sim.summary.capacitor_energy_gain_j,
+                "lead_mm_per_rev": t.best.lead_mm_per_rev,
+                "max_abs_converter_ratio": sim.summary.max_abs_converter_ratio,
+                "bbo_best_cost_C": t.run.best_cost,
+                "evaluations": t.run.evaluations,
+                "infeasible_evaluations": t.run.infeasible_evaluations(),
+                "wall_time_s": t.secs,
+                "design": design_json(&t.best),
+            })
+        })
+        .collect();
+    let basic_gains: Vec<f64> = basic_trials.iter().map(|t| t.1.summary.charge_gain_c).collect();
+    let (bmin, bmax) = basic_gains
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &g| (a.min(g), b.max(g)));
     let gains: Vec<f64> = gen_trials.iter().map(|t| t.3.summary.charge_gain_c).collect();
     let (gmin, gmax) =
         gains.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &g| (a.min(g), b.max(g)));
@@ -620,11 +740,13 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             "best_charge_gain_C": basic_bbo_sim.summary.charge_gain_c,
             "polished_charge_gain_C": basic_best_sim.summary.charge_gain_c,
             "polish_evaluations": basic_polish.evaluations,
-            "seed": args.seed,
-            "bbo_best_cost_C": basic_run.best_cost,
-            "evaluations": basic_run.evaluations,
-            "infeasible_evaluations": basic_run.infeasible_evaluations(),
-            "wall_time_s": basic_secs,
+            "seed": basic_seed,
+            "bbo_best_cost_C": basic_trial.run.best_cost,
+            "evaluations": basic_trial.run.evaluations,
+            "infeasible_evaluations": basic_trial.run.infeasible_evaluations(),
+            "wall_time_s": basic_trial.secs,
+            "trials": basic_list,
+            "spread_C": { "min": bmin, "max": bmax },
             "design": design_json(&basic_best),
             "design_values": values_from_design(&basic_best),
             "summary": basic_best_sim.summary,
@@ -640,6 +762,8 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         "bbo_generalized_polished_spread_C": { "min": pmin, "max": pmax },
         "polish": "Nelder-Mead (fminsearch) from each BBO optimum over the continuous variables, lead fixed, not in the thesis",
         "wall_time_s": total_secs,
+        "bbo_wall_time_s": bbo_secs,
+        "bbo_threads": std::thread::available_parallelism().map_or(1, |n| n.get()),
         "thesis": {
             "basic_table_iv": { "charge_gain_C": thesis::BASIC_CHARGE_C, "energy_gain_J": thesis::BASIC_ENERGY_J, "human_energy_J": thesis::HUMAN_ENERGY_J, "peak_axial_force_N": thesis::PEAK_AXIAL_FORCE_N, "tracking_rms_rad": thesis::BASIC_RMS_RAD },
             "complex_table_iv": { "charge_gain_C": thesis::COMPLEX_CHARGE_C, "energy_gain_J": thesis::COMPLEX_ENERGY_J, "min_screw_efficiency": thesis::COMPLEX_MIN_EFFICIENCY, "preload_N": thesis::PRELOAD_N },
@@ -780,9 +904,27 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     push(
         &mut out,
         format!(
-            "-- BBO basic model ({} x {}, seed {}, {:.1} s)",
-            settings.population_size, settings.generations, args.seed, basic_secs
+            "-- BBO basic model, five trials ({} x {}; all ten trials {:.1} s wall)",
+            settings.population_size, settings.generations, bbo_secs
         ),
+    );
+    for (k, (t, sim)) in basic_trials.iter().enumerate() {
+        push(
+            &mut out,
+            format!(
+                "trial {} (seed {}, {:.1} s): lead {} mm/rev, charge gain {:.5} C, max |u| {:.6}",
+                k + 1,
+                t.seed,
+                t.secs,
+                t.best.lead_mm_per_rev,
+                sim.summary.charge_gain_c,
+                sim.summary.max_abs_converter_ratio
+            ),
+        );
+    }
+    push(
+        &mut out,
+        format!("five-trial charge gain spread: {bmin:.5} .. {bmax:.5} C; best: seed {basic_seed}"),
     );
     push(
         &mut out,
