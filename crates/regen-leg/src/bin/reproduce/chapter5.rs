@@ -50,8 +50,12 @@ const EVENT_LEVEL_N: f64 = 50.0;
 const FILTER_LEAD_IN_S: f64 = 0.3;
 /// Inverse-dynamics low-pass cutoff (Hz), as Chapter III.
 const ID_CUTOFF_HZ: f64 = 6.0;
-/// ROS2 steps per 10 ms reference sample: 1 ms steps.
-const SUBSTEPS: usize = 10;
+/// ROS2 steps per 10 ms reference sample: 0.25 ms steps. At 1 ms the knee
+/// energy of optimized gains is off by 4-7 J (`--check-integration`: ΔE3
+/// 10.28 J at 1 ms, 5.34 / 5.21 / 5.24 J at 0.25 / 0.125 / 0.0625 ms for a
+/// gain set optimized at 1 ms), and BBO exploits that error; 0.25 ms is
+/// within 0.1 J of 0.0625 ms on four of five such gain sets.
+const SUBSTEPS: usize = 40;
 /// Gravity for body weight (m/s²).
 const G: f64 = 9.806_65;
 
@@ -281,7 +285,7 @@ struct TrialOut {
     gains: Vec<f64>,
     fsm: FsmCheck,
     robustness: Vec<RobustnessOut>,
-    /// The same gains re-simulated at 1/8 of the optimization step (0.125 ms):
+    /// The same gains re-simulated at 1/4 of the optimization step:
     /// the integration sensitivity of each term.
     fine_step: RobustnessOut,
 }
@@ -536,8 +540,8 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             };
             let checkpoint = Checkpoint {
                 path: out_dir.join(format!(
-                    "checkpoint_seed{seed}_{}x{}.json",
-                    args.population, args.generations
+                    "checkpoint_seed{seed}_{}x{}_substeps{}.json",
+                    args.population, args.generations, setup.substeps
                 )),
                 every_generations: 5,
             };
@@ -569,7 +573,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
                 });
             }
             let mut fine = setup.clone();
-            fine.substeps = 8 * SUBSTEPS;
+            fine.substeps = 4 * SUBSTEPS;
             let fc = fine.cost(&gains)?;
             let fine_step = RobustnessOut {
                 mass_inertia_scale: 1.0,
@@ -582,7 +586,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
                 diverged: fc.diverged,
             };
             eprintln!(
-                "chapter5: trial {} done: cost {:.4} in {wall:.1} s (at 0.125 ms: {:.4}, ΔE3 {:.3} vs {:.3} J)",
+                "chapter5: trial {} done: cost {:.4} in {wall:.1} s (at 1/4 step: {:.4}, ΔE3 {:.3} vs {:.3} J)",
                 k + 1,
                 c.cost,
                 fc.cost,
@@ -729,7 +733,7 @@ fn write_tables(
     writeln!(md)?;
     writeln!(
         md,
-        "Integration check: the optimized gains at 0.125 ms instead of 1 ms (cost; ΔE3 J):"
+        "Integration check: the optimized gains at 1/4 of the optimization step (cost; ΔE3 J):"
     )?;
     for (k, t) in trials.iter().enumerate() {
         writeln!(
@@ -927,8 +931,8 @@ fn write_figures(
     Ok(())
 }
 
-/// Re-simulates the gains of `summary.json`'s trials at 1, 1/2, 1/4, 1/8 and
-/// 1/16 ms steps and writes `integration_check.md` / `.json`.
+/// Re-simulates the gains of `summary.json`'s trials at the optimization
+/// step and at 1/2 and 1/4 of it, and writes `integration_check.md` / `.json`.
 fn check_integration(out_dir: &Path, setup: &StrideSetup) -> Result<(), Box<dyn Error>> {
     #[derive(Serialize)]
     struct Row {
@@ -955,7 +959,7 @@ fn check_integration(out_dir: &Path, setup: &StrideSetup) -> Result<(), Box<dyn 
             .filter_map(serde_json::Value::as_f64)
             .collect();
         let g = SwitchedGains::from_vector(&gains, setup.hip)?;
-        for factor in [1, 2, 4, 8, 16] {
+        for factor in [1, 2, 4] {
             let mut s = setup.clone();
             s.substeps = SUBSTEPS * factor;
             let c = s.cost(&g)?;
