@@ -617,8 +617,9 @@ mod tests {
         let worst = |e: &[f64; 4]| e.iter().copied().fold(0.0, f64::max);
         for scale in [0.9, 1.1] {
             let nominal = model(1.0);
-            // ε = 1: a narrow deadzone (the default ε = 100 trades tracking for
-            // knee-energy fidelity; see the robust module docs).
+            // The printed scalar form (5.19) with ρ = |ρ_k| and a narrow
+            // deadzone ε = 1 (the default per-parameter form trades some of
+            // this tracking for knee-energy fidelity; see the robust docs).
             let rho = RobustTerm::relative_to(nominal.parameters(), 0.1).unwrap().rho();
             let robust = RobustTerm::new(rho, 1.0).unwrap();
             let with = run(model(scale), nominal, robust, 1e-3);

@@ -472,18 +472,16 @@ mod tests {
         let c = run.cost;
         assert!(c.q3_rms_rad < 5e-5 && c.q4_rms_rad < 5e-5, "{c:?}");
         approx::assert_abs_diff_eq!(c.grf_rms_n, 0.0);
-        // The knee works hard on this reference (|E| of several J); the
-        // simulated energy must match inverse dynamics to 1 %.
+        // The knee works hard on this reference (|E| = 6.7 J); the simulated
+        // energy must match inverse dynamics to 0.01 J (the printed scalar
+        // robust term with ε = 1 misses by 0.16 J: its high-gain effort on
+        // integration-level errors; see the robust docs).
         assert!(
             setup.reference_energy_j.abs() > 0.5,
             "reference energy {}",
             setup.reference_energy_j
         );
-        assert!(
-            c.e3_cost_j < 0.01 * setup.reference_energy_j.abs(),
-            "{c:?} vs {}",
-            setup.reference_energy_j
-        );
+        assert!(c.e3_cost_j < 0.01, "{c:?} vs {}", setup.reference_energy_j);
         // Unloaded all along: the FSM starts in a swing state and never
         // reaches stance.
         assert!(run.state.iter().all(|&s| s >= 3), "{:?}", run.switches);
