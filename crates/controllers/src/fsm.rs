@@ -41,7 +41,7 @@
 //!
 //! # References
 //! - F. Sup, H. A. Varol, M. Goldfarb, "Upslope walking with a powered knee
-//!   and ankle prosthesis", IEEE TNSRE 19(1), 2011 (Thesis ref. [45]).
+//!   and ankle prosthesis", IEEE TNSRE 19(1), 2011 (Thesis ref. \[45\]).
 
 use crate::error::ControlError;
 

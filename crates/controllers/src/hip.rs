@@ -325,7 +325,7 @@ pub struct LoopSettings {
 /// accumulators, compensator `z`). The FSM is updated after every step.
 ///
 /// # Errors
-/// [`ControlError::Simulation`] when the state becomes non-finite (divergence)
+/// [`crate::ControlError::Simulation`] when the state becomes non-finite (divergence)
 /// or a setting is invalid.
 pub fn simulate_closed_loop<C: GroundContact>(
     model: &RobotModel,

@@ -8,7 +8,7 @@
 //! - [`robust`]: robust tracking/impedance control, Thesis eq. (5.5)-(5.19).
 //! - [`fsm`]: the five-state gait state machine of §5.3, transitions as data.
 //! - [`switched`]: the 50 switched gains of §5.4 and Tables XIII-XV, XVII.
-//! - [`reference`]: sampled reference trajectories, quintic Hermite interpolation.
+//! - [`reference`](mod@reference): sampled reference trajectories, quintic Hermite interpolation.
 //! - [`cost`]: the stride cost (5.21) and divergence rules of §5.5.
 //! - [`hip`]: the hip robot + treadmill contact + switched controller closed loop.
 //! - [`stride`]: one closed-loop stride, its cost, and the 50-gain BBO problem.

@@ -349,7 +349,7 @@ impl Problem for GainProblem<'_> {
 
 /// A self-contained demonstration setup (for examples, benches and tests):
 /// the Table X robot with illustrative link lengths
-/// ([`HipRobotParams::table_x_example`]) tracking 1 Hz sinusoids in all four
+/// ([`hiprobot_dynamics::HipRobotParams::table_x_example`]) tracking 1 Hz sinusoids in all four
 /// joints over 1 s sampled at 100 Hz, Table IX's AB01 contact stiffnesses
 /// with the contact threshold at `threshold_m` (`None`: 5 m below, no
 /// contact), and the knee energy of the reference from inverse dynamics

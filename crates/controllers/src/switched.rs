@@ -36,7 +36,7 @@ pub const TABLE_XIII_BOUNDS: [(f64, f64); 10] = [
 ];
 
 /// Table XIV: the two initial candidates (high- and low-impedance cases of
-/// the thesis' ref. [28]), one state's 10 gains each, repeated over the five
+/// the thesis' ref. \[28\]), one state's 10 gains each, repeated over the five
 /// states to seed the population.
 pub const TABLE_XIV_CANDIDATES: [[f64; 10]; 2] = [
     [230.0, 350.0, 0.1, 150.0, 1000.0, 300.0, 550.0, 0.1, 30.0, 400.0],
