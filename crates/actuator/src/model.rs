@@ -360,6 +360,27 @@ impl Actuator {
         Ok(s.sqrt() * k.inv_ad / sn.abs())
     }
 
+    /// `G` and `dG/dphi_k` at a knee angle from the precomputed constants
+    /// (one `sin_cos`, one `sqrt`): the same values and checks as
+    /// [`Self::modulus`] (which recomputes `sin`/`cos` of `gamma` each call),
+    /// for the reference side of the hot path.
+    #[inline]
+    fn g_and_slope(&self, knee_angle_rad: f64) -> Result<(f64, f64), Infeasibility> {
+        let k = &self.k;
+        let theta2 = k.pi_minus_phi_l - knee_angle_rad;
+        let (sn, cs) = theta2.sin_cos();
+        let s = k.s_const - k.two_ad * cs;
+        let sin2 = sn * sn;
+        if s.is_nan() || s <= 0.0 || sin2 <= 0.0 {
+            return self.modulus(knee_angle_rad).map(|m| (m.g_rad_per_m, m.dg_dphi_per_m));
+        }
+        let root = s.sqrt();
+        let g = root * k.inv_ad / sn.abs();
+        // dG/dtheta2 = sgn(sin) (1/sqrt(S) - sqrt(S) cos/(a d sin^2)), dG/dphi = -dG/dtheta2.
+        let dg_dtheta2 = sn.signum() * (1.0 / root - root * cs * k.inv_ad / sin2);
+        Ok((g, -dg_dtheta2))
+    }
+
     /// The state equations of this model at one state (thesis eqs.
     /// (3.7)-(3.9), (3.12)-(3.14) or (3.20)-(3.22); see the module doc).
     ///
@@ -461,13 +482,11 @@ impl Actuator {
                 Ok(Some((reference.knee_velocity_rad_per_s * k.inv_l / g, 1.0)))
             }
             Friction::Generalized { .. } => {
-                let md = self.modulus(reference.knee_angle_rad)?;
-                let g = md.g_rad_per_m;
+                let (g, dg_dphi) = self.g_and_slope(reference.knee_angle_rad)?;
                 let inv_gl = k.inv_l / g;
                 let dphi = reference.knee_velocity_rad_per_s;
-                let accel = (reference.knee_acceleration_rad_per_s2
-                    - dphi * dphi * md.dg_dphi_per_m / g)
-                    * inv_gl;
+                let accel =
+                    (reference.knee_acceleration_rad_per_s2 - dphi * dphi * dg_dphi / g) * inv_gl;
                 let axial = g * (reference.knee_moment_nm - k.spring * reference.knee_angle_rad);
                 Ok(Some((dphi * inv_gl, axial - k.m * k.l * accel)))
             }
@@ -483,13 +502,11 @@ impl Actuator {
         branch: Option<bool>,
     ) -> Result<InversionTerms, Infeasibility> {
         let k = &self.k;
-        let md = self.modulus(reference.knee_angle_rad)?;
-        let g = md.g_rad_per_m;
+        let (g, dg_dphi) = self.g_and_slope(reference.knee_angle_rad)?;
         let inv_gl = k.inv_l / g;
         let dphi = reference.knee_velocity_rad_per_s;
         let omega = dphi * inv_gl;
-        let accel =
-            (reference.knee_acceleration_rad_per_s2 - dphi * dphi * md.dg_dphi_per_m / g) * inv_gl;
+        let accel = (reference.knee_acceleration_rad_per_s2 - dphi * dphi * dg_dphi / g) * inv_gl;
         let axial = g * (reference.knee_moment_nm - k.spring * reference.knee_angle_rad);
         // Power through the TF from the nut: e6 l omega with e6 = F - m l theta_m''.
         let back = branch.unwrap_or((axial - k.m * k.l * accel) * omega >= 0.0);
@@ -510,5 +527,36 @@ impl Actuator {
             motor_speed_rad_per_s: omega,
             motor_acceleration_rad_per_s2: accel,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fast `G`, `dG/dphi` of the reference side equal the geometry's
+    /// [`CrankSlider::modulus`] (an independent formula, with `sin`/`cos` of
+    /// `gamma` recomputed) to 1e-12 relative, with and without the offset `c`,
+    /// and report the same infeasibility past a dead centre.
+    #[test]
+    fn fast_modulus_matches_geometry() {
+        for c_m in [0.0, 0.02] {
+            let fixed = FixedParams { link_c_m: c_m, ..FixedParams::table_i() };
+            let act = Actuator::new(fixed, DesignParams::table_iv(), Friction::None).unwrap();
+            for i in 0..200 {
+                let phi = -0.2 + 1.6 * f64::from(i) / 199.0;
+                let (g, slope) = act.g_and_slope(phi).unwrap();
+                let m = act.modulus(phi).unwrap();
+                assert!((g - m.g_rad_per_m).abs() <= 1e-12 * m.g_rad_per_m, "phi {phi}");
+                assert!(
+                    (slope - m.dg_dphi_per_m).abs() <= 1e-12 * (1.0 + m.dg_dphi_per_m.abs()),
+                    "phi {phi}: {slope} vs {}",
+                    m.dg_dphi_per_m
+                );
+            }
+            // theta2 = pi - phi_l - phi = 0: a dead centre.
+            let dead = std::f64::consts::PI - DesignParams::table_iv().phi_l_rad;
+            assert_eq!(act.g_and_slope(dead).err(), act.modulus(dead).err());
+        }
     }
 }
