@@ -274,10 +274,14 @@ struct TrialOut {
     seed: u64,
     q3_rms_rad: f64,
     q4_rms_rad: f64,
+    #[serde(rename = "e3_cost_J")]
     e3_cost_j: f64,
+    #[serde(rename = "grf_rms_N")]
     grf_rms_n: f64,
     cost: f64,
+    #[serde(rename = "delta_e3_J")]
     delta_e3_j: f64,
+    #[serde(rename = "delta_e3_minus_reference_J")]
     delta_e3_minus_reference_j: f64,
     wall_time_s: f64,
     evaluations: usize,
@@ -307,9 +311,12 @@ struct RobustnessOut {
     mass_inertia_scale: f64,
     q3_rms_rad: f64,
     q4_rms_rad: f64,
+    #[serde(rename = "e3_cost_J")]
     e3_cost_j: f64,
+    #[serde(rename = "grf_rms_N")]
     grf_rms_n: f64,
     cost: f64,
+    #[serde(rename = "delta_e3_J")]
     delta_e3_j: f64,
     diverged: bool,
 }
@@ -319,9 +326,12 @@ struct BaselineOut {
     name: String,
     q3_rms_rad: f64,
     q4_rms_rad: f64,
+    #[serde(rename = "e3_cost_J")]
     e3_cost_j: f64,
+    #[serde(rename = "grf_rms_N")]
     grf_rms_n: f64,
     cost: f64,
+    #[serde(rename = "delta_e3_J")]
     delta_e3_j: f64,
     diverged: bool,
     failure: Option<String>,
@@ -329,6 +339,7 @@ struct BaselineOut {
 
 #[derive(Serialize)]
 struct Summary {
+    #[serde(rename = "reference_energy_J")]
     reference_energy_j: f64,
     trials: Vec<TrialOut>,
     baselines: Vec<BaselineOut>,
@@ -345,9 +356,11 @@ struct DataOut {
     stride_start_s: f64,
     stride_end_s: f64,
     samples: usize,
+    #[serde(rename = "body_weight_N")]
     body_weight_n: f64,
     link_lengths_m: [f64; 3],
     belt_surface_velocity_m_per_s: f64,
+    #[serde(rename = "contact_fit_cost_N")]
     contact_fit_cost_n: f64,
     contact_params: contact::model::NovelParams,
     initial_fsm_state: usize,
@@ -369,8 +382,11 @@ struct ControllerOut {
 struct ThesisOut {
     q3_rms_rad: [f64; 2],
     q4_rms_rad: [f64; 2],
+    #[serde(rename = "grf_rms_N")]
     grf_rms_n: [f64; 2],
+    #[serde(rename = "delta_e3_tolerance_J")]
     delta_e3_tolerance_j: f64,
+    #[serde(rename = "reference_energy_J")]
     reference_energy_j: f64,
 }
 
@@ -940,7 +956,9 @@ fn check_integration(out_dir: &Path, setup: &StrideSetup) -> Result<(), Box<dyn 
         step_ms: f64,
         q3_rms_rad: f64,
         q4_rms_rad: f64,
+        #[serde(rename = "grf_rms_N")]
         grf_rms_n: f64,
+        #[serde(rename = "delta_e3_J")]
         delta_e3_j: f64,
         cost: f64,
     }
