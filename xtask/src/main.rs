@@ -19,6 +19,10 @@ Commands:
       Rerun a thesis chapter end to end on the bundled data; results go to
       target/reproduce/<chapter>/. Extra ARGS are passed through
       (e.g. --input FILE --mass KG).
+      `all` runs chapters 2-4 in full and chapter 5's baselines
+      (`chapter5 --evaluate-only`, seconds); the full chapter-5 optimization
+      (five 50 x 200 BBO trials, tens of minutes on 2 cores, checkpointed and
+      resumable) is `reproduce chapter5`. `all --full` runs it too.
 ";
 
 fn main() -> ExitCode {
@@ -47,22 +51,42 @@ fn reproduce(args: &[String]) -> Result<(), Box<dyn Error>> {
     let Some(chapter) = args.first() else {
         return Err(format!("`reproduce` needs a chapter\n\n{HELP}").into());
     };
-    let chapters: Vec<&str> = match chapter.as_str() {
-        "all" => vec!["chapter2", "chapter3", "chapter4", "chapter5"],
-        c @ ("chapter2" | "chapter3" | "chapter4" | "chapter5") => vec![c],
+    let extra = &args[1..];
+    let full = extra.iter().any(|a| a == "--full");
+    // Each entry: chapter and the arguments it gets.
+    let runs: Vec<(&str, Vec<String>)> = match chapter.as_str() {
+        "all" => {
+            if extra.iter().any(|a| a != "--full") {
+                return Err("`reproduce all` takes no arguments but --full".into());
+            }
+            let chapter5 = if full { vec![] } else { vec!["--evaluate-only".to_owned()] };
+            vec![
+                ("chapter2", vec![]),
+                ("chapter3", vec![]),
+                ("chapter4", vec![]),
+                ("chapter5", chapter5),
+            ]
+        }
+        c @ ("chapter2" | "chapter3" | "chapter4" | "chapter5") => vec![(c, extra.to_vec())],
         other => return Err(format!("unknown chapter `{other}`\n\n{HELP}").into()),
     };
     let cargo = env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
-    for chapter in chapters {
+    for (chapter, chapter_args) in runs {
+        eprintln!("== reproduce {chapter} {}", chapter_args.join(" "));
         let status = Command::new(&cargo)
             .current_dir(project_root())
             .args(["run", "--release", "--quiet", "-p", "regen-leg", "--bin", "reproduce", "--"])
             .arg(chapter)
-            .args(&args[1..])
+            .args(&chapter_args)
             .status()?;
         if !status.success() {
             return Err(format!("reproduce {chapter} failed ({status})").into());
         }
+    }
+    if chapter == "all" && !full {
+        eprintln!(
+            "== chapter 5 ran its baselines only; `cargo xtask reproduce chapter5` runs the full optimization"
+        );
     }
     Ok(())
 }
