@@ -1,9 +1,12 @@
 //! `regen-leg`: the facade of the regen-leg toolkit.
 //!
 //! It re-exports the workspace crates so that a program can depend on one
-//! crate; each sub-crate is usable on its own. [`report`] writes results
-//! (atomic files, CSV, JSON, SVG plots) for the chapter reproductions.
+//! crate; each sub-crate is usable on its own. [`pipeline`] carries a marker
+//! trial to the hip-robot reference and heel/toe kinematics (Chapter II, used
+//! by Chapters IV and V); [`report`] writes results (atomic files, CSV, JSON,
+//! SVG plots) for the chapter reproductions.
 
+pub mod pipeline;
 pub mod report;
 
 pub use actuator;

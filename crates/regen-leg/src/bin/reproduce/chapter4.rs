@@ -884,46 +884,25 @@ fn with_ik_kinematics(
     trial: &Trial2d,
     side: &str,
 ) -> Result<Dataset, Box<dyn Error>> {
-    use gait_data::alignment::{AlignmentOptions, ReferenceTrajectories, align};
-    use gait_data::ik::{IkMethod, InitialGuess, MarkerModel, WalkingDirection, solve_trial};
-    use gait_data::subject::{LegMarkers, SubjectDimensions};
-    let markers = LegMarkers::from_trial(trial, side)?;
-    let estimate = SubjectDimensions::from_walking(&markers)?;
-    let dims = estimate.dimensions;
-    let direction = WalkingDirection::detect(&markers);
-    let model = MarkerModel::new(&dims, direction)?;
-    let ik =
-        solve_trial(&model, &markers, &IkMethod::levenberg_marquardt(), InitialGuess::FromMarkers)?;
-    let aligned = align(&ik, direction, AlignmentOptions::lab_origin())?;
-    let reference = ReferenceTrajectories::from_aligned(&aligned, 3)?;
-    let leg = gait_data::foot::RobotLeg::from_dimensions(&dims)?;
-    let params = hiprobot_dynamics::HipRobotParams::table_x(
-        hiprobot_dynamics::LinkLengths {
-            thigh_m: leg.thigh_length_m,
-            shank_m: leg.shank_length_m,
-            foot_m: dims.foot_length_m,
-        },
-        hiprobot_dynamics::FootGeometry {
-            heel_distance_m: leg.foot.heel_distance_m,
-            toe_distance_m: leg.foot.toe_distance_m,
-            sole_height_m: leg.foot.sole_height_m,
-        },
-    )?;
-    let n = reference.time_s.len();
-    let (mut hz, mut tz, mut hvx, mut tvx) =
-        (Vec::with_capacity(n), Vec::new(), Vec::new(), Vec::new());
-    for k in 0..n {
-        let q = nalgebra::Vector4::from(reference.position(k));
-        let qd = nalgebra::Vector4::from(reference.velocity(k));
-        let f = hiprobot_dynamics::kinematics::foot_kinematics(&params, &q, &qd);
-        hz.push(f.heel.z_m);
-        tz.push(f.toe.z_m);
-        hvx.push(f.heel.vx_m_s);
-        tvx.push(f.toe.vx_m_s);
-    }
+    let regen_leg::pipeline::RobotReference {
+        ik,
+        reference,
+        heel_z_m: hz,
+        toe_z_m: tz,
+        heel_vx_m_per_s: hvx,
+        toe_vx_m_per_s: tvx,
+        ..
+    } = regen_leg::pipeline::robot_reference(trial, side)?;
     let body_weight = base.body_mass_kg * G;
     let belt = if base.treadmill {
-        belt_surface_velocity(&hz, &tz, &hvx, &tvx, &base.grf_vertical_n, 0.5 * body_weight)
+        regen_leg::pipeline::belt_surface_velocity(
+            &hz,
+            &tz,
+            &hvx,
+            &tvx,
+            &base.grf_vertical_n,
+            0.5 * body_weight,
+        )
     } else {
         0.0
     };
@@ -1037,7 +1016,7 @@ fn dataset_from_trial(
     let toe_vx = central_difference(t, &toe.x_m);
     let body_weight = trial.body_mass_kg * G;
     let belt = if treadmill {
-        belt_surface_velocity(
+        regen_leg::pipeline::belt_surface_velocity(
             &heel.y_m,
             &toe.y_m,
             &heel_vx,
@@ -1127,25 +1106,4 @@ fn central_difference(t: &[f64], x: &[f64]) -> Vec<f64> {
             (x[b] - x[a]) / (t[b] - t[a])
         })
         .collect()
-}
-
-/// Belt surface velocity: median horizontal velocity of the lower of the two
-/// points (the one on the belt) while the vertical GRF exceeds `min_force_n`.
-fn belt_surface_velocity(
-    heel_z: &[f64],
-    toe_z: &[f64],
-    heel_vx: &[f64],
-    toe_vx: &[f64],
-    fy: &[f64],
-    min_force_n: f64,
-) -> f64 {
-    let mut v: Vec<f64> = (0..fy.len())
-        .filter(|&i| fy[i] > min_force_n)
-        .map(|i| if heel_z[i] <= toe_z[i] { heel_vx[i] } else { toe_vx[i] })
-        .collect();
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }

@@ -117,10 +117,7 @@ struct Reference {
 }
 
 fn load_reference() -> Result<Reference, Box<dyn Error>> {
-    use gait_data::alignment::{AlignmentOptions, ReferenceTrajectories, align};
-    use gait_data::ik::{IkMethod, InitialGuess, MarkerModel, WalkingDirection, solve_trial};
     use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
-    use gait_data::subject::{LegMarkers, SubjectDimensions};
 
     let bundled = gait_data::data_dirs::bundled_csu_trial();
     let mut trial = gait_data::readers::csu::read_csu_trial(&bundled, CSU_BODY_MASS_KG)?;
@@ -130,27 +127,17 @@ fn load_reference() -> Result<Reference, Box<dyn Error>> {
         &gait_data::gaps::GapPolicy::default_for_markers(),
     )?;
     let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(ID_CUTOFF_HZ))?;
-    let markers = LegMarkers::from_trial(&trial, "R")?;
-    let dims = SubjectDimensions::from_walking(&markers)?.dimensions;
-    let direction = WalkingDirection::detect(&markers);
-    let model = MarkerModel::new(&dims, direction)?;
-    let ik =
-        solve_trial(&model, &markers, &IkMethod::levenberg_marquardt(), InitialGuess::FromMarkers)?;
-    let aligned = align(&ik, direction, AlignmentOptions::lab_origin())?;
-    let reference = ReferenceTrajectories::from_aligned(&aligned, 3)?;
-    let leg = gait_data::foot::RobotLeg::from_dimensions(&dims)?;
-    let params = hiprobot_dynamics::HipRobotParams::table_x(
-        hiprobot_dynamics::LinkLengths {
-            thigh_m: leg.thigh_length_m,
-            shank_m: leg.shank_length_m,
-            foot_m: dims.foot_length_m,
-        },
-        hiprobot_dynamics::FootGeometry {
-            heel_distance_m: leg.foot.heel_distance_m,
-            toe_distance_m: leg.foot.toe_distance_m,
-            sole_height_m: leg.foot.sole_height_m,
-        },
-    )?;
+    let regen_leg::pipeline::RobotReference {
+        dimensions: dims,
+        reference,
+        leg,
+        params,
+        heel_z_m: hz,
+        toe_z_m: tz,
+        heel_vx_m_per_s: hvx,
+        toe_vx_m_per_s: tvx,
+        ..
+    } = regen_leg::pipeline::robot_reference(&trial, "R")?;
     let robot = RobotModel::new(params, SlideFriction::smoothed_default())?;
     let t = &reference.time_s;
     let n = t.len();
@@ -164,22 +151,6 @@ fn load_reference() -> Result<Reference, Box<dyn Error>> {
         .into());
     }
     let grf = plate.fy_n.clone();
-    // Heel/toe kinematics of the reference posture (for the contact fit).
-    let (mut hz, mut tz, mut hvx, mut tvx) = (
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-    );
-    for k in 0..n {
-        let q = nalgebra::Vector4::from(reference.position(k));
-        let qd = nalgebra::Vector4::from(reference.velocity(k));
-        let f = hiprobot_dynamics::kinematics::foot_kinematics(&params, &q, &qd);
-        hz.push(f.heel.z_m);
-        tz.push(f.toe.z_m);
-        hvx.push(f.heel.vx_m_s);
-        tvx.push(f.toe.vx_m_s);
-    }
     // First toe-off to toe-off stride.
     let to: Vec<_> =
         level_crossings(t, &grf, EVENT_LEVEL_N).into_iter().filter(|c| !c.rising).collect();
@@ -190,12 +161,8 @@ fn load_reference() -> Result<Reference, Box<dyn Error>> {
     // Belt surface velocity: median horizontal velocity of the lower contact
     // point while the foot carries more than half the body weight.
     let body_weight_n = CSU_BODY_MASS_KG * G;
-    let mut v: Vec<f64> = (0..n)
-        .filter(|&i| grf[i] > 0.5 * body_weight_n)
-        .map(|i| if hz[i] <= tz[i] { hvx[i] } else { tvx[i] })
-        .collect();
-    v.sort_by(f64::total_cmp);
-    let belt = v.get(v.len() / 2).copied().unwrap_or(0.0);
+    let belt =
+        regen_leg::pipeline::belt_surface_velocity(&hz, &tz, &hvx, &tvx, &grf, 0.5 * body_weight_n);
     // Contact fit on this stride (Chapter IV method).
     let lead = t.iter().position(|&x| x >= t[i0] - FILTER_LEAD_IN_S).unwrap_or(0);
     let r = lead..i1 + 1;

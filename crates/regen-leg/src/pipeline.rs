@@ -1,0 +1,166 @@
+//! The Chapter II pipeline that Chapters IV and V share: from a 2-D marker
+//! trial to the hip-robot reference and its heel/toe kinematics.
+//!
+//! Subject dimensions from the walking trial (medians, thesis (2.1)-(2.6) in
+//! their rotation-invariant form), 2-D marker IK by Levenberg–Marquardt
+//! ((2.7)-(2.18)), alignment to the hip-robot coordinates with the lab origin
+//! as height datum (§2.2.3: q1 is the hip height above the walking surface),
+//! the §2.2.4 resampling (decimate by 3, not-a-knot splines), the robot's
+//! Table X parameters with the subject's link lengths and foot, and the heel
+//! and toe kinematics (2.19)-(2.22), `v = J q'` of `hiprobot-dynamics`.
+//!
+//! # Example
+//! ```
+//! use regen_leg::pipeline::robot_reference;
+//! let trial = gait_data::readers::csu::read_csu_trial(&gait_data::data_dirs::bundled_csu_trial(), 67.2)?;
+//! let mut trial = trial;
+//! gait_data::gaps::fill_trial_gaps(&mut trial, &[], &gait_data::gaps::GapPolicy::default_for_markers())?;
+//! let robot = robot_reference(&trial, "R")?;
+//! assert_eq!(robot.heel_z_m.len(), robot.reference.time_s.len());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use gait_data::alignment::{AlignmentOptions, ReferenceTrajectories, align};
+use gait_data::error::GaitDataError;
+use gait_data::foot::RobotLeg;
+use gait_data::ik::{
+    IkMethod, IkSolution, InitialGuess, MarkerModel, WalkingDirection, solve_trial,
+};
+use gait_data::subject::{LegMarkers, SubjectDimensions};
+use gait_data::table::Trial2d;
+use hiprobot_dynamics::{DynamicsError, FootGeometry, HipRobotParams, LinkLengths};
+
+/// Decimation factor of the §2.2.4 resampling.
+pub const RESAMPLE_DECIMATION: usize = 3;
+
+/// What can go wrong in the pipeline.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PipelineError {
+    /// Reading, IK, alignment or resampling failed.
+    #[error(transparent)]
+    GaitData(#[from] GaitDataError),
+    /// The subject's dimensions do not make a valid robot.
+    #[error(transparent)]
+    Robot(#[from] DynamicsError),
+}
+
+/// A trial carried through the pipeline.
+#[derive(Debug, Clone)]
+pub struct RobotReference {
+    /// Subject dimensions estimated from the walking trial.
+    pub dimensions: SubjectDimensions,
+    /// Walking direction detected from the markers.
+    pub direction: WalkingDirection,
+    /// Per-frame IK solution and residuals.
+    pub ik: IkSolution,
+    /// Reference q, q', q'' in the hip-robot coordinates (SI).
+    pub reference: ReferenceTrajectories,
+    /// The subject's leg in the robot frame (link lengths, foot).
+    pub leg: RobotLeg,
+    /// Table X robot with the subject's link lengths and foot.
+    pub params: HipRobotParams,
+    /// Heel height above the walking surface per reference sample (m).
+    pub heel_z_m: Vec<f64>,
+    /// Toe height above the walking surface per reference sample (m).
+    pub toe_z_m: Vec<f64>,
+    /// Heel horizontal velocity per sample (m/s).
+    pub heel_vx_m_per_s: Vec<f64>,
+    /// Toe horizontal velocity per sample (m/s).
+    pub toe_vx_m_per_s: Vec<f64>,
+}
+
+/// Runs the pipeline on the `side` ("R" or "L") leg markers of `trial`
+/// (gaps must already be filled).
+///
+/// # Errors
+/// [`PipelineError`] from the step that failed.
+pub fn robot_reference(trial: &Trial2d, side: &str) -> Result<RobotReference, PipelineError> {
+    let markers = LegMarkers::from_trial(trial, side)?;
+    let dimensions = SubjectDimensions::from_walking(&markers)?.dimensions;
+    let direction = WalkingDirection::detect(&markers);
+    let model = MarkerModel::new(&dimensions, direction)?;
+    let ik =
+        solve_trial(&model, &markers, &IkMethod::levenberg_marquardt(), InitialGuess::FromMarkers)?;
+    let aligned = align(&ik, direction, AlignmentOptions::lab_origin())?;
+    let reference = ReferenceTrajectories::from_aligned(&aligned, RESAMPLE_DECIMATION)?;
+    let leg = RobotLeg::from_dimensions(&dimensions)?;
+    let params = HipRobotParams::table_x(
+        LinkLengths {
+            thigh_m: leg.thigh_length_m,
+            shank_m: leg.shank_length_m,
+            foot_m: dimensions.foot_length_m,
+        },
+        FootGeometry {
+            heel_distance_m: leg.foot.heel_distance_m,
+            toe_distance_m: leg.foot.toe_distance_m,
+            sole_height_m: leg.foot.sole_height_m,
+        },
+    )?;
+    let n = reference.time_s.len();
+    let mut out = RobotReference {
+        dimensions,
+        direction,
+        ik,
+        reference,
+        leg,
+        params,
+        heel_z_m: Vec::with_capacity(n),
+        toe_z_m: Vec::with_capacity(n),
+        heel_vx_m_per_s: Vec::with_capacity(n),
+        toe_vx_m_per_s: Vec::with_capacity(n),
+    };
+    for k in 0..n {
+        let q = nalgebra::Vector4::from(out.reference.position(k));
+        let qd = nalgebra::Vector4::from(out.reference.velocity(k));
+        let f = hiprobot_dynamics::kinematics::foot_kinematics(&out.params, &q, &qd);
+        out.heel_z_m.push(f.heel.z_m);
+        out.toe_z_m.push(f.toe.z_m);
+        out.heel_vx_m_per_s.push(f.heel.vx_m_s);
+        out.toe_vx_m_per_s.push(f.toe.vx_m_s);
+    }
+    Ok(out)
+}
+
+/// Treadmill belt surface velocity (m/s), which the files do not record:
+/// the median horizontal velocity of the lower contact point (heel or toe)
+/// over the samples where the vertical GRF exceeds `min_force_n`; 0 when
+/// there are none.
+pub fn belt_surface_velocity(
+    heel_z_m: &[f64],
+    toe_z_m: &[f64],
+    heel_vx_m_per_s: &[f64],
+    toe_vx_m_per_s: &[f64],
+    vertical_grf_n: &[f64],
+    min_force_n: f64,
+) -> f64 {
+    let mut v: Vec<f64> = (0..vertical_grf_n.len())
+        .filter(|&i| vertical_grf_n[i] > min_force_n)
+        .map(|i| if heel_z_m[i] <= toe_z_m[i] { heel_vx_m_per_s[i] } else { toe_vx_m_per_s[i] })
+        .collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn belt_velocity_is_the_median_of_the_lower_point_under_load() {
+        // Samples 0-2 loaded; the heel is lower at 0 and 1, the toe at 2.
+        let heel_z = [0.0, 0.0, 0.1, 0.0];
+        let toe_z = [0.1, 0.1, 0.0, 0.1];
+        let heel_vx = [-1.0, -0.9, 5.0, 9.0];
+        let toe_vx = [7.0, 7.0, -1.1, 9.0];
+        let grf = [600.0, 650.0, 700.0, 10.0];
+        let v = belt_surface_velocity(&heel_z, &toe_z, &heel_vx, &toe_vx, &grf, 300.0);
+        assert!((v - (-1.0)).abs() < 1e-15, "median of -1.0, -0.9, -1.1 is -1.0, got {v}");
+        assert!(
+            belt_surface_velocity(&heel_z, &toe_z, &heel_vx, &toe_vx, &grf, 1e4).abs() < 1e-300
+        );
+    }
+}
