@@ -458,21 +458,7 @@ mod tests {
 
     fn reference() -> SampledReference {
         let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
-        let mut series = [
-            vec![vec![0.0; times.len()]; 4],
-            vec![vec![0.0; times.len()]; 4],
-            vec![vec![0.0; times.len()]; 4],
-        ];
-        for (k, &t) in times.iter().enumerate() {
-            let a = analytic(t);
-            for d in 0..3 {
-                for j in 0..4 {
-                    series[d][j][k] = a[d][j];
-                }
-            }
-        }
-        let [q, qd, qdd] = series;
-        SampledReference::new(times, q, qd, qdd).unwrap()
+        SampledReference::from_fn(times, analytic).unwrap()
     }
 
     fn model(scale: f64) -> RobotModel {

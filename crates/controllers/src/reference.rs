@@ -68,6 +68,32 @@ impl SampledReference {
         Ok(Self { time_s, q, qd, qdd })
     }
 
+    /// Samples a 4-joint reference given in closed form, `f(t) = [q, q', q'']`,
+    /// at `time_s`.
+    ///
+    /// # Errors
+    /// As [`SampledReference::new`].
+    pub fn from_fn(
+        time_s: Vec<f64>,
+        f: impl Fn(f64) -> [[f64; 4]; 3],
+    ) -> Result<Self, ControlError> {
+        let mut series = [
+            vec![vec![0.0; time_s.len()]; 4],
+            vec![vec![0.0; time_s.len()]; 4],
+            vec![vec![0.0; time_s.len()]; 4],
+        ];
+        for (k, &t) in time_s.iter().enumerate() {
+            let sample = f(t);
+            for (derivative, joints) in series.iter_mut().enumerate() {
+                for (j, joint) in joints.iter_mut().enumerate() {
+                    joint[k] = sample[derivative][j];
+                }
+            }
+        }
+        let [q, qd, qdd] = series;
+        Self::new(time_s, q, qd, qdd)
+    }
+
     /// Sample times (s).
     pub fn time_s(&self) -> &[f64] {
         &self.time_s

@@ -391,21 +391,7 @@ pub fn demo_setup(threshold_m: Option<f64>) -> Result<StrideSetup, ControlError>
         out
     };
     let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
-    let mut s = [
-        vec![vec![0.0; times.len()]; 4],
-        vec![vec![0.0; times.len()]; 4],
-        vec![vec![0.0; times.len()]; 4],
-    ];
-    for (k, &t) in times.iter().enumerate() {
-        let a = analytic(t);
-        for d in 0..3 {
-            for j in 0..4 {
-                s[d][j][k] = a[d][j];
-            }
-        }
-    }
-    let [q, qd, qdd] = s;
-    let reference = SampledReference::new(times.clone(), q, qd, qdd)?;
+    let reference = SampledReference::from_fn(times.clone(), analytic)?;
     let p3 = |t: f64| {
         let a = analytic(t);
         let u = model.inverse_dynamics(
