@@ -145,6 +145,39 @@ pub fn belt_surface_velocity(
     v[v.len() / 2]
 }
 
+/// Thesis §4.4's remedy for a non-level marker set: the height (m) by which
+/// the heel must be lowered to be level with the toe when the foot is flat.
+/// It is the median of `heel_z_m - toe_z_m` over the middle third of every
+/// complete stance (vertical GRF above `stance_level_n`, not cut by the start
+/// or end of the record, at least 6 samples); 0 when there is no such stance.
+/// The same rule as `reproduce chapter4`'s `*-leveled` datasets.
+pub fn heel_leveling_offset(
+    heel_z_m: &[f64],
+    toe_z_m: &[f64],
+    vertical_grf_n: &[f64],
+    stance_level_n: f64,
+) -> f64 {
+    let n = vertical_grf_n.len().min(heel_z_m.len()).min(toe_z_m.len());
+    let mut d = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if vertical_grf_n[i] > stance_level_n {
+            let start = i;
+            while i < n && vertical_grf_n[i] > stance_level_n {
+                i += 1;
+            }
+            let len = i - start;
+            if start > 0 && i < n && len >= 6 {
+                d.extend((start + len / 3..start + 2 * len / 3).map(|k| heel_z_m[k] - toe_z_m[k]));
+            }
+        } else {
+            i += 1;
+        }
+    }
+    d.sort_by(f64::total_cmp);
+    d.get(d.len() / 2).copied().unwrap_or(0.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,5 +195,32 @@ mod tests {
         assert!(
             belt_surface_velocity(&heel_z, &toe_z, &heel_vx, &toe_vx, &grf, 1e4).abs() < 1e-300
         );
+    }
+
+    #[test]
+    fn leveling_offset_is_the_median_mid_stance_heel_over_toe_height() {
+        // Two complete stances of 9 samples (middle thirds: 3 samples each,
+        // heel 30, 31, 32 mm and 33, 34, 90 mm above the toe) and one stance
+        // cut by the end of the record (ignored). Median of the six: 33 mm.
+        let mut grf = vec![0.0; 30];
+        let mut heel = vec![0.2; 30];
+        let toe = vec![0.1; 30];
+        let mids = [[0.030, 0.031, 0.032], [0.033, 0.034, 0.090]];
+        for (s, start) in [2usize, 14].into_iter().enumerate() {
+            for k in start..start + 9 {
+                grf[k] = 600.0;
+                heel[k] = 0.1 + 0.5;
+            }
+            for (j, d) in mids[s].iter().enumerate() {
+                heel[start + 3 + j] = 0.1 + d;
+            }
+        }
+        for k in 26..30 {
+            grf[k] = 600.0;
+            heel[k] = 0.1 + 0.5;
+        }
+        let off = heel_leveling_offset(&heel, &toe, &grf, 50.0);
+        assert!((off - 0.033).abs() < 1e-12, "got {off}");
+        assert!(heel_leveling_offset(&heel, &toe, &[0.0; 30], 50.0).abs() < 1e-300);
     }
 }

@@ -7,12 +7,16 @@
 //! q1..q4 with derivatives; the first toe-off to toe-off stride (vertical GRF
 //! crossing 50 N) is the reference, as in Chapter IV. The contact model is
 //! fitted to that stride by PSO (Table VII, best of 3 seeds + Nelder-Mead
-//! polish), the robot gets the subject's link lengths (Table X otherwise), and
+//! polish) with the heel leveled (Thesis §4.4: the heel point is lowered by
+//! its median mid-stance height over the toe, 32.4 mm on this trial, in the
+//! fit and, through `TreadmillContact::with_heel_offset`, in the plant;
+//! `--no-heel-leveling` turns it off), the robot gets the subject's link lengths (Table X otherwise), and
 //! the reference knee energy is `-∫ P_knee dt` from gait-data's 2-D inverse
 //! dynamics over the same stride.
 //!
 //! Usage: `reproduce chapter5 [--trials N] [--generations G] [--population P]
-//! [--first-seed S] [--evaluate-only]`. Defaults are the thesis' (5 trials,
+//! [--first-seed S] [--evaluate-only] [--jacobian-every N] [--check-integration]
+//! [--no-heel-leveling]`. Defaults are the thesis' (5 trials,
 //! 50 x 200). Each trial checkpoints to `target/reproduce/chapter5/` and
 //! resumes from there.
 
@@ -67,6 +71,8 @@ struct Args {
     evaluate_only: bool,
     jacobian_every: usize,
     check_integration: bool,
+    /// Thesis §4.4 heel leveling in the contact fit and the plant (default on).
+    heel_leveling: bool,
 }
 
 fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
@@ -78,6 +84,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
         evaluate_only: false,
         jacobian_every: 1,
         check_integration: false,
+        heel_leveling: true,
     };
     let mut it = args.iter();
     while let Some(flag) = it.next() {
@@ -90,9 +97,10 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             "--evaluate-only" => a.evaluate_only = true,
             "--jacobian-every" => a.jacobian_every = value()?.parse()?,
             "--check-integration" => a.check_integration = true,
+            "--no-heel-leveling" => a.heel_leveling = false,
             other => {
                 return Err(format!(
-                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--jacobian-every N] [--check-integration]"
+                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--jacobian-every N] [--check-integration] [--no-heel-leveling]"
                 )
                 .into());
             }
@@ -109,6 +117,7 @@ struct Reference {
     setup: StrideSetup,
     contact_cost_n: f64,
     contact_params: contact::model::NovelParams,
+    heel_offset_m: f64,
     body_weight_n: f64,
     stride_s: (f64, f64),
     link_lengths_m: [f64; 3],
@@ -116,7 +125,7 @@ struct Reference {
     knee_power_w: Vec<f64>,
 }
 
-fn load_reference() -> Result<Reference, Box<dyn Error>> {
+fn load_reference(heel_leveling: bool) -> Result<Reference, Box<dyn Error>> {
     use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
 
     let bundled = gait_data::data_dirs::bundled_csu_trial();
@@ -163,6 +172,18 @@ fn load_reference() -> Result<Reference, Box<dyn Error>> {
     let body_weight_n = CSU_BODY_MASS_KG * G;
     let belt =
         regen_leg::pipeline::belt_surface_velocity(&hz, &tz, &hvx, &tvx, &grf, 0.5 * body_weight_n);
+    // Thesis §4.4: the CSU heel point sits ~3 cm above the toe point in
+    // foot-flat stance, so one contact threshold cannot load the heel. Lower
+    // the heel by the median mid-stance heel-over-toe height over the whole
+    // trial (Chapter IV's `csu-bundled-leveled` rule), both in the contact fit
+    // and in the plant's heel contact point, so the fitted model and the
+    // simulated foot agree.
+    let heel_offset_m = if heel_leveling {
+        regen_leg::pipeline::heel_leveling_offset(&hz, &tz, &grf, EVENT_LEVEL_N)
+    } else {
+        0.0
+    };
+    let hz: Vec<f64> = hz.iter().map(|z| z - heel_offset_m).collect();
     // Contact fit on this stride (Chapter IV method).
     let lead = t.iter().position(|&x| x >= t[i0] - FILTER_LEAD_IN_S).unwrap_or(0);
     let r = lead..i1 + 1;
@@ -212,7 +233,7 @@ fn load_reference() -> Result<Reference, Box<dyn Error>> {
     let setup = StrideSetup {
         plant: robot,
         nominal: robot,
-        contact: TreadmillContact::new(contact),
+        contact: TreadmillContact::new(contact).with_heel_offset(heel_offset_m)?,
         reference: SampledReference::new(time.clone(), q, qd, qdd)?,
         grf_reference_n: slice(&grf),
         reference_energy_j,
@@ -228,6 +249,7 @@ fn load_reference() -> Result<Reference, Box<dyn Error>> {
         setup,
         contact_cost_n,
         contact_params,
+        heel_offset_m,
         body_weight_n,
         stride_s: (time[0], time[time.len() - 1]),
         link_lengths_m: [leg.thigh_length_m, leg.shank_length_m, dims.foot_length_m],
@@ -265,6 +287,8 @@ struct TrialOut {
 struct FsmCheck {
     /// States entered, in order (thesis numbers).
     sequence: Vec<usize>,
+    /// Simulated time (s) at which each state of `sequence` was entered.
+    entered_at_s: Vec<f64>,
     /// Every state visited exactly once, in ring order from the first.
     once_in_order: bool,
     /// Shortest dwell (s) among completed states.
@@ -302,6 +326,7 @@ struct BaselineOut {
     delta_e3_j: f64,
     diverged: bool,
     failure: Option<String>,
+    fsm: FsmCheck,
 }
 
 #[derive(Serialize)]
@@ -330,6 +355,9 @@ struct DataOut {
     #[serde(rename = "contact_fit_cost_N")]
     contact_fit_cost_n: f64,
     contact_params: contact::model::NovelParams,
+    /// Thesis §4.4 heel leveling: the heel contact point is this much lower
+    /// than the IK heel point, in the contact fit and in the plant (m).
+    heel_leveling_offset_m: f64,
     initial_fsm_state: usize,
 }
 
@@ -369,6 +397,7 @@ fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
         delta_e3_j: c.delta_e3_j,
         diverged: c.diverged,
         failure: run.failure.clone(),
+        fsm: fsm_check(run, run.time_s.last().copied().unwrap_or(0.0)),
     }
 }
 
@@ -384,6 +413,7 @@ fn fsm_check(run: &StrideRun, t_end: f64) -> FsmCheck {
     let _ = t_end;
     FsmCheck {
         sequence,
+        entered_at_s: run.switches.iter().map(|(t, _)| *t).collect(),
         once_in_order,
         min_dwell_s: dwell,
         no_chattering: dwell >= DEFAULT_MIN_DWELL_S - 1e-9,
@@ -435,7 +465,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let out_dir = output_dir("chapter5");
     std::fs::create_dir_all(&out_dir)?;
     eprintln!("chapter5: loading the bundled CSU trial, IK, inverse dynamics, contact fit ...");
-    let mut r = load_reference()?;
+    let mut r = load_reference(args.heel_leveling)?;
     r.setup.jacobian_every = args.jacobian_every.max(1);
     let setup = &r.setup;
     if args.check_integration {
@@ -496,6 +526,8 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         let g = SwitchedGains::new(TABLE_XV_HIP, *trial)?;
         let run = setup.simulate(&g)?;
         eprintln!("chapter5: thesis Table XVII trial {} gains: cost {:.4}", k + 1, run.cost.cost);
+        let f = fsm_check(&run, r.stride_s.1);
+        eprintln!("chapter5:   FSM {:?} entered at {:.3?} s", f.sequence, f.entered_at_s);
         baselines.push(baseline(&format!("Table XVII trial {} gains", k + 1), &run));
     }
     let problem = GainProblem::new(setup)?;
@@ -523,8 +555,11 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             };
             let checkpoint = Checkpoint {
                 path: out_dir.join(format!(
-                    "checkpoint_seed{seed}_{}x{}_substeps{}.json",
-                    args.population, args.generations, setup.substeps
+                    "checkpoint_seed{seed}_{}x{}_substeps{}{}.json",
+                    args.population,
+                    args.generations,
+                    setup.substeps,
+                    if args.heel_leveling { "_leveled" } else { "" }
                 )),
                 every_generations: 5,
             };
@@ -601,7 +636,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             best_runs.push((gains, run));
         }
     }
-    write_tables(&out_dir, setup, &trials)?;
+    write_tables(&out_dir, setup, &trials, &baselines, r.heel_offset_m)?;
     if let Some(k) =
         trials.iter().enumerate().min_by(|a, b| a.1.cost.total_cmp(&b.1.cost)).map(|(k, _)| k)
     {
@@ -626,6 +661,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             belt_surface_velocity_m_per_s: r.belt_surface_velocity_m_per_s,
             contact_fit_cost_n: r.contact_cost_n,
             contact_params: r.contact_params,
+            heel_leveling_offset_m: r.heel_offset_m,
             initial_fsm_state: initial.index(),
         },
         bbo: settings,
@@ -657,8 +693,38 @@ fn write_tables(
     out_dir: &Path,
     setup: &StrideSetup,
     trials: &[TrialOut],
+    baselines: &[BaselineOut],
+    heel_offset_m: f64,
 ) -> Result<(), Box<dyn Error>> {
     let mut md = String::new();
+    writeln!(
+        md,
+        "Baselines (heel contact point lowered by {:.1} mm, thesis §4.4 leveling; FSM states entered, thesis numbers 0-4):",
+        1e3 * heel_offset_m
+    )?;
+    writeln!(md)?;
+    writeln!(
+        md,
+        "| gains | q3 RMS (rad) | q4 RMS (rad) | E3 cost (J) | GRF RMS (N) | cost | FSM sequence | once in order | min dwell (s) |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
+    for b in baselines {
+        writeln!(
+            md,
+            "| {} | {:.6} | {:.6} | {:.4} | {:.2} | {:.4}{} | {:?} | {} | {:.3} |",
+            b.name,
+            b.q3_rms_rad,
+            b.q4_rms_rad,
+            b.e3_cost_j,
+            b.grf_rms_n,
+            b.cost,
+            if b.diverged { " (diverged)" } else { "" },
+            b.fsm.sequence,
+            b.fsm.once_in_order,
+            b.fsm.min_dwell_s
+        )?;
+    }
+    writeln!(md)?;
     writeln!(md, "Table XVI (shape): cost terms and knee energy of the optimized controllers")?;
     writeln!(
         md,
