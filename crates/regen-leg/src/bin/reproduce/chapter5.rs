@@ -289,8 +289,12 @@ struct FsmCheck {
     sequence: Vec<usize>,
     /// Simulated time (s) at which each state of `sequence` was entered.
     entered_at_s: Vec<f64>,
-    /// Every state visited exactly once, in ring order from the first.
+    /// Every state visited exactly once, in ring order from the first
+    /// ([`once_per_stride`]); a final return to the first state, the next
+    /// cycle's start at the stride's closing toe off, is allowed.
     once_in_order: bool,
+    /// The sequence ends with that return to the first state.
+    closes_cycle: bool,
     /// Shortest dwell (s) among completed states.
     min_dwell_s: f64,
     /// No dwell shorter than the table's minimum.
@@ -403,21 +407,35 @@ fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
 
 fn fsm_check(run: &StrideRun, t_end: f64) -> FsmCheck {
     let sequence: Vec<usize> = run.switches.iter().map(|(_, s)| s.index()).collect();
-    let first = sequence.first().copied().unwrap_or(0);
-    let once_in_order =
-        sequence.len() == 5 && sequence.iter().enumerate().all(|(k, &s)| s == (first + k) % 5);
+    let once_in_order = once_per_stride(&sequence);
     let mut dwell = f64::INFINITY;
     for w in run.switches.windows(2) {
         dwell = dwell.min(w[1].0 - w[0].0);
     }
     let _ = t_end;
     FsmCheck {
+        closes_cycle: once_in_order && sequence.len() == 6,
         sequence,
         entered_at_s: run.switches.iter().map(|(t, _)| *t).collect(),
         once_in_order,
         min_dwell_s: dwell,
         no_chattering: dwell >= DEFAULT_MIN_DWELL_S - 1e-9,
     }
+}
+
+/// The FSM went once around the five-state ring over one stride: the states
+/// entered are the ring order from the first one, each once, optionally
+/// followed by the first state again. A toe-off to toe-off stride starts
+/// and ends with swing flexion, so the closing toe off may fall just inside
+/// the last sample (`[3, 4, 0, 1, 2, 3]`) or just after it (`[3, 4, 0, 1, 2]`);
+/// both are one cycle. Anything else (a missing state, a repeat, a reversal,
+/// more than one return) fails.
+fn once_per_stride(sequence: &[usize]) -> bool {
+    let Some(&first) = sequence.first() else {
+        return false;
+    };
+    (sequence.len() == 5 || sequence.len() == 6)
+        && sequence.iter().enumerate().all(|(k, &s)| s == (first + k) % 5)
 }
 
 fn scaled_plant(setup: &StrideSetup, scale: f64) -> Result<StrideSetup, Box<dyn Error>> {
@@ -1046,4 +1064,23 @@ fn check_integration(out_dir: &Path, setup: &StrideSetup) -> Result<(), Box<dyn 
     write_json(&out_dir.join("integration_check.json"), &rows)?;
     print!("{md}");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::once_per_stride;
+
+    #[test]
+    fn one_cycle_with_or_without_the_closing_return() {
+        assert!(once_per_stride(&[3, 4, 0, 1, 2]));
+        assert!(once_per_stride(&[3, 4, 0, 1, 2, 3]));
+        assert!(once_per_stride(&[0, 1, 2, 3, 4]));
+        // Stuck in swing (the unleveled CSU run), a skipped state, a second
+        // cycle, a reversal, nothing.
+        assert!(!once_per_stride(&[3, 4]));
+        assert!(!once_per_stride(&[3, 4, 0, 2, 3]));
+        assert!(!once_per_stride(&[3, 4, 0, 1, 2, 3, 4]));
+        assert!(!once_per_stride(&[3, 4, 3, 4, 0]));
+        assert!(!once_per_stride(&[]));
+    }
 }
