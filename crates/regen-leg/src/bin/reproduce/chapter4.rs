@@ -1052,29 +1052,12 @@ fn dataset_from_trial(
 /// of every stance, stance = vertical GRF above [`EVENT_LEVEL_N`]), when the
 /// foot is flat, so that heel and toe are level then.
 fn leveled_heel(base: &Dataset, name: &str) -> Dataset {
-    let n = base.time_s.len();
-    let mut d = Vec::new();
-    let mut i = 0;
-    while i < n {
-        if base.grf_vertical_n[i] > EVENT_LEVEL_N {
-            let start = i;
-            while i < n && base.grf_vertical_n[i] > EVENT_LEVEL_N {
-                i += 1;
-            }
-            let len = i - start;
-            // Only complete stances (not cut by the start or end of the record).
-            if start > 0 && i < n && len >= 6 {
-                d.extend(
-                    (start + len / 3..start + 2 * len / 3)
-                        .map(|k| base.heel_z_m[k] - base.toe_z_m[k]),
-                );
-            }
-        } else {
-            i += 1;
-        }
-    }
-    d.sort_by(f64::total_cmp);
-    let offset = d.get(d.len() / 2).copied().unwrap_or(0.0);
+    let offset = regen_leg::pipeline::heel_leveling_offset(
+        &base.heel_z_m,
+        &base.toe_z_m,
+        &base.grf_vertical_n,
+        EVENT_LEVEL_N,
+    );
     Dataset {
         name: name.to_owned(),
         source: base.source.clone(),
