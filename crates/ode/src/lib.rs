@@ -17,10 +17,13 @@
 //! is reported, never a silent NaN.
 //!
 //! # Why our own crate
-//! The Rust ODE crates we looked at either allocate per step, tie the state
-//! to their own vector types, or lack dense output with event location; the
-//! two methods here are short, well specified and tested against closed-form
-//! solutions (see `docs/ARCHITECTURE.md`).
+//! What the workspace needs is narrow: allocation-free steps on plain `&[f64]`
+//! state (optimization loops run them ~10^7 times), bit-reproducible
+//! fixed-step results, and dense output with event location on the same
+//! interface. The two methods are short and fully specified by Hairer,
+//! Nørsett and Wanner, and are tested here against closed-form solutions, so
+//! owning them costs less than adapting a general crate's types and
+//! allocation model (see `docs/ARCHITECTURE.md`).
 //!
 //! # Example
 //! ```
