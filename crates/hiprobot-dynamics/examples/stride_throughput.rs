@@ -9,7 +9,6 @@
 //! stride, one sample recorded every 10 steps.
 
 use std::error::Error;
-use std::f64::consts::{FRAC_PI_2, PI};
 use std::time::Instant;
 
 use hiprobot_dynamics::contact::PenaltyGround;
@@ -18,27 +17,9 @@ use hiprobot_dynamics::simulate::{ControlFn, ControlInput, Simulation, Simulatio
 use hiprobot_dynamics::{HipRobotParams, RobotModel, SlideFriction};
 use nalgebra::Vector4;
 
-const PERIOD_S: f64 = 1.1;
-
-fn reference(t: f64) -> (Vector4<f64>, Vector4<f64>, Vector4<f64>) {
-    let w = 2.0 * PI / PERIOD_S;
-    let spec = [
-        (0.90, 0.02, 2.0, 0.0),
-        (-FRAC_PI_2, 0.35, 1.0, -FRAC_PI_2),
-        (-0.55, 0.55, 1.0, 0.3),
-        (FRAC_PI_2, 0.15, 1.0, -0.4),
-    ];
-    let mut q = Vector4::zeros();
-    let mut qd = Vector4::zeros();
-    let mut qdd = Vector4::zeros();
-    for (k, &(c, a, n, phi)) in spec.iter().enumerate() {
-        let arg = n * w * t + phi;
-        q[k] = c + a * arg.cos();
-        qd[k] = -a * n * w * arg.sin();
-        qdd[k] = -a * (n * w).powi(2) * arg.cos();
-    }
-    (q, qd, qdd)
-}
+#[path = "../tests/common/smooth_reference.rs"]
+mod smooth_reference;
+use smooth_reference::{PERIOD_S, reference};
 
 /// CPU time of this thread (s), from `/proc/thread-self/schedstat`.
 fn thread_cpu_s() -> Option<f64> {

@@ -17,36 +17,14 @@
 //! - Closed loop computed torque (`u = M(q)(q_d'' + K_d e' + K_p e) + C q' +
 //!   G + R`): the error stays below 1e-8 over five strides.
 
-use std::f64::consts::{FRAC_PI_2, PI};
-
 use hiprobot_dynamics::contact::NoContact;
 use hiprobot_dynamics::simulate::{ControlFn, ControlInput, Simulation, SimulationConfig};
 use hiprobot_dynamics::{HipRobotParams, RobotModel, SlideFriction};
 use nalgebra::Vector4;
 
-const PERIOD_S: f64 = 1.1;
-
-/// Reference position, velocity, acceleration at time `t`.
-fn reference(t: f64) -> (Vector4<f64>, Vector4<f64>, Vector4<f64>) {
-    let w = 2.0 * PI / PERIOD_S;
-    // (offset, amplitude, frequency multiple, phase) per joint.
-    let spec = [
-        (0.90, 0.02, 2.0, 0.0),
-        (-FRAC_PI_2, 0.35, 1.0, -FRAC_PI_2),
-        (-0.55, 0.55, 1.0, 0.3),
-        (FRAC_PI_2, 0.15, 1.0, -0.4),
-    ];
-    let mut q = Vector4::zeros();
-    let mut qd = Vector4::zeros();
-    let mut qdd = Vector4::zeros();
-    for (k, &(c, a, n, phi)) in spec.iter().enumerate() {
-        let arg = n * w * t + phi;
-        q[k] = c + a * arg.cos();
-        qd[k] = -a * n * w * arg.sin();
-        qdd[k] = -a * (n * w).powi(2) * arg.cos();
-    }
-    (q, qd, qdd)
-}
+#[path = "common/smooth_reference.rs"]
+mod smooth_reference;
+use smooth_reference::{PERIOD_S, reference};
 
 fn model() -> RobotModel {
     RobotModel::new(HipRobotParams::table_x_example(), SlideFriction::smoothed_default())
