@@ -258,9 +258,11 @@ fn load_reference(heel_leveling: bool) -> Result<Reference, Box<dyn Error>> {
     })
 }
 
-#[derive(Serialize)]
-struct TrialOut {
-    seed: u64,
+/// The (5.21) terms of one simulated stride as `summary.json` names them
+/// (units in the key, as issue 8 asks); one definition for the trials,
+/// baselines, robustness and fine-step rows.
+#[derive(Serialize, Clone, Copy)]
+struct CostTerms {
     q3_rms_rad: f64,
     q4_rms_rad: f64,
     #[serde(rename = "e3_cost_J")]
@@ -270,6 +272,28 @@ struct TrialOut {
     cost: f64,
     #[serde(rename = "delta_e3_J")]
     delta_e3_j: f64,
+    diverged: bool,
+}
+
+impl From<StrideCost> for CostTerms {
+    fn from(c: StrideCost) -> Self {
+        Self {
+            q3_rms_rad: c.q3_rms_rad,
+            q4_rms_rad: c.q4_rms_rad,
+            e3_cost_j: c.e3_cost_j,
+            grf_rms_n: c.grf_rms_n,
+            cost: c.cost,
+            delta_e3_j: c.delta_e3_j,
+            diverged: c.diverged,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct TrialOut {
+    seed: u64,
+    #[serde(flatten)]
+    terms: CostTerms,
     #[serde(rename = "delta_e3_minus_reference_J")]
     delta_e3_minus_reference_j: f64,
     wall_time_s: f64,
@@ -304,31 +328,15 @@ struct FsmCheck {
 #[derive(Serialize)]
 struct RobustnessOut {
     mass_inertia_scale: f64,
-    q3_rms_rad: f64,
-    q4_rms_rad: f64,
-    #[serde(rename = "e3_cost_J")]
-    e3_cost_j: f64,
-    #[serde(rename = "grf_rms_N")]
-    grf_rms_n: f64,
-    cost: f64,
-    #[serde(rename = "delta_e3_J")]
-    delta_e3_j: f64,
-    diverged: bool,
+    #[serde(flatten)]
+    terms: CostTerms,
 }
 
 #[derive(Serialize)]
 struct BaselineOut {
     name: String,
-    q3_rms_rad: f64,
-    q4_rms_rad: f64,
-    #[serde(rename = "e3_cost_J")]
-    e3_cost_j: f64,
-    #[serde(rename = "grf_rms_N")]
-    grf_rms_n: f64,
-    cost: f64,
-    #[serde(rename = "delta_e3_J")]
-    delta_e3_j: f64,
-    diverged: bool,
+    #[serde(flatten)]
+    terms: CostTerms,
     failure: Option<String>,
     fsm: FsmCheck,
 }
@@ -393,13 +401,7 @@ fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
     let c = run.cost;
     BaselineOut {
         name: name.to_owned(),
-        q3_rms_rad: c.q3_rms_rad,
-        q4_rms_rad: c.q4_rms_rad,
-        e3_cost_j: c.e3_cost_j,
-        grf_rms_n: c.grf_rms_n,
-        cost: c.cost,
-        delta_e3_j: c.delta_e3_j,
-        diverged: c.diverged,
+        terms: c.into(),
         failure: run.failure.clone(),
         fsm: fsm_check(run, run.time_s.last().copied().unwrap_or(0.0)),
     }
@@ -597,30 +599,12 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             let mut robustness = Vec::new();
             for scale in [0.9, 1.1] {
                 let rc = scaled_plant(setup, scale)?.cost(&gains)?;
-                robustness.push(RobustnessOut {
-                    mass_inertia_scale: scale,
-                    q3_rms_rad: rc.q3_rms_rad,
-                    q4_rms_rad: rc.q4_rms_rad,
-                    e3_cost_j: rc.e3_cost_j,
-                    grf_rms_n: rc.grf_rms_n,
-                    cost: rc.cost,
-                    delta_e3_j: rc.delta_e3_j,
-                    diverged: rc.diverged,
-                });
+                robustness.push(RobustnessOut { mass_inertia_scale: scale, terms: rc.into() });
             }
             let mut fine = setup.clone();
             fine.substeps = 4 * SUBSTEPS;
             let fc = fine.cost(&gains)?;
-            let fine_step = RobustnessOut {
-                mass_inertia_scale: 1.0,
-                q3_rms_rad: fc.q3_rms_rad,
-                q4_rms_rad: fc.q4_rms_rad,
-                e3_cost_j: fc.e3_cost_j,
-                grf_rms_n: fc.grf_rms_n,
-                cost: fc.cost,
-                delta_e3_j: fc.delta_e3_j,
-                diverged: fc.diverged,
-            };
+            let fine_step = RobustnessOut { mass_inertia_scale: 1.0, terms: fc.into() };
             eprintln!(
                 "chapter5: trial {} done: cost {:.4} in {wall:.1} s (at 1/4 step: {:.4}, ΔE3 {:.3} vs {:.3} J)",
                 k + 1,
@@ -631,12 +615,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             );
             trials.push(TrialOut {
                 seed,
-                q3_rms_rad: c.q3_rms_rad,
-                q4_rms_rad: c.q4_rms_rad,
-                e3_cost_j: c.e3_cost_j,
-                grf_rms_n: c.grf_rms_n,
-                cost: c.cost,
-                delta_e3_j: c.delta_e3_j,
+                terms: c.into(),
                 delta_e3_minus_reference_j: c.delta_e3_j - setup.reference_energy_j,
                 wall_time_s: wall,
                 evaluations: result.evaluations,
@@ -655,8 +634,11 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         }
     }
     write_tables(&out_dir, setup, &trials, &baselines, r.heel_offset_m)?;
-    if let Some(k) =
-        trials.iter().enumerate().min_by(|a, b| a.1.cost.total_cmp(&b.1.cost)).map(|(k, _)| k)
+    if let Some(k) = trials
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.terms.cost.total_cmp(&b.1.terms.cost))
+        .map(|(k, _)| k)
     {
         write_figures(&out_dir, setup, &r, &best_runs[k].1, &histories[k])?;
     } else if let Some(b) = TABLE_XIV_CANDIDATES.first() {
@@ -731,12 +713,12 @@ fn write_tables(
             md,
             "| {} | {:.6} | {:.6} | {:.4} | {:.2} | {:.4}{} | {:?} | {} | {:.3} |",
             b.name,
-            b.q3_rms_rad,
-            b.q4_rms_rad,
-            b.e3_cost_j,
-            b.grf_rms_n,
-            b.cost,
-            if b.diverged { " (diverged)" } else { "" },
+            b.terms.q3_rms_rad,
+            b.terms.q4_rms_rad,
+            b.terms.e3_cost_j,
+            b.terms.grf_rms_n,
+            b.terms.cost,
+            if b.terms.diverged { " (diverged)" } else { "" },
             b.fsm.sequence,
             b.fsm.once_in_order,
             b.fsm.min_dwell_s
@@ -762,12 +744,12 @@ fn write_tables(
     writeln!(md, "---|")?;
     type Row = (&'static str, fn(&TrialOut) -> f64, &'static str, &'static str);
     let rows: [Row; 7] = [
-        ("q3 cost (rad)", |t| t.q3_rms_rad, "{:.6}", "0.0040-0.0129"),
-        ("q4 cost (rad)", |t| t.q4_rms_rad, "{:.6}", "0.0046-0.0106"),
-        ("E3 cost (J)", |t| t.e3_cost_j, "{:.4}", "0.0010-0.0491"),
-        ("GRF cost (N)", |t| t.grf_rms_n, "{:.2}", "51.01-59.12"),
-        ("cost", |t| t.cost, "{:.4}", "0.2708-0.3131"),
-        ("ΔE3 (J)", |t| t.delta_e3_j, "{:.4}", "9.5606-9.6141"),
+        ("q3 cost (rad)", |t| t.terms.q3_rms_rad, "{:.6}", "0.0040-0.0129"),
+        ("q4 cost (rad)", |t| t.terms.q4_rms_rad, "{:.6}", "0.0046-0.0106"),
+        ("E3 cost (J)", |t| t.terms.e3_cost_j, "{:.4}", "0.0010-0.0491"),
+        ("GRF cost (N)", |t| t.terms.grf_rms_n, "{:.2}", "51.01-59.12"),
+        ("cost", |t| t.terms.cost, "{:.4}", "0.2708-0.3131"),
+        ("ΔE3 (J)", |t| t.terms.delta_e3_j, "{:.4}", "9.5606-9.6141"),
         ("ΔE3 - reference (J)", |t| t.delta_e3_minus_reference_j, "{:+.4}", "within ±0.05"),
     ];
     for (name, f, fmt, thesis) in rows {
@@ -793,9 +775,11 @@ fn write_tables(
         let c: Vec<String> = t
             .robustness
             .iter()
-            .map(|r| format!("{:.4}{}", r.cost, if r.diverged { " (diverged)" } else { "" }))
+            .map(|r| {
+                format!("{:.4}{}", r.terms.cost, if r.terms.diverged { " (diverged)" } else { "" })
+            })
             .collect();
-        writeln!(md, "- trial {}: nominal {:.4}, {}", k + 1, t.cost, c.join(" / "))?;
+        writeln!(md, "- trial {}: nominal {:.4}, {}", k + 1, t.terms.cost, c.join(" / "))?;
     }
     writeln!(md)?;
     writeln!(
@@ -807,12 +791,12 @@ fn write_tables(
             md,
             "- trial {}: {:.4} vs {:.4}; ΔE3 {:.4} vs {:.4}; GRF {:.2} vs {:.2} N",
             k + 1,
-            t.fine_step.cost,
-            t.cost,
-            t.fine_step.delta_e3_j,
-            t.delta_e3_j,
-            t.fine_step.grf_rms_n,
-            t.grf_rms_n
+            t.fine_step.terms.cost,
+            t.terms.cost,
+            t.fine_step.terms.delta_e3_j,
+            t.terms.delta_e3_j,
+            t.fine_step.terms.grf_rms_n,
+            t.terms.grf_rms_n
         )?;
     }
     writeln!(md)?;
@@ -868,12 +852,12 @@ fn write_tables(
     let col = |f: fn(&TrialOut) -> f64| trials.iter().map(f).collect::<Vec<f64>>();
     csv = csv
         .column("seed (-)", &col(|t| t.seed as f64))?
-        .column("q3_rms (rad)", &col(|t| t.q3_rms_rad))?
-        .column("q4_rms (rad)", &col(|t| t.q4_rms_rad))?
-        .column("e3_cost (J)", &col(|t| t.e3_cost_j))?
-        .column("grf_rms (N)", &col(|t| t.grf_rms_n))?
-        .column("cost (-)", &col(|t| t.cost))?
-        .column("delta_e3 (J)", &col(|t| t.delta_e3_j))?
+        .column("q3_rms (rad)", &col(|t| t.terms.q3_rms_rad))?
+        .column("q4_rms (rad)", &col(|t| t.terms.q4_rms_rad))?
+        .column("e3_cost (J)", &col(|t| t.terms.e3_cost_j))?
+        .column("grf_rms (N)", &col(|t| t.terms.grf_rms_n))?
+        .column("cost (-)", &col(|t| t.terms.cost))?
+        .column("delta_e3 (J)", &col(|t| t.terms.delta_e3_j))?
         .column("wall_time (s)", &col(|t| t.wall_time_s))?;
     if !trials.is_empty() {
         csv.write(&out_dir.join("table_xvi.csv"))?;
