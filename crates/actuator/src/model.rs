@@ -365,20 +365,30 @@ impl Actuator {
     /// [`Self::modulus`] (which recomputes `sin`/`cos` of `gamma` each call),
     /// for the reference side of the hot path.
     #[inline]
+    #[cfg(test)]
     fn g_and_slope(&self, knee_angle_rad: f64) -> Result<(f64, f64), Infeasibility> {
+        self.g_slope_and_sin(knee_angle_rad).map(|(g, slope, _)| (g, slope))
+    }
+
+    /// [`Self::g_and_slope`] and `sin(theta2)` (whose sign tells on which
+    /// side of a dead centre the crank is).
+    #[inline]
+    fn g_slope_and_sin(&self, knee_angle_rad: f64) -> Result<(f64, f64, f64), Infeasibility> {
         let k = &self.k;
         let theta2 = k.pi_minus_phi_l - knee_angle_rad;
         let (sn, cs) = theta2.sin_cos();
         let s = k.s_const - k.two_ad * cs;
         let sin2 = sn * sn;
         if s.is_nan() || s <= 0.0 || sin2 <= 0.0 {
-            return self.modulus(knee_angle_rad).map(|m| (m.g_rad_per_m, m.dg_dphi_per_m));
+            return self
+                .modulus(knee_angle_rad)
+                .map(|m| (m.g_rad_per_m, m.dg_dphi_per_m, theta2.sin()));
         }
         let root = s.sqrt();
         let g = root * k.inv_ad / sn.abs();
         // dG/dtheta2 = sgn(sin) (1/sqrt(S) - sqrt(S) cos/(a d sin^2)), dG/dphi = -dG/dtheta2.
         let dg_dtheta2 = sn.signum() * (1.0 / root - root * cs * k.inv_ad / sin2);
-        Ok((g, -dg_dtheta2))
+        Ok((g, -dg_dtheta2, sn))
     }
 
     /// The state equations of this model at one state (thesis eqs.
@@ -474,23 +484,36 @@ impl Actuator {
         &self,
         reference: &KneeSample,
     ) -> Result<Option<(f64, f64)>, Infeasibility> {
-        let k = &self.k;
         match self.friction {
             Friction::None => Ok(None),
-            Friction::Complex(_) => {
-                let g = self.g_only(reference.knee_angle_rad)?;
-                Ok(Some((reference.knee_velocity_rad_per_s * k.inv_l / g, 1.0)))
-            }
-            Friction::Generalized { .. } => {
-                let (g, dg_dphi) = self.g_and_slope(reference.knee_angle_rad)?;
-                let inv_gl = k.inv_l / g;
-                let dphi = reference.knee_velocity_rad_per_s;
-                let accel =
-                    (reference.knee_acceleration_rad_per_s2 - dphi * dphi * dg_dphi / g) * inv_gl;
-                let axial = g * (reference.knee_moment_nm - k.spring * reference.knee_angle_rad);
-                Ok(Some((dphi * inv_gl, axial - k.m * k.l * accel)))
-            }
+            _ => Ok(self.reference_terms(reference)?.switching_factors),
         }
+    }
+
+    /// Everything the inversion and the switch location need from one
+    /// reference sample (one `sin_cos`, one `sqrt`): a stride simulation
+    /// computes it once per half-step sample and design ([`crate::simulate`]).
+    ///
+    /// # Errors
+    /// [`Infeasibility`] if the geometry is infeasible at the reference angle.
+    #[inline]
+    pub(crate) fn reference_terms(
+        &self,
+        reference: &KneeSample,
+    ) -> Result<ReferenceTerms, Infeasibility> {
+        let k = &self.k;
+        let (g, dg_dphi, sin_theta2) = self.g_slope_and_sin(reference.knee_angle_rad)?;
+        let inv_gl = k.inv_l / g;
+        let dphi = reference.knee_velocity_rad_per_s;
+        let omega = dphi * inv_gl;
+        let accel = (reference.knee_acceleration_rad_per_s2 - dphi * dphi * dg_dphi / g) * inv_gl;
+        let axial = g * (reference.knee_moment_nm - k.spring * reference.knee_angle_rad);
+        let switching_factors = match self.friction {
+            Friction::None => None,
+            Friction::Complex(_) => Some((dphi * k.inv_l / g, 1.0)),
+            Friction::Generalized { .. } => Some((omega, axial - k.m * k.l * accel)),
+        };
+        Ok(ReferenceTerms { omega, accel, axial, switching_factors, sin_theta2 })
     }
 
     /// [`Self::inversion_terms`] with the switch branch optionally imposed
@@ -501,13 +524,18 @@ impl Actuator {
         reference: &KneeSample,
         branch: Option<bool>,
     ) -> Result<InversionTerms, Infeasibility> {
+        Ok(self.inversion_from_terms(&self.reference_terms(reference)?, branch))
+    }
+
+    /// (C.8)-(C.9) from the reference-side terms of one sample.
+    #[inline]
+    pub(crate) fn inversion_from_terms(
+        &self,
+        terms: &ReferenceTerms,
+        branch: Option<bool>,
+    ) -> InversionTerms {
         let k = &self.k;
-        let (g, dg_dphi) = self.g_and_slope(reference.knee_angle_rad)?;
-        let inv_gl = k.inv_l / g;
-        let dphi = reference.knee_velocity_rad_per_s;
-        let omega = dphi * inv_gl;
-        let accel = (reference.knee_acceleration_rad_per_s2 - dphi * dphi * dg_dphi / g) * inv_gl;
-        let axial = g * (reference.knee_moment_nm - k.spring * reference.knee_angle_rad);
+        let ReferenceTerms { omega, accel, axial, .. } = *terms;
         // Power through the TF from the nut: e6 l omega with e6 = F - m l theta_m''.
         let back = branch.unwrap_or((axial - k.m * k.l * accel) * omega >= 0.0);
         let (eta, inv_j) =
@@ -521,13 +549,30 @@ impl Actuator {
             * (accel / inv_j - eta * k.l * axial + k.alpha2_over_r * omega + friction);
         // (C.8), differentiated: d(q_C^2)/dt = 2 (-w^2/(R C) + alpha w theta_m'/R)
         let rate = 2.0 * w * (k.alpha * omega - w * k.inv_c) * k.inv_r;
-        Ok(InversionTerms {
+        InversionTerms {
             u_times_charge_c: w,
             charge_squared_rate: rate,
             motor_speed_rad_per_s: omega,
             motor_acceleration_rad_per_s2: accel,
-        })
+        }
     }
+}
+
+/// The design-dependent terms of the inversion at one reference sample
+/// (reference motor speed and acceleration, axial force, switching factors,
+/// `sin(theta2)`), which do not depend on the plant state.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct ReferenceTerms {
+    /// Reference motor speed `phi_k'/(G l)` (rad/s).
+    pub(crate) omega: f64,
+    /// Reference motor acceleration (rad/s^2).
+    pub(crate) accel: f64,
+    /// `G (M_k - K phi_k)` on the reference (N).
+    pub(crate) axial: f64,
+    /// [`Actuator::switching_factors`] at this sample.
+    pub(crate) switching_factors: Option<(f64, f64)>,
+    /// `sin(theta2)` at the reference angle.
+    pub(crate) sin_theta2: f64,
 }
 
 #[cfg(test)]

@@ -153,6 +153,24 @@ impl StrideReference {
         self.t_start_s + n as f64 * self.step_s
     }
 
+    /// Index into [`Self::samples`] of the half-step grid point at time `t`
+    /// (within 1e-9 of a half step; times before the start map to sample 0,
+    /// times past the end to the last), or `None` between grid points: the
+    /// times at which [`Self::at`] returns a stored sample.
+    #[inline]
+    pub fn grid_index(&self, t: f64) -> Option<usize> {
+        self.grid_index_of((t - self.t_start_s) / (0.5 * self.step_s))
+    }
+
+    #[inline]
+    fn grid_index_of(&self, x: f64) -> Option<usize> {
+        if x <= 0.0 {
+            return Some(0);
+        }
+        let j = x.round();
+        ((x - j).abs() < 1e-9).then(|| (j as usize).min(self.samples.len() - 1))
+    }
+
     /// The reference at time `t`: exact on the half-step grid (RK4 stages
     /// land there); between grid points, on the step `[t_n, t_n + h]`
     /// holding `t`, a local interpolant that is exact for piecewise cubics
@@ -165,13 +183,8 @@ impl StrideReference {
     #[inline]
     pub fn at(&self, t: f64) -> KneeSample {
         let x = (t - self.t_start_s) / (0.5 * self.step_s);
-        let last = self.samples.len() - 1;
-        if x <= 0.0 {
-            return self.samples[0];
-        }
-        let j = x.round();
-        if (x - j).abs() < 1e-9 {
-            return self.samples[(j as usize).min(last)];
+        if let Some(j) = self.grid_index_of(x) {
+            return self.samples[j];
         }
         let n = ((0.5 * x).floor() as usize).min(self.steps - 1);
         let s = (0.5 * x - n as f64).clamp(0.0, 1.0);

@@ -45,12 +45,13 @@
 //! kinetic `(J_m + m l^2) theta_m'^2/2`, capacitor `q^2/(2C)`) come from the
 //! state, so the balance residual is the integration error alone.
 
+use std::borrow::Cow;
 use std::cell::{Cell, RefCell};
 
 use ode::{OdeSystem, Rk4};
 
 use crate::error::{ActuatorError, Infeasibility};
-use crate::model::{Actuator, ActuatorState, Evaluation, ModelKind};
+use crate::model::{Actuator, ActuatorState, Evaluation, ModelKind, ReferenceTerms};
 use crate::reference::StrideReference;
 
 /// Which states to integrate.
@@ -71,12 +72,12 @@ pub struct StrideSystem<'a> {
     outputs: Outputs,
     /// The first infeasibility met at any stage (rhs cannot return errors).
     infeasible: Cell<Option<Infeasibility>>,
-    /// One-entry memo of the inversion terms `(t, w, d(q^2)/dt)`: RK4 stages
-    /// 2 and 3 share a time, and stage 4 is the next step's stage 1, so the
-    /// reference-side inversion is computed twice per step instead of four
-    /// times. Keyed by time and imposed branch (a split step evaluates the
-    /// switch instant on both sides).
-    memo: Cell<(f64, u8, f64, f64)>,
+    /// The reference-side terms of the inversion at every half-step sample
+    /// ([`reference_terms`]): they depend on the design and the reference,
+    /// not on the plant state, so they are computed once per stride (RK4
+    /// stages land on the half-step grid; only split sub-steps of the
+    /// friction models evaluate the reference between grid points).
+    terms: Cow<'a, [ReferenceTerms]>,
     /// The switch branch imposed on the current sub-step (see the module doc).
     branch: Cell<Option<bool>>,
     /// Switching factors at the end node of the last step `(node, theta_m', e6)`.
@@ -93,15 +94,6 @@ struct SubSteps {
 
 /// At most two bracketed roots per factor and half step.
 const MAX_SUBSTEPS: usize = 5;
-
-#[inline]
-fn branch_code(b: Option<bool>) -> u8 {
-    match b {
-        None => 0,
-        Some(false) => 1,
-        Some(true) => 2,
-    }
-}
 
 #[inline]
 fn branch_of(omega: f64, e6: f64) -> bool {
@@ -135,15 +127,65 @@ fn illinois(
     Ok(b)
 }
 
+/// The reference-side terms of `actuator` at every half-step sample of
+/// `reference`, into `out` (cleared first), with the geometric feasibility of
+/// the reference motion (§3.3.1: `b` and `G` real at every sample, and the
+/// crank angle `theta2` not passing a dead centre (0 or pi, where `G` is
+/// infinite) between samples, which sampled data would otherwise step over).
+///
+/// # Errors
+/// The [`Infeasibility`] met first, in sample order.
+fn reference_terms(
+    actuator: &Actuator,
+    reference: &StrideReference,
+    out: &mut Vec<ReferenceTerms>,
+) -> Result<(), Infeasibility> {
+    out.clear();
+    let mut previous_positive: Option<bool> = None;
+    for s in reference.samples() {
+        let terms = actuator.reference_terms(s)?;
+        let positive = terms.sin_theta2 > 0.0;
+        if previous_positive.is_some_and(|p| p != positive) {
+            let theta2 = actuator.geometry().theta2_of_knee_angle(s.knee_angle_rad);
+            return Err(Infeasibility::ModulusNotReal {
+                theta2_rad: theta2,
+                acos_argument: -theta2.cos(),
+            });
+        }
+        previous_positive = Some(positive);
+        out.push(terms);
+    }
+    Ok(())
+}
+
 impl<'a> StrideSystem<'a> {
     /// A simulation of `actuator` on `reference`.
-    pub fn new(actuator: &'a Actuator, reference: &'a StrideReference, outputs: Outputs) -> Self {
+    ///
+    /// # Errors
+    /// [`Infeasibility`] if the reference motion is geometrically infeasible
+    /// for this design ([`check_reference_geometry`]).
+    pub fn new(
+        actuator: &'a Actuator,
+        reference: &'a StrideReference,
+        outputs: Outputs,
+    ) -> Result<Self, Infeasibility> {
+        let mut terms = Vec::with_capacity(reference.samples().len());
+        reference_terms(actuator, reference, &mut terms)?;
+        Ok(Self::with_terms(actuator, reference, outputs, Cow::Owned(terms)))
+    }
+
+    fn with_terms(
+        actuator: &'a Actuator,
+        reference: &'a StrideReference,
+        outputs: Outputs,
+        terms: Cow<'a, [ReferenceTerms]>,
+    ) -> Self {
         Self {
             actuator,
             reference,
             outputs,
             infeasible: Cell::new(None),
-            memo: Cell::new((f64::NAN, 0, 0.0, 0.0)),
+            terms,
             branch: Cell::new(None),
             factors_carry: Cell::new((usize::MAX, 0.0, 0.0)),
         }
@@ -151,12 +193,12 @@ impl<'a> StrideSystem<'a> {
 
     /// Switching factors at step node `n` (carried over from the previous
     /// step's end node when possible).
-    fn factors_at_node(&self, n: usize) -> Result<Option<(f64, f64)>, Infeasibility> {
+    fn factors_at_node(&self, n: usize) -> Option<(f64, f64)> {
         let (node, w, e6) = self.factors_carry.get();
         if node == n {
-            return Ok(Some((w, e6)));
+            return Some((w, e6));
         }
-        self.actuator.switching_factors(self.reference.at_step(n))
+        self.terms[2 * n].switching_factors
     }
 
     /// The sub-steps of step `n`: split at the switch instants located on
@@ -167,12 +209,11 @@ impl<'a> StrideSystem<'a> {
         let mut out =
             SubSteps { bounds: [t0 + h; MAX_SUBSTEPS + 1], branch: [None; MAX_SUBSTEPS], count: 1 };
         out.bounds[0] = t0;
-        let Some(f0) = self.factors_at_node(n)? else {
+        let Some(f0) = self.factors_at_node(n) else {
             return Ok(out);
         };
-        let samples = self.reference.samples();
-        let fm = self.actuator.switching_factors(&samples[2 * n + 1])?.unwrap_or(f0);
-        let f1 = self.actuator.switching_factors(&samples[2 * n + 2])?.unwrap_or(f0);
+        let fm = self.terms[2 * n + 1].switching_factors.unwrap_or(f0);
+        let f1 = self.terms[2 * n + 2].switching_factors.unwrap_or(f0);
         self.factors_carry.set((n + 1, f1.0, f1.1));
         let points = [(t0, f0), (t0 + 0.5 * h, fm), (t0 + h, f1)];
         let mut roots = [0.0; MAX_SUBSTEPS - 1];
@@ -235,7 +276,7 @@ impl<'a> StrideSystem<'a> {
     /// [`Infeasibility`] if the geometry is infeasible at the first sample.
     pub fn initial_state(&self) -> Result<Vec<f64>, Infeasibility> {
         let r0 = self.reference.at_step(0);
-        let inv = self.actuator.inversion_terms(r0)?;
+        let inv = self.actuator.inversion_from_terms(&self.terms[0], None);
         let q0 = self.actuator.design().initial_charge_c;
         let mut y = vec![r0.knee_angle_rad, inv.motor_speed_rad_per_s, q0, q0 * q0];
         if self.outputs == Outputs::Full {
@@ -255,18 +296,22 @@ impl<'a> StrideSystem<'a> {
         }
     }
 
-    /// Converter ratio at time `t` from the inverted charge `Q` (state 3),
-    /// with the feasibility checks of §3.3.1.
+    /// Converter ratio at time `t` (half-step sample `grid`, if on the
+    /// grid) from the inverted charge `Q` (state 3), with the feasibility
+    /// checks of §3.3.1.
     #[inline]
-    fn control(&self, t: f64, charge_squared: f64) -> Result<(f64, f64), Infeasibility> {
+    fn control(
+        &self,
+        t: f64,
+        grid: Option<usize>,
+        charge_squared: f64,
+    ) -> Result<(f64, f64), Infeasibility> {
         let branch = self.branch.get();
-        let code = branch_code(branch);
-        let (t_memo, code_memo, mut w, mut rate) = self.memo.get();
-        if t.to_bits() != t_memo.to_bits() || code != code_memo {
-            let inv = self.actuator.inversion_terms_on_branch(&self.reference.at(t), branch)?;
-            (w, rate) = (inv.u_times_charge_c, inv.charge_squared_rate);
-            self.memo.set((t, code, w, rate));
-        }
+        let inv = match grid {
+            Some(j) => self.actuator.inversion_from_terms(&self.terms[j], branch),
+            None => self.actuator.inversion_terms_on_branch(&self.reference.at(t), branch)?,
+        };
+        let (w, rate) = (inv.u_times_charge_c, inv.charge_squared_rate);
         if charge_squared.is_nan() || charge_squared <= 0.0 {
             return Err(Infeasibility::ChargeNotReal { time_s: t, charge_squared });
         }
@@ -284,7 +329,7 @@ impl<'a> StrideSystem<'a> {
     /// [`Infeasibility`] from the inversion or the geometry.
     pub fn evaluate(&self, t: f64, y: &[f64]) -> Result<(f64, Evaluation, f64), Infeasibility> {
         self.branch.set(None);
-        let (u, _) = self.control(t, y[3])?;
+        let (u, _) = self.control(t, self.reference.grid_index(t), y[3])?;
         let m_k = self.reference.at(t).knee_moment_nm;
         let state = ActuatorState {
             knee_angle_rad: y[0],
@@ -304,8 +349,12 @@ impl OdeSystem for StrideSystem<'_> {
     }
 
     fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) {
-        let result = self.control(t, y[3]).and_then(|(u, rate)| {
-            let m_k = self.reference.at(t).knee_moment_nm;
+        let grid = self.reference.grid_index(t);
+        let result = self.control(t, grid, y[3]).and_then(|(u, rate)| {
+            let m_k = match grid {
+                Some(j) => self.reference.samples()[j].knee_moment_nm,
+                None => self.reference.at(t).knee_moment_nm,
+            };
             let state = ActuatorState {
                 knee_angle_rad: y[0],
                 motor_speed_rad_per_s: y[1],
@@ -356,7 +405,7 @@ fn friction_power(actuator: &Actuator, omega: f64, e: &Evaluation) -> f64 {
 /// real): every half-step sample must have a real, finite modulus, and the
 /// crank angle `theta2` must not pass through a dead centre (0 or pi, where
 /// `G` is infinite) between samples, which sampled data would otherwise
-/// step over.
+/// step over. Every simulation checks this first.
 ///
 /// # Errors
 /// The [`Infeasibility`] met first.
@@ -364,21 +413,7 @@ pub fn check_reference_geometry(
     actuator: &Actuator,
     reference: &StrideReference,
 ) -> Result<(), Infeasibility> {
-    let geometry = actuator.geometry();
-    let mut previous_positive: Option<bool> = None;
-    for s in reference.samples() {
-        actuator.modulus(s.knee_angle_rad)?;
-        let theta2 = geometry.theta2_of_knee_angle(s.knee_angle_rad);
-        let positive = theta2.sin() > 0.0;
-        if previous_positive.is_some_and(|p| p != positive) {
-            return Err(Infeasibility::ModulusNotReal {
-                theta2_rad: theta2,
-                acos_argument: -theta2.cos(),
-            });
-        }
-        previous_positive = Some(positive);
-    }
-    Ok(())
+    reference_terms(actuator, reference, &mut Vec::with_capacity(reference.samples().len()))
 }
 
 /// Largest knee-angle error (rad) a cost evaluation accepts before it calls
@@ -390,43 +425,55 @@ pub const TRACKING_GUARD_RAD: f64 = 1e-3;
 
 thread_local! {
     static COST_STEPPER: RefCell<Rk4> = RefCell::new(Rk4::new(4));
+    static COST_TERMS: RefCell<Vec<ReferenceTerms>> = const { RefCell::new(Vec::new()) };
 }
 
 /// Capacitor charge gain over the stride, `q_C(T) - q_C(0)` (C): the
 /// negative of the BBO cost (3.23). Fixed-step RK4 on the reference's grid,
-/// no heap allocation (a thread-local stepper).
+/// no heap allocation (a thread-local stepper and reference-terms buffer).
 ///
 /// # Errors
 /// [`ActuatorError::Infeasible`] for a design that violates a constraint,
 /// [`ActuatorError::Integration`] if the state stops being finite.
 pub fn charge_gain(actuator: &Actuator, reference: &StrideReference) -> Result<f64, ActuatorError> {
-    check_reference_geometry(actuator, reference)?;
-    let sys = StrideSystem::new(actuator, reference, Outputs::ChargeOnly);
+    COST_TERMS.with(|terms| {
+        let mut terms = terms.borrow_mut();
+        reference_terms(actuator, reference, &mut terms)?;
+        let sys = StrideSystem::with_terms(
+            actuator,
+            reference,
+            Outputs::ChargeOnly,
+            Cow::Borrowed(&terms),
+        );
+        COST_STEPPER.with(|cell| charge_gain_on(&sys, &mut cell.borrow_mut()))
+    })
+}
+
+fn charge_gain_on(sys: &StrideSystem<'_>, stepper: &mut Rk4) -> Result<f64, ActuatorError> {
+    let (actuator, reference) = (sys.actuator, sys.reference);
     let r0 = reference.at_step(0);
-    let inv = actuator.inversion_terms(r0)?;
+    let inv = actuator.inversion_from_terms(&sys.terms[0], None);
     let q0 = actuator.design().initial_charge_c;
     let mut y = [r0.knee_angle_rad, inv.motor_speed_rad_per_s, q0, q0 * q0];
     let h = reference.step_s();
-    COST_STEPPER.with(|cell| {
-        let mut stepper = cell.borrow_mut();
-        for n in 0..reference.steps() {
-            let t = reference.time_of_step(n);
-            sys.advance(&mut stepper, n, &mut y)?;
-            if let Some(why) = sys.infeasibility() {
-                return Err(ActuatorError::Infeasible(why));
-            }
-            let error_rad = (y[0] - reference.at_step(n + 1).knee_angle_rad).abs();
-            if error_rad.is_nan() || error_rad > TRACKING_GUARD_RAD {
-                return Err(ActuatorError::Infeasible(Infeasibility::TrackingLost {
-                    time_s: t + h,
-                    error_rad,
-                }));
-            }
+    for n in 0..reference.steps() {
+        let t = reference.time_of_step(n);
+        sys.advance(stepper, n, &mut y)?;
+        if let Some(why) = sys.infeasibility() {
+            return Err(ActuatorError::Infeasible(why));
         }
-        // The end point's control must be feasible too.
-        sys.control(reference.t_end_s(), y[3])?;
-        Ok(y[2] - q0)
-    })
+        let error_rad = (y[0] - reference.at_step(n + 1).knee_angle_rad).abs();
+        if error_rad.is_nan() || error_rad > TRACKING_GUARD_RAD {
+            return Err(ActuatorError::Infeasible(Infeasibility::TrackingLost {
+                time_s: t + h,
+                error_rad,
+            }));
+        }
+    }
+    // The end point's control must be feasible too.
+    let t_end = reference.t_end_s();
+    sys.control(t_end, reference.grid_index(t_end), y[3])?;
+    Ok(y[2] - q0)
 }
 
 /// Per-step outputs of a stride simulation (one entry per RK4 node), in SI.
@@ -552,8 +599,7 @@ pub fn simulate_stride(
     actuator: &Actuator,
     reference: &StrideReference,
 ) -> Result<StrideSimulation, ActuatorError> {
-    check_reference_geometry(actuator, reference)?;
-    let sys = StrideSystem::new(actuator, reference, Outputs::Full);
+    let sys = StrideSystem::new(actuator, reference, Outputs::Full)?;
     let y0 = sys.initial_state()?;
     let fixed = *actuator.fixed();
     let design = *actuator.design();
