@@ -166,6 +166,10 @@ struct Constants {
     s_const: f64,
     c_cos_gamma: f64,
     pi_minus_phi_l: f64,
+    /// sin and cos of `pi - phi_l`, so that `theta2 = (pi - phi_l) - phi_k`
+    /// has its sine and cosine by angle addition from those of `phi_k`.
+    sin_p: f64,
+    cos_p: f64,
     /// eta when back-driven / driven (1, 1 without generalized friction).
     eta_back: f64,
     eta_driven: f64,
@@ -253,6 +257,8 @@ impl Actuator {
             s_const: a * a + d * d - cl * cl * sg * sg,
             c_cos_gamma: cl * design.gamma_rad.cos(),
             pi_minus_phi_l: std::f64::consts::PI - design.phi_l_rad,
+            sin_p: (std::f64::consts::PI - design.phi_l_rad).sin(),
+            cos_p: (std::f64::consts::PI - design.phi_l_rad).cos(),
             eta_back,
             eta_driven,
             inv_j_back: 1.0 / (jm + m * eta_back * lead * lead),
@@ -347,10 +353,13 @@ impl Actuator {
     /// `G` alone at a knee angle: the plant's hot path (one `sin_cos`, one
     /// `sqrt`, one division); same value and checks as [`Self::modulus`].
     #[inline]
-    fn g_only(&self, knee_angle_rad: f64) -> Result<f64, Infeasibility> {
+    fn g_only(&self, knee_angle_rad: f64, anchor: Option<&Anchor>) -> Result<f64, Infeasibility> {
         let k = &self.k;
         let theta2 = k.pi_minus_phi_l - knee_angle_rad;
-        let (sn, cs) = theta2.sin_cos();
+        let (sn, cs) = match anchor {
+            Some(a) => a.sin_cos_theta2(knee_angle_rad).unwrap_or_else(|| theta2.sin_cos()),
+            None => theta2.sin_cos(),
+        };
         let s = k.s_const - k.two_ad * cs;
         if s.is_nan() || s <= 0.0 || sn * sn <= 0.0 {
             return Err(self.modulus(knee_angle_rad).err().unwrap_or(
@@ -367,28 +376,32 @@ impl Actuator {
     #[inline]
     #[cfg(test)]
     fn g_and_slope(&self, knee_angle_rad: f64) -> Result<(f64, f64), Infeasibility> {
-        self.g_slope_and_sin(knee_angle_rad).map(|(g, slope, _)| (g, slope))
+        let theta2 = self.k.pi_minus_phi_l - knee_angle_rad;
+        self.g_slope_from(knee_angle_rad, theta2.sin_cos()).map(|(g, slope, _, _)| (g, slope))
     }
 
-    /// [`Self::g_and_slope`] and `sin(theta2)` (whose sign tells on which
-    /// side of a dead centre the crank is).
+    /// `G`, `dG/dphi` from `sin`, `cos` of `theta2` (the checks of
+    /// [`Self::modulus`]); returns `(G, dG/dphi, sin(theta2), cos(theta2))`.
     #[inline]
-    fn g_slope_and_sin(&self, knee_angle_rad: f64) -> Result<(f64, f64, f64), Infeasibility> {
+    fn g_slope_from(
+        &self,
+        knee_angle_rad: f64,
+        (sn, cs): (f64, f64),
+    ) -> Result<(f64, f64, f64, f64), Infeasibility> {
         let k = &self.k;
-        let theta2 = k.pi_minus_phi_l - knee_angle_rad;
-        let (sn, cs) = theta2.sin_cos();
         let s = k.s_const - k.two_ad * cs;
         let sin2 = sn * sn;
         if s.is_nan() || s <= 0.0 || sin2 <= 0.0 {
+            let theta2 = k.pi_minus_phi_l - knee_angle_rad;
             return self
                 .modulus(knee_angle_rad)
-                .map(|m| (m.g_rad_per_m, m.dg_dphi_per_m, theta2.sin()));
+                .map(|m| (m.g_rad_per_m, m.dg_dphi_per_m, theta2.sin(), theta2.cos()));
         }
         let root = s.sqrt();
         let g = root * k.inv_ad / sn.abs();
         // dG/dtheta2 = sgn(sin) (1/sqrt(S) - sqrt(S) cos/(a d sin^2)), dG/dphi = -dG/dtheta2.
         let dg_dtheta2 = sn.signum() * (1.0 / root - root * cs * k.inv_ad / sin2);
-        Ok((g, -dg_dtheta2, sn))
+        Ok((g, -dg_dtheta2, sn, cs))
     }
 
     /// The state equations of this model at one state (thesis eqs.
@@ -403,7 +416,7 @@ impl Actuator {
         knee_moment_nm: f64,
         u: f64,
     ) -> Result<Evaluation, Infeasibility> {
-        self.evaluate_on_branch(state, knee_moment_nm, u, None)
+        self.evaluate_on_branch(state, knee_moment_nm, u, None, None)
     }
 
     /// [`Self::evaluate`] with the switch branch optionally imposed:
@@ -421,12 +434,13 @@ impl Actuator {
         knee_moment_nm: f64,
         u: f64,
         branch: Option<bool>,
+        anchor: Option<&Anchor>,
     ) -> Result<Evaluation, Infeasibility> {
         let k = &self.k;
         let phi = state.knee_angle_rad;
         let omega = state.motor_speed_rad_per_s;
         let q = state.capacitor_charge_c;
-        let g = self.g_only(phi)?;
+        let g = self.g_only(phi, anchor)?;
         let axial = g * (knee_moment_nm - k.spring * phi);
         let friction = match branch {
             None => self.friction_torque_nm(omega),
@@ -501,8 +515,34 @@ impl Actuator {
         &self,
         reference: &KneeSample,
     ) -> Result<ReferenceTerms, Infeasibility> {
+        let theta2 = self.k.pi_minus_phi_l - reference.knee_angle_rad;
+        self.reference_terms_from(reference, theta2.sin_cos())
+    }
+
+    /// [`Self::reference_terms`] at a grid sample whose knee angle has the
+    /// precomputed (design-independent) `sin`, `cos`: those of `theta2 =
+    /// (pi - phi_l) - phi_k` follow by angle addition, without a `sin_cos`.
+    #[inline]
+    pub(crate) fn reference_terms_on_grid(
+        &self,
+        reference: &KneeSample,
+        (sin_phi, cos_phi): (f64, f64),
+    ) -> Result<ReferenceTerms, Infeasibility> {
         let k = &self.k;
-        let (g, dg_dphi, sin_theta2) = self.g_slope_and_sin(reference.knee_angle_rad)?;
+        let sin_cos_theta2 =
+            (k.sin_p * cos_phi - k.cos_p * sin_phi, k.cos_p * cos_phi + k.sin_p * sin_phi);
+        self.reference_terms_from(reference, sin_cos_theta2)
+    }
+
+    #[inline]
+    fn reference_terms_from(
+        &self,
+        reference: &KneeSample,
+        sin_cos_theta2: (f64, f64),
+    ) -> Result<ReferenceTerms, Infeasibility> {
+        let k = &self.k;
+        let (g, dg_dphi, sin_theta2, cos_theta2) =
+            self.g_slope_from(reference.knee_angle_rad, sin_cos_theta2)?;
         let inv_gl = k.inv_l / g;
         let dphi = reference.knee_velocity_rad_per_s;
         let omega = dphi * inv_gl;
@@ -513,7 +553,7 @@ impl Actuator {
             Friction::Complex(_) => Some((dphi * k.inv_l / g, 1.0)),
             Friction::Generalized { .. } => Some((omega, axial - k.m * k.l * accel)),
         };
-        Ok(ReferenceTerms { omega, accel, axial, switching_factors, sin_theta2 })
+        Ok(ReferenceTerms { omega, accel, axial, switching_factors, sin_theta2, cos_theta2 })
     }
 
     /// [`Self::inversion_terms`] with the switch branch optionally imposed
@@ -573,11 +613,79 @@ pub(crate) struct ReferenceTerms {
     pub(crate) switching_factors: Option<(f64, f64)>,
     /// `sin(theta2)` at the reference angle.
     pub(crate) sin_theta2: f64,
+    /// `cos(theta2)` at the reference angle.
+    pub(crate) cos_theta2: f64,
+}
+
+/// A reference sample near which the plant is evaluated: its knee angle
+/// and the `sin`, `cos` of its `theta2`. An RK4 stage state stays within the
+/// tracking error plus `O(h^2)` of the reference, so `sin`, `cos` of the
+/// stage's `theta2 = theta2_ref - eps` follow by angle addition with a short
+/// Taylor series in `eps = phi_k - phi_k,ref` (no `sin_cos` call).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Anchor {
+    /// Reference knee angle (rad).
+    pub(crate) knee_angle_rad: f64,
+    /// `sin(theta2)`, `cos(theta2)` at that angle.
+    pub(crate) sin_theta2: f64,
+    pub(crate) cos_theta2: f64,
+}
+
+/// Largest `|phi_k - phi_k,ref|` (rad) for which [`Anchor::sin_cos_theta2`]
+/// uses its series: at 1e-2 the first omitted terms, `eps^9/9!` and
+/// `eps^10/10!`, are below 3e-24, far under one rounding of `sin_cos`.
+const ANCHOR_MAX_EPS_RAD: f64 = 1e-2;
+
+impl Anchor {
+    /// `(sin, cos)` of `theta2` at knee angle `phi`, or `None` if `phi` is
+    /// farther than [`ANCHOR_MAX_EPS_RAD`] from the anchor.
+    #[inline]
+    pub(crate) fn sin_cos_theta2(&self, phi: f64) -> Option<(f64, f64)> {
+        let eps = phi - self.knee_angle_rad;
+        if eps.is_nan() || eps.abs() > ANCHOR_MAX_EPS_RAD {
+            return None;
+        }
+        let e2 = eps * eps;
+        // sin(eps) to eps^7, cos(eps) to eps^8 (Horner).
+        let sin_eps =
+            eps * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0) * (1.0 - e2 * (1.0 / 42.0))));
+        let cos_eps = 1.0
+            - e2 * 0.5
+                * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0) * (1.0 - e2 * (1.0 / 56.0))));
+        // theta2 = theta2_ref - eps.
+        Some((
+            self.sin_theta2 * cos_eps - self.cos_theta2 * sin_eps,
+            self.cos_theta2 * cos_eps + self.sin_theta2 * sin_eps,
+        ))
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Angle addition with the short series of [`Anchor::sin_cos_theta2`]
+    /// equals `sin_cos` of `theta2 = theta2_ref - eps` to 4e-16 (two
+    /// roundings of values of magnitude <= 1) for `|eps| <= 1e-2`, over
+    /// reference angles all around the circle; beyond that, or for NaN, it
+    /// declines.
+    #[test]
+    fn anchored_sin_cos_matches_libm() {
+        for i in 0..64 {
+            let theta_ref = -3.1 + 6.2 * f64::from(i) / 63.0;
+            let phi_ref = 0.3 + 0.01 * f64::from(i);
+            let (sin_theta2, cos_theta2) = theta_ref.sin_cos();
+            let anchor = Anchor { knee_angle_rad: phi_ref, sin_theta2, cos_theta2 };
+            for k in -50..=50 {
+                let eps = 0.99e-2 * f64::from(k) / 50.0;
+                let (s, c) = anchor.sin_cos_theta2(phi_ref + eps).unwrap();
+                let (s0, c0) = (theta_ref - eps).sin_cos();
+                assert!((s - s0).abs() <= 4e-16 && (c - c0).abs() <= 4e-16, "{theta_ref} {eps}");
+            }
+            assert_eq!(anchor.sin_cos_theta2(phi_ref + 1.1e-2), None);
+            assert_eq!(anchor.sin_cos_theta2(f64::NAN), None);
+        }
+    }
 
     /// The fast `G`, `dG/dphi` of the reference side equal the geometry's
     /// [`CrankSlider::modulus`] (an independent formula, with `sin`/`cos` of

@@ -42,6 +42,9 @@ pub struct StrideReference {
     samples: Vec<KneeSample>,
     /// Knee moment at t_start + (n + 1/4) step, n = 0 .. steps (N m).
     quarter_moments_nm: Vec<f64>,
+    /// `(sin, cos)` of the knee angle of every sample: design-independent,
+    /// computed once (the crank angle's follow by angle addition).
+    sin_cos_knee_angle: Vec<(f64, f64)>,
 }
 
 impl StrideReference {
@@ -113,7 +116,16 @@ impl StrideReference {
             }
             quarter_moments_nm.push(m);
         }
-        Ok(Self { t_start_s, step_s, steps, substeps, samples, quarter_moments_nm })
+        let sin_cos_knee_angle = samples.iter().map(|s| s.knee_angle_rad.sin_cos()).collect();
+        Ok(Self {
+            t_start_s,
+            step_s,
+            steps,
+            substeps,
+            samples,
+            quarter_moments_nm,
+            sin_cos_knee_angle,
+        })
     }
 
     /// Start time (s).
@@ -143,6 +155,10 @@ impl StrideReference {
     /// All half-step samples.
     pub fn samples(&self) -> &[KneeSample] {
         &self.samples
+    }
+    /// `(sin, cos)` of the knee angle of every half-step sample.
+    pub fn sin_cos_knee_angle(&self) -> &[(f64, f64)] {
+        &self.sin_cos_knee_angle
     }
     /// Step indices of the original data samples (every `substeps` steps).
     pub fn data_sample_indices(&self) -> impl Iterator<Item = usize> + '_ {

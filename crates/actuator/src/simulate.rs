@@ -51,7 +51,7 @@ use std::cell::{Cell, RefCell};
 use ode::{OdeSystem, Rk4};
 
 use crate::error::{ActuatorError, Infeasibility};
-use crate::model::{Actuator, ActuatorState, Evaluation, ModelKind, ReferenceTerms};
+use crate::model::{Actuator, ActuatorState, Anchor, Evaluation, ModelKind, ReferenceTerms};
 use crate::reference::StrideReference;
 
 /// Which states to integrate.
@@ -142,8 +142,8 @@ fn reference_terms(
 ) -> Result<(), Infeasibility> {
     out.clear();
     let mut previous_positive: Option<bool> = None;
-    for s in reference.samples() {
-        let terms = actuator.reference_terms(s)?;
+    for (s, &sin_cos) in reference.samples().iter().zip(reference.sin_cos_knee_angle()) {
+        let terms = actuator.reference_terms_on_grid(s, sin_cos)?;
         let positive = terms.sin_theta2 > 0.0;
         if previous_positive.is_some_and(|p| p != positive) {
             let theta2 = actuator.geometry().theta2_of_knee_angle(s.knee_angle_rad);
@@ -351,9 +351,17 @@ impl OdeSystem for StrideSystem<'_> {
     fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) {
         let grid = self.reference.grid_index(t);
         let result = self.control(t, grid, y[3]).and_then(|(u, rate)| {
-            let m_k = match grid {
-                Some(j) => self.reference.samples()[j].knee_moment_nm,
-                None => self.reference.at(t).knee_moment_nm,
+            let (m_k, anchor) = match grid {
+                Some(j) => {
+                    let (r, terms) = (&self.reference.samples()[j], &self.terms[j]);
+                    let anchor = Anchor {
+                        knee_angle_rad: r.knee_angle_rad,
+                        sin_theta2: terms.sin_theta2,
+                        cos_theta2: terms.cos_theta2,
+                    };
+                    (r.knee_moment_nm, Some(anchor))
+                }
+                None => (self.reference.at(t).knee_moment_nm, None),
             };
             let state = ActuatorState {
                 knee_angle_rad: y[0],
@@ -361,7 +369,7 @@ impl OdeSystem for StrideSystem<'_> {
                 capacitor_charge_c: y[2],
             };
             self.actuator
-                .evaluate_on_branch(&state, m_k, u, self.branch.get())
+                .evaluate_on_branch(&state, m_k, u, self.branch.get(), anchor.as_ref())
                 .map(|e| (u, rate, m_k, e))
         });
         match result {
