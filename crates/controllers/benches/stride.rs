@@ -1,10 +1,12 @@
 //! Criterion bench: one closed-loop stride of the Chapter V system (hip robot,
-//! contact, switched controller, ROS2 at 1 ms) on the demonstration setup,
-//! in the air and with heel/toe contact for part of the cycle.
+//! contact, switched controller) on the demonstration setup, in the air and
+//! with heel/toe contact for part of the cycle: error-controlled ROS2 at the
+//! Chapter V tolerances, and fixed ROS2 steps of 1 ms and 0.25 ms.
 
 use std::hint::black_box;
 use std::time::Duration;
 
+use controllers::hip::Integration;
 use controllers::stride::demo_setup;
 use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -20,11 +22,15 @@ fn stride(c: &mut Criterion) {
     let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP)
         .expect("Table XIV gains are valid");
     let mut group = c.benchmark_group("closed_loop_stride_1s");
-    for (name, threshold, jacobian_every) in
-        [("air_jac1", None, 1), ("contact_jac1", Some(0.16), 1), ("contact_jac5", Some(0.16), 5)]
-    {
+    let fixed = |substeps| Integration::Fixed { substeps, jacobian_every: 1 };
+    for (name, threshold, integration) in [
+        ("air_adaptive", None, Integration::chapter5()),
+        ("contact_adaptive", Some(0.16), Integration::chapter5()),
+        ("contact_fixed_1ms", Some(0.16), fixed(10)),
+        ("contact_fixed_0.25ms", Some(0.16), fixed(40)),
+    ] {
         let mut setup = demo_setup(threshold).expect("demo setup is valid");
-        setup.jacobian_every = jacobian_every;
+        setup.integration = integration;
         group.bench_with_input(BenchmarkId::from_parameter(name), &setup, |b, s| {
             b.iter(|| black_box(s.simulate(black_box(&gains)).expect("valid setup").cost.cost))
         });

@@ -7,8 +7,8 @@
 //! - [`TreadmillContact`] adapts [`contact::model::NovelModel`] (two filter
 //!   states, eq. (4.7)) to the robot's [`GroundContact`] plug-in.
 //! - [`SwitchedController`] is the robot's [`hiprobot_dynamics::simulate::ControlLaw`]:
-//!   gains from the [`GaitStateMachine`]'s state, the FSM updated between RK4
-//!   steps (never inside a stage), the ground forces seen as `T_e = -J^T F`
+//!   gains from the [`GaitStateMachine`]'s state, the FSM updated between
+//!   integrator steps (never inside a stage), the ground forces seen as `T_e = -J^T F`
 //!   (the quantity the plant sees).
 //! - [`HipSensing`] maps the robot's coordinates to the FSM's signal
 //!   conventions.
@@ -345,31 +345,155 @@ pub struct LoopSample {
     pub state: GaitState,
 }
 
-/// Integration settings of [`simulate_closed_loop`].
+/// How [`simulate_closed_loop`] integrates: ROS2 ([`ode::Ros2`]) with fixed
+/// steps, or error-controlled ([`ode::AdaptiveRos2`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Integration {
+    /// `substeps` equal ROS2 steps per record interval, a Jacobian every
+    /// `jacobian_every` steps and at every FSM switch. Deterministic step
+    /// sequence; the error is not controlled (a gain set whose fast modes
+    /// the step does not resolve is simulated wrongly without notice).
+    Fixed {
+        /// Steps per record interval (>= 1).
+        substeps: usize,
+        /// Jacobian refresh period (steps, >= 1).
+        jacobian_every: usize,
+    },
+    /// Error-controlled ROS2 steps: the local error of every state is held
+    /// within its tolerance (see [`Tolerances`]), including the knee's
+    /// work accumulator, so the energy term of (5.21) is as accurate as the
+    /// tracking terms.
+    Adaptive(Tolerances),
+}
+
+impl Integration {
+    /// The default of Chapter V: [`Integration::Adaptive`] with
+    /// [`Tolerances::chapter5`].
+    pub fn chapter5() -> Self {
+        Self::Adaptive(Tolerances::chapter5())
+    }
+}
+
+/// Error tolerances of [`Integration::Adaptive`], per kind of state
+/// (absolute, in the state's SI unit), and the step limits.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Tolerances {
+    /// Relative tolerance (all states).
+    pub rtol: f64,
+    /// Joint positions q1..q4 (m, rad).
+    pub position: f64,
+    /// Joint velocities (m/s, rad/s).
+    pub velocity: f64,
+    /// The knee's actuator work `∫ u3 q3' dt` (J): the (5.21) energy term.
+    pub knee_energy_j: f64,
+    /// The other energy accumulators (J): reported, not in the cost.
+    pub other_energy_j: f64,
+    /// Contact filter states (m/s) and controller states.
+    pub auxiliary: f64,
+    /// Largest step (s): bounds how late an FSM switch can be detected.
+    pub max_step_s: f64,
+    /// Step budget for one run (accepted + rejected); exceeding it is a
+    /// failed simulation.
+    pub max_steps: usize,
+    /// Accepted steps a Jacobian is reused for.
+    pub jacobian_every: usize,
+}
+
+impl Tolerances {
+    /// The Chapter V tolerances: q 1e-5 (m, rad), q' 1e-3, knee work 1e-3 J,
+    /// other energies 1e-2 J, auxiliary states 1e-3, rtol 1e-5, steps up to
+    /// 1 ms, at most 200 000 steps per stride, a Jacobian reused for up to 8
+    /// accepted steps. Chosen by the convergence study of
+    /// `docs/chapter5.md` (`reproduce chapter5 --check-integration`): on the
+    /// baselines and an optimized gain set, these give the cost (5.21)
+    /// within 0.002 and ΔE3 within 0.05 J of the run at 1/100 of them, at
+    /// 3-8x fewer steps than 1/10 of them (the knee work accumulator is the
+    /// state that limits the step most often).
+    pub fn chapter5() -> Self {
+        Self {
+            rtol: 1e-5,
+            position: 1e-5,
+            velocity: 1e-3,
+            knee_energy_j: 1e-3,
+            other_energy_j: 1e-2,
+            auxiliary: 1e-3,
+            max_step_s: 1e-3,
+            max_steps: 200_000,
+            jacobian_every: 8,
+        }
+    }
+
+    /// Every tolerance multiplied by `factor` (step limits unchanged).
+    pub fn scaled(self, factor: f64) -> Self {
+        Self {
+            rtol: self.rtol * factor,
+            position: self.position * factor,
+            velocity: self.velocity * factor,
+            knee_energy_j: self.knee_energy_j * factor,
+            other_energy_j: self.other_energy_j * factor,
+            auxiliary: self.auxiliary * factor,
+            ..self
+        }
+    }
+
+    /// The per-state absolute tolerances for a closed loop of `layout`.
+    fn atol(&self, layout: &hiprobot_dynamics::simulate::StateLayout) -> Vec<f64> {
+        use hiprobot_dynamics::simulate::StateLayout;
+        (0..layout.dim())
+            .map(|i| match i {
+                0..4 => self.position,
+                4..8 => self.velocity,
+                i if i == StateLayout::ACTUATOR_WORK + 2 => self.knee_energy_j,
+                i if i < StateLayout::ROBOT_LEN => self.other_energy_j,
+                _ => self.auxiliary,
+            })
+            .collect()
+    }
+}
+
+/// Integration and recording settings of [`simulate_closed_loop`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LoopSettings {
-    /// ROS2 step (s).
-    pub step_s: f64,
-    /// Number of steps.
-    pub steps: usize,
-    /// Record every this many steps (the first state is recorded too).
-    pub record_every: usize,
-    /// Jacobian refresh period (steps); it is also refreshed at every FSM switch.
-    pub jacobian_every: usize,
+    /// Time between recorded samples (s); the integrator lands on every one.
+    pub record_interval_s: f64,
+    /// Number of record intervals (samples recorded: this + 1).
+    pub records: usize,
+    /// Fixed or error-controlled ROS2.
+    pub integration: Integration,
     /// Stop early (returning the samples so far) when q4 moves more than
     /// this between consecutive recorded samples: the thesis' divergence rule
     /// (§5.5), checked during the run so a diverged candidate costs little.
     pub stop_on_ankle_jump_rad: Option<f64>,
 }
 
+/// Integrator work of one [`simulate_closed_loop`] run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoopStats {
+    /// Accepted steps.
+    pub accepted_steps: usize,
+    /// Rejected steps (adaptive only).
+    pub rejected_steps: usize,
+    /// Right-hand-side evaluations (including Jacobian columns).
+    pub rhs_calls: usize,
+    /// Jacobian evaluations.
+    pub jacobians: usize,
+    /// Smallest accepted step (s).
+    pub min_step_s: f64,
+}
+
 /// Simulates the robot `model` on `contact` under `controller` with the
-/// linearly implicit ROS2 method ([`crate::rosenbrock`]) on the
-/// `hiprobot-dynamics` closed-loop system (robot, contact states, energy
-/// accumulators, compensator `z`). The FSM is updated after every step.
+/// linearly implicit ROS2 method ([`ode::Ros2`], [`ode::AdaptiveRos2`]) on
+/// the `hiprobot-dynamics` closed-loop system (robot, contact states, energy
+/// accumulators, compensator `z`), recording every
+/// [`LoopSettings::record_interval_s`]. The FSM is updated after every
+/// accepted step; an FSM switch refreshes the Jacobian. The Jacobian skips
+/// the energy accumulators' columns (they feed nothing back, so those
+/// columns are zero).
 ///
 /// # Errors
-/// [`crate::ControlError::Simulation`] when the state becomes non-finite (divergence)
-/// or a setting is invalid.
+/// [`crate::ControlError::Simulation`] when the state becomes non-finite
+/// (divergence), the adaptive step budget runs out or the step collapses, or
+/// a setting is invalid.
 pub fn simulate_closed_loop<C: GroundContact>(
     model: &RobotModel,
     contact: &C,
@@ -378,16 +502,23 @@ pub fn simulate_closed_loop<C: GroundContact>(
     q0: &Vector4<f64>,
     qd0: &Vector4<f64>,
     settings: &LoopSettings,
-) -> Result<Vec<LoopSample>, crate::ControlError> {
+) -> Result<(Vec<LoopSample>, LoopStats), crate::ControlError> {
     use hiprobot_dynamics::kinematics::{LegTrig, foot_kinematics_from_trig};
     use hiprobot_dynamics::simulate::{ClosedLoopSystem, StateLayout};
     let sim_err = |t_s: f64, source: ode::OdeError| crate::ControlError::Simulation { t_s, source };
-    if settings.record_every == 0 {
-        return Err(crate::ControlError::InvalidParameter {
-            parameter: "record_every".into(),
-            value: 0.0,
-            reason: "must be >= 1",
-        });
+    let invalid = |parameter: &str, value: f64, reason| crate::ControlError::InvalidParameter {
+        parameter: parameter.into(),
+        value,
+        reason,
+    };
+    let dt = settings.record_interval_s;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(invalid("record_interval_s", dt, "must be finite and > 0"));
+    }
+    if let Integration::Fixed { substeps, jacobian_every } = settings.integration
+        && (substeps == 0 || jacobian_every == 0)
+    {
+        return Err(invalid("substeps / jacobian_every", 0.0, "must be >= 1"));
     }
     let (mut y, layout) = {
         let sys = ClosedLoopSystem::new(model, contact, &*controller);
@@ -396,8 +527,8 @@ pub fn simulate_closed_loop<C: GroundContact>(
         })?;
         (y, sys.layout())
     };
-    let mut stepper = crate::rosenbrock::Ros2::new(y.len(), settings.jacobian_every);
-    let mut out = Vec::with_capacity(settings.steps / settings.record_every + 1);
+    let columns: Vec<bool> = (0..layout.dim()).map(|i| layout.feeds_back(i)).collect();
+    let mut out = Vec::with_capacity(settings.records + 1);
     let mut scratch = vec![0.0; layout.contact_len.max(layout.controller_len)];
     let (cs, ce, ke) = (layout.contact_start, layout.controller_start, layout.dim());
     // Evaluates the controller's view at (t, y): forces, u; optionally steps the FSM.
@@ -443,31 +574,91 @@ pub fn simulate_closed_loop<C: GroundContact>(
     if let (Some(s), _) = observe(t0_s, &y, controller, false, true) {
         out.push(s);
     }
-    let h = settings.step_s;
-    for n in 0..settings.steps {
-        let t = t0_s + n as f64 * h;
-        {
-            let sys = ClosedLoopSystem::new(model, contact, &*controller);
-            stepper.step(&sys, t, &mut y, h).map_err(|e| sim_err(t, e))?;
-        }
-        let t_next = t0_s + (n + 1) as f64 * h;
-        let record = (n + 1) % settings.record_every == 0;
-        let (sample, switched) = observe(t_next, &y, controller, true, record);
-        if switched {
-            stepper.invalidate();
-        }
-        if let Some(s) = sample {
-            let jumped = match (settings.stop_on_ankle_jump_rad, out.last()) {
-                (Some(max), Some(prev)) => (s.q[3] - prev.q[3]).abs() > max,
-                _ => false,
-            };
-            out.push(s);
-            if jumped {
-                break;
+    // Pushes a recorded sample; true when the ankle rule says stop.
+    let push = |out: &mut Vec<LoopSample>, s: LoopSample| {
+        let jumped = match (settings.stop_on_ankle_jump_rad, out.last()) {
+            (Some(max), Some(prev)) => (s.q[3] - prev.q[3]).abs() > max,
+            _ => false,
+        };
+        out.push(s);
+        jumped
+    };
+    let mut stats = LoopStats { min_step_s: f64::INFINITY, ..LoopStats::default() };
+    match settings.integration {
+        Integration::Fixed { substeps, jacobian_every } => {
+            let mut stepper = ode::Ros2::new(y.len(), jacobian_every)
+                .with_jacobian_columns(&columns)
+                .map_err(|e| sim_err(t0_s, e))?;
+            let h = dt / substeps as f64;
+            'records: for k in 0..settings.records {
+                for m in 0..substeps {
+                    let t = t0_s + (k * substeps + m) as f64 * h;
+                    {
+                        let sys = ClosedLoopSystem::new(model, contact, &*controller);
+                        stepper.step(&sys, t, &mut y, h).map_err(|e| sim_err(t, e))?;
+                    }
+                    let t_next = t0_s + (k * substeps + m + 1) as f64 * h;
+                    let record = m + 1 == substeps;
+                    let (sample, switched) = observe(t_next, &y, controller, true, record);
+                    if switched {
+                        stepper.invalidate();
+                    }
+                    if let Some(s) = sample
+                        && push(&mut out, s)
+                    {
+                        break 'records;
+                    }
+                }
             }
+            stats.accepted_steps = out.len().saturating_sub(1) * substeps;
+            stats.rhs_calls = stepper.rhs_calls();
+            stats.jacobians = stepper.jacobian_evaluations();
+            stats.min_step_s = h;
+        }
+        Integration::Adaptive(tol) => {
+            let options = ode::Ros2Options {
+                rtol: tol.rtol,
+                atol: tol.atol(&layout),
+                initial_step_s: (dt / 10.0).min(tol.max_step_s),
+                max_step_s: tol.max_step_s,
+                max_steps: tol.max_steps,
+                jacobian_every: tol.jacobian_every,
+            };
+            let mut ros = {
+                let sys = ClosedLoopSystem::new(model, contact, &*controller);
+                ode::AdaptiveRos2::new(&sys, t0_s, &y, options)
+                    .map_err(|e| sim_err(t0_s, e))?
+                    .with_jacobian_columns(&columns)
+                    .map_err(|e| sim_err(t0_s, e))?
+            };
+            'records: for k in 1..=settings.records {
+                let t_record = t0_s + k as f64 * dt;
+                while ros.t() < t_record {
+                    {
+                        let sys = ClosedLoopSystem::new(model, contact, &*controller);
+                        let t = ros.t();
+                        ros.step(&sys, t_record).map_err(|e| sim_err(t, e))?;
+                    }
+                    stats.min_step_s = stats.min_step_s.min(ros.last_step_s());
+                    let record = ros.t() >= t_record;
+                    let (sample, switched) = observe(ros.t(), ros.y(), controller, true, record);
+                    if switched {
+                        ros.invalidate_jacobian();
+                    }
+                    if let Some(s) = sample
+                        && push(&mut out, s)
+                    {
+                        break 'records;
+                    }
+                }
+            }
+            stats.accepted_steps = ros.accepted_steps();
+            stats.rejected_steps = ros.rejected_steps();
+            stats.rhs_calls = ros.rhs_calls();
+            stats.jacobians = ros.jacobian_evaluations();
         }
     }
-    Ok(out)
+    Ok((out, stats))
 }
 
 #[cfg(test)]
@@ -535,13 +726,12 @@ mod tests {
         let a0 = analytic(0.0);
         let steps = (1.0 / step_s).round() as usize;
         let settings = LoopSettings {
-            step_s,
-            steps,
-            record_every: 1,
-            jacobian_every: 1,
+            record_interval_s: step_s,
+            records: steps,
+            integration: Integration::Fixed { substeps: 1, jacobian_every: 1 },
             stop_on_ankle_jump_rad: None,
         };
-        let rec = simulate_closed_loop(
+        let (rec, _) = simulate_closed_loop(
             &truth,
             &NoContact,
             &mut c,

@@ -12,7 +12,6 @@
 //! - [`cost`]: the stride cost (5.21) and divergence rules of §5.5.
 //! - [`hip`]: the hip robot + treadmill contact + switched controller closed loop.
 //! - [`stride`]: one closed-loop stride, its cost, and the 50-gain BBO problem.
-//! - [`rosenbrock`]: the ROS2 linearly implicit integrator the stiff closed loop needs.
 //! - [`sim`]: a fixed-gain closed loop of any plant as an ODE system.
 
 #![allow(
@@ -27,7 +26,6 @@ pub mod hip;
 pub mod plant;
 pub mod reference;
 pub mod robust;
-pub mod rosenbrock;
 pub mod sim;
 pub mod stride;
 pub mod switched;

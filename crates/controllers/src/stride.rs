@@ -7,10 +7,10 @@
 //! GRF at the same samples, the reference knee energy, the FSM table and the
 //! robust term. [`StrideSetup::simulate`] runs the `hiprobot-dynamics`
 //! closed-loop system with the linearly implicit ROS2 method
-//! ([`crate::rosenbrock`]: the loop is too stiff for RK4), `substeps` steps per
-//! reference sample, the FSM updated after every step, from the reference's
-//! first sample, and returns everything recorded at the reference's sample
-//! times.
+//! ([`ode::AdaptiveRos2`] with error control by default, or fixed steps: the
+//! loop is too stiff for RK4), the FSM updated after every step, from the
+//! reference's first sample, and returns everything recorded at the
+//! reference's sample times.
 //! [`GainProblem`] is the `evo-opt` problem over the 50 gains.
 
 use evo_opt::{Problem, SearchSpace, Variable};
@@ -23,7 +23,8 @@ use crate::cost::{StrideCost, StrideSamples, StrideTargets, stride_cost};
 use crate::error::ControlError;
 use crate::fsm::{GaitState, TransitionTable};
 use crate::hip::{
-    HipSensing, LoopSettings, SwitchedController, TreadmillContact, simulate_closed_loop,
+    HipSensing, Integration, LoopSettings, LoopStats, SwitchedController, TreadmillContact,
+    simulate_closed_loop,
 };
 use crate::reference::SampledReference;
 use crate::robust::{ControlLaw, RobustTerm};
@@ -55,11 +56,9 @@ pub struct StrideSetup {
     pub robust: RobustTerm,
     /// Fixed hip gains (Table XV).
     pub hip: HipGains,
-    /// ROS2 steps per reference sample interval (>= 1).
-    pub substeps: usize,
-    /// Jacobian refresh period of the ROS2 integrator (steps; also refreshed
-    /// at every FSM switch).
-    pub jacobian_every: usize,
+    /// How the closed loop is integrated (default
+    /// [`Integration::chapter5`]: error-controlled ROS2).
+    pub integration: Integration,
     /// FSM state at the first sample; `None` classifies the first sample.
     pub initial_state: Option<GaitState>,
 }
@@ -85,8 +84,8 @@ pub struct StrideRun {
     pub state: Vec<usize>,
     /// FSM switches `(t, state)`, the first being the initial state.
     pub switches: Vec<(f64, GaitState)>,
-    /// RK4 step used (s).
-    pub step_s: f64,
+    /// Integrator work (steps, right-hand sides, smallest step).
+    pub stats: LoopStats,
     /// The cost terms (5.21).
     pub cost: StrideCost,
     /// Why the simulation failed, if it did (cost is then `+inf`).
@@ -110,7 +109,9 @@ impl StrideSetup {
                 ),
             });
         }
-        if self.substeps == 0 || self.jacobian_every == 0 {
+        if let Integration::Fixed { substeps: 0, .. }
+        | Integration::Fixed { jacobian_every: 0, .. } = self.integration
+        {
             return Err(ControlError::InvalidParameter {
                 parameter: "substeps / jacobian_every".into(),
                 value: 0.0,
@@ -169,12 +170,10 @@ impl StrideSetup {
         let (mut q0, mut qd0, mut qdd0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
         self.reference.sample(t0, &mut q0, &mut qd0, &mut qdd0);
         let mut controller = controller;
-        let step_s = dt / self.substeps as f64;
         let settings = LoopSettings {
-            step_s,
-            steps: (n - 1) * self.substeps,
-            record_every: self.substeps,
-            jacobian_every: self.jacobian_every,
+            record_interval_s: dt,
+            records: n - 1,
+            integration: self.integration,
             stop_on_ankle_jump_rad: Some(crate::cost::MAX_ANKLE_JUMP_RAD),
         };
         let result = simulate_closed_loop(
@@ -187,22 +186,22 @@ impl StrideSetup {
             &settings,
         );
         let switches = controller.fsm().switches().to_vec();
-        let record = match result {
-            Ok(r) if r.len() == n => r,
-            Ok(r) if r.len() < n => {
+        let (record, stats) = match result {
+            Ok((r, stats)) if r.len() == n => (r, stats),
+            Ok((r, stats)) if r.len() < n => {
                 let t = r.last().map_or(t0, |s| s.t_s);
                 return Ok(self.failed_run(
-                    step_s,
+                    stats,
                     switches,
                     format!("ankle jumped more than 10 degrees between samples at t = {t:.3} s"),
                 ));
             }
-            Ok(r) => {
+            Ok((r, _)) => {
                 return Err(ControlError::InvalidReference {
                     reason: format!("recorded {} samples for {n} reference samples", r.len()),
                 });
             }
-            Err(e) => return Ok(self.failed_run(step_s, switches, e.to_string())),
+            Err(e) => return Ok(self.failed_run(LoopStats::default(), switches, e.to_string())),
         };
         let mut q: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
         let mut u: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
@@ -247,7 +246,7 @@ impl StrideSetup {
             knee_absorbed_j: absorbed,
             state,
             switches,
-            step_s,
+            stats,
             failure: cost
                 .diverged
                 .then(|| "ankle jumped more than 10 degrees between samples".to_string()),
@@ -255,7 +254,12 @@ impl StrideSetup {
         })
     }
 
-    fn failed_run(&self, step_s: f64, switches: Vec<(f64, GaitState)>, why: String) -> StrideRun {
+    fn failed_run(
+        &self,
+        stats: LoopStats,
+        switches: Vec<(f64, GaitState)>,
+        why: String,
+    ) -> StrideRun {
         StrideRun {
             time_s: self.reference.time_s().to_vec(),
             q: vec![Vec::new(); 4],
@@ -266,7 +270,7 @@ impl StrideSetup {
             knee_absorbed_j: Vec::new(),
             state: Vec::new(),
             switches,
-            step_s,
+            stats,
             cost: StrideCost::diverged(),
             failure: Some(why),
         }
@@ -426,8 +430,7 @@ pub fn demo_setup(threshold_m: Option<f64>) -> Result<StrideSetup, ControlError>
         sensing: HipSensing::robot_frame(),
         robust: RobustTerm::relative_to(model.theta().0.as_slice(), 0.1)?,
         hip: crate::switched::TABLE_XV_HIP,
-        substeps: 10,
-        jacobian_every: 1,
+        integration: Integration::chapter5(),
         initial_state: None,
     })
 }
@@ -488,5 +491,68 @@ mod tests {
         x[3] = -1.0;
         assert_eq!(problem.cost(&x).map(f64::is_infinite), Ok(true));
         assert_eq!(problem.space().dim(), 50);
+    }
+}
+
+#[cfg(test)]
+mod integration_tests {
+    //! Error-controlled vs fixed-step integration of a stride with ground
+    //! contact (demonstration setup, contact threshold at 0.16 m so the foot
+    //! strikes during the cycle).
+    use super::*;
+    use crate::hip::Tolerances;
+    use crate::switched::{TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+
+    fn run(integration: Integration) -> StrideRun {
+        let mut setup = demo_setup(Some(0.16)).unwrap();
+        setup.integration = integration;
+        let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP).unwrap();
+        setup.simulate(&gains).unwrap()
+    }
+
+    #[test]
+    fn error_control_matches_a_very_fine_fixed_step_at_a_fraction_of_the_steps() {
+        // Reference: fixed ROS2 at 1/64 ms (64 000 steps). Measured when
+        // written: ΔE3 -75.634 J there; adaptive at the Chapter V tolerances
+        // -75.649 J in 1647 steps; fixed 0.25 ms -75.704 J in 4000 steps.
+        let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
+        let coarse_fixed = run(Integration::Fixed { substeps: 40, jacobian_every: 1 });
+        let adaptive = run(Integration::Adaptive(Tolerances::chapter5()));
+        let tight = run(Integration::Adaptive(Tolerances::chapter5().scaled(0.01)));
+        for r in [&fine, &coarse_fixed, &adaptive, &tight] {
+            assert!(r.failure.is_none(), "{:?}", r.failure);
+        }
+        // The foot does strike: kilonewtons of GRF, tens of joules at the knee.
+        assert!(fine.grf_vertical_n.iter().copied().fold(0.0, f64::max) > 1000.0);
+        assert!(fine.cost.delta_e3_j.abs() > 10.0);
+        let (f, a, t) = (fine.cost, adaptive.cost, tight.cost);
+        assert!((a.delta_e3_j - f.delta_e3_j).abs() < 0.05, "{a:?} vs {f:?}");
+        assert!((a.q3_rms_rad - f.q3_rms_rad).abs() < 1e-5, "{a:?} vs {f:?}");
+        assert!((a.q4_rms_rad - f.q4_rms_rad).abs() < 1e-5, "{a:?} vs {f:?}");
+        assert!((a.cost - f.cost).abs() < 2e-3, "{a:?} vs {f:?}");
+        // Tighter tolerances converge towards the fine fixed step ...
+        assert!(
+            (t.delta_e3_j - f.delta_e3_j).abs() < 0.5 * (a.delta_e3_j - f.delta_e3_j).abs(),
+            "tight {} adaptive {} fine {}",
+            t.delta_e3_j,
+            a.delta_e3_j,
+            f.delta_e3_j
+        );
+        // ... and the adaptive run beats the 0.25 ms fixed step in accuracy
+        // with fewer steps.
+        assert!(
+            (a.delta_e3_j - f.delta_e3_j).abs()
+                < (coarse_fixed.cost.delta_e3_j - f.delta_e3_j).abs()
+        );
+        assert!(adaptive.stats.accepted_steps < coarse_fixed.stats.accepted_steps);
+        assert!(adaptive.stats.rejected_steps > 0 && adaptive.stats.min_step_s < 2.5e-4);
+    }
+
+    #[test]
+    fn zero_substeps_is_a_typed_error() {
+        let mut setup = demo_setup(None).unwrap();
+        setup.integration = Integration::Fixed { substeps: 0, jacobian_every: 1 };
+        let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[0], TABLE_XV_HIP).unwrap();
+        assert!(matches!(setup.simulate(&gains), Err(ControlError::InvalidParameter { .. })));
     }
 }

@@ -1,6 +1,6 @@
 //! `ode`: the integrators every simulation in regen-leg shares.
 //!
-//! Two methods, one system trait:
+//! Three methods, one system trait:
 //!
 //! - [`Rk4`], the classical fixed-step fourth-order Runge–Kutta method.
 //!   Deterministic and allocation-free per step, it is what optimization loops
@@ -10,6 +10,10 @@
 //!   Wanner with its fourth-order dense output, and [`solve_dopri5`], which adds
 //!   event location (gait events, contact onset, state-machine switches) on
 //!   the dense output.
+//! - [`Ros2`] / [`AdaptiveRos2`], the linearly implicit (Rosenbrock W-)
+//!   method ROS2 of Verwer et al. for stiff systems (closed loops with high
+//!   gains), with fixed steps or error-controlled steps with per-component
+//!   absolute tolerances and Jacobian reuse.
 //!
 //! A system is anything implementing [`OdeSystem`]; a closure can be wrapped
 //! with [`from_fn`]. Every step checks that the new state is finite and
@@ -39,10 +43,14 @@
 //! - E. Hairer, S. P. Nørsett, G. Wanner, *Solving Ordinary Differential
 //!   Equations I*, 2nd ed., Springer 1993, §II.4–II.6 (DOPRI5, dense output,
 //!   step size control) and the `dopri5.f` coefficients.
+//! - J. G. Verwer, E. J. Spee, J. G. Blom, W. Hundsdorfer, "A second-order
+//!   Rosenbrock method applied to photochemical dispersion problems", SIAM J.
+//!   Sci. Comput. 20(4), 1999 (ROS2 and its embedded first-order estimate).
 
 mod dopri5;
 mod error;
 mod rk4;
+mod rosenbrock;
 
 pub use dopri5::solve_dopri5;
 pub use dopri5::{
@@ -50,6 +58,7 @@ pub use dopri5::{
 };
 pub use error::OdeError;
 pub use rk4::{Rk4, Rk4Run, integrate_rk4};
+pub use rosenbrock::{AdaptiveRos2, Ros2, Ros2Options};
 
 /// A system of first-order ordinary differential equations `y' = f(t, y)`.
 pub trait OdeSystem {

@@ -22,7 +22,7 @@
 
 use std::error::Error;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use contact::filter::DerivativeFilter;
@@ -32,7 +32,7 @@ use contact::fit::{
 use contact::model::{Friction, NovelModel};
 use controllers::cost::StrideCost;
 use controllers::fsm::{DEFAULT_MIN_DWELL_S, GaitState, TransitionTable};
-use controllers::hip::{HipSensing, TreadmillContact};
+use controllers::hip::{HipSensing, Integration, Tolerances, TreadmillContact};
 use controllers::reference::SampledReference;
 use controllers::robust::RobustTerm;
 use controllers::stride::{GainProblem, StrideRun, StrideSetup};
@@ -54,12 +54,15 @@ const EVENT_LEVEL_N: f64 = 50.0;
 const FILTER_LEAD_IN_S: f64 = 0.3;
 /// Inverse-dynamics low-pass cutoff (Hz), as Chapter III.
 const ID_CUTOFF_HZ: f64 = 6.0;
-/// ROS2 steps per 10 ms reference sample: 0.25 ms steps. At 1 ms the knee
-/// energy of optimized gains is off by 4-7 J (`--check-integration`: ΔE3
-/// 10.28 J at 1 ms, 5.34 / 5.21 / 5.24 J at 0.25 / 0.125 / 0.0625 ms for a
-/// gain set optimized at 1 ms), and BBO exploits that error; 0.25 ms is
-/// within 0.1 J of 0.0625 ms on four of five such gain sets.
-const SUBSTEPS: usize = 40;
+/// Fixed ROS2 steps per 10 ms reference sample of `--fixed-steps` runs
+/// (0.25 ms), the setting of the earlier runs. Fixed steps do not control
+/// the error: optimized at 1 ms, ΔE3 was 10.28 J at 1 ms and 5.34 / 5.21 /
+/// 5.24 J at 0.25 / 0.125 / 0.0625 ms, and BBO exploited that error; the
+/// default is therefore error-controlled ROS2 (`Integration::chapter5`).
+const FIXED_SUBSTEPS: usize = 40;
+/// Smoothing velocity of the Coulomb friction's sign in the closed loop
+/// (m/s); see `docs/chapter5.md`.
+const FRICTION_SMOOTHING_M_PER_S: f64 = 0.01;
 /// Gravity for body weight (m/s²).
 const G: f64 = 9.806_65;
 
@@ -69,10 +72,18 @@ struct Args {
     population: usize,
     first_seed: u64,
     evaluate_only: bool,
+    /// `Some(n)`: fixed ROS2 steps, n per reference sample (old setting).
+    fixed_substeps: Option<usize>,
     jacobian_every: usize,
+    /// Multiplies every adaptive tolerance.
+    tolerance_scale: f64,
     check_integration: bool,
+    /// Extra gain vectors (JSON arrays of 50) to evaluate.
+    gains_files: Vec<PathBuf>,
     /// Thesis §4.4 heel leveling in the contact fit and the plant (default on).
     heel_leveling: bool,
+    /// Smoothing velocity of the contact's Coulomb friction sign (m/s).
+    friction_smoothing_m_per_s: f64,
 }
 
 fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
@@ -82,9 +93,13 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
         population: 50,
         first_seed: 1,
         evaluate_only: false,
+        fixed_substeps: None,
         jacobian_every: 1,
+        tolerance_scale: 1.0,
         check_integration: false,
+        gains_files: Vec::new(),
         heel_leveling: true,
+        friction_smoothing_m_per_s: FRICTION_SMOOTHING_M_PER_S,
     };
     let mut it = args.iter();
     while let Some(flag) = it.next() {
@@ -96,11 +111,15 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             "--first-seed" => a.first_seed = value()?.parse()?,
             "--evaluate-only" => a.evaluate_only = true,
             "--jacobian-every" => a.jacobian_every = value()?.parse()?,
+            "--fixed-steps" => a.fixed_substeps = Some(value()?.parse()?),
+            "--tolerance-scale" => a.tolerance_scale = value()?.parse()?,
+            "--gains" => a.gains_files.push(PathBuf::from(value()?)),
             "--check-integration" => a.check_integration = true,
             "--no-heel-leveling" => a.heel_leveling = false,
+            "--friction-smoothing" => a.friction_smoothing_m_per_s = value()?.parse()?,
             other => {
                 return Err(format!(
-                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--jacobian-every N] [--check-integration] [--no-heel-leveling]"
+                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--fixed-steps N [--jacobian-every N]] [--check-integration] [--no-heel-leveling]"
                 )
                 .into());
             }
@@ -108,6 +127,14 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
     }
     if a.trials == 0 || a.generations == 0 || a.population < 3 {
         return Err("need --trials >= 1, --generations >= 1, --population >= 3".into());
+    }
+    if !(a.tolerance_scale.is_finite() && a.tolerance_scale > 0.0) {
+        return Err(
+            format!("--tolerance-scale {} must be finite and > 0", a.tolerance_scale).into()
+        );
+    }
+    if a.fixed_substeps == Some(0) || a.jacobian_every == 0 {
+        return Err("--fixed-steps and --jacobian-every must be >= 1".into());
     }
     Ok(a)
 }
@@ -125,7 +152,10 @@ struct Reference {
     knee_power_w: Vec<f64>,
 }
 
-fn load_reference(heel_leveling: bool) -> Result<Reference, Box<dyn Error>> {
+fn load_reference(
+    heel_leveling: bool,
+    friction_smoothing_m_per_s: f64,
+) -> Result<Reference, Box<dyn Error>> {
     use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
 
     let bundled = gait_data::data_dirs::bundled_csu_trial();
@@ -217,7 +247,8 @@ fn load_reference(heel_leveling: bool) -> Result<Reference, Box<dyn Error>> {
     }
     let (contact_cost_n, x) = best.ok_or("no contact fit")?;
     let contact_params = problem.decode(&x)?;
-    let contact = NovelModel::new(contact_params, Friction::thesis(belt)?, filter)?;
+    let friction = Friction::new(Friction::thesis(belt)?.mu(), belt, friction_smoothing_m_per_s)?;
+    let contact = NovelModel::new(contact_params, friction, filter)?;
     // Reference trajectories over the stride.
     let slice = |v: &[f64]| v[i0..=i1].to_vec();
     let q: Vec<Vec<f64>> = (0..4).map(|j| slice(&reference.joints[j].position)).collect();
@@ -241,8 +272,7 @@ fn load_reference(heel_leveling: bool) -> Result<Reference, Box<dyn Error>> {
         sensing: HipSensing::robot_frame(),
         robust: RobustTerm::relative_to(robot.theta().0.as_slice(), 0.1)?,
         hip: TABLE_XV_HIP,
-        substeps: SUBSTEPS,
-        jacobian_every: 1,
+        integration: Integration::chapter5(),
         initial_state: None,
     };
     Ok(Reference {
@@ -302,7 +332,8 @@ struct TrialOut {
     gains: Vec<f64>,
     fsm: FsmCheck,
     robustness: Vec<RobustnessOut>,
-    /// The same gains re-simulated at 1/4 of the optimization step:
+    /// The same gains re-simulated more finely (adaptive: tolerances / 10;
+    /// fixed steps: a quarter of the step):
     /// the integration sensitivity of each term.
     fine_step: RobustnessOut,
 }
@@ -381,8 +412,7 @@ struct ControllerOut {
     fsm_min_dwell_s: f64,
     hip_gains: controllers::switched::HipGains,
     integrator: &'static str,
-    jacobian_every: usize,
-    step_s: f64,
+    integration: Integration,
 }
 
 #[derive(Serialize)]
@@ -485,11 +515,19 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let out_dir = output_dir("chapter5");
     std::fs::create_dir_all(&out_dir)?;
     eprintln!("chapter5: loading the bundled CSU trial, IK, inverse dynamics, contact fit ...");
-    let mut r = load_reference(args.heel_leveling)?;
-    r.setup.jacobian_every = args.jacobian_every.max(1);
+    let mut r = load_reference(args.heel_leveling, args.friction_smoothing_m_per_s)?;
+    r.setup.integration = match args.fixed_substeps {
+        Some(substeps) => Integration::Fixed { substeps, jacobian_every: args.jacobian_every },
+        None => Integration::Adaptive(Tolerances::chapter5().scaled(args.tolerance_scale)),
+    };
     let setup = &r.setup;
+    let extra_gains = args
+        .gains_files
+        .iter()
+        .map(|p| read_gains(p).map(|g| (p.display().to_string(), g)))
+        .collect::<Result<Vec<_>, _>>()?;
     if args.check_integration {
-        return check_integration(&out_dir, setup);
+        return check_integration(&out_dir, setup, &extra_gains);
     }
     let initial = setup.classify_first_sample();
     eprintln!(
@@ -513,33 +551,6 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             run.cost.cost,
             t0.elapsed().as_secs_f64()
         );
-        if args.evaluate_only {
-            // Integration check: the same stride with the Jacobian every step
-            // and at half the step.
-            for (every, substeps) in
-                [(1, SUBSTEPS), (1, 2 * SUBSTEPS), (1, 4 * SUBSTEPS), (1, 8 * SUBSTEPS)]
-            {
-                let mut fine = setup.clone();
-                fine.jacobian_every = every;
-                fine.substeps = substeps;
-                let t1 = Instant::now();
-                let c = fine.cost(&g)?;
-                eprintln!(
-                    "chapter5:   jacobian every {every}, {substeps} steps/sample: cost {:.6} (q3 {:.6} q4 {:.6} E3 {:.4} GRF {:.3}) vs {:.6} (q3 {:.6} q4 {:.6} E3 {:.4} GRF {:.3}) ({:.3} s)",
-                    c.cost,
-                    c.q3_rms_rad,
-                    c.q4_rms_rad,
-                    c.e3_cost_j,
-                    c.grf_rms_n,
-                    run.cost.cost,
-                    run.cost.q3_rms_rad,
-                    run.cost.q4_rms_rad,
-                    run.cost.e3_cost_j,
-                    run.cost.grf_rms_n,
-                    t1.elapsed().as_secs_f64()
-                );
-            }
-        }
         baselines.push(baseline(&format!("Table XIV candidate {}", k + 1), &run));
     }
     for (k, trial) in TABLE_XVII.iter().enumerate() {
@@ -549,6 +560,24 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         let f = fsm_check(&run, r.stride_s.1);
         eprintln!("chapter5:   FSM {:?} entered at {:.3?} s", f.sequence, f.entered_at_s);
         baselines.push(baseline(&format!("Table XVII trial {} gains", k + 1), &run));
+    }
+    for (name, g) in &extra_gains {
+        let t0 = Instant::now();
+        let run = setup.simulate(g)?;
+        let f = fsm_check(&run, r.stride_s.1);
+        eprintln!(
+            "chapter5: gains {name}: cost {:.4} (q3 {:.6} q4 {:.6} E3 {:.4} J GRF {:.2} N), FSM {:?} entered at {:.3?} s, {} steps ({:.3} s)",
+            run.cost.cost,
+            run.cost.q3_rms_rad,
+            run.cost.q4_rms_rad,
+            run.cost.e3_cost_j,
+            run.cost.grf_rms_n,
+            f.sequence,
+            f.entered_at_s,
+            run.stats.accepted_steps,
+            t0.elapsed().as_secs_f64()
+        );
+        baselines.push(baseline(&format!("gains from {name}"), &run));
     }
     let problem = GainProblem::new(setup)?;
     let settings = BboSettings {
@@ -575,10 +604,10 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             };
             let checkpoint = Checkpoint {
                 path: out_dir.join(format!(
-                    "checkpoint_seed{seed}_{}x{}_substeps{}{}.json",
+                    "checkpoint_seed{seed}_{}x{}_{}{}.json",
                     args.population,
                     args.generations,
-                    setup.substeps,
+                    integration_tag(&setup.integration),
                     if args.heel_leveling { "_leveled" } else { "" }
                 )),
                 every_generations: 5,
@@ -601,12 +630,10 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
                 let rc = scaled_plant(setup, scale)?.cost(&gains)?;
                 robustness.push(RobustnessOut { mass_inertia_scale: scale, terms: rc.into() });
             }
-            let mut fine = setup.clone();
-            fine.substeps = 4 * SUBSTEPS;
-            let fc = fine.cost(&gains)?;
+            let fc = finer(setup).cost(&gains)?;
             let fine_step = RobustnessOut { mass_inertia_scale: 1.0, terms: fc.into() };
             eprintln!(
-                "chapter5: trial {} done: cost {:.4} in {wall:.1} s (at 1/4 step: {:.4}, ΔE3 {:.3} vs {:.3} J)",
+                "chapter5: trial {} done: cost {:.4} in {wall:.1} s (finer integration: {:.4}, ΔE3 {:.3} vs {:.3} J)",
                 k + 1,
                 c.cost,
                 fc.cost,
@@ -671,9 +698,8 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             compensator_rate_per_s: controllers::robust::DEFAULT_COMPENSATOR_RATE,
             fsm_min_dwell_s: setup.table.min_dwell_s(),
             hip_gains: TABLE_XV_HIP,
-            integrator: "ROS2 (linearly implicit, 2nd order), finite-difference Jacobian every `jacobian_every` steps and at FSM switches",
-            jacobian_every: setup.jacobian_every,
-            step_s: (setup.reference.time_s()[1] - setup.reference.time_s()[0]) / SUBSTEPS as f64,
+            integrator: "ROS2 (linearly implicit W-method, 2nd order; adaptive: embedded 1st-order error estimate, per-state tolerances incl. the knee work), finite-difference Jacobian reused for `jacobian_every` steps and refreshed after a rejection and at FSM switches",
+            integration: setup.integration,
         },
         thesis: ThesisOut {
             q3_rms_rad: [0.003954, 0.012917],
@@ -784,7 +810,7 @@ fn write_tables(
     writeln!(md)?;
     writeln!(
         md,
-        "Integration check: the optimized gains at 1/4 of the optimization step (cost; ΔE3 J):"
+        "Integration check: the optimized gains re-simulated more finely (adaptive: tolerances / 10; fixed: step / 4) (cost; ΔE3 J):"
     )?;
     for (k, t) in trials.iter().enumerate() {
         writeln!(
@@ -982,13 +1008,64 @@ fn write_figures(
     Ok(())
 }
 
-/// Re-simulates the gains of `summary.json`'s trials at the optimization
-/// step and at 1/2 and 1/4 of it, and writes `integration_check.md` / `.json`.
-fn check_integration(out_dir: &Path, setup: &StrideSetup) -> Result<(), Box<dyn Error>> {
+/// A gain vector from a JSON file: an array of 50 numbers, or an object
+/// with a `gains` array (a trial of `summary.json`).
+fn read_gains(path: &Path) -> Result<SwitchedGains, Box<dyn Error>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let array = value.get("gains").unwrap_or(&value);
+    let gains: Vec<f64> = array
+        .as_array()
+        .ok_or_else(|| format!("{}: expected an array of 50 gains", path.display()))?
+        .iter()
+        .enumerate()
+        .map(|(k, v)| {
+            v.as_f64().ok_or_else(|| format!("{}: gain {k} is not a number", path.display()))
+        })
+        .collect::<Result<_, _>>()?;
+    SwitchedGains::from_vector(&gains, TABLE_XV_HIP)
+        .map_err(|e| format!("{}: {e}", path.display()).into())
+}
+
+/// A short name of the integration setting, for checkpoint file names (a
+/// checkpoint is never resumed into another setting).
+fn integration_tag(integration: &Integration) -> String {
+    match integration {
+        Integration::Fixed { substeps, .. } => format!("substeps{substeps}"),
+        Integration::Adaptive(t) => {
+            let reference = Tolerances::chapter5();
+            format!("adaptive_tol{:.0e}", t.knee_energy_j / reference.knee_energy_j)
+        }
+    }
+}
+
+/// The same setup integrated more finely: adaptive tolerances / 10, or a
+/// fixed step / 4.
+fn finer(setup: &StrideSetup) -> StrideSetup {
+    let mut fine = setup.clone();
+    fine.integration = match setup.integration {
+        Integration::Fixed { substeps, jacobian_every } => {
+            Integration::Fixed { substeps: 4 * substeps, jacobian_every }
+        }
+        Integration::Adaptive(t) => Integration::Adaptive(t.scaled(0.1)),
+    };
+    fine
+}
+
+/// Integration study: the baselines, the trials of `summary.json` and any
+/// `--gains` vectors simulated with fixed steps of 0.25 ms and 1/16 ms and
+/// with error control at the Chapter V tolerances x 1, 0.1 and 0.01; writes
+/// `integration_check.md` / `.json`.
+fn check_integration(
+    out_dir: &Path,
+    setup: &StrideSetup,
+    extra: &[(String, SwitchedGains)],
+) -> Result<(), Box<dyn Error>> {
     #[derive(Serialize)]
     struct Row {
-        trial: usize,
-        step_ms: f64,
+        gains: String,
+        integration: String,
         q3_rms_rad: f64,
         q4_rms_rad: f64,
         #[serde(rename = "grf_rms_N")]
@@ -996,51 +1073,97 @@ fn check_integration(out_dir: &Path, setup: &StrideSetup) -> Result<(), Box<dyn 
         #[serde(rename = "delta_e3_J")]
         delta_e3_j: f64,
         cost: f64,
+        accepted_steps: usize,
+        rejected_steps: usize,
+        rhs_calls: usize,
+        min_step_s: f64,
+        wall_time_s: f64,
+        failure: Option<String>,
     }
-    let text = std::fs::read_to_string(out_dir.join("summary.json"))?;
-    let summary: serde_json::Value = serde_json::from_str(&text)?;
-    let trials = summary["trials"].as_array().ok_or("summary.json has no trials")?;
+    let mut sets: Vec<(String, SwitchedGains)> = Vec::new();
+    for (k, c) in TABLE_XIV_CANDIDATES.iter().enumerate() {
+        sets.push((
+            format!("Table XIV candidate {}", k + 1),
+            SwitchedGains::repeated(*c, TABLE_XV_HIP)?,
+        ));
+    }
+    for (k, t) in TABLE_XVII.iter().enumerate() {
+        sets.push((format!("Table XVII trial {}", k + 1), SwitchedGains::new(TABLE_XV_HIP, *t)?));
+    }
+    if let Ok(text) = std::fs::read_to_string(out_dir.join("summary.json")) {
+        let summary: serde_json::Value = serde_json::from_str(&text)?;
+        for t in summary["trials"].as_array().into_iter().flatten() {
+            let gains: Vec<f64> = t["gains"]
+                .as_array()
+                .ok_or("summary.json: trial without gains")?
+                .iter()
+                .filter_map(serde_json::Value::as_f64)
+                .collect();
+            let name = format!("summary.json trial seed {}", t["seed"]);
+            sets.push((name, SwitchedGains::from_vector(&gains, setup.hip)?));
+        }
+    }
+    sets.extend(extra.iter().cloned());
+    let base = Tolerances::chapter5();
+    let settings: Vec<(String, Integration)> = vec![
+        (
+            "fixed 0.25 ms".into(),
+            Integration::Fixed { substeps: FIXED_SUBSTEPS, jacobian_every: 1 },
+        ),
+        (
+            "fixed 0.0625 ms".into(),
+            Integration::Fixed { substeps: 4 * FIXED_SUBSTEPS, jacobian_every: 1 },
+        ),
+        ("adaptive tol x1".into(), Integration::Adaptive(base)),
+        ("adaptive tol x0.1".into(), Integration::Adaptive(base.scaled(0.1))),
+        ("adaptive tol x0.01".into(), Integration::Adaptive(base.scaled(0.01))),
+    ];
     let mut rows = Vec::new();
     let mut md = String::from(
-        "| trial | step (ms) | q3 RMS (rad) | q4 RMS (rad) | GRF RMS (N) | ΔE3 (J) | cost |\n|---|---|---|---|---|---|---|\n",
+        "| gains | integration | q3 RMS (rad) | q4 RMS (rad) | GRF RMS (N) | ΔE3 (J) | cost | steps (rejected) | RHS calls | min step (s) | time (s) |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    for (k, t) in trials.iter().enumerate() {
-        let gains: Vec<f64> = t["gains"]
-            .as_array()
-            .ok_or("trial without gains")?
-            .iter()
-            .filter_map(serde_json::Value::as_f64)
-            .collect();
-        let g = SwitchedGains::from_vector(&gains, setup.hip)?;
-        for factor in [1, 2, 4] {
+    for (name, g) in &sets {
+        for (label, integration) in &settings {
             let mut s = setup.clone();
-            s.substeps = SUBSTEPS * factor;
-            let c = s.cost(&g)?;
-            let step_ms = 10.0 / s.substeps as f64;
+            s.integration = *integration;
+            let t0 = Instant::now();
+            let run = s.simulate(g)?;
+            let wall = t0.elapsed().as_secs_f64();
+            let c = run.cost;
             writeln!(
                 md,
-                "| {} | {step_ms} | {:.6} | {:.6} | {:.2} | {:.4} | {:.4} |",
-                k + 1,
+                "| {name} | {label} | {:.6} | {:.6} | {:.2} | {:.4} | {:.4} | {} ({}) | {} | {:.2e} | {wall:.3} |",
                 c.q3_rms_rad,
                 c.q4_rms_rad,
                 c.grf_rms_n,
                 c.delta_e3_j,
-                c.cost
+                c.cost,
+                run.stats.accepted_steps,
+                run.stats.rejected_steps,
+                run.stats.rhs_calls,
+                run.stats.min_step_s,
             )?;
             eprintln!(
-                "chapter5: trial {} at {step_ms} ms: cost {:.4}, ΔE3 {:.4} J",
-                k + 1,
+                "chapter5: {name}, {label}: cost {:.4}, ΔE3 {:.4} J, {} steps ({wall:.2} s){}",
                 c.cost,
-                c.delta_e3_j
+                c.delta_e3_j,
+                run.stats.accepted_steps,
+                run.failure.as_deref().map(|f| format!(" FAILED: {f}")).unwrap_or_default()
             );
             rows.push(Row {
-                trial: k + 1,
-                step_ms,
+                gains: name.clone(),
+                integration: label.clone(),
                 q3_rms_rad: c.q3_rms_rad,
                 q4_rms_rad: c.q4_rms_rad,
                 grf_rms_n: c.grf_rms_n,
                 delta_e3_j: c.delta_e3_j,
                 cost: c.cost,
+                accepted_steps: run.stats.accepted_steps,
+                rejected_steps: run.stats.rejected_steps,
+                rhs_calls: run.stats.rhs_calls,
+                min_step_s: run.stats.min_step_s,
+                wall_time_s: wall,
+                failure: run.failure.clone(),
             });
         }
     }
