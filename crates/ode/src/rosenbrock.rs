@@ -32,7 +32,8 @@
 //! `sqrt(mean((e_i / (atol_i + rtol max(|y_i|, |y_new_i|)))²))`. A step is
 //! accepted when the norm is at most 1; the next step is
 //! `h · clamp(0.9 err^(-1/2), 0.2, 5)` (no increase right after a
-//! rejection). A rejected step re-evaluates a Jacobian that was not computed
+//! rejection, and `h` kept when the factor is within 1-1.2, so that `W` is
+//! not refactored for a marginal gain). A rejected step re-evaluates a Jacobian that was not computed
 //! at the current point before retrying, so reuse never costs accuracy, only
 //! the rejected attempt. The tolerances are per component, so quantities of
 //! different units (angles, velocities, accumulated energies) each get their
@@ -60,8 +61,14 @@ pub struct Ros2 {
     jac: Vec<f64>,
     /// `∂f/∂t`, the autonomized system's last Jacobian column.
     f_t: Vec<f64>,
+    /// LU of `W` restricted to the states that feed back (`m x m`).
     lu: Vec<f64>,
     piv: Vec<usize>,
+    /// States whose Jacobian column is differenced, and the others.
+    dynamic: Vec<usize>,
+    passive: Vec<usize>,
+    /// Gathered right-hand side of the reduced solve.
+    reduced: Vec<f64>,
     f0: Vec<f64>,
     f1: Vec<f64>,
     k1: Vec<f64>,
@@ -87,6 +94,9 @@ impl Ros2 {
             f_t: vec![0.0; dim],
             lu: vec![0.0; dim * dim],
             piv: vec![0; dim],
+            dynamic: (0..dim).collect(),
+            passive: Vec::new(),
+            reduced: vec![0.0; dim],
             f0: vec![0.0; dim],
             f1: vec![0.0; dim],
             k1: vec![0.0; dim],
@@ -104,7 +114,10 @@ impl Ros2 {
     /// Declares which states the right-hand side depends on
     /// (`feeds_back[j] == false`: column `j` of the Jacobian is identically
     /// zero, so it is not differenced). Saves one right-hand side per such
-    /// state and Jacobian.
+    /// state and Jacobian, and the linear algebra shrinks to the states that
+    /// feed back: with `J`'s passive columns zero, `W` is block triangular,
+    /// so only its `m x m` block of feeding-back states is factored and the
+    /// passive states follow by substitution, `x_p = b_p + γ h J_pd x_d`.
     ///
     /// # Errors
     /// [`OdeError::DimensionMismatch`] if the mask's length is not the
@@ -117,6 +130,9 @@ impl Ros2 {
                 self.jac[i * self.n + j] = 0.0;
             }
         }
+        self.dynamic = (0..self.n).filter(|&j| feeds_back[j]).collect();
+        self.passive = (0..self.n).filter(|&j| !feeds_back[j]).collect();
+        self.factored_h = f64::NAN;
         Ok(self)
     }
 
@@ -187,6 +203,9 @@ impl Ros2 {
         h: f64,
     ) -> Result<(), OdeError> {
         let n = self.n;
+        // W is refactored whenever h changes: reusing the factorization of
+        // a nearby step (A = J h_f / h, legal for a W-method) was tried and
+        // cost more rejected steps than it saved (see docs/chapter5.md).
         if self.factored_h.to_bits() != h.to_bits() {
             self.factor(h).map_err(|index| OdeError::NonFiniteState { t, index })?;
             self.factored_h = h;
@@ -195,7 +214,9 @@ impl Ros2 {
         for i in 0..n {
             self.k1[i] = self.f0[i] + gh * self.f_t[i];
         }
-        lu_solve(&self.lu, &self.piv, n, &mut self.k1);
+        let mut k1 = std::mem::take(&mut self.k1);
+        self.solve(&mut k1);
+        self.k1 = k1;
         for i in 0..n {
             self.stage[i] = y[i] + h * self.k1[i];
         }
@@ -204,7 +225,9 @@ impl Ros2 {
         for i in 0..n {
             self.k2[i] = self.f1[i] - 2.0 * self.k1[i] - gh * self.f_t[i];
         }
-        lu_solve(&self.lu, &self.piv, n, &mut self.k2);
+        let mut k2 = std::mem::take(&mut self.k2);
+        self.solve(&mut k2);
+        self.k2 = k2;
         Ok(())
     }
 
@@ -247,47 +270,68 @@ impl Ros2 {
         self.factored_h = f64::NAN;
     }
 
-    /// LU factorization with partial pivoting of `W = I - γ h J`; returns the
-    /// failing column on a zero or non-finite pivot.
+    /// LU factorization with partial pivoting of the feeding-back block of
+    /// `W = I - γ h J`; returns the failing column on a zero or non-finite
+    /// pivot.
     fn factor(&mut self, h: f64) -> Result<(), usize> {
-        let n = self.n;
+        let (n, m) = (self.n, self.dynamic.len());
         let gh = GAMMA * h;
-        for i in 0..n {
-            for j in 0..n {
-                self.lu[i * n + j] = if i == j { 1.0 } else { 0.0 } - gh * self.jac[i * n + j];
+        for (a, &i) in self.dynamic.iter().enumerate() {
+            for (b, &j) in self.dynamic.iter().enumerate() {
+                self.lu[a * m + b] = if a == b { 1.0 } else { 0.0 } - gh * self.jac[i * n + j];
             }
         }
-        for k in 0..n {
+        for k in 0..m {
             let mut p = k;
-            let mut best = self.lu[k * n + k].abs();
-            for i in (k + 1)..n {
-                let v = self.lu[i * n + k].abs();
+            let mut best = self.lu[k * m + k].abs();
+            for i in (k + 1)..m {
+                let v = self.lu[i * m + k].abs();
                 if v > best {
                     best = v;
                     p = i;
                 }
             }
             if !(best > 0.0 && best.is_finite()) {
-                return Err(k);
+                return Err(self.dynamic[k]);
             }
             self.piv[k] = p;
             if p != k {
-                for j in 0..n {
-                    self.lu.swap(k * n + j, p * n + j);
+                for j in 0..m {
+                    self.lu.swap(k * m + j, p * m + j);
                 }
             }
-            let inv = 1.0 / self.lu[k * n + k];
-            for i in (k + 1)..n {
-                let l = self.lu[i * n + k] * inv;
-                self.lu[i * n + k] = l;
+            let inv = 1.0 / self.lu[k * m + k];
+            for i in (k + 1)..m {
+                let l = self.lu[i * m + k] * inv;
+                self.lu[i * m + k] = l;
                 if l != 0.0 {
-                    for j in (k + 1)..n {
-                        self.lu[i * n + j] -= l * self.lu[k * n + j];
+                    for j in (k + 1)..m {
+                        self.lu[i * m + j] -= l * self.lu[k * m + j];
                     }
                 }
             }
         }
         Ok(())
+    }
+
+    /// Solves `W x = b` in place with the factorization of
+    /// [`Ros2::factor`] (made at step `factored_h`).
+    fn solve(&mut self, b: &mut [f64]) {
+        let (n, m) = (self.n, self.dynamic.len());
+        for (a, &i) in self.dynamic.iter().enumerate() {
+            self.reduced[a] = b[i];
+        }
+        lu_solve(&self.lu, &self.piv, m, &mut self.reduced[..m]);
+        for (a, &i) in self.dynamic.iter().enumerate() {
+            b[i] = self.reduced[a];
+        }
+        let gh = GAMMA * self.factored_h;
+        for &p in &self.passive {
+            let row = &self.jac[p * n..(p + 1) * n];
+            let coupling: f64 =
+                self.dynamic.iter().enumerate().map(|(a, &j)| row[j] * self.reduced[a]).sum();
+            b[p] += gh * coupling;
+        }
     }
 }
 
@@ -591,6 +635,11 @@ impl AdaptiveRos2 {
                 if self.last_rejected {
                     factor = factor.min(1.0);
                 }
+                // Keep h (and the factorization of W) unless it can grow by
+                // more than 20 %: as in Hairer & Wanner's RADAU5.
+                if (1.0..=1.2).contains(&factor) {
+                    factor = 1.0;
+                }
                 self.last_rejected = false;
                 // A step shortened to land on t_end does not shrink the next.
                 self.h = if reaches_end { self.h.max(h * factor) } else { h * factor };
@@ -781,7 +830,8 @@ mod tests {
     #[test]
     fn skipped_zero_columns_give_the_same_result_with_fewer_calls() {
         // y2 accumulates y0² and feeds nothing back: skipping its column
-        // must not change a single bit, and save one call per Jacobian.
+        // (and solving its row by substitution) must give the same result to
+        // rounding, and save one call per Jacobian.
         let sys = crate::from_fn(3, |_t, y: &[f64], dy: &mut [f64]| {
             dy[0] = y[1];
             dy[1] = -1e4 * y[0] - 50.0 * y[1];
@@ -800,7 +850,9 @@ mod tests {
         };
         let (full, full_calls) = run(None);
         let (skip, skip_calls) = run(Some(&[true, true, false]));
-        assert_eq!(full.map(f64::to_bits), skip.map(f64::to_bits));
+        for (a, b) in full.iter().zip(&skip) {
+            assert!((a - b).abs() <= 1e-13 * a.abs().max(1e-3), "{full:?} vs {skip:?}");
+        }
         assert_eq!(full_calls - skip_calls, 100);
         assert!(matches!(
             Ros2::new(3, 1).with_jacobian_columns(&[true]),
