@@ -183,8 +183,10 @@ impl StrideReference {
         if x <= 0.0 {
             return Some(0);
         }
-        let j = x.round();
-        ((x - j).abs() < 1e-9).then(|| (j as usize).min(self.samples.len() - 1))
+        // Nearest integer without a libm call (x > 0 here; NaN gives 0 and
+        // fails the test below). Equal to x.round() wherever the test passes.
+        let j = (x + 0.5) as usize;
+        ((x - j as f64).abs() < 1e-9).then(|| j.min(self.samples.len() - 1))
     }
 
     /// The reference at time `t`: exact on the half-step grid (RK4 stages

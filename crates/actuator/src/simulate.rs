@@ -78,6 +78,10 @@ pub struct StrideSystem<'a> {
     /// stages land on the half-step grid; only split sub-steps of the
     /// friction models evaluate the reference between grid points).
     terms: Cow<'a, [ReferenceTerms]>,
+    /// One-entry memo `(sample, branch code, w, d(q^2)/dt)` of the inversion
+    /// on the grid: RK4 stages 2 and 3 share a sample, and stage 4 is the
+    /// next step's stage 1.
+    memo: Cell<(usize, u8, f64, f64)>,
     /// The switch branch imposed on the current sub-step (see the module doc).
     branch: Cell<Option<bool>>,
     /// Switching factors at the end node of the last step `(node, theta_m', e6)`.
@@ -186,6 +190,7 @@ impl<'a> StrideSystem<'a> {
             outputs,
             infeasible: Cell::new(None),
             terms,
+            memo: Cell::new((usize::MAX, 0, 0.0, 0.0)),
             branch: Cell::new(None),
             factors_carry: Cell::new((usize::MAX, 0.0, 0.0)),
         }
@@ -307,11 +312,28 @@ impl<'a> StrideSystem<'a> {
         charge_squared: f64,
     ) -> Result<(f64, f64), Infeasibility> {
         let branch = self.branch.get();
-        let inv = match grid {
-            Some(j) => self.actuator.inversion_from_terms(&self.terms[j], branch),
-            None => self.actuator.inversion_terms_on_branch(&self.reference.at(t), branch)?,
+        let code = match branch {
+            None => 0,
+            Some(false) => 1,
+            Some(true) => 2,
         };
-        let (w, rate) = (inv.u_times_charge_c, inv.charge_squared_rate);
+        let (w, rate) = match grid {
+            Some(j) => {
+                let (j_memo, code_memo, w, rate) = self.memo.get();
+                if j == j_memo && code == code_memo {
+                    (w, rate)
+                } else {
+                    let inv = self.actuator.inversion_from_terms(&self.terms[j], branch);
+                    let (w, rate) = (inv.u_times_charge_c, inv.charge_squared_rate);
+                    self.memo.set((j, code, w, rate));
+                    (w, rate)
+                }
+            }
+            None => {
+                let inv = self.actuator.inversion_terms_on_branch(&self.reference.at(t), branch)?;
+                (inv.u_times_charge_c, inv.charge_squared_rate)
+            }
+        };
         if charge_squared.is_nan() || charge_squared <= 0.0 {
             return Err(Infeasibility::ChargeNotReal { time_s: t, charge_squared });
         }
