@@ -1,0 +1,57 @@
+//! End-to-end test of `reproduce chapter5 --evaluate-only` on the bundled
+//! CSU trial with an optimized gain set: the state machine of the optimized
+//! closed loop must go once around the five states, in order, without
+//! chattering (issue "FSM visits every state in order, once per stride,
+//! without chattering (test on the optimized run)").
+//!
+//! The gains (`tests/data/chapter5_seed1_gains.json`) are the best of the
+//! seed-1 BBO trial of `reproduce chapter5` (50 x 200, error-controlled
+//! integration); they are the input here, not an expected result. What is
+//! asserted are properties the thesis states (§5.6: "No bouncing between
+//! states is observed. Each of the states are dwelt upon for a period of
+//! time"; Figure 43) and that the optimum beats both of its Table XIV seed
+//! candidates, which BBO kept in its initial population.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+#[test]
+fn optimized_gains_cycle_the_state_machine_once_in_order() {
+    let out_root = std::env::temp_dir().join(format!("regen-leg-ch5-{}", std::process::id()));
+    let gains =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/chapter5_seed1_gains.json");
+    let status = Command::new(env!("CARGO_BIN_EXE_reproduce"))
+        .args(["chapter5", "--evaluate-only", "--gains"])
+        .arg(&gains)
+        .env("REGEN_LEG_REPRODUCE_DIR", &out_root)
+        .env_remove("REGEN_LEG_DATA_DIR")
+        .status()
+        .expect("reproduce binary runs");
+    assert!(status.success(), "reproduce chapter5 failed: {status}");
+    let text = std::fs::read_to_string(out_root.join("chapter5").join("summary.json"))
+        .expect("summary.json written");
+    let summary: serde_json::Value = serde_json::from_str(&text).expect("summary.json is JSON");
+    let baselines = summary["baselines"].as_array().expect("baselines listed");
+    let optimized = baselines
+        .iter()
+        .find(|b| b["name"].as_str().is_some_and(|n| n.starts_with("gains from")))
+        .expect("the --gains run is reported");
+    let fsm = &optimized["fsm"];
+    assert_eq!(fsm["once_in_order"].as_bool(), Some(true), "{optimized}");
+    assert_eq!(fsm["no_chattering"].as_bool(), Some(true), "{optimized}");
+    let sequence: Vec<u64> =
+        fsm["sequence"].as_array().expect("sequence").iter().filter_map(|s| s.as_u64()).collect();
+    for state in 0..5 {
+        assert!(sequence.contains(&state), "state {state} never entered: {sequence:?}");
+    }
+    let cost = optimized["cost"].as_f64().expect("a finite cost");
+    assert!(cost.is_finite(), "{optimized}");
+    for seed in baselines
+        .iter()
+        .filter(|b| b["name"].as_str().is_some_and(|n| n.starts_with("Table XIV candidate")))
+    {
+        let seed_cost = seed["cost"].as_f64().unwrap_or(f64::INFINITY);
+        assert!(cost < seed_cost, "optimum {cost} not below {}: {seed_cost}", seed["name"]);
+    }
+    std::fs::remove_dir_all(&out_root).expect("cleanup");
+}
