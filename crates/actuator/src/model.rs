@@ -664,6 +664,43 @@ impl Anchor {
 mod tests {
     use super::*;
 
+    /// The grid path of the reference side (sin/cos of `theta2` by angle
+    /// addition from the stored sin/cos of the knee angle) equals the
+    /// off-grid path (`sin_cos` of `theta2`) to 1e-12 relative in every term,
+    /// for the three models, at every half-step sample of a stride sweeping
+    /// the knee from -0.1 to 1.3 rad.
+    #[test]
+    fn grid_reference_terms_match_the_direct_ones() {
+        let r = crate::reference::StrideReference::from_fn(0.0, 1.0, 20, 4, |t| KneeSample {
+            knee_angle_rad: 0.6 - 0.7 * (6.0 * t).cos(),
+            knee_velocity_rad_per_s: 4.2 * (6.0 * t).sin(),
+            knee_acceleration_rad_per_s2: 25.2 * (6.0 * t).cos(),
+            knee_moment_nm: 30.0 * (6.0 * t + 0.4).sin(),
+        })
+        .unwrap();
+        let d = DesignParams::table_iv();
+        let models = [
+            Actuator::basic(d).unwrap(),
+            Actuator::complex(d, 142.1).unwrap(),
+            Actuator::generalized(d).unwrap(),
+        ];
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300);
+        for act in &models {
+            for (s, &sc) in r.samples().iter().zip(r.sin_cos_knee_angle()) {
+                let (grid, direct) =
+                    (act.reference_terms_on_grid(s, sc).unwrap(), act.reference_terms(s).unwrap());
+                assert!(close(grid.omega, direct.omega) && close(grid.accel, direct.accel));
+                assert!(close(grid.axial, direct.axial), "{grid:?} {direct:?}");
+                assert!(close(grid.sin_theta2, direct.sin_theta2));
+                match (grid.switching_factors, direct.switching_factors) {
+                    (None, None) => {}
+                    (Some(g), Some(d)) => assert!(close(g.0, d.0) && close(g.1, d.1)),
+                    other => panic!("{other:?}"),
+                }
+            }
+        }
+    }
+
     /// Angle addition with the short series of [`Anchor::sin_cos_theta2`]
     /// equals `sin_cos` of `theta2 = theta2_ref - eps` to 4e-16 (two
     /// roundings of values of magnitude <= 1) for `|eps| <= 1e-2`, over
