@@ -912,10 +912,12 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         push(
             &mut out,
             format!(
-                "trial {} (seed {}, {:.1} s): lead {} mm/rev, charge gain {:.5} C, max |u| {:.6}",
+                "trial {} (seed {}, {:.1} s, {} of {} candidates infeasible): lead {} mm/rev, charge gain {:.5} C, max |u| {:.6}",
                 k + 1,
                 t.seed,
                 t.secs,
+                t.run.infeasible_evaluations(),
+                t.run.evaluations,
                 t.best.lead_mm_per_rev,
                 sim.summary.charge_gain_c,
                 sim.summary.max_abs_converter_ratio
@@ -959,13 +961,15 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             settings.population_size, settings.generations
         ),
     );
-    for (k, (seed, _, best, sim, secs, _, polished_sim)) in gen_trials.iter().enumerate() {
+    for (k, (seed, run, best, sim, secs, _, polished_sim)) in gen_trials.iter().enumerate() {
         let (tq, te, tf) = thesis::TABLE_V[k];
         push(
             &mut out,
             format!(
-                "trial {} (seed {seed}, {secs:.1} s): lead {} mm/rev",
+                "trial {} (seed {seed}, {secs:.1} s, {} of {} candidates infeasible): lead {} mm/rev",
                 k + 1,
+                run.infeasible_evaluations(),
+                run.evaluations,
                 best.lead_mm_per_rev
             ),
         );
