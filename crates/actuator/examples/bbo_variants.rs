@@ -20,7 +20,8 @@
 //!   (initial draw and mutation uniform there), snapped to the nearest
 //!   value of the discrete set.
 //!
-//! Also prints the five Table V parameter sets simulated by our model.
+//! Also prints the five Table V parameter sets simulated by our model, and
+//! trials 2-4 with `a`, `d`, `phi_l`, `K` varied within their printed digits.
 //!
 //! `REGEN_LEG_DATA_DIR=/work/shared/data cargo run --release -p actuator
 //! --example bbo_variants -- [first_seed] [last_seed] [variant,...]`
@@ -244,6 +245,42 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ),
             Err(e) => println!("  trial {trial}: lead {} mm/rev, {e}", d.lead_mm_per_rev),
         }
+    }
+
+    // Table V rounding: a, d, phi_l, K over +-half their last printed digit.
+    println!(
+        "Table V trials 2-4 with a, d, phi_l, K varied within their printed digits (7 x 7 x 7 x 3):"
+    );
+    for trial in 2..=4 {
+        let d0 = DesignParams::table_v_trial(trial).ok_or("trial")?;
+        let (mut best, mut feasible, mut total, mut lowest_u) =
+            (f64::NEG_INFINITY, 0, 0, f64::INFINITY);
+        let f = |i: usize, n: usize| 2.0 * i as f64 / (n - 1) as f64 - 1.0;
+        for (i, j, k, m) in (0..7).flat_map(|i| {
+            (0..7).flat_map(move |j| (0..7).flat_map(move |k| (0..3).map(move |m| (i, j, k, m))))
+        }) {
+            let d = DesignParams {
+                link_a_m: d0.link_a_m + 0.0005 * f(i, 7),
+                link_d_m: d0.link_d_m + 0.005 * f(j, 7),
+                phi_l_rad: d0.phi_l_rad + 0.005 * f(k, 7),
+                spring_stiffness_nm_per_rad: d0.spring_stiffness_nm_per_rad + 0.005 * f(m, 3),
+                ..d0
+            };
+            total += 1;
+            match simulate_stride(&Actuator::generalized(d)?, &report) {
+                Ok(sim) => {
+                    feasible += 1;
+                    best = best.max(sim.summary.charge_gain_c);
+                }
+                Err(actuator::ActuatorError::Infeasible(
+                    actuator::Infeasibility::ConverterRatioOutOfRange { u_abs, .. },
+                )) => lowest_u = lowest_u.min(u_abs),
+                Err(_) => {}
+            }
+        }
+        println!(
+            "  trial {trial}: feasible {feasible}/{total}, best charge gain {best:.5} C, lowest |u| of the infeasible {lowest_u:.4}"
+        );
     }
 
     let problem = DesignProblem::new(
