@@ -74,7 +74,9 @@ struct Args {
     evaluate_only: bool,
     /// `Some(n)`: fixed ROS2 steps, n per reference sample (old setting).
     fixed_substeps: Option<usize>,
-    jacobian_every: usize,
+    /// Jacobian reuse (steps); default 1 for fixed steps, the tolerances'
+    /// own for adaptive.
+    jacobian_every: Option<usize>,
     /// Multiplies every adaptive tolerance.
     tolerance_scale: f64,
     check_integration: bool,
@@ -94,7 +96,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
         first_seed: 1,
         evaluate_only: false,
         fixed_substeps: None,
-        jacobian_every: 1,
+        jacobian_every: None,
         tolerance_scale: 1.0,
         check_integration: false,
         gains_files: Vec::new(),
@@ -110,7 +112,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             "--population" => a.population = value()?.parse()?,
             "--first-seed" => a.first_seed = value()?.parse()?,
             "--evaluate-only" => a.evaluate_only = true,
-            "--jacobian-every" => a.jacobian_every = value()?.parse()?,
+            "--jacobian-every" => a.jacobian_every = Some(value()?.parse()?),
             "--fixed-steps" => a.fixed_substeps = Some(value()?.parse()?),
             "--tolerance-scale" => a.tolerance_scale = value()?.parse()?,
             "--gains" => a.gains_files.push(PathBuf::from(value()?)),
@@ -119,7 +121,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             "--friction-smoothing" => a.friction_smoothing_m_per_s = value()?.parse()?,
             other => {
                 return Err(format!(
-                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--fixed-steps N [--jacobian-every N]] [--check-integration] [--no-heel-leveling]"
+                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling]"
                 )
                 .into());
             }
@@ -133,7 +135,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             format!("--tolerance-scale {} must be finite and > 0", a.tolerance_scale).into()
         );
     }
-    if a.fixed_substeps == Some(0) || a.jacobian_every == 0 {
+    if a.fixed_substeps == Some(0) || a.jacobian_every == Some(0) {
         return Err("--fixed-steps and --jacobian-every must be >= 1".into());
     }
     Ok(a)
@@ -517,8 +519,16 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     eprintln!("chapter5: loading the bundled CSU trial, IK, inverse dynamics, contact fit ...");
     let mut r = load_reference(args.heel_leveling, args.friction_smoothing_m_per_s)?;
     r.setup.integration = match args.fixed_substeps {
-        Some(substeps) => Integration::Fixed { substeps, jacobian_every: args.jacobian_every },
-        None => Integration::Adaptive(Tolerances::chapter5().scaled(args.tolerance_scale)),
+        Some(substeps) => {
+            Integration::Fixed { substeps, jacobian_every: args.jacobian_every.unwrap_or(1) }
+        }
+        None => {
+            let tol = Tolerances::chapter5().scaled(args.tolerance_scale);
+            Integration::Adaptive(Tolerances {
+                jacobian_every: args.jacobian_every.unwrap_or(tol.jacobian_every),
+                ..tol
+            })
+        }
     };
     let setup = &r.setup;
     let extra_gains = args
@@ -1104,7 +1114,11 @@ fn check_integration(
         }
     }
     sets.extend(extra.iter().cloned());
-    let base = Tolerances::chapter5();
+    // The run's own adaptive settings (--tolerance-scale, --jacobian-every).
+    let base = match setup.integration {
+        Integration::Adaptive(t) => t,
+        Integration::Fixed { .. } => Tolerances::chapter5(),
+    };
     let settings: Vec<(String, Integration)> = vec![
         (
             "fixed 0.25 ms".into(),
