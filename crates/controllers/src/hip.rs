@@ -400,25 +400,24 @@ pub struct Tolerances {
 }
 
 impl Tolerances {
-    /// The Chapter V tolerances: q 1e-5 (m, rad), q' 1e-3, knee work 1e-3 J,
-    /// other energies 1e-2 J, auxiliary states 1e-3, rtol 1e-5, steps up to
-    /// 1 ms, at most 200 000 steps per stride, a Jacobian reused for up to 8
-    /// accepted steps. Chosen by the convergence study of
-    /// `docs/chapter5.md` (`reproduce chapter5 --check-integration`): on the
-    /// baselines and an optimized gain set, these give the cost (5.21)
-    /// within 0.002 and ΔE3 within 0.05 J of the run at 1/100 of them, at
-    /// 3-8x fewer steps than 1/10 of them (the knee work accumulator is the
-    /// state that limits the step most often).
+    /// The Chapter V tolerances: q 1e-6 (m, rad), q' 1e-4, knee work 1e-4 J,
+    /// other energies 1e-3 J, auxiliary states 1e-4, rtol 1e-6, steps up to
+    /// 1 ms, at most 1 000 000 steps per stride, a Jacobian reused for up to
+    /// 8 accepted steps. Chosen by the convergence study of
+    /// `docs/chapter5.md` (`reproduce chapter5 --check-integration`): ten
+    /// times looser, BBO-optimized gains had a knee energy 0.04-0.49 J away
+    /// from the converged one (BBO exploits what the tolerance leaves); at
+    /// these, 0.003-0.046 J, within the thesis' ±0.05 J.
     pub fn chapter5() -> Self {
         Self {
-            rtol: 1e-5,
-            position: 1e-5,
-            velocity: 1e-3,
-            knee_energy_j: 1e-3,
-            other_energy_j: 1e-2,
-            auxiliary: 1e-3,
+            rtol: 1e-6,
+            position: 1e-6,
+            velocity: 1e-4,
+            knee_energy_j: 1e-4,
+            other_energy_j: 1e-3,
+            auxiliary: 1e-4,
             max_step_s: 1e-3,
-            max_steps: 200_000,
+            max_steps: 1_000_000,
             jacobian_every: 8,
         }
     }

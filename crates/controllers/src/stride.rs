@@ -514,35 +514,41 @@ mod integration_tests {
     fn error_control_matches_a_very_fine_fixed_step_at_a_fraction_of_the_steps() {
         // Reference: fixed ROS2 at 1/64 ms (64 000 steps; 1/16 ms differs by
         // 0.011 J, so this one is within ~1e-3 J). Measured when written:
-        // ΔE3 -75.634 J there; adaptive at the Chapter V tolerances -75.650 J
-        // in about 1700 steps; fixed 0.25 ms -75.704 J in 4000 steps.
+        // ΔE3 -75.634 J there; adaptive at 10x the Chapter V tolerances
+        // -75.650 J in about 1700 steps; fixed 0.25 ms -75.704 J in 4000
+        // steps.
         let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
         let coarse_fixed = run(Integration::Fixed { substeps: 40, jacobian_every: 1 });
-        let adaptive = run(Integration::Adaptive(Tolerances::chapter5()));
-        let tight = run(Integration::Adaptive(Tolerances::chapter5().scaled(0.01)));
-        for r in [&fine, &coarse_fixed, &adaptive, &tight] {
+        let loose = run(Integration::Adaptive(Tolerances::chapter5().scaled(10.0)));
+        let default = run(Integration::chapter5());
+        let tight = run(Integration::Adaptive(Tolerances::chapter5().scaled(0.1)));
+        for r in [&fine, &coarse_fixed, &loose, &default, &tight] {
             assert!(r.failure.is_none(), "{:?}", r.failure);
         }
         // The foot does strike: kilonewtons of GRF, tens of joules at the knee.
         assert!(fine.grf_vertical_n.iter().copied().fold(0.0, f64::max) > 1000.0);
         assert!(fine.cost.delta_e3_j.abs() > 10.0);
-        let (f, a, t) = (fine.cost, adaptive.cost, tight.cost);
-        assert!((a.delta_e3_j - f.delta_e3_j).abs() < 0.05, "{a:?} vs {f:?}");
-        assert!((a.q3_rms_rad - f.q3_rms_rad).abs() < 1e-5, "{a:?} vs {f:?}");
-        assert!((a.q4_rms_rad - f.q4_rms_rad).abs() < 1e-5, "{a:?} vs {f:?}");
-        assert!((a.cost - f.cost).abs() < 2e-3, "{a:?} vs {f:?}");
-        // Tighter tolerances stay as close (the FSM is updated at step ends,
-        // so switch instants, and with them ΔE3, carry an error of the order
-        // of the step near a switch: x0.01 was 0.012 J off when written).
-        assert!((t.delta_e3_j - f.delta_e3_j).abs() < 0.05, "tight {t:?} vs {f:?}");
-        // ... and the adaptive run beats the 0.25 ms fixed step in accuracy
-        // with fewer steps.
+        let f = fine.cost;
+        // Every tolerance level stays close to the fine fixed step (the FSM
+        // is updated at step ends, so switch instants, and with them ΔE3,
+        // carry an error of the order of the step near a switch).
+        for (name, r) in [("loose", &loose), ("default", &default), ("tight", &tight)] {
+            let c = r.cost;
+            assert!((c.delta_e3_j - f.delta_e3_j).abs() < 0.05, "{name}: {c:?} vs {f:?}");
+            assert!((c.q3_rms_rad - f.q3_rms_rad).abs() < 1e-5, "{name}: {c:?} vs {f:?}");
+            assert!((c.q4_rms_rad - f.q4_rms_rad).abs() < 1e-5, "{name}: {c:?} vs {f:?}");
+            assert!((c.cost - f.cost).abs() < 2e-3, "{name}: {c:?} vs {f:?}");
+        }
+        // Even the loose adaptive run beats the 0.25 ms fixed step in
+        // accuracy with fewer steps; tighter tolerances take more steps.
         assert!(
-            (a.delta_e3_j - f.delta_e3_j).abs()
+            (loose.cost.delta_e3_j - f.delta_e3_j).abs()
                 < (coarse_fixed.cost.delta_e3_j - f.delta_e3_j).abs()
         );
-        assert!(adaptive.stats.accepted_steps < coarse_fixed.stats.accepted_steps);
-        assert!(adaptive.stats.rejected_steps > 0 && adaptive.stats.min_step_s < 2.5e-4);
+        assert!(loose.stats.accepted_steps < coarse_fixed.stats.accepted_steps);
+        assert!(loose.stats.accepted_steps < default.stats.accepted_steps);
+        assert!(default.stats.accepted_steps < tight.stats.accepted_steps);
+        assert!(loose.stats.rejected_steps > 0 && loose.stats.min_step_s < 2.5e-4);
     }
 
     #[test]
