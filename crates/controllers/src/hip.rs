@@ -695,14 +695,7 @@ mod tests {
     }
 
     fn model(scale: f64) -> RobotModel {
-        let mut p = HipRobotParams::table_x_example();
-        p.slide_mass_kg *= scale;
-        p.thigh_mass_kg *= scale;
-        p.shank_mass_kg *= scale;
-        p.foot_mass_kg *= scale;
-        p.thigh_inertia_kg_m2 *= scale;
-        p.shank_inertia_kg_m2 *= scale;
-        p.foot_inertia_kg_m2 *= scale;
+        let p = HipRobotParams::table_x_example().with_mass_scale(scale);
         RobotModel::new(p, SlideFriction::smoothed_default()).unwrap()
     }
 

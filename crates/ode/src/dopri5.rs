@@ -6,7 +6,7 @@
 //! the standard one, `h_new = h * clamp(0.9 err^(-1/5), 0.2, 10)`, with no
 //! increase right after a rejected step.
 
-use crate::{OdeError, OdeSystem, check_dim, first_non_finite};
+use crate::{OdeError, OdeSystem, check_dim, check_positive, first_non_finite};
 
 // Butcher tableau (Dormand & Prince 1980).
 const C2: f64 = 1.0 / 5.0;
@@ -72,17 +72,10 @@ impl Dopri5Options {
     }
 
     fn validate(&self) -> Result<(), OdeError> {
-        let positive = |parameter, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(OdeError::InvalidOption { parameter, value, reason: "must be finite and > 0" })
-            }
-        };
-        positive("rtol", self.rtol)?;
-        positive("atol", self.atol)?;
+        check_positive("rtol", self.rtol)?;
+        check_positive("atol", self.atol)?;
         if let Some(h) = self.initial_step_s {
-            positive("initial_step_s", h)?;
+            check_positive("initial_step_s", h)?;
         }
         if self.max_step_s.is_nan() || self.max_step_s <= 0.0 {
             return Err(OdeError::InvalidOption {

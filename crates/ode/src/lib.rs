@@ -103,6 +103,15 @@ fn first_non_finite(y: &[f64]) -> Option<usize> {
     y.iter().position(|v| !v.is_finite())
 }
 
+/// An option that must be finite and positive.
+fn check_positive(parameter: &'static str, value: f64) -> Result<(), OdeError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(OdeError::InvalidOption { parameter, value, reason: "must be finite and > 0" })
+    }
+}
+
 fn check_dim(expected: usize, found: usize) -> Result<(), OdeError> {
     if expected == found { Ok(()) } else { Err(OdeError::DimensionMismatch { expected, found }) }
 }

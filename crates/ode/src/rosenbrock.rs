@@ -49,7 +49,7 @@
 
 #![allow(clippy::needless_range_loop, reason = "index loops mirror the matrix and stage equations")]
 
-use crate::{OdeError, OdeSystem, check_dim, first_non_finite};
+use crate::{OdeError, OdeSystem, check_dim, check_positive, first_non_finite};
 
 const GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
 
@@ -392,15 +392,8 @@ impl Ros2Options {
     }
 
     fn validate(&self, dim: usize) -> Result<(), OdeError> {
-        let positive = |parameter, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(OdeError::InvalidOption { parameter, value, reason: "must be finite and > 0" })
-            }
-        };
-        positive("rtol", self.rtol)?;
-        positive("initial_step_s", self.initial_step_s)?;
+        check_positive("rtol", self.rtol)?;
+        check_positive("initial_step_s", self.initial_step_s)?;
         if self.max_step_s.is_nan() || self.max_step_s <= 0.0 {
             return Err(OdeError::InvalidOption {
                 parameter: "max_step_s",
@@ -416,7 +409,7 @@ impl Ros2Options {
             });
         }
         for &a in &self.atol {
-            positive("atol", a)?;
+            check_positive("atol", a)?;
         }
         for (parameter, value) in
             [("max_steps", self.max_steps), ("jacobian_every", self.jacobian_every)]

@@ -473,14 +473,7 @@ fn once_per_stride(sequence: &[usize]) -> bool {
 }
 
 fn scaled_plant(setup: &StrideSetup, scale: f64) -> Result<StrideSetup, Box<dyn Error>> {
-    let mut p = *setup.plant.params();
-    p.slide_mass_kg *= scale;
-    p.thigh_mass_kg *= scale;
-    p.shank_mass_kg *= scale;
-    p.foot_mass_kg *= scale;
-    p.thigh_inertia_kg_m2 *= scale;
-    p.shank_inertia_kg_m2 *= scale;
-    p.foot_inertia_kg_m2 *= scale;
+    let p = setup.plant.params().with_mass_scale(scale);
     let mut s = setup.clone();
     s.plant = RobotModel::new(p, setup.plant.friction())?;
     Ok(s)
