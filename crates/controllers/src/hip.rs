@@ -674,20 +674,7 @@ mod tests {
     use crate::robust::RobustTerm;
     use crate::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
 
-    fn analytic(t: f64) -> [[f64; 4]; 3] {
-        let w = 2.0 * std::f64::consts::PI;
-        let half_pi = std::f64::consts::FRAC_PI_2;
-        let amp = [0.02, 0.3, 0.4, 0.2];
-        let mid = [0.95, -half_pi, -0.5, half_pi];
-        let mut out = [[0.0; 4]; 3];
-        for j in 0..4 {
-            let ph = j as f64 * 0.7;
-            out[0][j] = mid[j] + amp[j] * (w * t + ph).sin();
-            out[1][j] = amp[j] * w * (w * t + ph).cos();
-            out[2][j] = -amp[j] * w * w * (w * t + ph).sin();
-        }
-        out
-    }
+    use crate::stride::demo_trajectory as analytic;
 
     fn reference() -> SampledReference {
         let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();

@@ -351,6 +351,24 @@ impl Problem for GainProblem<'_> {
     }
 }
 
+/// The demonstration reference of [`demo_setup`]: 1 Hz sinusoids in all four
+/// joints (amplitudes 0.02 m, 0.3, 0.4, 0.2 rad about 0.95 m, -π/2, -0.5,
+/// π/2, phases 0.7 rad apart), as `[q, q', q'']` at `t_s`, in closed form.
+pub fn demo_trajectory(t_s: f64) -> [[f64; 4]; 3] {
+    let w = 2.0 * std::f64::consts::PI;
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let amp = [0.02, 0.3, 0.4, 0.2];
+    let mid = [0.95, -half_pi, -0.5, half_pi];
+    let mut out = [[0.0; 4]; 3];
+    for j in 0..4 {
+        let ph = j as f64 * 0.7;
+        out[0][j] = mid[j] + amp[j] * (w * t_s + ph).sin();
+        out[1][j] = amp[j] * w * (w * t_s + ph).cos();
+        out[2][j] = -amp[j] * w * w * (w * t_s + ph).sin();
+    }
+    out
+}
+
 /// A self-contained demonstration setup (for examples, benches and tests):
 /// the Table X robot with illustrative link lengths
 /// ([`hiprobot_dynamics::HipRobotParams::table_x_example`]) tracking 1 Hz sinusoids in all four
@@ -380,20 +398,7 @@ pub fn demo_setup(threshold_m: Option<f64>) -> Result<StrideSetup, ControlError>
     let model =
         RobotModel::new(HipRobotParams::table_x_example(), SlideFriction::smoothed_default())
             .map_err(|e| bad(&e))?;
-    let analytic = |t: f64| {
-        let w = 2.0 * std::f64::consts::PI;
-        let half_pi = std::f64::consts::FRAC_PI_2;
-        let amp = [0.02, 0.3, 0.4, 0.2];
-        let mid = [0.95, -half_pi, -0.5, half_pi];
-        let mut out = [[0.0; 4]; 3];
-        for j in 0..4 {
-            let ph = j as f64 * 0.7;
-            out[0][j] = mid[j] + amp[j] * (w * t + ph).sin();
-            out[1][j] = amp[j] * w * (w * t + ph).cos();
-            out[2][j] = -amp[j] * w * w * (w * t + ph).sin();
-        }
-        out
-    };
+    let analytic = demo_trajectory;
     let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
     let reference = SampledReference::from_fn(times.clone(), analytic)?;
     let p3 = |t: f64| {
