@@ -502,8 +502,7 @@ pub fn simulate_closed_loop<C: GroundContact>(
     qd0: &Vector4<f64>,
     settings: &LoopSettings,
 ) -> Result<(Vec<LoopSample>, LoopStats), crate::ControlError> {
-    use hiprobot_dynamics::kinematics::{LegTrig, foot_kinematics_from_trig};
-    use hiprobot_dynamics::simulate::{ClosedLoopSystem, StateLayout};
+    use hiprobot_dynamics::simulate::{ClosedLoopSystem, SensedState, StateLayout};
     let sim_err = |t_s: f64, source: ode::OdeError| crate::ControlError::Simulation { t_s, source };
     let invalid = |parameter: &str, value: f64, reason| crate::ControlError::InvalidParameter {
         parameter: parameter.into(),
@@ -529,27 +528,17 @@ pub fn simulate_closed_loop<C: GroundContact>(
     let columns: Vec<bool> = (0..layout.dim()).map(|i| layout.feeds_back(i)).collect();
     let mut out = Vec::with_capacity(settings.records + 1);
     let mut scratch = vec![0.0; layout.contact_len.max(layout.controller_len)];
-    let (cs, ce, ke) = (layout.contact_start, layout.controller_start, layout.dim());
+    let (ce, ke) = (layout.controller_start, layout.dim());
     // Evaluates the controller's view at (t, y): forces, u; optionally steps the FSM.
     let mut observe = |t: f64,
                        y: &[f64],
                        controller: &mut SwitchedController<'_>,
                        step_fsm: bool,
                        record: bool| {
-        let q = Vector4::new(y[0], y[1], y[2], y[3]);
-        let qd = Vector4::new(y[4], y[5], y[6], y[7]);
-        let trig = LegTrig::new(&q);
-        let (foot, jac) = foot_kinematics_from_trig(model.params(), &q, &qd, &trig);
-        let forces = contact.forces(t, &foot, &y[cs..ce], &mut scratch[..layout.contact_len]);
-        let input = ControlInput {
-            t,
-            q: &q,
-            qd: &qd,
-            foot: &foot,
-            forces: &forces,
-            jacobians: &jac,
-            trig: &trig,
-        };
+        let sensed =
+            SensedState::at(model, contact, &layout, t, y, &mut scratch[..layout.contact_len]);
+        let forces = sensed.forces;
+        let input = sensed.input(t);
         let before = controller.fsm().state();
         if step_fsm {
             let _ = controller.after_step(&input, &y[ce..ke]);

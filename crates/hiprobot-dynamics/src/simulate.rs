@@ -65,6 +65,67 @@ pub struct ControlInput<'a> {
     pub trig: &'a LegTrig,
 }
 
+/// What a controller sees at one closed-loop state `y`: `q`, `q'`, the
+/// shared trigonometry, heel and toe kinematics and Jacobians, and the
+/// ground forces. Built once per state by [`SensedState::at`] and lent as a
+/// [`ControlInput`] by [`SensedState::input`]; the right-hand side, the
+/// after-step hook and outside loops (a switched controller's own stepping)
+/// all see the same quantities this way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensedState {
+    /// Joint positions `q` (m, rad, rad, rad).
+    pub q: Vector4<f64>,
+    /// Joint velocities `q'`.
+    pub qd: Vector4<f64>,
+    /// Sines and cosines of the joint angles.
+    pub trig: LegTrig,
+    /// Heel and toe kinematics.
+    pub foot: FootKinematics,
+    /// Heel and toe Jacobians.
+    pub jacobians: FootJacobians,
+    /// Ground forces on heel and toe (N).
+    pub forces: FootForces,
+}
+
+impl SensedState {
+    /// Evaluates the kinematics of `model` and the forces of `contact` at
+    /// `(t, y)` for a state laid out as `layout`; the contact law's state
+    /// derivatives go to `contact_dot` (length `layout.contact_len`).
+    pub fn at<C: GroundContact + ?Sized>(
+        model: &RobotModel,
+        contact: &C,
+        layout: &StateLayout,
+        t: f64,
+        y: &[f64],
+        contact_dot: &mut [f64],
+    ) -> Self {
+        let q = Vector4::new(y[0], y[1], y[2], y[3]);
+        let qd = Vector4::new(y[4], y[5], y[6], y[7]);
+        let trig = LegTrig::new(&q);
+        let (foot, jacobians) = foot_kinematics_from_trig(model.params(), &q, &qd, &trig);
+        let forces = contact.forces(
+            t,
+            &foot,
+            &y[layout.contact_start..layout.controller_start],
+            contact_dot,
+        );
+        Self { q, qd, trig, foot, jacobians, forces }
+    }
+
+    /// The controller's view at time `t`.
+    pub fn input(&self, t: f64) -> ControlInput<'_> {
+        ControlInput {
+            t,
+            q: &self.q,
+            qd: &self.qd,
+            foot: &self.foot,
+            forces: &self.forces,
+            jacobians: &self.jacobians,
+            trig: &self.trig,
+        }
+    }
+}
+
 impl ControlInput<'_> {
     /// The thesis' `T_e` of (5.3) at this instant (the quantity the plant
     /// sees, with `T_e = -Q_ext`).
@@ -298,26 +359,17 @@ impl<'a, C: GroundContact + ?Sized, K: ControlLaw + ?Sized> ClosedLoopSystem<'a,
     /// `aux_dot` (length `contact_len + controller_len`).
     #[inline]
     fn evaluate_into(&self, t: f64, y: &[f64], aux_dot: &mut [f64]) -> Evaluation {
-        let q = Vector4::new(y[0], y[1], y[2], y[3]);
-        let qd = Vector4::new(y[4], y[5], y[6], y[7]);
-        let trig = LegTrig::new(&q);
         let params = self.model.params();
-        let (foot, jac) = foot_kinematics_from_trig(params, &q, &qd, &trig);
         let l = &self.layout;
         let (contact_dot, controller_dot) = aux_dot.split_at_mut(l.contact_len);
-        let forces =
-            self.contact.forces(t, &foot, &y[l.contact_start..l.controller_start], contact_dot);
-        let q_ext = generalized_contact_force(&jac, &forces);
-        let input = ControlInput {
-            t,
-            q: &q,
-            qd: &qd,
-            foot: &foot,
-            forces: &forces,
-            jacobians: &jac,
-            trig: &trig,
-        };
-        let u = self.controller.torque(&input, &y[l.controller_start..l.dim()], controller_dot);
+        let sensed = SensedState::at(self.model, self.contact, l, t, y, contact_dot);
+        let SensedState { q, qd, trig, foot, forces, .. } = sensed;
+        let q_ext = generalized_contact_force(&sensed.jacobians, &forces);
+        let u = self.controller.torque(
+            &sensed.input(t),
+            &y[l.controller_start..l.dim()],
+            controller_dot,
+        );
         let theta = self.model.theta();
         let terms = DynamicTerms::from_trig(theta, params.gravity_z_m_s2, &trig, &qd);
         let acceleration = forward_dynamics_from_terms(
@@ -671,10 +723,6 @@ fn after_step<C: GroundContact, K: ControlLaw>(
     t: f64,
     y: &[f64],
 ) -> ControlFlow<()> {
-    let q = Vector4::new(y[0], y[1], y[2], y[3]);
-    let qd = Vector4::new(y[4], y[5], y[6], y[7]);
-    let trig = LegTrig::new(&q);
-    let (foot, jac) = foot_kinematics_from_trig(model.params(), &q, &qd, &trig);
     let layout = StateLayout::new(contact.state_dim(), controller.state_dim());
     // Contact state derivatives are not needed here; a small stack buffer
     // covers the usual two filter states, larger laws use the heap.
@@ -686,18 +734,8 @@ fn after_step<C: GroundContact, K: ControlLaw>(
         big.resize(layout.contact_len, 0.0);
         &mut big
     };
-    let forces =
-        contact.forces(t, &foot, &y[layout.contact_start..layout.controller_start], scratch);
-    let input = ControlInput {
-        t,
-        q: &q,
-        qd: &qd,
-        foot: &foot,
-        forces: &forces,
-        jacobians: &jac,
-        trig: &trig,
-    };
-    controller.after_step(&input, &y[layout.controller_start..layout.dim()])
+    let sensed = SensedState::at(model, contact, &layout, t, y, scratch);
+    controller.after_step(&sensed.input(t), &y[layout.controller_start..layout.dim()])
 }
 
 fn record<C: GroundContact + ?Sized, K: ControlLaw + ?Sized>(
