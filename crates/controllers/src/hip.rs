@@ -346,7 +346,7 @@ pub struct LoopSample {
 }
 
 /// How [`simulate_closed_loop`] integrates: ROS2 ([`ode::Ros2`]) with fixed
-/// steps, or error-controlled ([`ode::AdaptiveRos2`]).
+/// steps, or error-controlled ([`ode::AdaptiveRosenbrock`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Integration {
     /// `substeps` equal ROS2 steps per record interval, a Jacobian every
@@ -481,7 +481,7 @@ pub struct LoopStats {
 }
 
 /// Simulates the robot `model` on `contact` under `controller` with the
-/// linearly implicit ROS2 method ([`ode::Ros2`], [`ode::AdaptiveRos2`]) on
+/// linearly implicit ROS2 method ([`ode::Ros2`], [`ode::AdaptiveRosenbrock`]) on
 /// the `hiprobot-dynamics` closed-loop system (robot, contact states, energy
 /// accumulators, compensator `z`), recording every
 /// [`LoopSettings::record_interval_s`]. The FSM is updated after every
@@ -604,7 +604,7 @@ pub fn simulate_closed_loop<C: GroundContact>(
             stats.min_step_s = h;
         }
         Integration::Adaptive(tol) => {
-            let options = ode::Ros2Options {
+            let options = ode::RosenbrockOptions {
                 rtol: tol.rtol,
                 atol: tol.atol(&layout),
                 initial_step_s: (dt / 10.0).min(tol.max_step_s),
@@ -614,7 +614,7 @@ pub fn simulate_closed_loop<C: GroundContact>(
             };
             let mut ros = {
                 let sys = ClosedLoopSystem::new(model, contact, &*controller);
-                ode::AdaptiveRos2::new(&sys, t0_s, &y, options)
+                ode::AdaptiveRosenbrock::new(&sys, t0_s, &y, ode::RosenbrockMethod::Ros2, options)
                     .map_err(|e| sim_err(t0_s, e))?
                     .with_jacobian_columns(&columns)
                     .map_err(|e| sim_err(t0_s, e))?

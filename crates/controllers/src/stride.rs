@@ -7,7 +7,7 @@
 //! GRF at the same samples, the reference knee energy, the FSM table and the
 //! robust term. [`StrideSetup::simulate`] runs the `hiprobot-dynamics`
 //! closed-loop system with the linearly implicit ROS2 method
-//! ([`ode::AdaptiveRos2`] with error control by default, or fixed steps: the
+//! ([`ode::AdaptiveRosenbrock`] with error control by default, or fixed steps: the
 //! loop is too stiff for RK4), the FSM updated after every step, from the
 //! reference's first sample, and returns everything recorded at the
 //! reference's sample times.

@@ -1,6 +1,6 @@
 //! `ode`: the integrators every simulation in regen-leg shares.
 //!
-//! Three methods, one system trait:
+//! Four methods, one system trait:
 //!
 //! - [`Rk4`], the classical fixed-step fourth-order Runge–Kutta method.
 //!   Deterministic and allocation-free per step, it is what optimization loops
@@ -10,10 +10,11 @@
 //!   Wanner with its fourth-order dense output, and [`solve_dopri5`], which adds
 //!   event location (gait events, contact onset, state-machine switches) on
 //!   the dense output.
-//! - [`Ros2`] / [`AdaptiveRos2`], the linearly implicit (Rosenbrock W-)
-//!   method ROS2 of Verwer et al. for stiff systems (closed loops with high
-//!   gains), with fixed steps or error-controlled steps with per-component
-//!   absolute tolerances and Jacobian reuse.
+//! - [`Ros2`] and [`Ros34pw2`], linearly implicit (Rosenbrock W-) methods
+//!   for stiff systems (closed loops with high gains): ROS2 of Verwer et al.
+//!   (second order) and ROS34PW2 of Rang and Angermann (third order), with
+//!   fixed steps, or error-controlled in [`AdaptiveRosenbrock`] (embedded
+//!   solutions, per-component absolute tolerances, Jacobian reuse).
 //!
 //! A system is anything implementing [`OdeSystem`]; a closure can be wrapped
 //! with [`from_fn`]. Every step checks that the new state is finite and
@@ -46,6 +47,9 @@
 //! - J. G. Verwer, E. J. Spee, J. G. Blom, W. Hundsdorfer, "A second-order
 //!   Rosenbrock method applied to photochemical dispersion problems", SIAM J.
 //!   Sci. Comput. 20(4), 1999 (ROS2 and its embedded first-order estimate).
+//! - J. Rang, L. Angermann, "New Rosenbrock W-methods of order 3 for partial
+//!   differential algebraic equations of index 1", BIT Numer. Math. 45,
+//!   2005 (ROS34PW2).
 
 mod dopri5;
 mod error;
@@ -58,7 +62,7 @@ pub use dopri5::{
 };
 pub use error::OdeError;
 pub use rk4::{Rk4, Rk4Run, integrate_rk4};
-pub use rosenbrock::{AdaptiveRos2, Ros2, Ros2Options};
+pub use rosenbrock::{AdaptiveRosenbrock, Ros2, Ros34pw2, RosenbrockMethod, RosenbrockOptions};
 
 /// A system of first-order ordinary differential equations `y' = f(t, y)`.
 pub trait OdeSystem {
