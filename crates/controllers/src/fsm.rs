@@ -392,21 +392,43 @@ impl GaitStateMachine {
     /// Feeds one sample at time `t_s` (non-decreasing) and returns the state
     /// after it. At most one transition fires per sample.
     pub fn update(&mut self, t_s: f64, signals: &GaitSignals) -> GaitState {
-        if t_s - self.entered_at_s >= self.table.min_dwell_s {
-            let before = self.previous.as_ref();
-            if let Some(row) = self
-                .table
-                .transitions
-                .iter()
-                .find(|r| r.from == self.state && r.guard.holds(before, signals))
-            {
-                self.state = row.to;
-                self.entered_at_s = t_s;
-                self.switches.push((t_s, row.to));
-            }
+        if let Some(to) = self.firing(t_s, signals) {
+            self.state = to;
+            self.entered_at_s = t_s;
+            self.switches.push((t_s, to));
         }
         self.previous = Some(*signals);
         self.state
+    }
+
+    /// Whether [`GaitStateMachine::update`] with this sample would switch
+    /// (the machine is not changed).
+    pub fn would_switch(&self, t_s: f64, signals: &GaitSignals) -> bool {
+        self.firing(t_s, signals).is_some()
+    }
+
+    /// The earliest time the current state may be left (s): entry time plus
+    /// the minimum dwell, rounded up so that a sample at it has dwelt.
+    pub fn dwell_ends_at_s(&self) -> f64 {
+        let mut t = self.entered_at_s + self.table.min_dwell_s;
+        while t - self.entered_at_s < self.table.min_dwell_s {
+            t = t.next_up();
+        }
+        t
+    }
+
+    /// The state a sample at `t_s` would switch to, if any.
+    fn firing(&self, t_s: f64, signals: &GaitSignals) -> Option<GaitState> {
+        let dwelt = t_s - self.entered_at_s >= self.table.min_dwell_s;
+        if !dwelt {
+            return None;
+        }
+        let before = self.previous.as_ref();
+        self.table
+            .transitions
+            .iter()
+            .find(|r| r.from == self.state && r.guard.holds(before, signals))
+            .map(|r| r.to)
     }
 }
 
@@ -518,6 +540,31 @@ mod tests {
     #[test]
     fn rippling_signals_do_not_chatter() {
         check_strides(true, 1e-4);
+    }
+
+    #[test]
+    fn would_switch_predicts_update_and_the_dwell_end_has_dwelt() {
+        // Rippling stride sampled at 0.1 ms: before every update,
+        // would_switch says whether it switches, without changing anything;
+        // a sample at dwell_ends_at_s has dwelt, one an ulp earlier has not.
+        let table = TransitionTable::table_xi();
+        let mut fsm = GaitStateMachine::new(table, GaitState::EarlyStance, 0.01);
+        let mut predicted = 0;
+        for k in 1..24_000 {
+            let t = 0.01 + k as f64 * 1e-4;
+            let s = signals(t, true);
+            let copy = fsm.clone();
+            let would = fsm.would_switch(t, &s);
+            assert_eq!(fsm, copy, "would_switch changed the machine");
+            let before = fsm.state();
+            assert_eq!(fsm.update(t, &s) != before, would, "t = {t}");
+            predicted += usize::from(would);
+            let end = fsm.dwell_ends_at_s();
+            let entered = fsm.switches().last().unwrap().0;
+            assert!(end - entered >= DEFAULT_MIN_DWELL_S);
+            assert!(end.next_down() - entered < DEFAULT_MIN_DWELL_S);
+        }
+        assert!(predicted >= 10, "{predicted} switches");
     }
 
     #[test]

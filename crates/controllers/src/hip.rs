@@ -271,6 +271,12 @@ impl<'a> SwitchedController<'a> {
     pub fn fsm(&self) -> &GaitStateMachine {
         &self.fsm
     }
+
+    /// Whether the FSM would switch on this sample (nothing changes).
+    fn would_switch(&self, input: &ControlInput<'_>) -> bool {
+        let s = self.sensing.signals(input.q.as_slice(), input.qd.as_slice(), input.forces);
+        self.fsm.would_switch(input.t, &s)
+    }
 }
 
 impl RobotControlLaw for SwitchedController<'_> {
@@ -346,7 +352,8 @@ pub struct LoopSample {
 }
 
 /// How [`simulate_closed_loop`] integrates: ROS2 ([`ode::Ros2`]) with fixed
-/// steps, or error-controlled ([`ode::AdaptiveRosenbrock`]).
+/// steps, or error-controlled ([`ode::AdaptiveRosenbrock`] with ROS2 or
+/// ROS34PW2, [`Tolerances::method`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Integration {
     /// `substeps` equal ROS2 steps per record interval, a Jacobian every
@@ -359,10 +366,11 @@ pub enum Integration {
         /// Jacobian refresh period (steps, >= 1).
         jacobian_every: usize,
     },
-    /// Error-controlled ROS2 steps: the local error of every state is held
-    /// within its tolerance (see [`Tolerances`]), including the knee's
-    /// work accumulator, so the energy term of (5.21) is as accurate as the
-    /// tracking terms.
+    /// Error-controlled W-method steps (ROS2 unless
+    /// [`Tolerances::method`] says otherwise): the local error of every
+    /// state is held within its tolerance (see [`Tolerances`]), including
+    /// the knee's work accumulator, so the energy term of (5.21) is as
+    /// accurate as the tracking terms.
     Adaptive(Tolerances),
 }
 
@@ -374,8 +382,28 @@ impl Integration {
     }
 }
 
+/// The W-method of [`Integration::Adaptive`] (see [`ode::RosenbrockMethod`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Method {
+    /// ROS2 (Verwer et al. 1999): second order, error estimate `O(h²)`.
+    #[default]
+    Ros2,
+    /// ROS34PW2 (Rang & Angermann 2005): third order, error estimate
+    /// `O(h³)`, four stages.
+    Ros34pw2,
+}
+
+impl Method {
+    fn ode(self) -> ode::RosenbrockMethod {
+        match self {
+            Method::Ros2 => ode::RosenbrockMethod::Ros2,
+            Method::Ros34pw2 => ode::RosenbrockMethod::Ros34pw2,
+        }
+    }
+}
+
 /// Error tolerances of [`Integration::Adaptive`], per kind of state
-/// (absolute, in the state's SI unit), and the step limits.
+/// (absolute, in the state's SI unit), the step limits and the method.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Tolerances {
     /// Relative tolerance (all states).
@@ -397,13 +425,25 @@ pub struct Tolerances {
     pub max_steps: usize,
     /// Accepted steps a Jacobian is reused for.
     pub jacobian_every: usize,
+    /// The W-method (absent from settings serialized before it existed:
+    /// ROS2, what they were run with).
+    #[serde(default)]
+    pub method: Method,
+    /// Locates FSM switches to within this time (s): a step after which
+    /// the FSM would switch is undone and redone in steps of at most this
+    /// size, and a step ends where the minimum dwell expires. `None` (the
+    /// default, and for settings serialized before it existed): a switch
+    /// is taken at the end of the step that crosses it, up to one step
+    /// (`max_step_s`) late.
+    #[serde(default)]
+    pub switch_location_s: Option<f64>,
 }
 
 impl Tolerances {
     /// The Chapter V tolerances: q 1e-6 (m, rad), q' 1e-4, knee work 1e-4 J,
     /// other energies 1e-3 J, auxiliary states 1e-4, rtol 1e-6, steps up to
     /// 1 ms, at most 1 000 000 steps per stride, a Jacobian reused for up to
-    /// 8 accepted steps. Chosen by the convergence study of
+    /// 8 accepted steps, ROS2. Chosen by the convergence study of
     /// `docs/chapter5.md` (`reproduce chapter5 --check-integration`): ten
     /// times looser, BBO-optimized gains had a knee energy 0.04-0.49 J away
     /// from the converged one (BBO exploits what the tolerance leaves); at
@@ -419,7 +459,14 @@ impl Tolerances {
             max_step_s: 1e-3,
             max_steps: 1_000_000,
             jacobian_every: 8,
+            method: Method::Ros2,
+            switch_location_s: None,
         }
+    }
+
+    /// The same tolerances with another method.
+    pub fn with_method(self, method: Method) -> Self {
+        Self { method, ..self }
     }
 
     /// Every tolerance multiplied by `factor` (step limits unchanged).
@@ -480,8 +527,8 @@ pub struct LoopStats {
     pub min_step_s: f64,
 }
 
-/// Simulates the robot `model` on `contact` under `controller` with the
-/// linearly implicit ROS2 method ([`ode::Ros2`], [`ode::AdaptiveRosenbrock`]) on
+/// Simulates the robot `model` on `contact` under `controller` with a
+/// linearly implicit W-method ([`ode::Ros2`], [`ode::AdaptiveRosenbrock`]) on
 /// the `hiprobot-dynamics` closed-loop system (robot, contact states, energy
 /// accumulators, compensator `z`), recording every
 /// [`LoopSettings::record_interval_s`]. The FSM is updated after every
@@ -518,6 +565,12 @@ pub fn simulate_closed_loop<C: GroundContact>(
     {
         return Err(invalid("substeps / jacobian_every", 0.0, "must be >= 1"));
     }
+    if let Integration::Adaptive(Tolerances { switch_location_s: Some(tau), .. }) =
+        settings.integration
+        && !(tau.is_finite() && tau > 0.0)
+    {
+        return Err(invalid("switch_location_s", tau, "must be finite and > 0"));
+    }
     let (mut y, layout) = {
         let sys = ClosedLoopSystem::new(model, contact, &*controller);
         let y = sys.initial_state(t0_s, q0, qd0).map_err(|e| {
@@ -540,6 +593,10 @@ pub fn simulate_closed_loop<C: GroundContact>(
         let forces = sensed.forces;
         let input = sensed.input(t);
         let before = controller.fsm().state();
+        if !step_fsm && !record {
+            // A peek: would the FSM switch here?
+            return (None, controller.would_switch(&input));
+        }
         if step_fsm {
             let _ = controller.after_step(&input, &y[ce..ke]);
         }
@@ -614,24 +671,52 @@ pub fn simulate_closed_loop<C: GroundContact>(
             };
             let mut ros = {
                 let sys = ClosedLoopSystem::new(model, contact, &*controller);
-                ode::AdaptiveRosenbrock::new(&sys, t0_s, &y, ode::RosenbrockMethod::Ros2, options)
+                ode::AdaptiveRosenbrock::new(&sys, t0_s, &y, tol.method.ode(), options)
                     .map_err(|e| sim_err(t0_s, e))?
                     .with_jacobian_columns(&columns)
                     .map_err(|e| sim_err(t0_s, e))?
             };
+            // While a switch is being located: the end of the undone step.
+            let mut locating_until: Option<f64> = None;
             'records: for k in 1..=settings.records {
                 let t_record = t0_s + k as f64 * dt;
                 while ros.t() < t_record {
+                    let mut target = t_record;
+                    if tol.switch_location_s.is_some() {
+                        let dwell_end = controller.fsm().dwell_ends_at_s();
+                        if dwell_end > ros.t() && dwell_end < target {
+                            target = dwell_end;
+                        }
+                    }
                     {
                         let sys = ClosedLoopSystem::new(model, contact, &*controller);
                         let t = ros.t();
-                        ros.step(&sys, t_record).map_err(|e| sim_err(t, e))?;
+                        ros.step(&sys, target).map_err(|e| sim_err(t, e))?;
                     }
                     stats.min_step_s = stats.min_step_s.min(ros.last_step_s());
+                    // (Once locating, steps are <= tau, or up to 1.1 tau when
+                    // stretched to land on a record time: never undone again.)
+                    if let Some(tau) = tol.switch_location_s
+                        && locating_until.is_none()
+                        && ros.last_step_s() > tau
+                        && observe(ros.t(), ros.y(), controller, false, false).1
+                    {
+                        // The step crossed a switch: redo it in steps <= tau.
+                        locating_until = Some(ros.t());
+                        ros.undo_last_step();
+                        ros.set_max_step_s(tau).map_err(|e| sim_err(ros.t(), e))?;
+                        continue;
+                    }
                     let record = ros.t() >= t_record;
                     let (sample, switched) = observe(ros.t(), ros.y(), controller, true, record);
                     if switched {
                         ros.invalidate_jacobian();
+                    }
+                    if let Some(until) = locating_until
+                        && (switched || ros.t() >= until)
+                    {
+                        locating_until = None;
+                        ros.set_max_step_s(tol.max_step_s).map_err(|e| sim_err(ros.t(), e))?;
                     }
                     if let Some(s) = sample
                         && push(&mut out, s)
@@ -745,6 +830,18 @@ mod tests {
         assert!(matches!(res, Err(hiprobot_dynamics::DynamicsError::Integration(_))));
         let ros2 = run(nominal, nominal, RobustTerm::off(), 1e-3);
         assert!(ros2.iter().all(|e| *e < 1e-4), "{ros2:?}");
+    }
+
+    #[test]
+    fn tolerances_serialized_before_the_method_field_read_as_ros2() {
+        let t = Tolerances::chapter5().with_method(Method::Ros34pw2);
+        let json = serde_json::to_value(t).unwrap();
+        assert_eq!(serde_json::from_value::<Tolerances>(json.clone()).unwrap(), t);
+        let mut old = json;
+        old.as_object_mut().unwrap().remove("method");
+        let read: Tolerances = serde_json::from_value(old).unwrap();
+        assert_eq!(read, Tolerances::chapter5());
+        assert_eq!(read.method, Method::Ros2);
     }
 
     #[test]

@@ -118,6 +118,17 @@ impl StrideSetup {
                 reason: "must be >= 1",
             });
         }
+        if let Integration::Adaptive(crate::hip::Tolerances {
+            switch_location_s: Some(tau), ..
+        }) = self.integration
+            && !(tau.is_finite() && tau > 0.0)
+        {
+            return Err(ControlError::InvalidParameter {
+                parameter: "switch_location_s".into(),
+                value: tau,
+                reason: "must be finite and > 0",
+            });
+        }
         if !self.reference_energy_j.is_finite() {
             return Err(ControlError::InvalidReference {
                 reason: "reference energy is not finite".into(),
@@ -554,6 +565,82 @@ mod integration_tests {
         assert!(loose.stats.accepted_steps < default.stats.accepted_steps);
         assert!(default.stats.accepted_steps < tight.stats.accepted_steps);
         assert!(loose.stats.rejected_steps > 0 && loose.stats.min_step_s < 2.5e-4);
+    }
+
+    #[test]
+    fn third_order_error_control_matches_the_fine_fixed_step_too() {
+        // ROS34PW2 at 10x looser, default and 10x tighter Chapter V
+        // tolerances against the same 1/64 ms fixed ROS2 reference, within
+        // the bounds of the ROS2 test above; tighter tolerances take more
+        // steps, and the steps grow more slowly with the tolerance than
+        // ROS2's (third order: ~2.15x per decade against ~3.2x).
+        use crate::hip::Method;
+        let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
+        let third = |scale: f64| {
+            run(Integration::Adaptive(
+                Tolerances::chapter5().scaled(scale).with_method(Method::Ros34pw2),
+            ))
+        };
+        let (loose, default, tight) = (third(10.0), third(1.0), third(0.1));
+        let f = fine.cost;
+        for (name, r) in [("loose", &loose), ("default", &default), ("tight", &tight)] {
+            assert!(r.failure.is_none(), "{name}: {:?}", r.failure);
+            let c = r.cost;
+            assert!((c.delta_e3_j - f.delta_e3_j).abs() < 0.05, "{name}: {c:?} vs {f:?}");
+            assert!((c.q3_rms_rad - f.q3_rms_rad).abs() < 1e-5, "{name}: {c:?} vs {f:?}");
+            assert!((c.q4_rms_rad - f.q4_rms_rad).abs() < 1e-5, "{name}: {c:?} vs {f:?}");
+            assert!((c.cost - f.cost).abs() < 2e-3, "{name}: {c:?} vs {f:?}");
+        }
+        assert!(loose.stats.accepted_steps < default.stats.accepted_steps);
+        assert!(default.stats.accepted_steps < tight.stats.accepted_steps);
+        let ros2_tight = run(Integration::Adaptive(Tolerances::chapter5().scaled(0.1)));
+        assert!(
+            tight.stats.accepted_steps < ros2_tight.stats.accepted_steps,
+            "ROS34PW2 {:?} vs ROS2 {:?}",
+            tight.stats,
+            ros2_tight.stats
+        );
+    }
+
+    #[test]
+    fn located_switches_match_the_fine_fixed_step_switch_times() {
+        // Without location a switch is taken at the end of the step that
+        // crosses it (ROS34PW2 at 10x looser tolerances takes steps of up
+        // to 1 ms); located to 1e-5 s, every switch is within 1e-5 s plus
+        // the 1/64 ms reference step of the fine fixed-step run's (measured
+        // when written: 0.98 ms plain, 4.4 µs located).
+        use crate::hip::Method;
+        let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
+        let loose = Tolerances::chapter5().scaled(10.0).with_method(Method::Ros34pw2);
+        let plain = run(Integration::Adaptive(loose));
+        let located =
+            run(Integration::Adaptive(Tolerances { switch_location_s: Some(1e-5), ..loose }));
+        let worst = |r: &StrideRun| {
+            assert_eq!(
+                r.switches.len(),
+                fine.switches.len(),
+                "{:?} vs {:?}",
+                r.switches,
+                fine.switches
+            );
+            r.switches
+                .iter()
+                .zip(&fine.switches)
+                .map(|((t, s), (tf, sf))| {
+                    assert_eq!(s, sf);
+                    (t - tf).abs()
+                })
+                .fold(0.0, f64::max)
+        };
+        assert!(fine.switches.len() >= 3, "{:?}", fine.switches);
+        let (w_plain, w_located) = (worst(&plain), worst(&located));
+        assert!(w_located < 1e-5 + 1.0 / 64_000.0 + 1e-9, "located: {w_located} s");
+        assert!(w_plain > 2.0 * w_located, "plain {w_plain} s vs located {w_located} s");
+        let bad = Tolerances { switch_location_s: Some(0.0), ..loose };
+        let mut setup = demo_setup(Some(0.16)).unwrap();
+        setup.integration = Integration::Adaptive(bad);
+        let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP).unwrap();
+        assert!(matches!(setup.simulate(&gains), Err(ControlError::InvalidParameter { .. })));
     }
 
     #[test]

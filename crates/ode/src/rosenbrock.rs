@@ -668,6 +668,9 @@ pub struct AdaptiveRosenbrock {
     error: Vec<f64>,
     h: f64,
     last_h: f64,
+    /// Time before the last accepted step while it can be undone (its state
+    /// is then in `y_new`).
+    undo_t: Option<f64>,
     /// `f0` and (if fresh) the Jacobian are those of the current point.
     f0_current: bool,
     jacobian_current: bool,
@@ -702,6 +705,7 @@ impl AdaptiveRosenbrock {
             core,
             h: options.initial_step_s.min(options.max_step_s),
             last_h: 0.0,
+            undo_t: None,
             options,
             t: t0,
             y: y0.to_vec(),
@@ -763,6 +767,46 @@ impl AdaptiveRosenbrock {
         self.h
     }
 
+    /// The largest step allowed (s).
+    pub fn max_step_s(&self) -> f64 {
+        self.options.max_step_s
+    }
+
+    /// Changes the largest step allowed (s), e.g. to locate an event the last
+    /// step jumped over.
+    ///
+    /// # Errors
+    /// [`OdeError::InvalidOption`] unless `max_step_s > 0`.
+    pub fn set_max_step_s(&mut self, max_step_s: f64) -> Result<(), OdeError> {
+        if max_step_s.is_nan() || max_step_s <= 0.0 {
+            return Err(OdeError::InvalidOption {
+                parameter: "max_step_s",
+                value: max_step_s,
+                reason: "must be > 0",
+            });
+        }
+        self.options.max_step_s = max_step_s;
+        Ok(())
+    }
+
+    /// Takes back the last accepted step (its work stays counted): the
+    /// integration is again at the time and state before it, to be redone,
+    /// e.g. with a smaller [`AdaptiveRosenbrock::set_max_step_s`] when the
+    /// step jumped over a discrete event. Only the last step can be undone,
+    /// and only before the next [`AdaptiveRosenbrock::step`]; returns whether
+    /// it was.
+    pub fn undo_last_step(&mut self) -> bool {
+        let Some(t) = self.undo_t.take() else { return false };
+        std::mem::swap(&mut self.y, &mut self.y_new);
+        self.t = t;
+        self.h = self.h.min(self.last_h);
+        // f0 and f_t are those of the undone end point; the Jacobian, stale
+        // at worst, is still a valid W (a W-method).
+        self.f0_current = false;
+        self.jacobian_current = false;
+        true
+    }
+
     /// See [`Ros2::with_jacobian_columns`].
     ///
     /// # Errors
@@ -790,6 +834,7 @@ impl AdaptiveRosenbrock {
     /// small it gets, or a singular `W`).
     pub fn step<S: OdeSystem + ?Sized>(&mut self, system: &S, t_end: f64) -> Result<f64, OdeError> {
         check_dim(self.y.len(), system.dim())?;
+        self.undo_t = None;
         let q = self.core.estimate_order();
         loop {
             if self.accepted_steps + self.rejected_steps >= self.options.max_steps {
@@ -833,6 +878,7 @@ impl AdaptiveRosenbrock {
                 err = self.options.error_norm(&self.error, &self.y, &self.y_new);
             }
             if err <= 1.0 {
+                self.undo_t = Some(self.t);
                 self.t = if reaches_end { t_end } else { self.t + h };
                 std::mem::swap(&mut self.y, &mut self.y_new);
                 self.accepted_steps += 1;
@@ -1109,6 +1155,41 @@ mod tests {
             AdaptiveRosenbrock::new(&sys, 0.0, &[1.0], RosenbrockMethod::Ros2, bad),
             Err(OdeError::InvalidOption { parameter: "rtol", .. })
         ));
+    }
+
+    #[test]
+    fn an_undone_step_is_redone_with_a_smaller_max_step() {
+        // y' = -y: undo restores (t, y) exactly, once; redoing the interval
+        // with max step 1e-3 lands on the same end with the exact solution.
+        let sys = crate::from_fn(1, |_t, y: &[f64], dy: &mut [f64]| dy[0] = -y[0]);
+        for method in [RosenbrockMethod::Ros2, RosenbrockMethod::Ros34pw2] {
+            let o = RosenbrockOptions::with_tolerances(1e-5, 1e-7);
+            let mut ros = AdaptiveRosenbrock::new(&sys, 0.0, &[1.0], method, o).unwrap();
+            assert!(!ros.undo_last_step(), "nothing to undo before the first step");
+            for _ in 0..12 {
+                ros.step(&sys, 1.0).unwrap();
+            }
+            let (t1, y1) = (ros.t(), ros.y()[0]);
+            ros.step(&sys, 1.0).unwrap();
+            let t2 = ros.t();
+            assert!(t2 - t1 > 1e-3, "{method:?}: step {} too short for the test", t2 - t1);
+            assert!(ros.undo_last_step());
+            assert!(!ros.undo_last_step(), "only one step can be undone");
+            assert_eq!((ros.t().to_bits(), ros.y()[0].to_bits()), (t1.to_bits(), y1.to_bits()));
+            ros.set_max_step_s(1e-3).unwrap();
+            let before = ros.accepted_steps();
+            while ros.t() < t2 {
+                ros.step(&sys, t2).unwrap();
+                assert!(ros.last_step_s() <= 1e-3 * (1.0 + 1e-12));
+            }
+            assert!(ros.accepted_steps() - before >= ((t2 - t1) / 1e-3) as usize);
+            assert!((ros.y()[0] - (-t2).exp()).abs() < 1e-4, "{method:?}");
+            assert!(matches!(
+                ros.set_max_step_s(0.0),
+                Err(OdeError::InvalidOption { parameter: "max_step_s", .. })
+            ));
+            assert_eq!(ros.max_step_s().to_bits(), 1e-3f64.to_bits());
+        }
     }
 
     #[test]

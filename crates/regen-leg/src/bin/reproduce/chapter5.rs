@@ -16,7 +16,8 @@
 //!
 //! Usage: `reproduce chapter5 [--trials N] [--generations G] [--population P]
 //! [--first-seed S] [--evaluate-only] [--jacobian-every N] [--check-integration]
-//! [--no-heel-leveling]`. Defaults are the thesis' (5 trials,
+//! [--method ros2|ros34pw2] [--no-heel-leveling]`; `--method` picks the
+//! adaptive W-method (ROS2 by default). Defaults are the thesis' (5 trials,
 //! 50 x 200). Each trial checkpoints to `target/reproduce/chapter5/` and
 //! resumes from there.
 
@@ -32,7 +33,7 @@ use contact::fit::{
 use contact::model::{Friction, NovelModel};
 use controllers::cost::StrideCost;
 use controllers::fsm::{DEFAULT_MIN_DWELL_S, GaitState, TransitionTable};
-use controllers::hip::{HipSensing, Integration, Tolerances, TreadmillContact};
+use controllers::hip::{HipSensing, Integration, Method, Tolerances, TreadmillContact};
 use controllers::reference::SampledReference;
 use controllers::robust::RobustTerm;
 use controllers::stride::{GainProblem, StrideRun, StrideSetup};
@@ -79,6 +80,12 @@ struct Args {
     jacobian_every: Option<usize>,
     /// Multiplies every adaptive tolerance.
     tolerance_scale: f64,
+    /// The adaptive W-method (default ROS2).
+    method: Method,
+    /// Overrides the adaptive largest step (s).
+    max_step_s: Option<f64>,
+    /// Locate FSM switches to within this time (s).
+    switch_location_s: Option<f64>,
     check_integration: bool,
     /// Extra gain vectors (JSON arrays of 50) to evaluate.
     gains_files: Vec<PathBuf>,
@@ -98,6 +105,9 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
         fixed_substeps: None,
         jacobian_every: None,
         tolerance_scale: 1.0,
+        method: Method::Ros2,
+        max_step_s: None,
+        switch_location_s: None,
         check_integration: false,
         gains_files: Vec::new(),
         heel_leveling: true,
@@ -115,13 +125,24 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             "--jacobian-every" => a.jacobian_every = Some(value()?.parse()?),
             "--fixed-steps" => a.fixed_substeps = Some(value()?.parse()?),
             "--tolerance-scale" => a.tolerance_scale = value()?.parse()?,
+            "--max-step" => a.max_step_s = Some(value()?.parse()?),
+            "--switch-location" => a.switch_location_s = Some(value()?.parse()?),
+            "--method" => {
+                a.method = match value()?.as_str() {
+                    "ros2" => Method::Ros2,
+                    "ros34pw2" => Method::Ros34pw2,
+                    other => {
+                        return Err(format!("--method {other}: expected ros2 or ros34pw2").into());
+                    }
+                }
+            }
             "--gains" => a.gains_files.push(PathBuf::from(value()?)),
             "--check-integration" => a.check_integration = true,
             "--no-heel-leveling" => a.heel_leveling = false,
             "--friction-smoothing" => a.friction_smoothing_m_per_s = value()?.parse()?,
             other => {
                 return Err(format!(
-                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling]"
+                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling]"
                 )
                 .into());
             }
@@ -134,6 +155,14 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
         return Err(
             format!("--tolerance-scale {} must be finite and > 0", a.tolerance_scale).into()
         );
+    }
+    for (flag, value) in [("--max-step", a.max_step_s), ("--switch-location", a.switch_location_s)]
+    {
+        if let Some(h) = value
+            && !(h.is_finite() && h > 0.0)
+        {
+            return Err(format!("{flag} {h} must be finite and > 0").into());
+        }
     }
     if a.fixed_substeps == Some(0) || a.jacobian_every == Some(0) {
         return Err("--fixed-steps and --jacobian-every must be >= 1".into());
@@ -519,6 +548,9 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             let tol = Tolerances::chapter5().scaled(args.tolerance_scale);
             Integration::Adaptive(Tolerances {
                 jacobian_every: args.jacobian_every.unwrap_or(tol.jacobian_every),
+                method: args.method,
+                max_step_s: args.max_step_s.unwrap_or(tol.max_step_s),
+                switch_location_s: args.switch_location_s.or(tol.switch_location_s),
                 ..tol
             })
         }
@@ -1038,7 +1070,11 @@ fn integration_tag(integration: &Integration) -> String {
         Integration::Fixed { substeps, .. } => format!("substeps{substeps}"),
         Integration::Adaptive(t) => {
             let reference = Tolerances::chapter5();
-            format!("adaptive_tol{:.0e}", t.knee_energy_j / reference.knee_energy_j)
+            let method = match t.method {
+                Method::Ros2 => "",
+                Method::Ros34pw2 => "_ros34pw2",
+            };
+            format!("adaptive_tol{:.0e}{method}", t.knee_energy_j / reference.knee_energy_j)
         }
     }
 }
