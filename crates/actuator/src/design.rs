@@ -5,8 +5,23 @@
 //! Cost (3.23): `-(q_C,final - q_C,initial)`. Infeasible designs (b or G not
 //! real, inverted `u` not real or `|u| > 1`, a parameter on a range bound
 //! such as `a = 0`, or a diverging simulation) cost `+inf`, the thesis'
-//! penalty. One evaluation is the u-inversion plus the open-loop RK4
-//! simulation of [`crate::simulate::charge_gain`]: no heap allocation.
+//! penalty.
+//!
+//! # How a design is evaluated
+//! One evaluation is the u-inversion plus the open-loop RK4 simulation of
+//! [`crate::simulate::charge_gain`], as the thesis did (Simulink); no heap
+//! allocation. The simulation is needed, not only the inversion's charge
+//! quadrature ([`crate::simulate::inverted_charge_gain`], the same number to
+//! the plant's RK4 error): an open-loop `u` cannot hold a design whose plant
+//! is unstable along the stride, and only the simulation sees that
+//! (`docs/chapter3.md`, departure 11).
+//!
+//! # The complex-friction model in a design loop
+//! The thesis evaluates the complex model only at the basic optimum, with a
+//! ballscrew sized for it (preload 10 % of the peak axial force (3.25)).
+//! [`DesignProblem::complex_sized`] sizes the screw for every candidate the
+//! same way, from the candidate's own reference axial force, so that the
+//! complex model can be designed like the other two.
 
 use std::convert::Infallible;
 use std::f64::consts::PI;
@@ -14,9 +29,9 @@ use std::f64::consts::PI;
 use evo_opt::{EvoOptError, Problem, SearchSpace, Variable};
 
 use crate::model::{Actuator, Friction, ModelKind};
-use crate::params::{DesignParams, FixedParams, LEADS_MM_PER_REV};
+use crate::params::{ComplexFrictionParams, DesignParams, FixedParams, LEADS_MM_PER_REV};
 use crate::reference::StrideReference;
-use crate::simulate::charge_gain;
+use crate::simulate::{charge_gain, peak_reference_axial_force, sized_complex_charge_gain};
 
 /// Names of the decision variables, in search-space order.
 pub const VARIABLE_NAMES: [&str; 8] = [
@@ -82,6 +97,8 @@ pub struct DesignProblem {
     reference: StrideReference,
     fixed: FixedParams,
     friction: Friction,
+    /// Complex model: preload from each candidate's peak axial force.
+    size_screw: bool,
 }
 
 impl DesignProblem {
@@ -91,7 +108,32 @@ impl DesignProblem {
     /// # Errors
     /// [`EvoOptError`] from building the search space.
     pub fn new(reference: StrideReference, friction: Friction) -> Result<Self, EvoOptError> {
-        Ok(Self { space: table_iii_space()?, reference, fixed: FixedParams::table_i(), friction })
+        Ok(Self {
+            space: table_iii_space()?,
+            reference,
+            fixed: FixedParams::table_i(),
+            friction,
+            size_screw: false,
+        })
+    }
+
+    /// The Table III problem for the complex-friction model with the screw
+    /// sized per candidate (not in the thesis, which simulated this model
+    /// only at the basic optimum): the Nook PowerTrac 0631 data of §3.3.2
+    /// (ball-circle radius 8.01 mm, mu 0.005, 45 deg) with the preload of the
+    /// thesis' selection rule, 10 % of the candidate's peak axial force
+    /// (3.25) on the reference
+    /// ([`crate::simulate::peak_reference_axial_force`]).
+    ///
+    /// # Errors
+    /// [`EvoOptError`] from building the search space.
+    pub fn complex_sized(reference: StrideReference) -> Result<Self, EvoOptError> {
+        let mut problem = Self::new(
+            reference,
+            Friction::Complex(ComplexFrictionParams::nook_powertrac_0631(0.0)),
+        )?;
+        problem.size_screw = true;
+        Ok(problem)
     }
 
     /// The reference stride.
@@ -99,18 +141,41 @@ impl DesignProblem {
         &self.reference
     }
 
-    /// The model this problem designs.
+    /// The model this problem designs, for `design` (for
+    /// [`DesignProblem::complex_sized`], with the screw sized for it).
+    ///
+    /// # Errors
+    /// [`crate::ActuatorError`] for an invalid parameter or, when the screw
+    /// is sized, a geometrically infeasible reference motion.
     pub fn actuator(&self, design: DesignParams) -> Result<Actuator, crate::ActuatorError> {
-        Actuator::new(self.fixed, design, self.friction)
+        match self.friction {
+            Friction::Complex(screw) if self.size_screw => {
+                let frictionless = Actuator::new(self.fixed, design, Friction::None)?;
+                let peak = peak_reference_axial_force(&frictionless, &self.reference)?;
+                let preload_n = ComplexFrictionParams::preload_from_peak_axial_force(peak);
+                Actuator::new(
+                    self.fixed,
+                    design,
+                    Friction::Complex(ComplexFrictionParams { preload_n, ..screw }),
+                )
+            }
+            friction => Actuator::new(self.fixed, design, friction),
+        }
     }
 
     /// Which model.
     pub fn kind(&self) -> Result<ModelKind, crate::ActuatorError> {
-        Ok(self.actuator(DesignParams::table_iv())?.kind())
+        Ok(Actuator::new(self.fixed, DesignParams::table_iv(), self.friction)?.kind())
     }
 
     /// Cost (3.23) of one design, `+inf` if infeasible.
     pub fn design_cost(&self, design: &DesignParams) -> f64 {
+        if let (Friction::Complex(screw), true) = (self.friction, self.size_screw) {
+            return match sized_complex_charge_gain(self.fixed, *design, screw, &self.reference) {
+                Ok((gain, _)) if gain.is_finite() => -gain,
+                _ => f64::INFINITY,
+            };
+        }
         match self.actuator(*design) {
             Ok(act) => match charge_gain(&act, &self.reference) {
                 Ok(gain) if gain.is_finite() => -gain,

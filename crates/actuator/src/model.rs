@@ -352,12 +352,17 @@ impl Actuator {
 
     /// `G` alone at a knee angle: the plant's hot path (one `sin_cos`, one
     /// `sqrt`, one division); same value and checks as [`Self::modulus`].
-    #[inline]
+    #[inline(always)]
     fn g_only(&self, knee_angle_rad: f64, anchor: Option<&Anchor>) -> Result<f64, Infeasibility> {
         let k = &self.k;
         let theta2 = k.pi_minus_phi_l - knee_angle_rad;
         let (sn, cs) = match anchor {
-            Some(a) => a.sin_cos_theta2(knee_angle_rad).unwrap_or_else(|| theta2.sin_cos()),
+            Some(a) => {
+                if let Some(g) = a.g_near(knee_angle_rad) {
+                    return Ok(g);
+                }
+                a.sin_cos_theta2(knee_angle_rad).unwrap_or_else(|| theta2.sin_cos())
+            }
             None => theta2.sin_cos(),
         };
         let s = k.s_const - k.two_ad * cs;
@@ -377,31 +382,51 @@ impl Actuator {
     #[cfg(test)]
     fn g_and_slope(&self, knee_angle_rad: f64) -> Result<(f64, f64), Infeasibility> {
         let theta2 = self.k.pi_minus_phi_l - knee_angle_rad;
-        self.g_slope_from(knee_angle_rad, theta2.sin_cos()).map(|(g, slope, _, _)| (g, slope))
+        self.g_slope_from(knee_angle_rad, theta2.sin_cos()).map(|m| (m.g, m.dg_dphi))
     }
 
-    /// `G`, `dG/dphi` from `sin`, `cos` of `theta2` (the checks of
-    /// [`Self::modulus`]); returns `(G, dG/dphi, sin(theta2), cos(theta2))`.
+    /// `G`, `dG/dphi` and the reciprocals the reference side needs, from
+    /// `sin`, `cos` of `theta2` (the checks of [`Self::modulus`]): one
+    /// `sqrt` and two divisions.
     #[inline]
     fn g_slope_from(
         &self,
         knee_angle_rad: f64,
         (sn, cs): (f64, f64),
-    ) -> Result<(f64, f64, f64, f64), Infeasibility> {
+    ) -> Result<ModulusTerms, Infeasibility> {
         let k = &self.k;
         let s = k.s_const - k.two_ad * cs;
-        let sin2 = sn * sn;
-        if s.is_nan() || s <= 0.0 || sin2 <= 0.0 {
+        if s.is_nan() || s <= 0.0 || sn * sn <= 0.0 {
             let theta2 = k.pi_minus_phi_l - knee_angle_rad;
-            return self
-                .modulus(knee_angle_rad)
-                .map(|m| (m.g_rad_per_m, m.dg_dphi_per_m, theta2.sin(), theta2.cos()));
+            return self.modulus(knee_angle_rad).map(|m| {
+                let (sn, cs) = theta2.sin_cos();
+                let s = k.s_const - k.two_ad * cs;
+                ModulusTerms {
+                    g: m.g_rad_per_m,
+                    inv_g: 1.0 / m.g_rad_per_m,
+                    dg_dphi: m.dg_dphi_per_m,
+                    sin_theta2: sn,
+                    cos_theta2: cs,
+                    inv_s: 1.0 / s,
+                    inv_sin_theta2: 1.0 / sn,
+                }
+            });
         }
-        let root = s.sqrt();
-        let g = root * k.inv_ad / sn.abs();
+        let inv_root = 1.0 / s.sqrt();
+        let inv_sn = 1.0 / sn;
+        let root = s * inv_root;
+        let g = root * k.inv_ad * inv_sn.abs();
         // dG/dtheta2 = sgn(sin) (1/sqrt(S) - sqrt(S) cos/(a d sin^2)), dG/dphi = -dG/dtheta2.
-        let dg_dtheta2 = sn.signum() * (1.0 / root - root * cs * k.inv_ad / sin2);
-        Ok((g, -dg_dtheta2, sn, cs))
+        let dg_dtheta2 = sn.signum() * (inv_root - root * cs * k.inv_ad * inv_sn * inv_sn);
+        Ok(ModulusTerms {
+            g,
+            inv_g: inv_root * (0.5 * k.two_ad) * sn.abs(),
+            dg_dphi: -dg_dtheta2,
+            sin_theta2: sn,
+            cos_theta2: cs,
+            inv_s: inv_root * inv_root,
+            inv_sin_theta2: inv_sn,
+        })
     }
 
     /// The state equations of this model at one state (thesis eqs.
@@ -427,7 +452,7 @@ impl Actuator {
     /// each sub-step between the located switch instants, so that every RK4
     /// stage of a sub-step sees one smooth right-hand side
     /// ([`crate::simulate`]).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn evaluate_on_branch(
         &self,
         state: &ActuatorState,
@@ -541,19 +566,68 @@ impl Actuator {
         sin_cos_theta2: (f64, f64),
     ) -> Result<ReferenceTerms, Infeasibility> {
         let k = &self.k;
-        let (g, dg_dphi, sin_theta2, cos_theta2) =
-            self.g_slope_from(reference.knee_angle_rad, sin_cos_theta2)?;
-        let inv_gl = k.inv_l / g;
+        let modulus = self.g_slope_from(reference.knee_angle_rad, sin_cos_theta2)?;
+        let ModulusTerms { g, inv_g, dg_dphi, sin_theta2, cos_theta2, .. } = modulus;
+        let inv_gl = k.inv_l * inv_g;
         let dphi = reference.knee_velocity_rad_per_s;
         let omega = dphi * inv_gl;
-        let accel = (reference.knee_acceleration_rad_per_s2 - dphi * dphi * dg_dphi / g) * inv_gl;
+        let accel =
+            (reference.knee_acceleration_rad_per_s2 - dphi * dphi * dg_dphi * inv_g) * inv_gl;
         let axial = g * (reference.knee_moment_nm - k.spring * reference.knee_angle_rad);
         let switching_factors = match self.friction {
             Friction::None => None,
-            Friction::Complex(_) => Some((dphi * k.inv_l / g, 1.0)),
+            Friction::Complex(_) => Some((omega, 1.0)),
             Friction::Generalized { .. } => Some((omega, axial - k.m * k.l * accel)),
         };
-        Ok(ReferenceTerms { omega, accel, axial, switching_factors, sin_theta2, cos_theta2 })
+        let (g_taylor, g_taylor_radius_rad) = self.g_taylor(&modulus);
+        Ok(ReferenceTerms {
+            omega,
+            accel,
+            axial,
+            switching_factors,
+            sin_theta2,
+            cos_theta2,
+            g_taylor,
+            g_taylor_radius_rad,
+        })
+    }
+
+    /// Taylor coefficients of `G(phi_k)` at a feasible sample,
+    /// `(G, dG/dphi, d2G/dphi2 / 2, d3G/dphi3 / 6)`, and the radius (rad) in
+    /// which the cubic equals `G` to about one rounding.
+    ///
+    /// With `theta = theta2`, `G = sqrt(S)/(a d |sin theta|)`,
+    /// `S = s0 - 2 a d cos theta` (3.3)-(3.6), and `S1, S2, S3` the
+    /// derivatives of `S` in `theta`, the logarithmic derivatives of `G`
+    /// are `L1 = S1/(2S) - cot`, `L2 = S2/(2S) - S1^2/(2S^2) + csc^2`,
+    /// `L3 = S3/(2S) - 3 S1 S2/(2S^2) + S1^3/S^3 - 2 cos/sin^3`, so that the
+    /// first three derivatives of `G` in `theta` are `G L1`,
+    /// `G (L1^2 + L2)` and `G (L1^3 + 3 L1 L2 + L3)`; `d/dphi = -d/dtheta`.
+    /// With `lambda` the scale on which `ln G` varies (bounded below) the
+    /// remainder is about `(lambda eps)^4 / 24` relative; the radius
+    /// `2e-4 / lambda` keeps it near 1e-16.
+    #[inline]
+    fn g_taylor(&self, m: &ModulusTerms) -> ([f64; 4], f64) {
+        let k = &self.k;
+        let (g, sn, cs, inv_s, inv_sn) =
+            (m.g, m.sin_theta2, m.cos_theta2, m.inv_s, m.inv_sin_theta2);
+        let (s1, s2, s3) = (k.two_ad * sn, k.two_ad * cs, -k.two_ad * sn);
+        let cot = cs * inv_sn;
+        let l1 = 0.5 * s1 * inv_s - cot;
+        let l2 = 0.5 * s2 * inv_s - 0.5 * s1 * s1 * inv_s * inv_s + inv_sn * inv_sn;
+        let l3 = 0.5 * s3 * inv_s - 1.5 * s1 * s2 * inv_s * inv_s
+            + s1 * s1 * s1 * inv_s * inv_s * inv_s
+            - 2.0 * cot * inv_sn * inv_sn;
+        let coefficients =
+            [g, -g * l1, 0.5 * g * (l1 * l1 + l2), -g * (l1 * l1 * l1 + 3.0 * l1 * l2 + l3) / 6.0];
+        // A cheap upper bound of the scale: every derivative of `S` is at
+        // most `2 a d`, so with `sigma = 2 a d / S` the logarithmic
+        // derivatives of `sqrt(S)` scale at most like `sigma + sqrt(sigma)`,
+        // those of `1/sin` like `1/|sin|`.
+        let sigma = k.two_ad * inv_s;
+        let lambda = inv_sn.abs() + sigma + sigma.sqrt();
+        let radius = if lambda.is_finite() && inv_s > 0.0 { 2e-4 / lambda } else { 0.0 };
+        (coefficients, radius)
     }
 
     /// [`Self::inversion_terms`] with the switch branch optionally imposed
@@ -598,6 +672,24 @@ impl Actuator {
     }
 }
 
+/// `G(phi_k)` at one angle with what the reference side derives from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ModulusTerms {
+    /// `G` (rad/m).
+    g: f64,
+    /// `1/G` (m/rad).
+    inv_g: f64,
+    /// `dG/dphi_k` (1/m).
+    dg_dphi: f64,
+    /// `sin(theta2)`, `cos(theta2)`.
+    sin_theta2: f64,
+    cos_theta2: f64,
+    /// `1/S = 1/b^2` (1/m^2).
+    inv_s: f64,
+    /// `1/sin(theta2)`.
+    inv_sin_theta2: f64,
+}
+
 /// The design-dependent terms of the inversion at one reference sample
 /// (reference motor speed and acceleration, axial force, switching factors,
 /// `sin(theta2)`), which do not depend on the plant state.
@@ -615,6 +707,11 @@ pub(crate) struct ReferenceTerms {
     pub(crate) sin_theta2: f64,
     /// `cos(theta2)` at the reference angle.
     pub(crate) cos_theta2: f64,
+    /// Taylor coefficients of `G` in `phi_k` at the reference angle
+    /// ([`Actuator::g_taylor`]).
+    pub(crate) g_taylor: [f64; 4],
+    /// Where the cubic of `g_taylor` may be used (rad from the sample).
+    pub(crate) g_taylor_radius_rad: f64,
 }
 
 /// A reference sample near which the plant is evaluated: its knee angle
@@ -622,6 +719,12 @@ pub(crate) struct ReferenceTerms {
 /// tracking error plus `O(h^2)` of the reference, so `sin`, `cos` of the
 /// stage's `theta2 = theta2_ref - eps` follow by angle addition with a short
 /// Taylor series in `eps = phi_k - phi_k,ref` (no `sin_cos` call).
+///
+/// `G` itself comes from its cubic Taylor polynomial at the sample when the
+/// stage is within the polynomial's radius (typically 1e-4 rad; RK4 stages
+/// are ~3e-5 rad from the sample at the BBO step): no `sqrt`, no division
+/// on the stage chain, equal to the direct formula to ~1e-16 relative
+/// (test `taylor_modulus_matches_the_direct_one`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Anchor {
     /// Reference knee angle (rad).
@@ -629,6 +732,10 @@ pub(crate) struct Anchor {
     /// `sin(theta2)`, `cos(theta2)` at that angle.
     pub(crate) sin_theta2: f64,
     pub(crate) cos_theta2: f64,
+    /// `(G, dG/dphi, d2G/dphi2 / 2, d3G/dphi3 / 6)` at the sample.
+    pub(crate) g_taylor: [f64; 4],
+    /// Radius (rad) of the Taylor polynomial; 0 disables it.
+    pub(crate) g_taylor_radius_rad: f64,
 }
 
 /// Largest `|phi_k - phi_k,ref|` (rad) for which [`Anchor::sin_cos_theta2`]
@@ -637,6 +744,19 @@ pub(crate) struct Anchor {
 const ANCHOR_MAX_EPS_RAD: f64 = 1e-2;
 
 impl Anchor {
+    /// `G` at knee angle `phi` from the Taylor cubic, or `None` outside its
+    /// radius (or for NaN).
+    #[inline(always)]
+    pub(crate) fn g_near(&self, phi: f64) -> Option<f64> {
+        let eps = phi - self.knee_angle_rad;
+        if eps.abs() <= self.g_taylor_radius_rad {
+            let [g0, g1, g2, g3] = self.g_taylor;
+            Some(g0 + eps * (g1 + eps * (g2 + eps * g3)))
+        } else {
+            None
+        }
+    }
+
     /// `(sin, cos)` of `theta2` at knee angle `phi`, or `None` if `phi` is
     /// farther than [`ANCHOR_MAX_EPS_RAD`] from the anchor.
     #[inline]
@@ -712,7 +832,13 @@ mod tests {
             let theta_ref = -3.1 + 6.2 * f64::from(i) / 63.0;
             let phi_ref = 0.3 + 0.01 * f64::from(i);
             let (sin_theta2, cos_theta2) = theta_ref.sin_cos();
-            let anchor = Anchor { knee_angle_rad: phi_ref, sin_theta2, cos_theta2 };
+            let anchor = Anchor {
+                knee_angle_rad: phi_ref,
+                sin_theta2,
+                cos_theta2,
+                g_taylor: [0.0; 4],
+                g_taylor_radius_rad: 0.0,
+            };
             for k in -50..=50 {
                 let eps = 0.99e-2 * f64::from(k) / 50.0;
                 let (s, c) = anchor.sin_cos_theta2(phi_ref + eps).unwrap();
@@ -722,6 +848,62 @@ mod tests {
             assert_eq!(anchor.sin_cos_theta2(phi_ref + 1.1e-2), None);
             assert_eq!(anchor.sin_cos_theta2(f64::NAN), None);
         }
+    }
+
+    /// The Taylor cubic of `G` at a reference sample ([`Anchor::g_near`])
+    /// equals the direct formula within its radius to a few roundings
+    /// (2e-16 (4 + 1/|sin theta2| + (s0 + 2 a d)/S) relative: near a dead
+    /// centre or a short screw the direct formula's own rounding grows so),
+    /// for designs across Table III and
+    /// angles up to near the dead centres, and
+    /// declines beyond the radius; its first coefficient matches `dG/dphi`.
+    #[test]
+    fn taylor_modulus_matches_the_direct_one() {
+        let mut worst: f64 = 0.0;
+        let mut used = 0;
+        for (a_m, d_m, phi_l_rad) in [(0.055, 0.25, 1.17), (0.03, 0.3, 1.2), (0.12, 0.15, 2.5)] {
+            let design = DesignParams {
+                link_a_m: a_m,
+                link_d_m: d_m,
+                phi_l_rad,
+                ..DesignParams::table_iv()
+            };
+            let act = Actuator::basic(design).unwrap();
+            for i in 0..400 {
+                let phi_ref = -0.3 + 2.2 * f64::from(i) / 399.0;
+                let theta2 = act.k.pi_minus_phi_l - phi_ref;
+                let Ok(m) = act.g_slope_from(phi_ref, theta2.sin_cos()) else {
+                    continue;
+                };
+                let (g, slope, sn, cs) = (m.g, m.dg_dphi, m.sin_theta2, m.cos_theta2);
+                let (g_taylor, g_taylor_radius_rad) = act.g_taylor(&m);
+                assert!((g_taylor[1] - slope).abs() <= 1e-12 * (g.abs() + slope.abs()));
+                let anchor = Anchor {
+                    knee_angle_rad: phi_ref,
+                    sin_theta2: sn,
+                    cos_theta2: cs,
+                    g_taylor,
+                    g_taylor_radius_rad,
+                };
+                for k in -20..=20 {
+                    let eps = 0.999 * g_taylor_radius_rad * f64::from(k) / 20.0;
+                    let Ok(direct) = act.g_only(phi_ref + eps, None) else { continue };
+                    let near = anchor.g_near(phi_ref + eps).unwrap();
+                    // The direct formula itself loses ~1e-16 / |sin(theta2)|
+                    // relative near a dead centre (theta2 rounded) and
+                    // ~1e-16 (s0 + 2 a d) / S where `S = b^2` cancels.
+                    let s = act.k.s_const - act.k.two_ad * cs;
+                    let conditioning =
+                        4.0 + 1.0 / sn.abs() + (act.k.s_const.abs() + act.k.two_ad) / s;
+                    worst = worst.max((near - direct).abs() / direct / conditioning);
+                    used += 1;
+                }
+                assert_eq!(anchor.g_near(phi_ref + 1.01 * g_taylor_radius_rad), None);
+                assert_eq!(anchor.g_near(f64::NAN), None);
+            }
+        }
+        assert!(used > 20_000, "{used}");
+        assert!(worst <= 2e-16, "worst scaled relative difference {worst:e}");
     }
 
     /// The fast `G`, `dG/dphi` of the reference side equal the geometry's

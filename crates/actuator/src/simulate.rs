@@ -259,7 +259,31 @@ impl<'a> StrideSystem<'a> {
 
     /// Advance `y` over RK4 step `n`, split at the switch instants.
     fn advance(&self, stepper: &mut Rk4, n: usize, y: &mut [f64]) -> Result<(), ActuatorError> {
+        self.advance_system(self, stepper, n, y)
+    }
+
+    /// Advance `y` of `system` (this simulation or its inversion alone,
+    /// [`InversionQuadrature`]) over RK4 step `n`, split at the switch
+    /// instants, with the branch of each sub-step imposed.
+    fn advance_system<S: OdeSystem>(
+        &self,
+        system: &S,
+        stepper: &mut Rk4,
+        n: usize,
+        y: &mut [f64],
+    ) -> Result<(), ActuatorError> {
         let plan = self.sub_steps(n)?;
+        self.step_plan(system, stepper, &plan, y)
+    }
+
+    /// Integrate `system` over the sub-steps of `plan`.
+    fn step_plan<S: OdeSystem>(
+        &self,
+        system: &S,
+        stepper: &mut Rk4,
+        plan: &SubSteps,
+        y: &mut [f64],
+    ) -> Result<(), ActuatorError> {
         for k in 0..plan.count {
             let (ta, tb) = (plan.bounds[k], plan.bounds[k + 1]);
             if tb <= ta {
@@ -267,7 +291,7 @@ impl<'a> StrideSystem<'a> {
             }
             self.branch.set(plan.branch[k]);
             stepper
-                .step(self, ta, y, tb - ta)
+                .step(system, ta, y, tb - ta)
                 .map_err(|e| ActuatorError::Integration(e.to_string()))?;
         }
         self.branch.set(None);
@@ -362,6 +386,88 @@ impl<'a> StrideSystem<'a> {
     }
 }
 
+impl StrideSystem<'_> {
+    /// The right-hand side at `t` (half-step sample `grid`, if on the grid):
+    /// the inverted `u` and `d(q_C^2)/dt`, the knee moment and the plant's
+    /// evaluation on the imposed branch.
+    #[inline(always)]
+    fn plant_rhs(
+        &self,
+        t: f64,
+        grid: Option<usize>,
+        y: &[f64],
+    ) -> Result<(f64, f64, f64, Evaluation), Infeasibility> {
+        let (u, rate) = self.control(t, grid, y[3])?;
+        let (m_k, anchor) = match grid {
+            Some(j) => {
+                let (r, terms) = (&self.reference.samples()[j], &self.terms[j]);
+                let anchor = Anchor {
+                    knee_angle_rad: r.knee_angle_rad,
+                    sin_theta2: terms.sin_theta2,
+                    cos_theta2: terms.cos_theta2,
+                    g_taylor: terms.g_taylor,
+                    g_taylor_radius_rad: terms.g_taylor_radius_rad,
+                };
+                (r.knee_moment_nm, Some(anchor))
+            }
+            None => (self.reference.at(t).knee_moment_nm, None),
+        };
+        let state = ActuatorState {
+            knee_angle_rad: y[0],
+            motor_speed_rad_per_s: y[1],
+            capacitor_charge_c: y[2],
+        };
+        self.actuator
+            .evaluate_on_branch(&state, m_k, u, self.branch.get(), anchor.as_ref())
+            .map(|e| (u, rate, m_k, e))
+    }
+
+    /// The cost path's state derivative at half-step sample `j` (time `t`):
+    /// `(phi_k', theta_m'', q_C', d(q_C^2)/dt)`.
+    #[inline(always)]
+    fn charge_rhs(&self, t: f64, j: usize, y: &[f64; 4]) -> Result<[f64; 4], Infeasibility> {
+        let (_u, rate, _m_k, e) = self.plant_rhs(t, Some(j), y)?;
+        Ok([
+            e.knee_velocity_rad_per_s,
+            e.motor_acceleration_rad_per_s2,
+            e.capacitor_current_a,
+            rate,
+        ])
+    }
+
+    /// One unsplit RK4 step `n` of the cost path on the grid, branch
+    /// `branch` imposed: the arithmetic of [`Rk4::step`] (same stage
+    /// order, same roundings) with the stages' half-step samples known, a
+    /// fixed-size state and the first infeasibility returned at once.
+    fn charge_grid_step(
+        &self,
+        n: usize,
+        (t0, t1): (f64, f64),
+        branch: Option<bool>,
+        y: &mut [f64; 4],
+    ) -> Result<(), ActuatorError> {
+        let h = t1 - t0;
+        let half = 0.5 * h;
+        let stage = |k: &[f64; 4], by: f64| std::array::from_fn(|i| y[i] + by * k[i]);
+        self.branch.set(branch);
+        let k1 = self.charge_rhs(t0, 2 * n, y)?;
+        let k2 = self.charge_rhs(t0 + half, 2 * n + 1, &stage(&k1, half))?;
+        let k3 = self.charge_rhs(t0 + half, 2 * n + 1, &stage(&k2, half))?;
+        let k4 = self.charge_rhs(t0 + h, 2 * n + 2, &stage(&k3, h))?;
+        self.branch.set(None);
+        let sixth = h / 6.0;
+        for i in 0..4 {
+            y[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+        match y.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err(ActuatorError::Integration(
+                ode::OdeError::NonFiniteState { t: t0 + h, index }.to_string(),
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
 impl OdeSystem for StrideSystem<'_> {
     fn dim(&self) -> usize {
         match self.outputs {
@@ -371,30 +477,7 @@ impl OdeSystem for StrideSystem<'_> {
     }
 
     fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) {
-        let grid = self.reference.grid_index(t);
-        let result = self.control(t, grid, y[3]).and_then(|(u, rate)| {
-            let (m_k, anchor) = match grid {
-                Some(j) => {
-                    let (r, terms) = (&self.reference.samples()[j], &self.terms[j]);
-                    let anchor = Anchor {
-                        knee_angle_rad: r.knee_angle_rad,
-                        sin_theta2: terms.sin_theta2,
-                        cos_theta2: terms.cos_theta2,
-                    };
-                    (r.knee_moment_nm, Some(anchor))
-                }
-                None => (self.reference.at(t).knee_moment_nm, None),
-            };
-            let state = ActuatorState {
-                knee_angle_rad: y[0],
-                motor_speed_rad_per_s: y[1],
-                capacitor_charge_c: y[2],
-            };
-            self.actuator
-                .evaluate_on_branch(&state, m_k, u, self.branch.get(), anchor.as_ref())
-                .map(|e| (u, rate, m_k, e))
-        });
-        match result {
+        match self.plant_rhs(t, self.reference.grid_index(t), y) {
             Ok((_u, rate, m_k, e)) => {
                 dydt[0] = e.knee_velocity_rad_per_s;
                 dydt[1] = e.motor_acceleration_rad_per_s2;
@@ -412,6 +495,30 @@ impl OdeSystem for StrideSystem<'_> {
             Err(why) => {
                 self.flag(why);
                 dydt.iter_mut().for_each(|d| *d = 0.0);
+            }
+        }
+    }
+}
+
+/// The inversion of a [`StrideSystem`] alone: the single state
+/// `Q = q_C^2` of (C.8), whose rate depends on time only, with the
+/// feasibility of `u = w / sqrt(Q)` checked at every RK4 stage. RK4 on it is
+/// Simpson's rule on the same (split) grid as the full simulation.
+struct InversionQuadrature<'s, 'a> {
+    sys: &'s StrideSystem<'a>,
+}
+
+impl OdeSystem for InversionQuadrature<'_, '_> {
+    fn dim(&self) -> usize {
+        1
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        match self.sys.control(t, self.sys.reference.grid_index(t), y[0]) {
+            Ok((_u, rate)) => dydt[0] = rate,
+            Err(why) => {
+                self.sys.flag(why);
+                dydt[0] = 0.0;
             }
         }
     }
@@ -479,6 +586,114 @@ pub fn charge_gain(actuator: &Actuator, reference: &StrideReference) -> Result<f
     })
 }
 
+thread_local! {
+    static INVERSION_STEPPER: RefCell<Rk4> = RefCell::new(Rk4::new(1));
+}
+
+/// Capacitor charge gain over the stride from the u-inversion alone
+/// (Appendix C, (C.8)): `sqrt(q_C0^2 + 2 int(alpha w theta_m'/R - w^2/(R C)) dt)
+/// - q_C0`, with `w` of (C.9) on the reference, the same feasibility
+/// constraints as the simulation (§3.3.1: `b`, `G` real, no dead centre,
+/// `q_C^2 > 0`, `|u| <= 1` at every RK4 stage time) and the same split grid.
+///
+/// With exact tracking the plant's charge is `sqrt(Q)` (the inversion
+/// chooses `u` so that `q_C q_C' = Q'/2`), so this is the charge gain of
+/// the continuous model, and [`charge_gain`], which integrates the plant as
+/// well, converges to it as the step shrinks (test
+/// `simulated_charge_converges_to_the_inversions`). It does not integrate
+/// the plant, so it cannot tell that a design's plant is unstable along the
+/// stride (an open-loop `u` then loses the reference: [`charge_gain`]'s
+/// tracking guard): a design cost must use [`charge_gain`]. No heap
+/// allocation.
+///
+/// # Errors
+/// [`ActuatorError::Infeasible`] for a design that violates a constraint.
+pub fn inverted_charge_gain(
+    actuator: &Actuator,
+    reference: &StrideReference,
+) -> Result<f64, ActuatorError> {
+    COST_TERMS.with(|terms| {
+        let mut terms = terms.borrow_mut();
+        reference_terms(actuator, reference, &mut terms)?;
+        let sys = StrideSystem::with_terms(
+            actuator,
+            reference,
+            Outputs::ChargeOnly,
+            Cow::Borrowed(&terms),
+        );
+        let quadrature = InversionQuadrature { sys: &sys };
+        let q0 = actuator.design().initial_charge_c;
+        let mut y = [q0 * q0];
+        INVERSION_STEPPER.with(|cell| {
+            let stepper = &mut cell.borrow_mut();
+            for n in 0..reference.steps() {
+                sys.advance_system(&quadrature, stepper, n, &mut y)?;
+                if let Some(why) = sys.infeasibility() {
+                    return Err(ActuatorError::Infeasible(why));
+                }
+            }
+            Ok::<(), ActuatorError>(())
+        })?;
+        let t_end = reference.t_end_s();
+        sys.control(t_end, reference.grid_index(t_end), y[0])?;
+        Ok(y[0].sqrt() - q0)
+    })
+}
+
+/// [`charge_gain`] of the complex-friction model with its ballscrew sized
+/// for the design (§3.3.2: preload 10 % of the peak axial force (3.25),
+/// [`peak_reference_axial_force`]), and that preload (N). `screw` gives the
+/// screw's other data (its preload is replaced). One pass over the
+/// reference serves the sizing and the simulation (the reference-side terms
+/// do not depend on the friction torque).
+///
+/// # Errors
+/// As [`charge_gain`]; [`ActuatorError::InvalidParameter`] for bad
+/// parameters.
+pub fn sized_complex_charge_gain(
+    fixed: crate::params::FixedParams,
+    design: crate::params::DesignParams,
+    screw: crate::params::ComplexFrictionParams,
+    reference: &StrideReference,
+) -> Result<(f64, f64), ActuatorError> {
+    use crate::model::Friction;
+    let unsized_screw = crate::params::ComplexFrictionParams { preload_n: 0.0, ..screw };
+    let unsized_actuator = Actuator::new(fixed, design, Friction::Complex(unsized_screw))?;
+    COST_TERMS.with(|terms| {
+        let mut terms = terms.borrow_mut();
+        reference_terms(&unsized_actuator, reference, &mut terms)?;
+        let peak = terms.iter().fold(0.0, |peak: f64, t| peak.max(t.axial.abs()));
+        let preload_n = crate::params::ComplexFrictionParams::preload_from_peak_axial_force(peak);
+        let screw = crate::params::ComplexFrictionParams { preload_n, ..screw };
+        let actuator = Actuator::new(fixed, design, Friction::Complex(screw))?;
+        let sys = StrideSystem::with_terms(
+            &actuator,
+            reference,
+            Outputs::ChargeOnly,
+            Cow::Borrowed(&terms),
+        );
+        let gain = COST_STEPPER.with(|cell| charge_gain_on(&sys, &mut cell.borrow_mut()))?;
+        Ok((gain, preload_n))
+    })
+}
+
+/// The peak axial force (3.25), `max |G (M_k - K phi_k)|` over the
+/// reference's half-step samples (N): the ballscrew sizing load of §3.3.2,
+/// known before any simulation because the plant tracks the reference.
+///
+/// # Errors
+/// [`Infeasibility`] if the reference motion is geometrically infeasible.
+pub fn peak_reference_axial_force(
+    actuator: &Actuator,
+    reference: &StrideReference,
+) -> Result<f64, Infeasibility> {
+    COST_TERMS.with(|terms| {
+        let mut terms = terms.borrow_mut();
+        reference_terms(actuator, reference, &mut terms)?;
+        Ok(terms.iter().fold(0.0, |peak: f64, t| peak.max(t.axial.abs())))
+    })
+}
+
 fn charge_gain_on(sys: &StrideSystem<'_>, stepper: &mut Rk4) -> Result<f64, ActuatorError> {
     let (actuator, reference) = (sys.actuator, sys.reference);
     let r0 = reference.at_step(0);
@@ -488,7 +703,12 @@ fn charge_gain_on(sys: &StrideSystem<'_>, stepper: &mut Rk4) -> Result<f64, Actu
     let h = reference.step_s();
     for n in 0..reference.steps() {
         let t = reference.time_of_step(n);
-        sys.advance(stepper, n, &mut y)?;
+        let plan = sys.sub_steps(n)?;
+        if plan.count == 1 {
+            sys.charge_grid_step(n, (plan.bounds[0], plan.bounds[1]), plan.branch[0], &mut y)?;
+        } else {
+            sys.step_plan(sys, stepper, &plan, &mut y)?;
+        }
         if let Some(why) = sys.infeasibility() {
             return Err(ActuatorError::Infeasible(why));
         }

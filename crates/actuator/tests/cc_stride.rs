@@ -186,3 +186,44 @@ fn imposed_eta_branch_agrees_with_the_plants_own() {
     }
     assert!(switches >= 4, "the stride switches eta {switches} times");
 }
+
+/// With exact tracking the plant's charge is the inversion's `sqrt(Q)`
+/// (Appendix C), so the simulated charge gain must converge to the charge
+/// of the inversion's own quadrature (C.8) as the step shrinks, fourth
+/// order, for every model; and the ballscrew sizing load computed on the
+/// reference before any simulation must be the simulated peak of (3.25).
+#[test]
+fn simulated_charge_converges_to_the_inversions() {
+    let Some(dir) = shared_data_dir_or_skip("simulated_charge_converges_to_the_inversions") else {
+        return;
+    };
+    use actuator::simulate::{charge_gain, inverted_charge_gain, peak_reference_axial_force};
+    let refs: Vec<_> = [4, 8, 16, 32].iter().map(|&s| common::cc_reference(&dir, s)).collect();
+    for act in [
+        Actuator::basic(DesignParams::table_iv()).unwrap(),
+        Actuator::complex(DesignParams::table_iv(), 142.24).unwrap(),
+        Actuator::generalized(DesignParams::table_v_trial(1).unwrap()).unwrap(),
+    ] {
+        let inverted = inverted_charge_gain(&act, &refs[3]).unwrap();
+        // The quadrature itself is converged (Simpson on the split grid).
+        let inverted_16 = inverted_charge_gain(&act, &refs[2]).unwrap();
+        assert!((inverted - inverted_16).abs() < 1e-8, "{inverted} vs {inverted_16}");
+        let errors: Vec<f64> =
+            refs.iter().map(|r| (charge_gain(&act, r).unwrap() - inverted).abs()).collect();
+        eprintln!(
+            "{:?}: inversion {inverted:.10} C, |simulated - inverted| {errors:?}",
+            act.kind()
+        );
+        assert!(errors[2] < 1e-6, "{:?}: {errors:?}", act.kind());
+        for k in 0..3 {
+            assert!(
+                errors[k] > 10.0 * errors[k + 1],
+                "{:?}: not fourth order {errors:?}",
+                act.kind()
+            );
+        }
+        let peak = peak_reference_axial_force(&act, &refs[2]).unwrap();
+        let simulated_peak = simulate_stride(&act, &refs[2]).unwrap().summary.peak_axial_force_n;
+        assert!((peak - simulated_peak).abs() < 1e-3, "{peak} vs {simulated_peak}");
+    }
+}

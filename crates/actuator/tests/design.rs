@@ -64,3 +64,33 @@ fn polish_never_worsens_and_keeps_the_lead() {
     // A real improvement: 52.7 V is far above the voltage the stride needs.
     assert!(polished.cost < before - 1e-3, "{} vs {before}", polished.cost);
 }
+
+/// The complex model designed with its screw sized per candidate: the cost
+/// is the complex model's charge gain at the preload of the thesis' rule
+/// (10 % of the peak axial force (3.25) of a simulation of that design),
+/// and friction costs charge against the same design without it.
+#[test]
+fn complex_sized_problem_sizes_the_screw_per_candidate() {
+    let r = common::synthetic_reference(4);
+    let sized = DesignProblem::complex_sized(r.clone()).unwrap();
+    assert_eq!(sized.kind().unwrap(), actuator::model::ModelKind::ComplexFriction);
+    let basic = DesignProblem::new(r.clone(), Friction::None).unwrap();
+    for capacitance_f in [120.0, 150.0, 200.0] {
+        let d = DesignParams { capacitance_f, ..start() };
+        let simulated_peak = actuator::simulate::simulate_stride(&Actuator::basic(d).unwrap(), &r)
+            .unwrap()
+            .summary
+            .peak_axial_force_n;
+        let preload =
+            actuator::params::ComplexFrictionParams::preload_from_peak_axial_force(simulated_peak);
+        let by_hand = charge_gain(&Actuator::complex(d, preload).unwrap(), &r).unwrap();
+        let cost = sized.design_cost(&d);
+        assert!((cost + by_hand).abs() < 1e-7 * by_hand.abs(), "{cost} vs {by_hand}");
+        assert!(cost > basic.design_cost(&d), "friction must cost charge");
+        let act = sized.actuator(d).unwrap();
+        match act.friction() {
+            Friction::Complex(p) => assert!((p.preload_n - preload).abs() < 1e-3),
+            other => panic!("not the complex model: {other:?}"),
+        }
+    }
+}

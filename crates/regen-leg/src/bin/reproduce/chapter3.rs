@@ -19,10 +19,12 @@
 //! with the preload 10 % of the basic model's peak axial force (3.25); the
 //! generalized model at Table V trial 1; five seeded BBO trials of the basic
 //! model (Table II settings, seeds N..N+4) and the complex model at the best
-//! of them; five seeded BBO trials of the generalized model. The ten trials
+//! of them; five seeded BBO trials of the generalized model; five of the
+//! complex model with its screw sized per candidate (not in the thesis,
+//! [`DesignProblem::complex_sized`]). The fifteen trials
 //! run in parallel across trials (one per core; each trial is bit-identical
-//! whatever the scheduling). `--quick` shrinks the BBO to 40 x 20 (a smoke
-//! test).
+//! whatever the scheduling). `--quick` shrinks the BBO to 40 x 20 and the
+//! polishes to 100 evaluations (a smoke test).
 //!
 //! Outputs (atomic) under `target/reproduce/chapter3/`: `summary.json`,
 //! one CSV per simulation and per BBO history, SVG figures shaped like
@@ -57,6 +59,8 @@ const REPORT_SUBSTEPS: usize = 16;
 const BBO_SUBSTEPS: usize = 8;
 /// Nelder-Mead polish budget per BBO optimum (evaluations; not in the thesis).
 const POLISH_EVALUATIONS: usize = 4000;
+/// The polish budget of `--quick` (a smoke test).
+const QUICK_POLISH_EVALUATIONS: usize = 100;
 /// Seeded BBO trials per model (issue: "five seeded trials per model").
 const TRIALS: u64 = 5;
 /// Body mass of the bundled CSU trial's subject (kg).
@@ -377,6 +381,7 @@ struct Trial {
 /// (at the report step) to polish its optimum on, if any.
 struct TrialJob<'a> {
     problem: &'a DesignProblem,
+    polish_evaluations: usize,
     seed: u64,
     label: &'static str,
     polish_on: Option<&'a DesignProblem>,
@@ -393,7 +398,7 @@ fn bbo(
     let run = Bbo::new(settings.clone())?.minimize(job.problem, options)?;
     let best = actuator::design::design_from_values(&run.best_values);
     let polished = match job.polish_on {
-        Some(p) => Some(p.polish(&best, POLISH_EVALUATIONS)?),
+        Some(p) => Some(p.polish(&best, job.polish_evaluations)?),
         None => None,
     };
     Ok(Trial { seed: job.seed, run, best, secs: start.elapsed().as_secs_f64(), polished })
@@ -511,6 +516,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     } else {
         BboSettings::thesis_actuator()
     };
+    let polish_evaluations = if args.quick { QUICK_POLISH_EVALUATIONS } else { POLISH_EVALUATIONS };
     let basic_problem = DesignProblem::new(bbo_ref.clone(), Friction::None)?;
     let gen_problem = DesignProblem::new(
         bbo_ref.clone(),
@@ -520,12 +526,17 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         report_ref.clone(),
         Friction::Generalized { efficiency: GENERALIZED_SCREW_EFFICIENCY },
     )?;
-    // Five seeded trials per model, all ten run in parallel across trials.
+    // The complex model with its screw sized per candidate (not in the
+    // thesis, which simulated it only at the basic optimum).
+    let complex_problem = DesignProblem::complex_sized(bbo_ref.clone())?;
+    let complex_polish_problem = DesignProblem::complex_sized(report_ref.clone())?;
+    // Five seeded trials per model, all fifteen run in parallel across trials.
     let bbo_start = Instant::now();
     let mut jobs: Vec<TrialJob<'_>> = (0..TRIALS)
         .map(|k| TrialJob {
             problem: &basic_problem,
             seed: args.seed + k,
+            polish_evaluations,
             label: "bbo basic",
             polish_on: None,
         })
@@ -533,11 +544,20 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     jobs.extend((0..TRIALS).map(|k| TrialJob {
         problem: &gen_problem,
         seed: args.seed + k,
+        polish_evaluations,
         label: "bbo generalized",
         polish_on: Some(&gen_polish_problem),
     }));
+    jobs.extend((0..TRIALS).map(|k| TrialJob {
+        problem: &complex_problem,
+        seed: args.seed + k,
+        polish_evaluations,
+        label: "bbo complex",
+        polish_on: Some(&complex_polish_problem),
+    }));
     let mut trials = bbo_trials(&jobs, &settings)?;
     let bbo_secs = bbo_start.elapsed().as_secs_f64();
+    let complex_runs = trials.split_off(2 * TRIALS as usize);
     let gen_runs = trials.split_off(TRIALS as usize);
     let basic_runs = trials;
 
@@ -574,7 +594,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     // The polish works at the report step, so that its boundary optimum
     // (|u| = 1 to within 1e-7) stays feasible where it is reported.
     let basic_polish = DesignProblem::new(report_ref.clone(), Friction::None)?
-        .polish(&basic_bbo_design, POLISH_EVALUATIONS)?;
+        .polish(&basic_bbo_design, polish_evaluations)?;
     let basic_best = basic_polish.design;
     let basic_best_sim = simulate_stride(&Actuator::basic(basic_best)?, &report_ref)?;
     write_simulation(&dir, "bbo_basic_best", &basic_best_sim)?;
@@ -637,6 +657,42 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     }
     convergence.write(&dir.join("fig24_bbo_generalized_convergence.svg"))?;
 
+    // Complex model, screw sized per candidate: each optimum re-simulated at
+    // the report step with the screw sized for it there.
+    let mut complex_trials = Vec::new();
+    let mut complex_convergence = LinePlot::new(
+        "BBO complex friction (screw sized per candidate), best cost per generation",
+        "generation",
+        "cost -(q_final - q_initial) (C)",
+    );
+    for (trial_index, trial) in complex_runs.into_iter().enumerate() {
+        let Trial { seed, run, best, secs, polished } = trial;
+        let polished = polished.ok_or("complex trial without its polish")?;
+        let name = format!("bbo_complex_trial{}", trial_index + 1);
+        write_history(&dir, &name, &run)?;
+        let act = complex_polish_problem.actuator(best)?;
+        let preload_n = match act.friction() {
+            Friction::Complex(p) => p.preload_n,
+            _ => f64::NAN,
+        };
+        let sim = match simulate_stride(&act, &report_ref) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("chapter3: {name}: infeasible at the report step ({e}); BBO step");
+                simulate_stride(&complex_problem.actuator(best)?, &bbo_ref)?
+            }
+        };
+        let polished_sim =
+            simulate_stride(&complex_polish_problem.actuator(polished.design)?, &report_ref)?;
+        write_simulation(&dir, &name, &sim)?;
+        write_simulation(&dir, &format!("{name}_polished"), &polished_sim)?;
+        let g: Vec<f64> = run.history.iter().map(|h| h.generation as f64).collect();
+        let c: Vec<f64> = run.history.iter().map(|h| h.best_cost).collect();
+        complex_convergence = complex_convergence.series(&format!("seed {seed}"), &g, &c);
+        complex_trials.push((seed, run, best, sim, secs, polished, polished_sim, preload_n));
+    }
+    complex_convergence.write(&dir.join("bbo_complex_convergence.svg"))?;
+
     // summary.json
     let sim_json = |s: &Result<StrideSimulation, actuator::ActuatorError>| match s {
         Ok(s) => serde_json::to_value(s.summary).unwrap_or(Value::Null),
@@ -658,6 +714,34 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
                     "charge_gain_C": polished_sim.summary.charge_gain_c,
                     "energy_gain_J": polished_sim.summary.capacitor_energy_gain_j,
                     "friction_loss_J": polished_sim.summary.friction_loss_j,
+                    "evaluations": polished.evaluations,
+                    "design": design_json(&polished.design),
+                    "summary": polished_sim.summary,
+                },
+                "bbo_best_cost_C": run.best_cost,
+                "evaluations": run.evaluations,
+                "infeasible_evaluations": run.infeasible_evaluations(),
+                "wall_time_s": secs,
+                "design": design_json(best),
+                "summary": sim.summary,
+            })
+        })
+        .collect();
+    let complex_list: Vec<Value> = complex_trials
+        .iter()
+        .map(|(seed, run, best, sim, secs, polished, polished_sim, preload_n)| {
+            json!({
+                "seed": seed,
+                "charge_gain_C": sim.summary.charge_gain_c,
+                "energy_gain_J": sim.summary.capacitor_energy_gain_j,
+                "friction_loss_J": sim.summary.friction_loss_j,
+                "armature_loss_J": sim.summary.armature_loss_j,
+                "min_screw_efficiency": sim.summary.min_screw_efficiency,
+                "peak_axial_force_N": sim.summary.peak_axial_force_n,
+                "preload_N": preload_n,
+                "lead_mm_per_rev": best.lead_mm_per_rev,
+                "polished": {
+                    "charge_gain_C": polished_sim.summary.charge_gain_c,
                     "evaluations": polished.evaluations,
                     "design": design_json(&polished.design),
                     "summary": polished_sim.summary,
@@ -760,6 +844,10 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         "bbo_generalized": gen_list,
         "bbo_generalized_spread_C": { "min": gmin, "max": gmax },
         "bbo_generalized_polished_spread_C": { "min": pmin, "max": pmax },
+        "bbo_complex": {
+            "note": "not in the thesis: the complex-friction model designed by BBO with the Nook screw of §3.3.2 sized per candidate (preload 10 % of its peak axial force (3.25) on the reference)",
+            "trials": complex_list,
+        },
         "polish": "Nelder-Mead (fminsearch) from each BBO optimum over the continuous variables, lead fixed, not in the thesis",
         "wall_time_s": total_secs,
         "bbo_wall_time_s": bbo_secs,
@@ -991,6 +1079,32 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         ),
     );
     push(&mut out, format!("after Nelder-Mead polish:      {pmin:.5} .. {pmax:.5} C"));
+    push(
+        &mut out,
+        format!(
+            "-- BBO complex friction model, screw sized per candidate (not in the thesis), five trials ({} x {})",
+            settings.population_size, settings.generations
+        ),
+    );
+    for (k, (seed, run, best, sim, secs, _, polished_sim, preload_n)) in
+        complex_trials.iter().enumerate()
+    {
+        push(
+            &mut out,
+            format!(
+                "trial {} (seed {seed}, {secs:.1} s, {} of {} candidates infeasible): lead {} mm/rev, preload {preload_n:.1} N, charge gain {:.5} C ({:.5} C polished), friction {:.3} J, armature {:.3} J, lowest screw efficiency {:.4}",
+                k + 1,
+                run.infeasible_evaluations(),
+                run.evaluations,
+                best.lead_mm_per_rev,
+                sim.summary.charge_gain_c,
+                polished_sim.summary.charge_gain_c,
+                sim.summary.friction_loss_j,
+                sim.summary.armature_loss_j,
+                sim.summary.min_screw_efficiency,
+            ),
+        );
+    }
     push(
         &mut out,
         format!(
