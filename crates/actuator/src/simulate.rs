@@ -573,6 +573,18 @@ thread_local! {
 /// [`ActuatorError::Infeasible`] for a design that violates a constraint,
 /// [`ActuatorError::Integration`] if the state stops being finite.
 pub fn charge_gain(actuator: &Actuator, reference: &StrideReference) -> Result<f64, ActuatorError> {
+    with_cost_system(actuator, reference, |sys| {
+        COST_STEPPER.with(|cell| charge_gain_on(sys, &mut cell.borrow_mut()))
+    })
+}
+
+/// `run` on the cost-path simulation of `actuator` on `reference`, its
+/// reference-side terms in the thread-local buffer (no allocation).
+fn with_cost_system<T>(
+    actuator: &Actuator,
+    reference: &StrideReference,
+    run: impl FnOnce(&StrideSystem<'_>) -> Result<T, ActuatorError>,
+) -> Result<T, ActuatorError> {
     COST_TERMS.with(|terms| {
         let mut terms = terms.borrow_mut();
         reference_terms(actuator, reference, &mut terms)?;
@@ -582,7 +594,7 @@ pub fn charge_gain(actuator: &Actuator, reference: &StrideReference) -> Result<f
             Outputs::ChargeOnly,
             Cow::Borrowed(&terms),
         );
-        COST_STEPPER.with(|cell| charge_gain_on(&sys, &mut cell.borrow_mut()))
+        run(&sys)
     })
 }
 
@@ -612,16 +624,8 @@ pub fn inverted_charge_gain(
     actuator: &Actuator,
     reference: &StrideReference,
 ) -> Result<f64, ActuatorError> {
-    COST_TERMS.with(|terms| {
-        let mut terms = terms.borrow_mut();
-        reference_terms(actuator, reference, &mut terms)?;
-        let sys = StrideSystem::with_terms(
-            actuator,
-            reference,
-            Outputs::ChargeOnly,
-            Cow::Borrowed(&terms),
-        );
-        let quadrature = InversionQuadrature { sys: &sys };
+    with_cost_system(actuator, reference, |sys| {
+        let quadrature = InversionQuadrature { sys };
         let q0 = actuator.design().initial_charge_c;
         let mut y = [q0 * q0];
         INVERSION_STEPPER.with(|cell| {

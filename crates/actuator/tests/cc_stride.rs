@@ -15,6 +15,17 @@ use actuator::params::{ComplexFrictionParams, DesignParams};
 use actuator::simulate::simulate_stride;
 use gait_data::data_dirs::shared_data_dir_or_skip;
 
+/// The three models at the thesis' parameters: basic and complex (preload
+/// 142.24 N, 10 % of our peak axial force) at Table IV, generalized at
+/// Table V trial 1.
+fn thesis_designs() -> [Actuator; 3] {
+    [
+        Actuator::basic(DesignParams::table_iv()).unwrap(),
+        Actuator::complex(DesignParams::table_iv(), 142.24).unwrap(),
+        Actuator::generalized(DesignParams::table_v_trial(1).unwrap()).unwrap(),
+    ]
+}
+
 #[track_caller]
 fn within(what: &str, ours: f64, thesis: f64, rel: f64) {
     let e = (ours - thesis).abs() / thesis.abs();
@@ -126,11 +137,7 @@ fn every_model_converges_fourth_order_across_its_switches() {
         return;
     };
     let refs: Vec<_> = [4, 8, 16, 32].iter().map(|&s| common::cc_reference(&dir, s)).collect();
-    for act in [
-        Actuator::basic(DesignParams::table_iv()).unwrap(),
-        Actuator::complex(DesignParams::table_iv(), 142.24).unwrap(),
-        Actuator::generalized(DesignParams::table_v_trial(1).unwrap()).unwrap(),
-    ] {
+    for act in thesis_designs() {
         let gains: Vec<f64> =
             refs.iter().map(|r| actuator::simulate::charge_gain(&act, r).unwrap()).collect();
         let diffs: Vec<f64> = gains.windows(2).map(|w| (w[0] - w[1]).abs()).collect();
@@ -199,11 +206,7 @@ fn simulated_charge_converges_to_the_inversions() {
     };
     use actuator::simulate::{charge_gain, inverted_charge_gain, peak_reference_axial_force};
     let refs: Vec<_> = [4, 8, 16, 32].iter().map(|&s| common::cc_reference(&dir, s)).collect();
-    for act in [
-        Actuator::basic(DesignParams::table_iv()).unwrap(),
-        Actuator::complex(DesignParams::table_iv(), 142.24).unwrap(),
-        Actuator::generalized(DesignParams::table_v_trial(1).unwrap()).unwrap(),
-    ] {
+    for act in thesis_designs() {
         let inverted = inverted_charge_gain(&act, &refs[3]).unwrap();
         // The quadrature itself is converged (Simpson on the split grid).
         let inverted_16 = inverted_charge_gain(&act, &refs[2]).unwrap();

@@ -458,6 +458,38 @@ fn resimulate(
     }
 }
 
+/// `summary.json` entry of one BBO trial with its Nelder-Mead polish.
+fn polished_trial_json(
+    seed: u64,
+    run: &OptimizationResult,
+    best: &DesignParams,
+    sim: &StrideSimulation,
+    secs: f64,
+    polished: &Polished,
+    polished_sim: &StrideSimulation,
+) -> Value {
+    json!({
+        "seed": seed,
+        "charge_gain_C": sim.summary.charge_gain_c,
+        "energy_gain_J": sim.summary.capacitor_energy_gain_j,
+        "friction_loss_J": sim.summary.friction_loss_j,
+        "polished": {
+            "charge_gain_C": polished_sim.summary.charge_gain_c,
+            "energy_gain_J": polished_sim.summary.capacitor_energy_gain_j,
+            "friction_loss_J": polished_sim.summary.friction_loss_j,
+            "evaluations": polished.evaluations,
+            "design": design_json(&polished.design),
+            "summary": polished_sim.summary,
+        },
+        "bbo_best_cost_C": run.best_cost,
+        "evaluations": run.evaluations,
+        "infeasible_evaluations": run.infeasible_evaluations(),
+        "wall_time_s": secs,
+        "design": design_json(best),
+        "summary": sim.summary,
+    })
+}
+
 fn row(what: &str, ours: f64, thesis: Option<f64>) -> String {
     match thesis {
         Some(th) => {
@@ -705,54 +737,19 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let gen_list: Vec<Value> = gen_trials
         .iter()
         .map(|(seed, run, best, sim, secs, polished, polished_sim)| {
-            json!({
-                "seed": seed,
-                "charge_gain_C": sim.summary.charge_gain_c,
-                "energy_gain_J": sim.summary.capacitor_energy_gain_j,
-                "friction_loss_J": sim.summary.friction_loss_j,
-                "polished": {
-                    "charge_gain_C": polished_sim.summary.charge_gain_c,
-                    "energy_gain_J": polished_sim.summary.capacitor_energy_gain_j,
-                    "friction_loss_J": polished_sim.summary.friction_loss_j,
-                    "evaluations": polished.evaluations,
-                    "design": design_json(&polished.design),
-                    "summary": polished_sim.summary,
-                },
-                "bbo_best_cost_C": run.best_cost,
-                "evaluations": run.evaluations,
-                "infeasible_evaluations": run.infeasible_evaluations(),
-                "wall_time_s": secs,
-                "design": design_json(best),
-                "summary": sim.summary,
-            })
+            polished_trial_json(*seed, run, best, sim, *secs, polished, polished_sim)
         })
         .collect();
     let complex_list: Vec<Value> = complex_trials
         .iter()
         .map(|(seed, run, best, sim, secs, polished, polished_sim, preload_n)| {
-            json!({
-                "seed": seed,
-                "charge_gain_C": sim.summary.charge_gain_c,
-                "energy_gain_J": sim.summary.capacitor_energy_gain_j,
-                "friction_loss_J": sim.summary.friction_loss_j,
-                "armature_loss_J": sim.summary.armature_loss_j,
-                "min_screw_efficiency": sim.summary.min_screw_efficiency,
-                "peak_axial_force_N": sim.summary.peak_axial_force_n,
-                "preload_N": preload_n,
-                "lead_mm_per_rev": best.lead_mm_per_rev,
-                "polished": {
-                    "charge_gain_C": polished_sim.summary.charge_gain_c,
-                    "evaluations": polished.evaluations,
-                    "design": design_json(&polished.design),
-                    "summary": polished_sim.summary,
-                },
-                "bbo_best_cost_C": run.best_cost,
-                "evaluations": run.evaluations,
-                "infeasible_evaluations": run.infeasible_evaluations(),
-                "wall_time_s": secs,
-                "design": design_json(best),
-                "summary": sim.summary,
-            })
+            let mut v = polished_trial_json(*seed, run, best, sim, *secs, polished, polished_sim);
+            v["armature_loss_J"] = json!(sim.summary.armature_loss_j);
+            v["min_screw_efficiency"] = json!(sim.summary.min_screw_efficiency);
+            v["peak_axial_force_N"] = json!(sim.summary.peak_axial_force_n);
+            v["preload_N"] = json!(preload_n);
+            v["lead_mm_per_rev"] = json!(best.lead_mm_per_rev);
+            v
         })
         .collect();
     let basic_list: Vec<Value> = basic_trials
