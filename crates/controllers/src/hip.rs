@@ -469,6 +469,27 @@ impl Tolerances {
         Self { method, ..self }
     }
 
+    /// A third-order candidate for Chapter V (not the default): ROS34PW2
+    /// at a tenth of [`Tolerances::chapter5`] (its error estimate is less
+    /// pessimistic than ROS2's, so equal tolerances are not equal accuracy),
+    /// a Jacobian every 2 steps (with 8, an impact can hide in a stale `W`:
+    /// see `stride::integration_tests`) and FSM switches located to 10 µs
+    /// (its steps reach the 1 ms limit). Measured when written, release
+    /// build, on the nine Table XIV/XVII baselines and the seed-1 optimum
+    /// (`reproduce chapter5 --check-integration --method ros34pw2
+    /// --tolerance-scale 0.1 --jacobian-every 2 --switch-location 1e-5`):
+    /// ΔE3 within 0.024 J of the converged value (ROS2 at x0.01; the
+    /// default: 0.032 J; Table XVII trial 4, converged at no tolerance,
+    /// left out), in 3.4x less time (seed-1 optimum: 4364 steps, 29 ms,
+    /// against 42984 and 120 ms).
+    pub fn third_order() -> Self {
+        Self {
+            jacobian_every: 2,
+            switch_location_s: Some(1e-5),
+            ..Self::chapter5().scaled(0.1).with_method(Method::Ros34pw2)
+        }
+    }
+
     /// Every tolerance multiplied by `factor` (step limits unchanged).
     pub fn scaled(self, factor: f64) -> Self {
         Self {

@@ -603,6 +603,26 @@ mod integration_tests {
     }
 
     #[test]
+    fn third_order_with_a_jacobian_every_second_step_converges_on_hard_impacts() {
+        // ROS34PW2's embedded estimate can miss the error of a step whose
+        // W holds a Jacobian from before an impact: with one reused for 8
+        // steps, ΔE3 was 0.03-0.27 J off the 1/64 ms run at 1/20-1/500 of the
+        // Chapter V tolerances on this stride (measured when written), with
+        // one every 2 steps within 1e-3 J at every level from x1 to x0.01.
+        use crate::hip::Method;
+        let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
+        for scale in [1.0, 0.1, 0.02] {
+            let tol = Tolerances {
+                jacobian_every: 2,
+                ..Tolerances::chapter5().scaled(scale).with_method(Method::Ros34pw2)
+            };
+            let r = run(Integration::Adaptive(tol));
+            let error = r.cost.delta_e3_j - fine.cost.delta_e3_j;
+            assert!(error.abs() < 2e-3, "x{scale}: ΔE3 {error:+.4} J off ({:?})", r.stats);
+        }
+    }
+
+    #[test]
     fn located_switches_match_the_fine_fixed_step_switch_times() {
         // Without location a switch is taken at the end of the step that
         // crosses it (ROS34PW2 at 10x looser tolerances takes steps of up

@@ -1074,7 +1074,11 @@ fn integration_tag(integration: &Integration) -> String {
                 Method::Ros2 => "",
                 Method::Ros34pw2 => "_ros34pw2",
             };
-            format!("adaptive_tol{:.0e}{method}", t.knee_energy_j / reference.knee_energy_j)
+            let located = t.switch_location_s.map(|s| format!("_loc{s:.0e}")).unwrap_or_default();
+            format!(
+                "adaptive_tol{:.0e}{method}{located}",
+                t.knee_energy_j / reference.knee_energy_j
+            )
         }
     }
 }
