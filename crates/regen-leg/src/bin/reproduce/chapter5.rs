@@ -86,6 +86,8 @@ struct Args {
     max_step_s: Option<f64>,
     /// Locate FSM switches to within this time (s).
     switch_location_s: Option<f64>,
+    /// Overrides the (scaled) knee-work absolute tolerance (J).
+    knee_tolerance_j: Option<f64>,
     check_integration: bool,
     /// Extra gain vectors (JSON arrays of 50) to evaluate.
     gains_files: Vec<PathBuf>,
@@ -108,6 +110,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
         method: Method::Ros2,
         max_step_s: None,
         switch_location_s: None,
+        knee_tolerance_j: None,
         check_integration: false,
         gains_files: Vec::new(),
         heel_leveling: true,
@@ -127,6 +130,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             "--tolerance-scale" => a.tolerance_scale = value()?.parse()?,
             "--max-step" => a.max_step_s = Some(value()?.parse()?),
             "--switch-location" => a.switch_location_s = Some(value()?.parse()?),
+            "--knee-tolerance" => a.knee_tolerance_j = Some(value()?.parse()?),
             "--method" => {
                 a.method = match value()?.as_str() {
                     "ros2" => Method::Ros2,
@@ -142,7 +146,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             "--friction-smoothing" => a.friction_smoothing_m_per_s = value()?.parse()?,
             other => {
                 return Err(format!(
-                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling]"
+                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--knee-tolerance J] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling]"
                 )
                 .into());
             }
@@ -156,8 +160,11 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             format!("--tolerance-scale {} must be finite and > 0", a.tolerance_scale).into()
         );
     }
-    for (flag, value) in [("--max-step", a.max_step_s), ("--switch-location", a.switch_location_s)]
-    {
+    for (flag, value) in [
+        ("--max-step", a.max_step_s),
+        ("--switch-location", a.switch_location_s),
+        ("--knee-tolerance", a.knee_tolerance_j),
+    ] {
         if let Some(h) = value
             && !(h.is_finite() && h > 0.0)
         {
@@ -551,6 +558,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
                 method: args.method,
                 max_step_s: args.max_step_s.unwrap_or(tol.max_step_s),
                 switch_location_s: args.switch_location_s.or(tol.switch_location_s),
+                knee_energy_j: args.knee_tolerance_j.unwrap_or(tol.knee_energy_j),
                 ..tol
             })
         }
