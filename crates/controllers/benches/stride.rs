@@ -1,9 +1,9 @@
 //! Criterion bench: one closed-loop stride of the Chapter V system (hip robot,
 //! contact, switched controller) on the demonstration setup, in the air and
-//! with heel/toe contact for part of the cycle: error-controlled ROS2 and
-//! ROS34PW2 at the Chapter V tolerances, the third-order candidate
-//! (`Tolerances::third_order`: ROS34PW2 at a tenth of them, FSM switches
-//! located), and fixed ROS2 steps of 1 ms and 0.25 ms.
+//! with heel/toe contact for part of the cycle: error-controlled at the
+//! Chapter V default (`Tolerances::chapter5`: ROS34PW2, switches located),
+//! with the earlier ROS2 setting (`Tolerances::ros2`) and with ROS34PW2 at
+//! that setting's tolerances, and fixed ROS2 steps of 1 ms and 0.25 ms.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -25,13 +25,13 @@ fn stride(c: &mut Criterion) {
         .expect("Table XIV gains are valid");
     let mut group = c.benchmark_group("closed_loop_stride_1s");
     let fixed = |substeps| Integration::Fixed { substeps, jacobian_every: 1 };
-    let ros34pw2 = Integration::Adaptive(Tolerances::chapter5().with_method(Method::Ros34pw2));
-    let third_order = Integration::Adaptive(Tolerances::third_order());
+    let ros2 = Integration::Adaptive(Tolerances::ros2());
+    let ros34pw2_at_ros2 = Integration::Adaptive(Tolerances::ros2().with_method(Method::Ros34pw2));
     for (name, threshold, integration) in [
         ("air_adaptive", None, Integration::chapter5()),
         ("contact_adaptive", Some(0.16), Integration::chapter5()),
-        ("contact_adaptive_ros34pw2", Some(0.16), ros34pw2),
-        ("contact_adaptive_third_order", Some(0.16), third_order),
+        ("contact_adaptive_ros2", Some(0.16), ros2),
+        ("contact_adaptive_ros34pw2_at_ros2_tolerances", Some(0.16), ros34pw2_at_ros2),
         ("contact_fixed_1ms", Some(0.16), fixed(10)),
         ("contact_fixed_0.25ms", Some(0.16), fixed(40)),
     ] {

@@ -440,15 +440,39 @@ pub struct Tolerances {
 }
 
 impl Tolerances {
-    /// The Chapter V tolerances: q 1e-6 (m, rad), q' 1e-4, knee work 1e-4 J,
-    /// other energies 1e-3 J, auxiliary states 1e-4, rtol 1e-6, steps up to
-    /// 1 ms, at most 1 000 000 steps per stride, a Jacobian reused for up to
-    /// 8 accepted steps, ROS2. Chosen by the convergence study of
-    /// `docs/chapter5.md` (`reproduce chapter5 --check-integration`): ten
-    /// times looser, BBO-optimized gains had a knee energy 0.04-0.49 J away
-    /// from the converged one (BBO exploits what the tolerance leaves); at
-    /// these, 0.003-0.046 J, within the thesis' ±0.05 J.
+    /// The Chapter V default: ROS34PW2 (third order) at a hundredth of
+    /// [`Tolerances::ros2`] (q 1e-8 m/rad, q' 1e-6, knee work 1e-6 J, other
+    /// energies 1e-5 J, auxiliary states 1e-6, rtol 1e-8), a Jacobian every
+    /// 2 accepted steps, FSM switches located to 10 µs, steps up to 1 ms,
+    /// at most 1 000 000 steps per stride.
+    ///
+    /// Chosen by the convergence study of `docs/chapter5.md` (`reproduce
+    /// chapter5 --check-integration`), on the nine Table XIV/XVII baselines
+    /// and the seed-1 optimum of the ROS2 run: knee energy within 0.0034 J
+    /// of the converged value, where [`Tolerances::ros2`] leaves 0.032 J
+    /// (and BBO-optimized gains up to 0.13 J, because BBO exploits what the
+    /// tolerance leaves), in half its time (seed-1 optimum 7798 steps, 51 ms
+    /// against 42 984 and 120 ms). ROS34PW2's error estimate is less
+    /// pessimistic than ROS2's, so it needs tighter tolerances for the same
+    /// accuracy; with a Jacobian reused for 8 steps an impact can hide in a
+    /// stale `W` (`stride::integration_tests`); and its steps reach the
+    /// 1 ms limit, so unlocated switches would be up to 1 ms late.
     pub fn chapter5() -> Self {
+        Self {
+            jacobian_every: 2,
+            switch_location_s: Some(1e-5),
+            ..Self::ros2().scaled(0.01).with_method(Method::Ros34pw2)
+        }
+    }
+
+    /// The ROS2 setting of the previous Chapter V runs: q 1e-6 (m, rad), q'
+    /// 1e-4, knee work 1e-4 J, other energies 1e-3 J, auxiliary states 1e-4,
+    /// rtol 1e-6, steps up to 1 ms, at most 1 000 000 steps per stride, a
+    /// Jacobian reused for up to 8 accepted steps, switches taken at step
+    /// ends. Ten times looser, BBO-optimized gains had a knee energy
+    /// 0.04-0.49 J away from the converged one; at these, the optimized
+    /// gains of the ROS2 run were 0.005-0.13 J off (`docs/chapter5.md`).
+    pub fn ros2() -> Self {
         Self {
             rtol: 1e-6,
             position: 1e-6,
@@ -469,25 +493,21 @@ impl Tolerances {
         Self { method, ..self }
     }
 
-    /// A third-order candidate for Chapter V (not the default): ROS34PW2
-    /// at a tenth of [`Tolerances::chapter5`] (its error estimate is less
-    /// pessimistic than ROS2's, so equal tolerances are not equal accuracy),
-    /// a Jacobian every 2 steps (with 8, an impact can hide in a stale `W`:
-    /// see `stride::integration_tests`) and FSM switches located to 10 µs
-    /// (its steps reach the 1 ms limit). Measured when written, release
-    /// build, on the nine Table XIV/XVII baselines and the seed-1 optimum
-    /// (`reproduce chapter5 --check-integration --method ros34pw2
-    /// --tolerance-scale 0.1 --jacobian-every 2 --switch-location 1e-5`):
-    /// ΔE3 within 0.024 J of the converged value (ROS2 at x0.01; the
-    /// default: 0.032 J; Table XVII trial 4, converged at no tolerance,
-    /// left out), in 3.4x less time (seed-1 optimum: 4364 steps, 29 ms,
-    /// against 42984 and 120 ms).
-    pub fn third_order() -> Self {
-        Self {
-            jacobian_every: 2,
-            switch_location_s: Some(1e-5),
-            ..Self::chapter5().scaled(0.1).with_method(Method::Ros34pw2)
-        }
+    /// What a stride is integrated with again when ROS34PW2 fails with a
+    /// step-size underflow: ROS2 at ten times these tolerances (for
+    /// [`Tolerances::chapter5`]: [`Tolerances::ros2`] x 0.1, ROS2's setting
+    /// of about the same accuracy), a Jacobian reused for 8 steps, the same
+    /// step limits and switch location. ROS34PW2's embedded estimate can
+    /// fail to pass a stance where the smoothed Coulomb friction's slip
+    /// velocity sits in its steep region (seen on a perturbed plant:
+    /// `docs/chapter5.md`); ROS2 passes it, and a failure of the integrator
+    /// is not a divergence of the controller. `None` for ROS2 itself.
+    pub fn ros2_fallback(self) -> Option<Self> {
+        (self.method == Method::Ros34pw2).then(|| Self {
+            method: Method::Ros2,
+            jacobian_every: Self::ros2().jacobian_every,
+            ..self.scaled(10.0)
+        })
     }
 
     /// Every tolerance multiplied by `factor` (step limits unchanged).
@@ -546,6 +566,10 @@ pub struct LoopStats {
     pub jacobians: usize,
     /// Smallest accepted step (s).
     pub min_step_s: f64,
+    /// The stride was integrated again with ROS2 after ROS34PW2 failed
+    /// ([`Tolerances::ros2_fallback`]); the other fields count that run.
+    #[serde(default)]
+    pub fell_back_to_ros2: bool,
 }
 
 /// Simulates the robot `model` on `contact` under `controller` with a
@@ -854,14 +878,27 @@ mod tests {
     }
 
     #[test]
+    fn ros2_fallback_is_ros2_at_ten_times_the_tolerances() {
+        let t = Tolerances::chapter5();
+        let f = t.ros2_fallback().unwrap();
+        assert_eq!(f.method, Method::Ros2);
+        assert_eq!(f.jacobian_every, Tolerances::ros2().jacobian_every);
+        assert!((f.knee_energy_j - 10.0 * t.knee_energy_j).abs() < 1e-18);
+        assert!((f.position - Tolerances::ros2().scaled(0.1).position).abs() < 1e-18);
+        assert_eq!(f.switch_location_s, t.switch_location_s);
+        assert_eq!(f.max_step_s.to_bits(), t.max_step_s.to_bits());
+        assert_eq!(Tolerances::ros2().ros2_fallback(), None);
+    }
+
+    #[test]
     fn tolerances_serialized_before_the_method_field_read_as_ros2() {
-        let t = Tolerances::chapter5().with_method(Method::Ros34pw2);
+        let t = Tolerances::ros2().with_method(Method::Ros34pw2);
         let json = serde_json::to_value(t).unwrap();
         assert_eq!(serde_json::from_value::<Tolerances>(json.clone()).unwrap(), t);
         let mut old = json;
         old.as_object_mut().unwrap().remove("method");
         let read: Tolerances = serde_json::from_value(old).unwrap();
-        assert_eq!(read, Tolerances::chapter5());
+        assert_eq!(read, Tolerances::ros2());
         assert_eq!(read.method, Method::Ros2);
     }
 

@@ -162,6 +162,30 @@ impl StrideSetup {
     /// # Errors
     /// Only for an invalid setup (see [`StrideSetup::validate`]).
     pub fn simulate(&self, gains: &SwitchedGains) -> Result<StrideRun, ControlError> {
+        let (first, failure) = self.simulate_with(gains, self.integration)?;
+        let fallback = match (failure, self.integration) {
+            (Some(ode::OdeError::StepSizeTooSmall { .. }), Integration::Adaptive(tol)) => {
+                tol.ros2_fallback()
+            }
+            _ => None,
+        };
+        match fallback {
+            Some(tol) => {
+                let (mut run, _) = self.simulate_with(gains, Integration::Adaptive(tol))?;
+                run.stats.fell_back_to_ros2 = true;
+                Ok(run)
+            }
+            None => Ok(first),
+        }
+    }
+
+    /// [`Self::simulate`] with `integration`, without the ROS2 fallback;
+    /// also the integrator's error if that is why the run failed.
+    fn simulate_with(
+        &self,
+        gains: &SwitchedGains,
+        integration: Integration,
+    ) -> Result<(StrideRun, Option<ode::OdeError>), ControlError> {
         let dt = self.validate()?;
         let t = self.reference.time_s();
         let n = t.len();
@@ -184,7 +208,7 @@ impl StrideSetup {
         let settings = LoopSettings {
             record_interval_s: dt,
             records: n - 1,
-            integration: self.integration,
+            integration,
             stop_on_ankle_jump_rad: Some(crate::cost::MAX_ANKLE_JUMP_RAD),
         };
         let result = simulate_closed_loop(
@@ -201,10 +225,15 @@ impl StrideSetup {
             Ok((r, stats)) if r.len() == n => (r, stats),
             Ok((r, stats)) if r.len() < n => {
                 let t = r.last().map_or(t0, |s| s.t_s);
-                return Ok(self.failed_run(
-                    stats,
-                    switches,
-                    format!("ankle jumped more than 10 degrees between samples at t = {t:.3} s"),
+                return Ok((
+                    self.failed_run(
+                        stats,
+                        switches,
+                        format!(
+                            "ankle jumped more than 10 degrees between samples at t = {t:.3} s"
+                        ),
+                    ),
+                    None,
                 ));
             }
             Ok((r, _)) => {
@@ -212,7 +241,16 @@ impl StrideSetup {
                     reason: format!("recorded {} samples for {n} reference samples", r.len()),
                 });
             }
-            Err(e) => return Ok(self.failed_run(LoopStats::default(), switches, e.to_string())),
+            Err(e) => {
+                let source = match &e {
+                    ControlError::Simulation { source, .. } => Some(source.clone()),
+                    _ => None,
+                };
+                return Ok((
+                    self.failed_run(LoopStats::default(), switches, e.to_string()),
+                    source,
+                ));
+            }
         };
         let mut q: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
         let mut u: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
@@ -247,7 +285,7 @@ impl StrideSetup {
                 reference_energy_j: self.reference_energy_j,
             },
         )?;
-        Ok(StrideRun {
+        let run = StrideRun {
             time_s: t.to_vec(),
             q,
             u,
@@ -262,7 +300,8 @@ impl StrideSetup {
                 .diverged
                 .then(|| "ankle jumped more than 10 degrees between samples".to_string()),
             cost,
-        })
+        };
+        Ok((run, None))
     }
 
     fn failed_run(
@@ -535,9 +574,9 @@ mod integration_tests {
         // steps.
         let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
         let coarse_fixed = run(Integration::Fixed { substeps: 40, jacobian_every: 1 });
-        let loose = run(Integration::Adaptive(Tolerances::chapter5().scaled(10.0)));
-        let default = run(Integration::chapter5());
-        let tight = run(Integration::Adaptive(Tolerances::chapter5().scaled(0.1)));
+        let loose = run(Integration::Adaptive(Tolerances::ros2().scaled(10.0)));
+        let default = run(Integration::Adaptive(Tolerances::ros2()));
+        let tight = run(Integration::Adaptive(Tolerances::ros2().scaled(0.1)));
         for r in [&fine, &coarse_fixed, &loose, &default, &tight] {
             assert!(r.failure.is_none(), "{:?}", r.failure);
         }
@@ -578,7 +617,7 @@ mod integration_tests {
         let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
         let third = |scale: f64| {
             run(Integration::Adaptive(
-                Tolerances::chapter5().scaled(scale).with_method(Method::Ros34pw2),
+                Tolerances::ros2().scaled(scale).with_method(Method::Ros34pw2),
             ))
         };
         let (loose, default, tight) = (third(10.0), third(1.0), third(0.1));
@@ -593,7 +632,7 @@ mod integration_tests {
         }
         assert!(loose.stats.accepted_steps < default.stats.accepted_steps);
         assert!(default.stats.accepted_steps < tight.stats.accepted_steps);
-        let ros2_tight = run(Integration::Adaptive(Tolerances::chapter5().scaled(0.1)));
+        let ros2_tight = run(Integration::Adaptive(Tolerances::ros2().scaled(0.1)));
         assert!(
             tight.stats.accepted_steps < ros2_tight.stats.accepted_steps,
             "ROS34PW2 {:?} vs ROS2 {:?}",
@@ -614,12 +653,22 @@ mod integration_tests {
         for scale in [1.0, 0.1, 0.02] {
             let tol = Tolerances {
                 jacobian_every: 2,
-                ..Tolerances::chapter5().scaled(scale).with_method(Method::Ros34pw2)
+                ..Tolerances::ros2().scaled(scale).with_method(Method::Ros34pw2)
             };
             let r = run(Integration::Adaptive(tol));
             let error = r.cost.delta_e3_j - fine.cost.delta_e3_j;
             assert!(error.abs() < 2e-3, "x{scale}: ΔE3 {error:+.4} J off ({:?})", r.stats);
         }
+        // The Chapter V default (ROS34PW2 at x0.01, Jacobian every 2 steps,
+        // switches located) is as close. On this stride's kilonewton impacts
+        // it is not cheap (measured when written: 41 778 accepted and 19 302
+        // rejected steps, against 26 246 / 13 209 for ROS2 at x0.1); on the
+        // Chapter V strides it takes 5.5x fewer steps than ROS2 at x1
+        // (`docs/chapter5.md`).
+        let default = run(Integration::chapter5());
+        let error = default.cost.delta_e3_j - fine.cost.delta_e3_j;
+        assert!(error.abs() < 2e-3, "default: ΔE3 {error:+.4} J off ({:?})", default.stats);
+        assert!(default.failure.is_none(), "{:?}", default.failure);
     }
 
     #[test]
@@ -631,7 +680,7 @@ mod integration_tests {
         // when written: 0.98 ms plain, 4.4 µs located).
         use crate::hip::Method;
         let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
-        let loose = Tolerances::chapter5().scaled(10.0).with_method(Method::Ros34pw2);
+        let loose = Tolerances::ros2().scaled(10.0).with_method(Method::Ros34pw2);
         let plain = run(Integration::Adaptive(loose));
         let located =
             run(Integration::Adaptive(Tolerances { switch_location_s: Some(1e-5), ..loose }));

@@ -55,3 +55,51 @@ fn optimized_gains_cycle_the_state_machine_once_in_order() {
     }
     std::fs::remove_dir_all(&out_root).expect("cleanup");
 }
+
+/// Where ROS34PW2 cannot pass a stride (a step-size underflow in middle
+/// stance), the stride is integrated again with ROS2 instead of being
+/// scored as a diverged controller. The gains
+/// (`tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json`, the seed-5
+/// optimum of a ROS34PW2 BBO run) on the plant with masses and inertias x
+/// 0.9 were such a case (ROS34PW2 failed at t = 8.51 s at tolerances x 10,
+/// x 1 and x 0.1; ROS2 at `Tolerances::ros2` x 1 and x 0.01 and fixed steps
+/// all finished). Asserted: the default run finishes, says it fell back,
+/// and its cost matches an independent ROS2 run at `Tolerances::ros2` x 0.1
+/// to 2e-3.
+#[test]
+fn a_ros34pw2_failure_falls_back_to_ros2() {
+    let gains = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json");
+    let run = |tag: &str, extra: &[&str]| {
+        let out_root =
+            std::env::temp_dir().join(format!("regen-leg-ch5-{tag}-{}", std::process::id()));
+        let status = Command::new(env!("CARGO_BIN_EXE_reproduce"))
+            .args(["chapter5", "--evaluate-only", "--mass-scale", "0.9", "--gains"])
+            .arg(&gains)
+            .args(extra)
+            .env("REGEN_LEG_REPRODUCE_DIR", &out_root)
+            .env_remove("REGEN_LEG_DATA_DIR")
+            .status()
+            .expect("reproduce binary runs");
+        assert!(status.success(), "reproduce chapter5 {extra:?} failed: {status}");
+        let text = std::fs::read_to_string(out_root.join("chapter5").join("summary.json"))
+            .expect("summary.json written");
+        let summary: serde_json::Value = serde_json::from_str(&text).expect("summary.json is JSON");
+        let entry = summary["baselines"]
+            .as_array()
+            .expect("baselines listed")
+            .iter()
+            .find(|b| b["name"].as_str().is_some_and(|n| n.starts_with("gains from")))
+            .expect("the --gains run is reported")
+            .clone();
+        std::fs::remove_dir_all(&out_root).expect("cleanup");
+        entry
+    };
+    let default = run("default", &[]);
+    assert!(default["failure"].is_null(), "{default}");
+    assert_eq!(default["fell_back_to_ros2"].as_bool(), Some(true), "{default}");
+    let ros2 = run("ros2", &["--method", "ros2", "--tolerance-scale", "0.1"]);
+    assert_eq!(ros2["fell_back_to_ros2"].as_bool(), Some(false), "{ros2}");
+    let (a, b) = (default["cost"].as_f64().unwrap(), ros2["cost"].as_f64().unwrap());
+    assert!(a.is_finite() && (a - b).abs() < 2e-3, "default {a} vs ROS2 {b}");
+}

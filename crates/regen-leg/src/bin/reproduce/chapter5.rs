@@ -17,7 +17,9 @@
 //! Usage: `reproduce chapter5 [--trials N] [--generations G] [--population P]
 //! [--first-seed S] [--evaluate-only] [--jacobian-every N] [--check-integration]
 //! [--method ros2|ros34pw2] [--no-heel-leveling]`; `--method` picks the
-//! adaptive W-method (ROS2 by default). Defaults are the thesis' (5 trials,
+//! adaptive setting: `ros34pw2` (default, `Tolerances::chapter5`) or `ros2`
+//! (`Tolerances::ros2`, the earlier runs' setting); the tolerance, step and
+//! Jacobian flags modify it. Defaults are the thesis' (5 trials,
 //! 50 x 200). Each trial checkpoints to `target/reproduce/chapter5/` and
 //! resumes from there.
 
@@ -80,7 +82,8 @@ struct Args {
     jacobian_every: Option<usize>,
     /// Multiplies every adaptive tolerance.
     tolerance_scale: f64,
-    /// The adaptive W-method (default ROS2).
+    /// The adaptive setting: ROS34PW2 (`Tolerances::chapter5`, default) or
+    /// ROS2 (`Tolerances::ros2`).
     method: Method,
     /// Overrides the adaptive largest step (s).
     max_step_s: Option<f64>,
@@ -95,6 +98,9 @@ struct Args {
     heel_leveling: bool,
     /// Smoothing velocity of the contact's Coulomb friction sign (m/s).
     friction_smoothing_m_per_s: f64,
+    /// Scales the plant's masses and inertias (controller Θ0 nominal): to
+    /// evaluate gains on a perturbed plant (`--evaluate-only --gains`).
+    mass_scale: Option<f64>,
 }
 
 fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
@@ -107,7 +113,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
         fixed_substeps: None,
         jacobian_every: None,
         tolerance_scale: 1.0,
-        method: Method::Ros2,
+        method: Method::Ros34pw2,
         max_step_s: None,
         switch_location_s: None,
         knee_tolerance_j: None,
@@ -115,6 +121,7 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
         gains_files: Vec::new(),
         heel_leveling: true,
         friction_smoothing_m_per_s: FRICTION_SMOOTHING_M_PER_S,
+        mass_scale: None,
     };
     let mut it = args.iter();
     while let Some(flag) = it.next() {
@@ -144,9 +151,10 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
             "--check-integration" => a.check_integration = true,
             "--no-heel-leveling" => a.heel_leveling = false,
             "--friction-smoothing" => a.friction_smoothing_m_per_s = value()?.parse()?,
+            "--mass-scale" => a.mass_scale = Some(value()?.parse()?),
             other => {
                 return Err(format!(
-                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--knee-tolerance J] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling]"
+                    "unknown argument `{other}`; usage: reproduce chapter5 [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--knee-tolerance J] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling] [--friction-smoothing V] [--mass-scale S]"
                 )
                 .into());
             }
@@ -407,6 +415,8 @@ struct BaselineOut {
     #[serde(flatten)]
     terms: CostTerms,
     failure: Option<String>,
+    /// Integrated again with ROS2 after ROS34PW2 failed (`Tolerances::ros2_fallback`).
+    fell_back_to_ros2: bool,
     fsm: FsmCheck,
 }
 
@@ -471,6 +481,7 @@ fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
         name: name.to_owned(),
         terms: c.into(),
         failure: run.failure.clone(),
+        fell_back_to_ros2: run.stats.fell_back_to_ros2,
         fsm: fsm_check(run, run.time_s.last().copied().unwrap_or(0.0)),
     }
 }
@@ -552,10 +563,13 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             Integration::Fixed { substeps, jacobian_every: args.jacobian_every.unwrap_or(1) }
         }
         None => {
-            let tol = Tolerances::chapter5().scaled(args.tolerance_scale);
+            let base = match args.method {
+                Method::Ros34pw2 => Tolerances::chapter5(),
+                Method::Ros2 => Tolerances::ros2(),
+            };
+            let tol = base.scaled(args.tolerance_scale);
             Integration::Adaptive(Tolerances {
                 jacobian_every: args.jacobian_every.unwrap_or(tol.jacobian_every),
-                method: args.method,
                 max_step_s: args.max_step_s.unwrap_or(tol.max_step_s),
                 switch_location_s: args.switch_location_s.or(tol.switch_location_s),
                 knee_energy_j: args.knee_tolerance_j.unwrap_or(tol.knee_energy_j),
@@ -563,6 +577,10 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             })
         }
     };
+    if let Some(scale) = args.mass_scale {
+        eprintln!("chapter5: plant masses and inertias x {scale} (controller Θ0 nominal)");
+        r.setup = scaled_plant(&r.setup, scale)?;
+    }
     let setup = &r.setup;
     let extra_gains = args
         .gains_files
@@ -609,7 +627,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         let run = setup.simulate(g)?;
         let f = fsm_check(&run, r.stride_s.1);
         eprintln!(
-            "chapter5: gains {name}: cost {:.4} (q3 {:.6} q4 {:.6} E3 {:.4} J GRF {:.2} N), FSM {:?} entered at {:.3?} s, {} steps ({:.3} s)",
+            "chapter5: gains {name}: cost {:.4} (q3 {:.6} q4 {:.6} E3 {:.4} J GRF {:.2} N), FSM {:?} entered at {:.3?} s, {} steps ({:.3} s){}",
             run.cost.cost,
             run.cost.q3_rms_rad,
             run.cost.q4_rms_rad,
@@ -618,7 +636,8 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             f.sequence,
             f.entered_at_s,
             run.stats.accepted_steps,
-            t0.elapsed().as_secs_f64()
+            t0.elapsed().as_secs_f64(),
+            run.failure.as_deref().map(|f| format!("; failed: {f}")).unwrap_or_default()
         );
         baselines.push(baseline(&format!("gains from {name}"), &run));
     }
@@ -741,7 +760,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             compensator_rate_per_s: controllers::robust::DEFAULT_COMPENSATOR_RATE,
             fsm_min_dwell_s: setup.table.min_dwell_s(),
             hip_gains: TABLE_XV_HIP,
-            integrator: "ROS2 (linearly implicit W-method, 2nd order; adaptive: embedded 1st-order error estimate, per-state tolerances incl. the knee work), finite-difference Jacobian reused for `jacobian_every` steps and refreshed after a rejection and at FSM switches",
+            integrator: "linearly implicit W-method, ROS34PW2 (3rd order, embedded 2nd-order estimate) or ROS2 (2nd order, embedded 1st-order estimate) as `integration.method` says; per-state tolerances incl. the knee work; finite-difference Jacobian reused for `jacobian_every` steps and refreshed after a rejection and at FSM switches; FSM switches located to `switch_location_s` when set",
             integration: setup.integration,
         },
         thesis: ThesisOut {
@@ -1077,10 +1096,11 @@ fn integration_tag(integration: &Integration) -> String {
     match integration {
         Integration::Fixed { substeps, .. } => format!("substeps{substeps}"),
         Integration::Adaptive(t) => {
-            let reference = Tolerances::chapter5();
-            let method = match t.method {
-                Method::Ros2 => "",
-                Method::Ros34pw2 => "_ros34pw2",
+            // Relative to the method's own base setting; ROS2 runs keep the
+            // tags of the checkpoints written before ROS34PW2 existed.
+            let (reference, method) = match t.method {
+                Method::Ros2 => (Tolerances::ros2(), ""),
+                Method::Ros34pw2 => (Tolerances::chapter5(), "_ros34pw2"),
             };
             let located = t.switch_location_s.map(|s| format!("_loc{s:.0e}")).unwrap_or_default();
             format!(
@@ -1106,7 +1126,9 @@ fn finer(setup: &StrideSetup) -> StrideSetup {
 
 /// Integration study: the baselines, the trials of `summary.json` and any
 /// `--gains` vectors simulated with fixed steps of 0.25 ms and 1/16 ms and
-/// with error control at the Chapter V tolerances x 1, 0.1 and 0.01; writes
+/// with error control at the run's tolerances x 1, 0.1 and 0.01 and with
+/// the other method (ROS2 at `Tolerances::ros2` x 0.01, switches located);
+/// writes
 /// `integration_check.md` / `.json`.
 fn check_integration(
     out_dir: &Path,
@@ -1172,6 +1194,13 @@ fn check_integration(
         ("adaptive tol x1".into(), Integration::Adaptive(base)),
         ("adaptive tol x0.1".into(), Integration::Adaptive(base.scaled(0.1))),
         ("adaptive tol x0.01".into(), Integration::Adaptive(base.scaled(0.01))),
+        (
+            "ROS2 at Tolerances::ros2 x0.01, located (independent)".into(),
+            Integration::Adaptive(Tolerances {
+                switch_location_s: Some(1e-5),
+                ..Tolerances::ros2().scaled(0.01)
+            }),
+        ),
     ];
     let mut rows = Vec::new();
     let mut md = String::from(
