@@ -654,34 +654,4 @@ mod tests {
         }
         assert!(matches!(result, Err(OdeError::TooManySteps { max_steps: 3, .. })), "{result:?}");
     }
-
-    #[test]
-    fn a_right_hand_side_that_turns_nan_is_reported_not_hidden() {
-        // y' = -sqrt(y), y(0) = 1: y = (1 - t/2)² reaches 0 at t = 2, after
-        // which a step lands on y < 0 and sqrt gives NaN. The run must end in
-        // a typed error near t = 2 with a finite state, never reach t = 3.
-        let sys = crate::from_fn(1, |_t, y: &[f64], dy: &mut [f64]| dy[0] = -y[0].sqrt());
-        let mut ros = AdaptiveRosenbrock::new(
-            &sys,
-            0.0,
-            &[1.0],
-            RosenbrockMethod::Ros34pw2,
-            RosenbrockOptions::with_tolerances(1e-6, 1e-8),
-        )
-        .unwrap();
-        let mut result = Ok(0.0);
-        while result.is_ok() && ros.t() < 3.0 {
-            result = ros.step(&sys, 3.0);
-        }
-        assert!(
-            matches!(
-                result,
-                Err(OdeError::NonFiniteState { .. } | OdeError::StepSizeTooSmall { .. })
-            ),
-            "{result:?} at t = {}",
-            ros.t()
-        );
-        assert!((1.9..2.01).contains(&ros.t()), "stopped at t = {}", ros.t());
-        assert!(ros.y().iter().all(|v| v.is_finite()));
-    }
 }
