@@ -6,6 +6,7 @@
 //! by Chapters IV and V); [`report`] writes results (atomic files, CSV, JSON,
 //! SVG plots) for the chapter reproductions.
 
+pub mod chapter5;
 pub mod pipeline;
 pub mod report;
 

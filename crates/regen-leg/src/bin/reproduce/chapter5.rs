@@ -28,46 +28,25 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use contact::filter::DerivativeFilter;
-use contact::fit::{
-    ContactFitProblem, ModelVariant, ParameterRanges, PreparedStride, StrideInput, level_crossings,
-};
-use contact::model::{Friction, NovelModel};
 use controllers::cost::StrideCost;
-use controllers::fsm::{DEFAULT_MIN_DWELL_S, GaitState, TransitionTable};
-use controllers::hip::{HipSensing, Integration, Method, Tolerances, TreadmillContact};
-use controllers::reference::SampledReference;
-use controllers::robust::RobustTerm;
+use controllers::fsm::{DEFAULT_MIN_DWELL_S, GaitState};
+use controllers::hip::{Integration, Method, Tolerances};
 use controllers::stride::{GainProblem, StrideRun, StrideSetup};
 use controllers::switched::{
     STATE_GAIN_NAMES, SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII,
 };
-use evo_opt::{
-    Bbo, BboSettings, Checkpoint, GenerationRecord, Observer, Pso, PsoSettings, RunOptions,
-};
-use hiprobot_dynamics::{RobotModel, SlideFriction};
+use evo_opt::{Bbo, BboSettings, Checkpoint, GenerationRecord, Observer, RunOptions};
+use hiprobot_dynamics::RobotModel;
+use regen_leg::chapter5::FRICTION_SMOOTHING_M_PER_S;
 use regen_leg::report::{CsvTable, Figure, LinePlot, output_dir, write_atomic, write_json};
 use serde::Serialize;
 
-/// Body mass of the bundled CSU subject (kg), as in Chapters III and IV.
-const CSU_BODY_MASS_KG: f64 = 67.2;
-/// Vertical GRF level that defines heel strike / toe off (N), as Chapter IV.
-const EVENT_LEVEL_N: f64 = 50.0;
-/// Filter warm-up before the stride for the contact fit (s), as Chapter IV.
-const FILTER_LEAD_IN_S: f64 = 0.3;
-/// Inverse-dynamics low-pass cutoff (Hz), as Chapter III.
-const ID_CUTOFF_HZ: f64 = 6.0;
 /// Fixed ROS2 steps per 10 ms reference sample of `--fixed-steps` runs
 /// (0.25 ms), the setting of the earlier runs. Fixed steps do not control
 /// the error: optimized at 1 ms, ΔE3 was 10.28 J at 1 ms and 5.34 / 5.21 /
 /// 5.24 J at 0.25 / 0.125 / 0.0625 ms, and BBO exploited that error; the
 /// default is therefore error-controlled ROS2 (`Integration::chapter5`).
 const FIXED_SUBSTEPS: usize = 40;
-/// Smoothing velocity of the Coulomb friction's sign in the closed loop
-/// (m/s); see `docs/chapter5.md`.
-const FRICTION_SMOOTHING_M_PER_S: f64 = 0.01;
-/// Gravity for body weight (m/s²).
-const G: f64 = 9.806_65;
 
 struct Args {
     trials: usize,
@@ -183,155 +162,6 @@ fn parse_args(args: &[String]) -> Result<Args, Box<dyn Error>> {
         return Err("--fixed-steps and --jacobian-every must be >= 1".into());
     }
     Ok(a)
-}
-
-/// The reference stride and everything derived from the data.
-struct Reference {
-    setup: StrideSetup,
-    contact_cost_n: f64,
-    contact_params: contact::model::NovelParams,
-    heel_offset_m: f64,
-    body_weight_n: f64,
-    stride_s: (f64, f64),
-    link_lengths_m: [f64; 3],
-    belt_surface_velocity_m_per_s: f64,
-    knee_power_w: Vec<f64>,
-}
-
-fn load_reference(
-    heel_leveling: bool,
-    friction_smoothing_m_per_s: f64,
-) -> Result<Reference, Box<dyn Error>> {
-    use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
-
-    let bundled = gait_data::data_dirs::bundled_csu_trial();
-    let mut trial = gait_data::readers::csu::read_csu_trial(&bundled, CSU_BODY_MASS_KG)?;
-    gait_data::gaps::fill_trial_gaps(
-        &mut trial,
-        &[],
-        &gait_data::gaps::GapPolicy::default_for_markers(),
-    )?;
-    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(ID_CUTOFF_HZ))?;
-    let regen_leg::pipeline::RobotReference {
-        dimensions: dims,
-        reference,
-        leg,
-        params,
-        heel_z_m: hz,
-        toe_z_m: tz,
-        heel_vx_m_per_s: hvx,
-        toe_vx_m_per_s: tvx,
-        ..
-    } = regen_leg::pipeline::robot_reference(&trial, "R")?;
-    let robot = RobotModel::new(params, SlideFriction::smoothed_default())?;
-    let t = &reference.time_s;
-    let n = t.len();
-    let plate = trial.force_plate()?;
-    if plate.fy_n.len() != n || id.time_s.len() != n {
-        return Err(format!(
-            "reference has {n} samples, force plate {}, inverse dynamics {}",
-            plate.fy_n.len(),
-            id.time_s.len()
-        )
-        .into());
-    }
-    let grf = plate.fy_n.clone();
-    // First toe-off to toe-off stride.
-    let to: Vec<_> =
-        level_crossings(t, &grf, EVENT_LEVEL_N).into_iter().filter(|c| !c.rising).collect();
-    let [a, b, ..] = to.as_slice() else {
-        return Err("the bundled trial has fewer than two toe offs".into());
-    };
-    let (i0, i1) = (a.index, b.index.min(n - 1));
-    // Belt surface velocity: median horizontal velocity of the lower contact
-    // point while the foot carries more than half the body weight.
-    let body_weight_n = CSU_BODY_MASS_KG * G;
-    let belt =
-        regen_leg::pipeline::belt_surface_velocity(&hz, &tz, &hvx, &tvx, &grf, 0.5 * body_weight_n);
-    // Thesis §4.4: the CSU heel point sits ~3 cm above the toe point in
-    // foot-flat stance, so one contact threshold cannot load the heel. Lower
-    // the heel by the median mid-stance heel-over-toe height over the whole
-    // trial (Chapter IV's `csu-bundled-leveled` rule), both in the contact fit
-    // and in the plant's heel contact point, so the fitted model and the
-    // simulated foot agree.
-    let heel_offset_m = if heel_leveling {
-        regen_leg::pipeline::heel_leveling_offset(&hz, &tz, &grf, EVENT_LEVEL_N)
-    } else {
-        0.0
-    };
-    let hz: Vec<f64> = hz.iter().map(|z| z - heel_offset_m).collect();
-    // Contact fit on this stride (Chapter IV method).
-    let lead = t.iter().position(|&x| x >= t[i0] - FILTER_LEAD_IN_S).unwrap_or(0);
-    let r = lead..i1 + 1;
-    let window = (i0 - lead)..(i1 + 1 - lead);
-    let input = StrideInput {
-        time_s: &t[r.clone()],
-        heel_height_m: &hz[r.clone()],
-        toe_height_m: &tz[r.clone()],
-        heel_horizontal_velocity_m_per_s: &hvx[r.clone()],
-        toe_horizontal_velocity_m_per_s: &tvx[r.clone()],
-        measured_vertical_grf_n: &grf[r.clone()],
-        cost_window: window.clone(),
-    };
-    let filter = DerivativeFilter::thesis();
-    let prepared = PreparedStride::new(&input, filter)?;
-    let low = window
-        .clone()
-        .map(|i| input.heel_height_m[i].min(input.toe_height_m[i]))
-        .fold(f64::INFINITY, f64::min);
-    let ranges = ParameterRanges::table_viii().with_threshold(low - 0.01, low + 0.06);
-    let problem = ContactFitProblem::new(prepared, ModelVariant::Novel, ranges)?;
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    for seed in 1..=3 {
-        let pso = Pso::new(PsoSettings::thesis_contact())?;
-        let res =
-            pso.minimize(&problem, RunOptions { parallel: false, ..RunOptions::seeded(seed) })?;
-        let polished = problem.polish(&res.best_values, 5)?;
-        if best.as_ref().is_none_or(|(c, _)| polished.cost_n < *c) {
-            best = Some((polished.cost_n, polished.values));
-        }
-    }
-    let (contact_cost_n, x) = best.ok_or("no contact fit")?;
-    let contact_params = problem.decode(&x)?;
-    let friction = Friction::new(Friction::thesis(belt)?.mu(), belt, friction_smoothing_m_per_s)?;
-    let contact = NovelModel::new(contact_params, friction, filter)?;
-    // Reference trajectories over the stride.
-    let slice = |v: &[f64]| v[i0..=i1].to_vec();
-    let q: Vec<Vec<f64>> = (0..4).map(|j| slice(&reference.joints[j].position)).collect();
-    let qd: Vec<Vec<f64>> = (0..4).map(|j| slice(&reference.joints[j].velocity)).collect();
-    let qdd: Vec<Vec<f64>> = (0..4).map(|j| slice(&reference.joints[j].acceleration)).collect();
-    let time = slice(t);
-    let knee_power_w: Vec<f64> =
-        id.knee.power_w_per_kg[i0..=i1].iter().map(|p| p * CSU_BODY_MASS_KG).collect();
-    // Trapezoid: the energy absorbed at the knee, -∫ P dt.
-    let reference_energy_j = -(1..time.len())
-        .map(|k| 0.5 * (knee_power_w[k] + knee_power_w[k - 1]) * (time[k] - time[k - 1]))
-        .sum::<f64>();
-    let setup = StrideSetup {
-        plant: robot,
-        nominal: robot,
-        contact: TreadmillContact::new(contact).with_heel_offset(heel_offset_m)?,
-        reference: SampledReference::new(time.clone(), q, qd, qdd)?,
-        grf_reference_n: slice(&grf),
-        reference_energy_j,
-        table: TransitionTable::table_xi(),
-        sensing: HipSensing::robot_frame(),
-        robust: RobustTerm::relative_to(robot.theta().0.as_slice(), 0.1)?,
-        hip: TABLE_XV_HIP,
-        integration: Integration::chapter5(),
-        initial_state: None,
-    };
-    Ok(Reference {
-        setup,
-        contact_cost_n,
-        contact_params,
-        heel_offset_m,
-        body_weight_n,
-        stride_s: (time[0], time[time.len() - 1]),
-        link_lengths_m: [leg.thigh_length_m, leg.shank_length_m, dims.foot_length_m],
-        belt_surface_velocity_m_per_s: belt,
-        knee_power_w,
-    })
 }
 
 /// The (5.21) terms of one simulated stride as `summary.json` names them
@@ -557,7 +387,8 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let out_dir = output_dir("chapter5");
     std::fs::create_dir_all(&out_dir)?;
     eprintln!("chapter5: loading the bundled CSU trial, IK, inverse dynamics, contact fit ...");
-    let mut r = load_reference(args.heel_leveling, args.friction_smoothing_m_per_s)?;
+    let mut r =
+        regen_leg::chapter5::bundled_stride(args.heel_leveling, args.friction_smoothing_m_per_s)?;
     r.setup.integration = match args.fixed_substeps {
         Some(substeps) => {
             Integration::Fixed { substeps, jacobian_every: args.jacobian_every.unwrap_or(1) }
@@ -959,7 +790,7 @@ fn write_tables(
 fn write_figures(
     out_dir: &Path,
     setup: &StrideSetup,
-    r: &Reference,
+    r: &regen_leg::chapter5::BundledStride,
     run: &StrideRun,
     history: &[GenerationRecord],
 ) -> Result<(), Box<dyn Error>> {
