@@ -31,7 +31,7 @@ use evo_opt::{EvoOptError, Problem, SearchSpace, Variable};
 use crate::model::{Actuator, Friction, ModelKind};
 use crate::params::{ComplexFrictionParams, DesignParams, FixedParams, LEADS_MM_PER_REV};
 use crate::reference::StrideReference;
-use crate::simulate::{charge_gain, peak_reference_axial_force, sized_complex_charge_gain};
+use crate::simulate::{charge_gain, sized_complex_actuator, sized_complex_charge_gain};
 
 /// Names of the decision variables, in search-space order.
 pub const VARIABLE_NAMES: [&str; 8] = [
@@ -150,14 +150,7 @@ impl DesignProblem {
     pub fn actuator(&self, design: DesignParams) -> Result<Actuator, crate::ActuatorError> {
         match self.friction {
             Friction::Complex(screw) if self.size_screw => {
-                let frictionless = Actuator::new(self.fixed, design, Friction::None)?;
-                let peak = peak_reference_axial_force(&frictionless, &self.reference)?;
-                let preload_n = ComplexFrictionParams::preload_from_peak_axial_force(peak);
-                Actuator::new(
-                    self.fixed,
-                    design,
-                    Friction::Complex(ComplexFrictionParams { preload_n, ..screw }),
-                )
+                sized_complex_actuator(self.fixed, design, screw, &self.reference)
             }
             friction => Actuator::new(self.fixed, design, friction),
         }

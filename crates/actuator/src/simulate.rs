@@ -644,32 +644,45 @@ pub fn inverted_charge_gain(
     })
 }
 
-/// [`charge_gain`] of the complex-friction model with its ballscrew sized
-/// for the design (§3.3.2: preload 10 % of the peak axial force (3.25),
-/// [`peak_reference_axial_force`]), and that preload (N). `screw` gives the
-/// screw's other data (its preload is replaced). One pass over the
-/// reference serves the sizing and the simulation (the reference-side terms
-/// do not depend on the friction torque).
+/// The complex-friction model with its ballscrew sized for the design
+/// (§3.3.2: preload 10 % of the peak axial force (3.25),
+/// [`peak_reference_axial_force`]); `screw` gives the screw's other data
+/// (its preload is replaced).
 ///
 /// # Errors
-/// As [`charge_gain`]; [`ActuatorError::InvalidParameter`] for bad
-/// parameters.
+/// [`ActuatorError::InvalidParameter`] for bad parameters,
+/// [`ActuatorError::Infeasible`] for a geometrically infeasible reference.
+pub fn sized_complex_actuator(
+    fixed: crate::params::FixedParams,
+    design: crate::params::DesignParams,
+    screw: crate::params::ComplexFrictionParams,
+    reference: &StrideReference,
+) -> Result<Actuator, ActuatorError> {
+    COST_TERMS.with(|terms| {
+        sized_complex_on_terms(fixed, design, screw, reference, &mut terms.borrow_mut())
+    })
+}
+
+/// [`charge_gain`] of [`sized_complex_actuator`], and that actuator's
+/// preload (N). One pass over the reference serves the sizing and the
+/// simulation (the reference-side terms do not depend on the friction
+/// torque).
+///
+/// # Errors
+/// As [`charge_gain`] and [`sized_complex_actuator`].
 pub fn sized_complex_charge_gain(
     fixed: crate::params::FixedParams,
     design: crate::params::DesignParams,
     screw: crate::params::ComplexFrictionParams,
     reference: &StrideReference,
 ) -> Result<(f64, f64), ActuatorError> {
-    use crate::model::Friction;
-    let unsized_screw = crate::params::ComplexFrictionParams { preload_n: 0.0, ..screw };
-    let unsized_actuator = Actuator::new(fixed, design, Friction::Complex(unsized_screw))?;
     COST_TERMS.with(|terms| {
         let mut terms = terms.borrow_mut();
-        reference_terms(&unsized_actuator, reference, &mut terms)?;
-        let peak = terms.iter().fold(0.0, |peak: f64, t| peak.max(t.axial.abs()));
-        let preload_n = crate::params::ComplexFrictionParams::preload_from_peak_axial_force(peak);
-        let screw = crate::params::ComplexFrictionParams { preload_n, ..screw };
-        let actuator = Actuator::new(fixed, design, Friction::Complex(screw))?;
+        let actuator = sized_complex_on_terms(fixed, design, screw, reference, &mut terms)?;
+        let preload_n = match actuator.friction() {
+            crate::model::Friction::Complex(p) => p.preload_n,
+            _ => 0.0,
+        };
         let sys = StrideSystem::with_terms(
             &actuator,
             reference,
@@ -679,6 +692,29 @@ pub fn sized_complex_charge_gain(
         let gain = COST_STEPPER.with(|cell| charge_gain_on(&sys, &mut cell.borrow_mut()))?;
         Ok((gain, preload_n))
     })
+}
+
+/// The sized complex actuator, with the reference-side terms of the design
+/// left in `terms`.
+fn sized_complex_on_terms(
+    fixed: crate::params::FixedParams,
+    design: crate::params::DesignParams,
+    screw: crate::params::ComplexFrictionParams,
+    reference: &StrideReference,
+    terms: &mut Vec<ReferenceTerms>,
+) -> Result<Actuator, ActuatorError> {
+    use crate::model::Friction;
+    use crate::params::ComplexFrictionParams;
+    let unsized_screw = ComplexFrictionParams { preload_n: 0.0, ..screw };
+    let unsized_actuator = Actuator::new(fixed, design, Friction::Complex(unsized_screw))?;
+    reference_terms(&unsized_actuator, reference, terms)?;
+    let preload_n = ComplexFrictionParams::preload_from_peak_axial_force(peak_axial_force(terms));
+    Actuator::new(fixed, design, Friction::Complex(ComplexFrictionParams { preload_n, ..screw }))
+}
+
+/// `max |G (M_k - K phi_k)|` over reference-side terms (N).
+fn peak_axial_force(terms: &[ReferenceTerms]) -> f64 {
+    terms.iter().fold(0.0, |peak: f64, t| peak.max(t.axial.abs()))
 }
 
 /// The peak axial force (3.25), `max |G (M_k - K phi_k)|` over the
@@ -694,7 +730,7 @@ pub fn peak_reference_axial_force(
     COST_TERMS.with(|terms| {
         let mut terms = terms.borrow_mut();
         reference_terms(actuator, reference, &mut terms)?;
-        Ok(terms.iter().fold(0.0, |peak: f64, t| peak.max(t.axial.abs())))
+        Ok(peak_axial_force(&terms))
     })
 }
 

@@ -15,27 +15,39 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-#[test]
-fn optimized_gains_cycle_the_state_machine_once_in_order() {
-    let out_root = std::env::temp_dir().join(format!("regen-leg-ch5-{}", std::process::id()));
-    let gains =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/chapter5_seed1_gains.json");
+use serde_json::Value;
+
+/// Runs `reproduce chapter5 --evaluate-only --gains tests/data/<gains_file>
+/// <extra>` on the bundled trial into its own folder and returns the
+/// baselines of `summary.json` and the `--gains` entry among them.
+fn evaluate_only(tag: &str, gains_file: &str, extra: &[&str]) -> (Vec<Value>, Value) {
+    let out_root = std::env::temp_dir().join(format!("regen-leg-ch5-{tag}-{}", std::process::id()));
+    let gains = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(gains_file);
     let status = Command::new(env!("CARGO_BIN_EXE_reproduce"))
         .args(["chapter5", "--evaluate-only", "--gains"])
         .arg(&gains)
+        .args(extra)
         .env("REGEN_LEG_REPRODUCE_DIR", &out_root)
         .env_remove("REGEN_LEG_DATA_DIR")
         .status()
         .expect("reproduce binary runs");
-    assert!(status.success(), "reproduce chapter5 failed: {status}");
+    assert!(status.success(), "reproduce chapter5 {extra:?} failed: {status}");
     let text = std::fs::read_to_string(out_root.join("chapter5").join("summary.json"))
         .expect("summary.json written");
-    let summary: serde_json::Value = serde_json::from_str(&text).expect("summary.json is JSON");
-    let baselines = summary["baselines"].as_array().expect("baselines listed");
-    let optimized = baselines
+    let summary: Value = serde_json::from_str(&text).expect("summary.json is JSON");
+    let baselines = summary["baselines"].as_array().expect("baselines listed").clone();
+    let entry = baselines
         .iter()
         .find(|b| b["name"].as_str().is_some_and(|n| n.starts_with("gains from")))
-        .expect("the --gains run is reported");
+        .expect("the --gains run is reported")
+        .clone();
+    std::fs::remove_dir_all(&out_root).expect("cleanup");
+    (baselines, entry)
+}
+
+#[test]
+fn optimized_gains_cycle_the_state_machine_once_in_order() {
+    let (baselines, optimized) = evaluate_only("fsm", "chapter5_seed1_gains.json", &[]);
     let fsm = &optimized["fsm"];
     assert_eq!(fsm["once_in_order"].as_bool(), Some(true), "{optimized}");
     assert_eq!(fsm["no_chattering"].as_bool(), Some(true), "{optimized}");
@@ -53,7 +65,6 @@ fn optimized_gains_cycle_the_state_machine_once_in_order() {
         let seed_cost = seed["cost"].as_f64().unwrap_or(f64::INFINITY);
         assert!(cost < seed_cost, "optimum {cost} not below {}: {seed_cost}", seed["name"]);
     }
-    std::fs::remove_dir_all(&out_root).expect("cleanup");
 }
 
 /// Where ROS34PW2 cannot pass a stride (a step-size underflow in middle
@@ -68,32 +79,10 @@ fn optimized_gains_cycle_the_state_machine_once_in_order() {
 /// to 2e-3.
 #[test]
 fn a_ros34pw2_failure_falls_back_to_ros2() {
-    let gains = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json");
+    let gains = "chapter5_ros34pw2_fails_at_mass_0.9_gains.json";
     let run = |tag: &str, extra: &[&str]| {
-        let out_root =
-            std::env::temp_dir().join(format!("regen-leg-ch5-{tag}-{}", std::process::id()));
-        let status = Command::new(env!("CARGO_BIN_EXE_reproduce"))
-            .args(["chapter5", "--evaluate-only", "--mass-scale", "0.9", "--gains"])
-            .arg(&gains)
-            .args(extra)
-            .env("REGEN_LEG_REPRODUCE_DIR", &out_root)
-            .env_remove("REGEN_LEG_DATA_DIR")
-            .status()
-            .expect("reproduce binary runs");
-        assert!(status.success(), "reproduce chapter5 {extra:?} failed: {status}");
-        let text = std::fs::read_to_string(out_root.join("chapter5").join("summary.json"))
-            .expect("summary.json written");
-        let summary: serde_json::Value = serde_json::from_str(&text).expect("summary.json is JSON");
-        let entry = summary["baselines"]
-            .as_array()
-            .expect("baselines listed")
-            .iter()
-            .find(|b| b["name"].as_str().is_some_and(|n| n.starts_with("gains from")))
-            .expect("the --gains run is reported")
-            .clone();
-        std::fs::remove_dir_all(&out_root).expect("cleanup");
-        entry
+        let args: Vec<&str> = ["--mass-scale", "0.9"].iter().chain(extra).copied().collect();
+        evaluate_only(tag, gains, &args).1
     };
     let default = run("default", &[]);
     assert!(default["failure"].is_null(), "{default}");
