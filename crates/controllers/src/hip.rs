@@ -545,7 +545,7 @@ pub struct LoopSettings {
     pub record_interval_s: f64,
     /// Number of record intervals (samples recorded: this + 1).
     pub records: usize,
-    /// Fixed or error-controlled ROS2.
+    /// Fixed ROS2 steps or an error-controlled W-method.
     pub integration: Integration,
     /// Stop early (returning the samples so far) when q4 moves more than
     /// this between consecutive recorded samples: the thesis' divergence rule

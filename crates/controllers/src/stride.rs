@@ -57,7 +57,7 @@ pub struct StrideSetup {
     /// Fixed hip gains (Table XV).
     pub hip: HipGains,
     /// How the closed loop is integrated (default
-    /// [`Integration::chapter5`]: error-controlled ROS2).
+    /// [`Integration::chapter5`]: error-controlled ROS34PW2).
     pub integration: Integration,
     /// FSM state at the first sample; `None` classifies the first sample.
     pub initial_state: Option<GaitState>,
@@ -157,7 +157,11 @@ impl StrideSetup {
     }
 
     /// Simulates one stride with `gains`. A diverging simulation is not an
-    /// error: it returns a run with `cost = +inf` and `failure` set.
+    /// error: it returns a run with `cost = +inf` and `failure` set. A run
+    /// whose ROS34PW2 step underflows is integrated again with
+    /// [`crate::hip::Tolerances::ros2_fallback`] (`stats.fell_back_to_ros2`); the fallback
+    /// lives here, not in [`crate::hip::simulate_closed_loop`], because only
+    /// here is the controller built afresh for a second run.
     ///
     /// # Errors
     /// Only for an invalid setup (see [`StrideSetup::validate`]).

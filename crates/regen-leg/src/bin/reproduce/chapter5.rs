@@ -45,7 +45,7 @@ use serde::Serialize;
 /// (0.25 ms), the setting of the earlier runs. Fixed steps do not control
 /// the error: optimized at 1 ms, ΔE3 was 10.28 J at 1 ms and 5.34 / 5.21 /
 /// 5.24 J at 0.25 / 0.125 / 0.0625 ms, and BBO exploited that error; the
-/// default is therefore error-controlled ROS2 (`Integration::chapter5`).
+/// default is therefore error-controlled (`Integration::chapter5`).
 const FIXED_SUBSTEPS: usize = 40;
 
 struct Args {
