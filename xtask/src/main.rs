@@ -75,7 +75,7 @@ fn reproduce(args: &[String]) -> Result<(), Box<dyn Error>> {
         eprintln!("== reproduce {chapter} {}", chapter_args.join(" "));
         let status = Command::new(&cargo)
             .current_dir(project_root())
-            .args(["run", "--release", "--quiet", "-p", "regen-leg", "--bin", "reproduce", "--"])
+            .args(["run", "--release", "--quiet", "-p", "studies", "--bin", "reproduce", "--"])
             .arg(chapter)
             .args(&chapter_args)
             .status()?;

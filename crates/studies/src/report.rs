@@ -7,14 +7,14 @@
 //!
 //! # Example
 //! ```
-//! use regen_leg::report::{CsvTable, LinePlot};
+//! use studies::report::{CsvTable, LinePlot};
 //! let t = [0.0, 0.5, 1.0];
 //! let q = [0.1, 0.4, 0.2];
 //! let csv = CsvTable::new().column("time_s", &t)?.column("knee_angle_rad", &q)?.to_csv_string();
 //! assert!(csv.starts_with("time_s,knee_angle_rad\n"));
 //! let svg = LinePlot::new("Knee angle", "time (s)", "angle (rad)").series("measured", &t, &q).to_svg();
 //! assert!(svg.contains("<svg"));
-//! # Ok::<(), regen_leg::report::ReportError>(())
+//! # Ok::<(), studies::report::ReportError>(())
 //! ```
 
 use std::fmt::Write as _;

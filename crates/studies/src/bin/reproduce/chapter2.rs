@@ -42,8 +42,8 @@ use gait_data::readers::winter::read_winter_trial;
 use gait_data::resample::{THESIS_DECIMATION_FACTOR, resample_signal};
 use gait_data::spline::SplineDerivatives;
 use gait_data::subject::{DIMENSION_NAMES, LegMarkers, MARKER_NAMES, SubjectDimensions};
-use regen_leg::report::{CsvTable, Figure, LinePlot, output_dir, write_json};
 use serde::Serialize;
+use studies::report::{CsvTable, Figure, LinePlot, output_dir, write_json};
 
 /// Body mass of the bundled CSU trial's subject (kg), from its test script.
 const BUNDLED_MASS_KG: f64 = 67.2;

@@ -14,7 +14,7 @@ use std::time::Duration;
 use controllers::hip::{Integration, Tolerances};
 use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use regen_leg::chapter5::{FRICTION_SMOOTHING_M_PER_S, bundled_stride};
+use studies::chapter5::{FRICTION_SMOOTHING_M_PER_S, bundled_stride};
 
 fn config() -> Criterion {
     Criterion::default()

@@ -37,9 +37,9 @@ use controllers::switched::{
 };
 use evo_opt::{Bbo, BboSettings, Checkpoint, GenerationRecord, Observer, RunOptions};
 use hiprobot_dynamics::RobotModel;
-use regen_leg::chapter5::FRICTION_SMOOTHING_M_PER_S;
-use regen_leg::report::{CsvTable, Figure, LinePlot, output_dir, write_atomic, write_json};
 use serde::Serialize;
+use studies::chapter5::FRICTION_SMOOTHING_M_PER_S;
+use studies::report::{CsvTable, Figure, LinePlot, output_dir, write_atomic, write_json};
 
 /// Fixed ROS2 steps per 10 ms reference sample of `--fixed-steps` runs
 /// (0.25 ms), the setting of the earlier runs. Fixed steps do not control
@@ -388,7 +388,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     std::fs::create_dir_all(&out_dir)?;
     eprintln!("chapter5: loading the bundled CSU trial, IK, inverse dynamics, contact fit ...");
     let mut r =
-        regen_leg::chapter5::bundled_stride(args.heel_leveling, args.friction_smoothing_m_per_s)?;
+        studies::chapter5::bundled_stride(args.heel_leveling, args.friction_smoothing_m_per_s)?;
     r.setup.integration = match args.fixed_substeps {
         Some(substeps) => {
             Integration::Fixed { substeps, jacobian_every: args.jacobian_every.unwrap_or(1) }
@@ -790,7 +790,7 @@ fn write_tables(
 fn write_figures(
     out_dir: &Path,
     setup: &StrideSetup,
-    r: &regen_leg::chapter5::BundledStride,
+    r: &studies::chapter5::BundledStride,
     run: &StrideRun,
     history: &[GenerationRecord],
 ) -> Result<(), Box<dyn Error>> {

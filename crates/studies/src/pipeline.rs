@@ -11,7 +11,7 @@
 //!
 //! # Example
 //! ```
-//! use regen_leg::pipeline::robot_reference;
+//! use studies::pipeline::robot_reference;
 //! let trial = gait_data::readers::csu::read_csu_trial(&gait_data::data_dirs::bundled_csu_trial(), 67.2)?;
 //! let mut trial = trial;
 //! gait_data::gaps::fill_trial_gaps(&mut trial, &[], &gait_data::gaps::GapPolicy::default_for_markers())?;

@@ -30,8 +30,8 @@ use contact::fit::{
 use contact::model::{Friction, NovelModel, NovelParams};
 use evo_opt::{OptimizationResult, Pso, PsoSettings, RunOptions};
 use gait_data::table::Trial2d;
-use regen_leg::report::{CsvTable, Figure, LinePlot, output_dir, write_atomic, write_json};
 use serde::Serialize;
+use studies::report::{CsvTable, Figure, LinePlot, output_dir, write_atomic, write_json};
 
 /// Vertical GRF level for heel strike / toe off (N), as in the data README.
 const EVENT_LEVEL_N: f64 = 50.0;
@@ -884,7 +884,7 @@ fn with_ik_kinematics(
     trial: &Trial2d,
     side: &str,
 ) -> Result<Dataset, Box<dyn Error>> {
-    let regen_leg::pipeline::RobotReference {
+    let studies::pipeline::RobotReference {
         ik,
         reference,
         heel_z_m: hz,
@@ -892,10 +892,10 @@ fn with_ik_kinematics(
         heel_vx_m_per_s: hvx,
         toe_vx_m_per_s: tvx,
         ..
-    } = regen_leg::pipeline::robot_reference(trial, side)?;
+    } = studies::pipeline::robot_reference(trial, side)?;
     let body_weight = base.body_mass_kg * G;
     let belt = if base.treadmill {
-        regen_leg::pipeline::belt_surface_velocity(
+        studies::pipeline::belt_surface_velocity(
             &hz,
             &tz,
             &hvx,
@@ -1016,7 +1016,7 @@ fn dataset_from_trial(
     let toe_vx = central_difference(t, &toe.x_m);
     let body_weight = trial.body_mass_kg * G;
     let belt = if treadmill {
-        regen_leg::pipeline::belt_surface_velocity(
+        studies::pipeline::belt_surface_velocity(
             &heel.y_m,
             &toe.y_m,
             &heel_vx,
@@ -1052,7 +1052,7 @@ fn dataset_from_trial(
 /// of every stance, stance = vertical GRF above [`EVENT_LEVEL_N`]), when the
 /// foot is flat, so that heel and toe are level then.
 fn leveled_heel(base: &Dataset, name: &str) -> Dataset {
-    let offset = regen_leg::pipeline::heel_leveling_offset(
+    let offset = studies::pipeline::heel_leveling_offset(
         &base.heel_z_m,
         &base.toe_z_m,
         &base.grf_vertical_n,

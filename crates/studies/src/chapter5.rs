@@ -3,9 +3,9 @@
 //! the criterion bench of a real stride and users' own studies.
 //!
 //! ```no_run
-//! let stride = regen_leg::chapter5::bundled_stride(true, regen_leg::chapter5::FRICTION_SMOOTHING_M_PER_S)?;
+//! let stride = studies::chapter5::bundled_stride(true, studies::chapter5::FRICTION_SMOOTHING_M_PER_S)?;
 //! println!("reference knee energy {:.3} J", stride.setup.reference_energy_j);
-//! # Ok::<(), regen_leg::chapter5::SetupError>(())
+//! # Ok::<(), studies::chapter5::SetupError>(())
 //! ```
 
 use contact::filter::DerivativeFilter;

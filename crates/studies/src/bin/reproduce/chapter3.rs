@@ -48,8 +48,8 @@ use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
 use gait_data::readers::orthotrak::read_cc_knee_stride;
 use gait_data::readers::read_trial2d;
 use gait_data::spline::{SplineDerivatives, spline};
-use regen_leg::report::{CsvTable, Figure, LinePlot, output_dir, write_json};
 use serde_json::{Value, json};
+use studies::report::{CsvTable, Figure, LinePlot, output_dir, write_json};
 
 /// RK4 steps per data interval for the reported simulations (h = 1.04 ms at 60 Hz).
 const REPORT_SUBSTEPS: usize = 16;
@@ -1114,6 +1114,6 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     );
     push(&mut out, format!("wall time: {total_secs:.1} s; outputs in {}", dir.display()));
     print!("{out}");
-    regen_leg::report::write_atomic(&dir.join("table.txt"), out.as_bytes())?;
+    studies::report::write_atomic(&dir.join("table.txt"), out.as_bytes())?;
     Ok(())
 }
