@@ -9,5 +9,9 @@
 //! `cargo xtask reproduce chapterN` is argument parsing on top of them.
 
 pub mod chapter5;
+pub mod error;
 pub mod pipeline;
 pub mod report;
+pub mod trial;
+
+pub use error::StudyError;
