@@ -9,9 +9,11 @@
 //! `cargo xtask reproduce chapterN` is argument parsing on top of them.
 
 pub mod chapter5;
+pub mod diagnostic;
 pub mod error;
 pub mod pipeline;
 pub mod report;
 pub mod trial;
 
+pub use diagnostic::{Diagnostic, Severity};
 pub use error::StudyError;

@@ -109,6 +109,51 @@ pub fn output_dir(chapter: &str) -> PathBuf {
     }
 }
 
+/// Writes `index.html` in `dir`: one page that shows every figure (`.svg`)
+/// and text table (`.txt`) of the run inline and links its data files
+/// (`.csv`, `.json`), in file-name order, under `title`. Call it last, after
+/// the run wrote its files.
+///
+/// # Errors
+/// [`ReportError::Io`] when the folder cannot be listed or the page written.
+pub fn write_index_html(dir: &Path, title: &str) -> Result<PathBuf, ReportError> {
+    let io = |source| ReportError::Io { path: dir.to_owned(), source };
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(io)?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_file() && !p.to_string_lossy().contains(".tmp-"))
+        .collect();
+    files.sort();
+    let name =
+        |p: &Path| p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = |p: &Path| p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let mut html = String::new();
+    let _ = write!(
+        html,
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{t}</title>\n<style>body{{font-family:sans-serif;max-width:70em;margin:auto}}img{{max-width:100%;border:1px solid #ddd}}pre{{background:#f6f6f6;padding:0.5em;overflow-x:auto}}</style></head><body>\n<h1>{t}</h1>\n",
+        t = escape(title)
+    );
+    let texts: Vec<&PathBuf> = files.iter().filter(|p| ext(p).as_deref() == Some("txt")).collect();
+    for p in texts {
+        let text = std::fs::read_to_string(p).map_err(io)?;
+        let _ = write!(html, "<h2>{}</h2>\n<pre>{}</pre>\n", escape(&name(p)), escape(&text));
+    }
+    for p in files.iter().filter(|p| ext(p).as_deref() == Some("svg")) {
+        let n = escape(&name(p));
+        let _ = write!(html, "<h2>{n}</h2>\n<p><img src=\"{n}\" alt=\"{n}\"></p>\n");
+    }
+    html.push_str("<h2>Data files</h2>\n<ul>\n");
+    for p in files.iter().filter(|p| matches!(ext(p).as_deref(), Some("csv" | "json"))) {
+        let n = escape(&name(p));
+        let _ = writeln!(html, "<li><a href=\"{n}\">{n}</a></li>");
+    }
+    html.push_str("</ul>\n</body></html>\n");
+    let path = dir.join("index.html");
+    write_atomic(&path, html.as_bytes())?;
+    Ok(path)
+}
+
 /// A table of numeric columns written as CSV; headers carry the unit
 /// (`knee_angle_rad`, `grf_vertical_N`).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -446,12 +491,28 @@ fn format_tick(v: f64) -> String {
 }
 
 fn escape(text: &str) -> String {
-    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn index_page_shows_every_figure_and_table_and_links_the_data() {
+        let dir = std::env::temp_dir().join(format!("regen-leg-index-{}", std::process::id()));
+        let svg = LinePlot::new("a", "x", "y").series("s", &[0.0, 1.0], &[0.0, 1.0]).to_svg();
+        write_atomic(&dir.join("figure_b.svg"), svg.as_bytes()).expect("svg");
+        write_atomic(&dir.join("table.txt"), b"a < b & c").expect("txt");
+        write_json(&dir.join("summary.json"), &[1, 2]).expect("json");
+        let page = std::fs::read_to_string(write_index_html(&dir, "Chapter X").expect("index"))
+            .expect("readable");
+        assert!(page.contains("<img src=\"figure_b.svg\""), "{page}");
+        assert!(page.contains("<pre>a &lt; b &amp; c</pre>"), "{page}");
+        assert!(page.contains("<a href=\"summary.json\">"), "{page}");
+        assert!(!page.contains("index.html"), "the page does not list itself: {page}");
+        std::fs::remove_dir_all(&dir).expect("cleanup");
+    }
 
     #[test]
     fn csv_round_trips_numbers_exactly() {
