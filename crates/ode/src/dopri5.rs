@@ -98,6 +98,28 @@ impl Dopri5Options {
 /// One adaptive Dormand–Prince integrator in progress: call
 /// [`Dopri5::step`] until it reaches the end time, and
 /// [`Dopri5::interpolate`] for the state anywhere inside the last step.
+///
+/// # Example
+/// The harmonic oscillator `x'' = -x` from `x = 1` over one period, stepped
+/// by hand, with the dense output at a quarter period:
+/// ```
+/// use ode::{Dopri5, Dopri5Options, from_fn};
+/// let oscillator = from_fn(2, |_t, y: &[f64], dy: &mut [f64]| { dy[0] = y[1]; dy[1] = -y[0]; });
+/// let period = 2.0 * std::f64::consts::PI;
+/// let mut solver = Dopri5::new(&oscillator, 0.0, &[1.0, 0.0], Dopri5Options::with_tolerances(1e-10, 1e-12))?;
+/// let mut quarter = None;
+/// while solver.t() < period {
+///     let t_before = solver.t();
+///     solver.step(&oscillator, period)?;
+///     if (t_before..=solver.t()).contains(&(period / 4.0)) {
+///         quarter = Some(solver.interpolate(period / 4.0));
+///     }
+/// }
+/// assert!((solver.y()[0] - 1.0).abs() < 1e-8, "back to x = 1 after a period");
+/// let quarter = quarter.expect("a step covers t = T/4");
+/// assert!(quarter[0].abs() < 1e-6 && (quarter[1] + 1.0).abs() < 1e-6, "x = 0, v = -1 at T/4");
+/// # Ok::<(), ode::OdeError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct Dopri5 {
     options: Dopri5Options,
