@@ -256,6 +256,117 @@ pub enum GaitDataError {
         /// The offending value.
         value: f64,
     },
+
+    // ----- C3D files ---------------------------------------------------------
+    /// A C3D file is shorter than its header and parameters say.
+    #[error("{}: truncated C3D file: the {section} needs {needed_bytes} bytes, the file has {found_bytes}", path.display())]
+    C3dTruncated {
+        /// File.
+        path: PathBuf,
+        /// Section that runs past the end (`"header"`, `"parameter section"`, `"data section"`).
+        section: &'static str,
+        /// Bytes the section needs, counted from the start of the file.
+        needed_bytes: usize,
+        /// Bytes in the file.
+        found_bytes: usize,
+    },
+
+    /// A C3D group that the reader needs is not in the parameter section.
+    #[error("{}: C3D parameter group `{group}` is missing", path.display())]
+    C3dMissingGroup {
+        /// File.
+        path: PathBuf,
+        /// Group name (e.g. `"POINT"`).
+        group: String,
+    },
+
+    /// A C3D parameter that the reader needs is not in its group.
+    #[error("{}: C3D parameter `{group}:{parameter}` is missing", path.display())]
+    C3dMissingParameter {
+        /// File.
+        path: PathBuf,
+        /// Group name.
+        group: String,
+        /// Parameter name.
+        parameter: String,
+    },
+
+    /// A C3D parameter (or the header) holds a value the reader cannot use.
+    #[error("{}: C3D parameter `{group}:{parameter}`: {reason}", path.display())]
+    C3dBadParameter {
+        /// File.
+        path: PathBuf,
+        /// Group name (`"HEADER"` for the 512-byte header).
+        group: String,
+        /// Parameter name (or header word).
+        parameter: String,
+        /// What is wrong, with the offending value.
+        reason: String,
+    },
+
+    /// A force plate of a type the reader does not convert (only TYPE-2 and TYPE-4 are).
+    #[error(
+        "{}: C3D parameter `FORCE_PLATFORM:TYPE`: plate {plate} has type {plate_type}; supported types are 2 and 4",
+        path.display()
+    )]
+    C3dUnsupportedPlateType {
+        /// File.
+        path: PathBuf,
+        /// 1-based plate number.
+        plate: usize,
+        /// The type in the file.
+        plate_type: i64,
+    },
+
+    /// The `c3dio` parser rejected the file.
+    #[error("{}: C3D parser: {source}", path.display())]
+    C3dParse {
+        /// File.
+        path: PathBuf,
+        /// The parser's error.
+        #[source]
+        source: Box<c3dio::C3dParseError>,
+    },
+
+    /// Writing a C3D file failed.
+    #[error("{}: cannot write C3D file: {source}", path.display())]
+    C3dWrite {
+        /// File.
+        path: PathBuf,
+        /// The writer's error.
+        #[source]
+        source: Box<c3dio::C3dWriteError>,
+    },
+
+    /// A marker role that the leg model needs (hip, knee, ankle, heel, toe) has no
+    /// marker in the trial under any of the names of the marker set.
+    #[error(
+        "{}: no marker for the {side} {role} (looked for {}){}",
+        path.display(),
+        looked_for.join(", "),
+        if hint.is_empty() { String::new() } else { format!("; {hint}") }
+    )]
+    MarkerRoleMissing {
+        /// File.
+        path: PathBuf,
+        /// Role (`"hip"`, `"knee"`, `"ankle"`, `"heel"`, `"toe"`, or a substitute's input).
+        role: &'static str,
+        /// `"left"` or `"right"`.
+        side: &'static str,
+        /// Marker names that were tried.
+        looked_for: Vec<String>,
+        /// What the user can do (a substitute that exists, a user map).
+        hint: String,
+    },
+
+    /// A marker-set map file is not valid.
+    #[error("{}: marker map: {reason}", path.display())]
+    MarkerMap {
+        /// File.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 #[cfg(test)]

@@ -41,6 +41,7 @@
 //! # Ok::<(), gait_data::error::GaitDataError>(())
 //! ```
 
+pub mod c3d;
 pub mod data_dirs;
 
 // Readers, gaps, events, filtering, inverse dynamics.

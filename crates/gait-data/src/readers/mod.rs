@@ -8,6 +8,7 @@
 //! | Cleveland Clinic Orthotrak CSVs | [`orthotrak::read_orthotrak_table`], [`orthotrak::read_cc_knee_stride`] | [`TimeSeriesTable`], [`orthotrak::KneeStride`] |
 //! | OpenSim `.trc` markers (mm → m) | [`trc::read_trc`], [`trc::trc_to_trial2d`] | [`trc::TrcData`], [`Trial2d`] |
 //! | OpenSim `.mot` / `.sto` | [`mot::read_mot`], [`mot::grf_to_force_plate2d`] | [`mot::MotData`], [`crate::table::ForcePlate2d`] |
+//! | C3D (`.c3d`, markers, TYPE-2/4 plates, events) | [`crate::c3d::read_c3d`], [`crate::c3d::read_c3d_trial2d`] | [`crate::c3d::C3dTrial`], [`Trial2d`] |
 //! | any of the above, by extension | [`read_trial2d`] | [`Trial2d`] |
 //!
 //! Common rules, shared by every reader:
@@ -35,6 +36,8 @@ pub mod winter;
 
 /// Read a sagittal trial from any marker format, chosen by extension:
 /// `.trc` → [`trc::read_trc`] + [`trc::trc_to_trial2d`] (no force plate);
+/// `.c3d` → [`crate::c3d::read_c3d_trial2d`] (3-D markers projected on the
+/// sagittal plane, all plates summed);
 /// anything else → the CSU tab-separated reader.
 ///
 /// # Errors
@@ -43,6 +46,9 @@ pub fn read_trial2d(path: &Path, body_mass_kg: f64) -> Result<crate::table::Tria
     match path.extension().and_then(|e| e.to_str()) {
         Some(e) if e.eq_ignore_ascii_case("trc") => {
             trc::trc_to_trial2d(&trc::read_trc(path)?, body_mass_kg)
+        }
+        Some(e) if e.eq_ignore_ascii_case("c3d") => {
+            crate::c3d::read_c3d_trial2d(path, body_mass_kg)
         }
         _ => csu::read_csu_trial(path, body_mass_kg),
     }
