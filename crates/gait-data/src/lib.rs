@@ -8,6 +8,11 @@
 //!    [`table::TimeSeriesTable`] or a sagittal [`table::Trial2d`] (markers x
 //!    forward / y up in m, force plate Fx, Fy, Mz). Errors
 //!    ([`error::GaitDataError`]) name the file, line and column.
+//!    C3D files ([`c3d`]): 3-D markers, TYPE-2/TYPE-4 force plates and events
+//!    in the lab frame, their sagittal projection, marker-set mapping (CSU,
+//!    Plug-in Gait, JSON user maps) and, for overground trials with one or two
+//!    plates, per-foot GRF with a mask of where it is known
+//!    ([`c3d::overground::read_leg`]).
 //! 2. **Fill gaps** ([`gaps`]): NaN or exact-zero marker runs, spline- or
 //!    linearly filled up to a limit, with a report.
 //! 3. **Events and strides** ([`events`]): heel strike and toe off from the

@@ -300,6 +300,9 @@ fn csu_trial_round_trips_through_c3d() {
     c3d::write_trial2d_c3d(&original, &path).unwrap();
     let back = read_trial2d(&path, 67.2).unwrap();
     assert_eq!(back.len(), original.len());
+    for (t, u) in original.time_s.iter().zip(&back.time_s) {
+        assert!((t - u).abs() <= 1e-9, "time {u} vs {t}");
+    }
     for (name, m) in &original.markers {
         let b = &back.markers[name];
         for i in 0..original.len() {
@@ -320,6 +323,27 @@ fn csu_trial_round_trips_through_c3d() {
             let stored = f64::from(*v as f32);
             assert!((w - stored).abs() <= 1e-9, "{w} vs {stored}");
         }
+    }
+    // The CSU names through the built-in CSU map, on a treadmill (one plate,
+    // one foot; the hip marker is the pelvis reference of the Zeni events):
+    // the plate stances are the right foot's, at the README's 50 N events
+    // (HS 7.22, 8.42, 9.61 s; TO 7.97, 9.16 s).
+    let trial = c3d::read_c3d(&path).unwrap();
+    let leg =
+        read_leg(&trial, 67.2, Side::Right, &MarkerSet::csu(), &LegOptions::default()).unwrap();
+    for (k, role) in ["RGTRO", "RLEK", "RLM", "RHEE", "RMT5"].into_iter().enumerate() {
+        assert!(matches!(&leg.sources[k], RoleSource::Marker(n) if n == role));
+        let (a, b) = (&back.markers[role], &leg.trial.markers[role]);
+        for (v, w) in a.x_m.iter().zip(&b.x_m).chain(a.y_m.iter().zip(&b.y_m)) {
+            assert!(v.is_nan() && w.is_nan() || (v - w).abs() < 1e-12, "{role}");
+        }
+    }
+    let hs: Vec<f64> = leg.plate_stances.iter().map(|s| s.heel_strike.time_s).collect();
+    let to: Vec<f64> = leg.plate_stances.iter().map(|s| s.toe_off.time_s).collect();
+    println!("CSU via C3D: plate HS {hs:?}, TO {to:?}");
+    assert_eq!(hs.len(), 2, "two complete stances (the record starts and ends in stance)");
+    for (got, want) in hs.iter().zip([7.22, 8.42]).chain(to.iter().zip([7.97, 9.16])) {
+        assert!((got - want).abs() < 0.01, "{got} vs {want}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -256,7 +256,7 @@ pub fn read_c3d_bytes(path: &Path, bytes: &[u8]) -> Result<C3dTrial> {
     }
     let plate_specs = plate_specs(&prm, point_scale_m)?;
     let up = vertical_axis(&prm)?;
-    let events = read_events(&prm, up)?;
+    let events = read_events(&prm)?;
 
     let c3d = std::panic::catch_unwind(|| c3dio::C3d::from_bytes(bytes).map_err(Box::new))
         .map_err(|_| {
@@ -363,7 +363,7 @@ fn vertical_axis(prm: &ParamSection) -> Result<[f64; 3]> {
     Ok(up)
 }
 
-fn read_events(prm: &ParamSection, _up: [f64; 3]) -> Result<Vec<C3dEvent>> {
+fn read_events(prm: &ParamSection) -> Result<Vec<C3dEvent>> {
     let Some(_) = prm.get("EVENT", "TIMES") else { return Ok(Vec::new()) };
     let used = prm
         .get("EVENT", "USED")

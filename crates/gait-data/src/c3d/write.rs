@@ -12,7 +12,8 @@ use crate::table::Trial2d;
 /// Layout: lab X = the trial's `x` (forward), Z = its `y` (up), Y = 0 (the
 /// trial is planar; Y points to the walker's left); markers in mm
 /// (`POINT:UNITS = mm`) at the trial's frame rate (from the median step),
-/// first frame 1. A force plate, if any, becomes one TYPE-2 plate whose axes
+/// the first frame numbered so that the C3D clock (frame 1 at 0 s) gives the
+/// trial's start time. A force plate, if any, becomes one TYPE-2 plate whose axes
 /// are the lab axes and whose transducer origin and surface centre are the
 /// lab origin (corners at x = ±1 m, y = ±0.5 m), with one analog sample per
 /// frame: `FX = Fx`, `FY = 0`, `FZ = Fy` (N), `MX = 0`, `MY = -Mz`, `MZ = 0`
@@ -22,10 +23,23 @@ use crate::table::Trial2d;
 ///
 /// # Errors
 /// [`GaitDataError::TooFewSamples`] with fewer than two frames,
+/// [`GaitDataError::InvalidParameter`] when the frame numbers pass 65535,
 /// [`GaitDataError::C3dWrite`] when the file cannot be written.
 pub fn write_trial2d_c3d(trial: &Trial2d, path: &Path) -> Result<()> {
     let dt = trial.median_step_s()?;
     let rate = (1.0 / dt) as f32;
+    // Frame 1 is at 0 s on the C3D clock; the first frame number keeps the trial's start time.
+    let first = (trial.time_s[0] * f64::from(rate)).round() + 1.0;
+    let last = first + trial.len() as f64 - 1.0;
+    if !(first >= 1.0 && last <= f64::from(u16::MAX)) {
+        return Err(GaitDataError::InvalidParameter {
+            parameter: "trial.time_s",
+            value: trial.time_s[0],
+            reason: format!(
+                "frames {first}..{last} do not fit the C3D header's 16-bit frame numbers"
+            ),
+        });
+    }
     let mut c3d = C3d::new();
     for g in ["POINT", "ANALOG", "FORCE_PLATFORM", "EVENT"] {
         c3d.parameters.insert_group(g, String::new());
@@ -37,8 +51,8 @@ pub fn write_trial2d_c3d(trial: &Trial2d, path: &Path) -> Result<()> {
     c3d.points.frame_rate = rate;
     c3d.points.scale_factor = 1.0;
     c3d.points.format = DataFormat::Float;
-    c3d.points.first_frame = 1;
-    c3d.points.last_frame = trial.len() as u16;
+    c3d.points.first_frame = first as u16;
+    c3d.points.last_frame = last as u16;
     for i in 0..trial.len() {
         let row: Vec<MarkerPoint> = names
             .iter()
