@@ -54,6 +54,12 @@ fn type2_and_type4_plates_give_the_same_forces() {
         let (t2, t4) = (read(&dir, a), read(&dir, b));
         assert!(t2.plates.iter().all(|p| p.plate_type == c3d::PlateType::Type2));
         assert!(t4.plates.iter().all(|p| p.plate_type == c3d::PlateType::Type4));
+        assert!(
+            t2.plates
+                .iter()
+                .chain(&t4.plates)
+                .all(|p| !p.moment_unit_corrected && !p.load_sign_reversed)
+        );
         let (d, peak) = max_force_difference(&t2, &t4);
         println!(
             "{a} vs {b}: max |dF| = {d:.2} N, peak |F| = {peak:.1} N ({:.2} %)",
@@ -154,6 +160,19 @@ fn gait_trial_grf_and_events_are_plausible() {
                 100.0 * stance / stride_s
             );
             assert!((1.0..1.3).contains(&peak), "peak {peak} BW");
+            // The Vicon 370 files label N mm moments `Nm` and give the origin with
+            // the transducer above the surface; both are corrected and flagged.
+            assert!(plate.moment_unit_corrected && plate.origin_sign_reversed);
+            // The COP rolls forward (+X) from heel to forefoot, on the plate.
+            let at =
+                |frac: f64| plate.cop_m[hs.index + ((to.index - hs.index) as f64 * frac) as usize];
+            let (early, late) = (at(0.2), at(0.8));
+            println!("  COP x at 20 % / 80 % of stance: {:.3} / {:.3} m", early[0], late[0]);
+            assert!(late[0] - early[0] > 0.08, "COP progression {early:?} -> {late:?}");
+            let centre = plate.centre_m;
+            for c in [early, late] {
+                assert!((c[0] - centre[0]).abs() < 0.25 && (c[1] - centre[1]).abs() < 0.3);
+            }
             assert!((0.55..0.68).contains(&(stance / stride_s)));
             assert!(swing_max < 25.0);
         }
@@ -186,6 +205,7 @@ fn gait_trial_grf_and_events_are_plausible() {
 fn gait_pig_leg_has_a_known_toe_off_stride() {
     let Some(dir) = samples("gait_pig_leg_has_a_known_toe_off_stride") else { return };
     let pig = read(&dir, "gait-pig.c3d");
+    assert_eq!(MarkerSet::detect(&pig), Some(MarkerSet::plug_in_gait()));
     // Plug-in Gait has no trochanter marker: a typed error names the role and the names tried.
     let err = read_leg(&pig, 70.0, Side::Right, &MarkerSet::plug_in_gait(), &LegOptions::default())
         .unwrap_err();
@@ -329,6 +349,7 @@ fn csu_trial_round_trips_through_c3d() {
     // the plate stances are the right foot's, at the README's 50 N events
     // (HS 7.22, 8.42, 9.61 s; TO 7.97, 9.16 s).
     let trial = c3d::read_c3d(&path).unwrap();
+    assert_eq!(MarkerSet::detect(&trial), Some(MarkerSet::csu()));
     let leg =
         read_leg(&trial, 67.2, Side::Right, &MarkerSet::csu(), &LegOptions::default()).unwrap();
     for (k, role) in ["RGTRO", "RLEK", "RLM", "RHEE", "RMT5"].into_iter().enumerate() {

@@ -187,6 +187,22 @@ impl MarkerSet {
         }
     }
 
+    /// The built-in set whose names the trial uses: [`MarkerSet::csu`] when it
+    /// has a CSU knee marker (`RLEK`, `LLEK`, `R.LEK`, `L.LEK`),
+    /// [`MarkerSet::plug_in_gait`] when it has `RKNE` or `LKNE`, `None` otherwise
+    /// (give a JSON map). No substitute is allowed in the result.
+    pub fn detect(trial: &C3dTrial) -> Option<Self> {
+        let has =
+            |names: &[&str]| names.iter().any(|n| trial.marker(n).is_some_and(|(_, m)| valid(m)));
+        if has(&["RLEK", "LLEK", "R.LEK", "L.LEK"]) {
+            Some(Self::csu())
+        } else if has(&["RKNE", "LKNE"]) {
+            Some(Self::plug_in_gait())
+        } else {
+            None
+        }
+    }
+
     /// This set with a hip substitute allowed.
     pub fn with_hip_substitute(mut self, s: HipSubstitute) -> Self {
         self.hip_substitute = Some(s);

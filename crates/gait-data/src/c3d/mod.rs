@@ -918,3 +918,71 @@ pub fn read_c3d_trial2d(path: &Path, body_mass_kg: f64) -> Result<Trial2d> {
     let plane = trial.sagittal()?;
     trial.to_trial2d(body_mass_kg, &plane)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A wrench built forward (force F at COP p with free moment T about the
+    /// vertical, seen from a plate whose axes are x = -X, y = +Y, z = -Z, like
+    /// the Vicon samples' plates, transducer 40 mm below the surface) and
+    /// turned into TYPE-2 channels by hand; the reader must give back F, p, T
+    /// and the moment about the lab origin p × F + T up.
+    #[test]
+    fn type2_channels_give_back_the_wrench_that_made_them() {
+        let up = [0.0, 0.0, 1.0];
+        // Corners: c1 - c2 along -X, c1 - c4 along +Y; surface centre (0.7, 0.6, 0).
+        let corners = [[0.5, 0.8, 0.0], [0.9, 0.8, 0.0], [0.9, 0.4, 0.0], [0.5, 0.4, 0.0]];
+        let centre = [0.7, 0.6, 0.0];
+        let axes = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]];
+        // Surface centre seen from the transducer, plate axes: 40 mm "up" = -z_p, plus a small offset.
+        let origin = [0.001, -0.002, -0.04];
+        let transducer = sub(centre, mat_vec(&axes, origin));
+        let f = [35.0, -12.0, 680.0];
+        let p = [0.76, 0.55, 0.0];
+        let t = 1.5;
+        let m_o_lab = add(cross(sub(p, transducer), f), scale(up, t));
+        let fp = mat_t_vec(&axes, f);
+        let mp = mat_t_vec(&axes, m_o_lab);
+        let mut analog = c3dio::Analog::default();
+        // Moments in N mm, as the channel units say.
+        analog.push_row(vec![fp[0], fp[1], fp[2], mp[0] * 1e3, mp[1] * 1e3, mp[2] * 1e3]);
+        analog.units = ["N", "N", "N", "Nmm", "Nmm", "Nmm"].map(String::from).to_vec();
+        let spec = PlateSpec {
+            number: 1,
+            plate_type: PlateType::Type2,
+            corners_m: corners,
+            origin_m: origin,
+            channels: [1, 2, 3, 4, 5, 6],
+            cal: None,
+        };
+        let prm = ParamSection {
+            path: "mem.c3d".into(),
+            groups: BTreeMap::new(),
+            header_points: 0,
+            header_analog_per_frame: 6,
+            first_frame: 1,
+            last_frame: 1,
+            header_scale: -1.0,
+            data_start_block: 3,
+        };
+        let plate = spec.convert(&prm, &analog, up).unwrap();
+        assert!(
+            !plate.origin_sign_reversed
+                && !plate.load_sign_reversed
+                && !plate.moment_unit_corrected
+        );
+        let close = |a: [f64; 3], b: [f64; 3], tol: f64| (0..3).all(|k| (a[k] - b[k]).abs() < tol);
+        assert!(close(plate.force_n[0], f, 1e-9));
+        assert!(close(plate.cop_m[0], p, 1e-12), "{:?}", plate.cop_m[0]);
+        assert!((plate.free_moment_nm[0] - t).abs() < 1e-9);
+        let m0 = add(cross(p, f), scale(up, t));
+        assert!(close(plate.moment_origin_nm[0], m0, 1e-9));
+        // The same wrench with the origin vector's sign reversed (transducer "above"):
+        // flagged and read the same.
+        let spec = PlateSpec { origin_m: scale(origin, -1.0), ..spec };
+        let plate = spec.convert(&prm, &analog, up).unwrap();
+        assert!(plate.origin_sign_reversed);
+        assert!(close(plate.cop_m[0], p, 1e-12));
+    }
+}

@@ -431,15 +431,22 @@ pub fn read_leg(
             *ph = if s.clean { Phase::OnPlate(s.plate) } else { Phase::Unknown };
         }
     }
+    // Source events of a contact that a plate timed are dropped: those of a
+    // replaced stance, and any within 0.1 s of a plate stance of this foot (a
+    // stance whose partner event lies outside the record). 0.1 s is far
+    // shorter than a swing, so no event of another contact is lost.
+    let near_plate = |e: &GaitEvent| {
+        stances
+            .iter()
+            .any(|s| e.time_s > s.heel_strike.time_s - 0.1 && e.time_s < s.toe_off.time_s + 0.1)
+    };
     let mut events: Vec<GaitEvent> =
-        ev.iter().zip(&replaced).filter(|(_, r)| !**r).map(|(e, _)| *e).collect();
+        ev.iter().zip(&replaced).filter(|(e, r)| !**r && !near_plate(e)).map(|(e, _)| *e).collect();
     for s in &stances {
         events.push(s.heel_strike);
         events.push(s.toe_off);
     }
     events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
-    // A source event inside a plate stance of this foot that was not replaced is a duplicate.
-    events.dedup_by(|b, a| a.kind == b.kind && (b.time_s - a.time_s).abs() < 0.1);
     let events = GaitEvents { events };
 
     let mut fx = vec![f64::NAN; n];
