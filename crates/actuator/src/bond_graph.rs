@@ -41,7 +41,7 @@ pub struct ActuatorBondGraph {
 }
 
 fn bg(e: bondgraph::BondGraphError) -> ActuatorError {
-    ActuatorError::BondGraph(e.to_string())
+    ActuatorError::BondGraph(e)
 }
 
 /// Build the bond graph of `actuator` with a knee-moment source (N m) and a

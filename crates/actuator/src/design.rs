@@ -194,6 +194,19 @@ impl Problem for DesignProblem {
     fn cost(&self, param: &DesignParams) -> Result<f64, Infallible> {
         Ok(self.design_cost(param))
     }
+
+    /// `actuator-design {hash}`: the hash covers the reference stride, the
+    /// fixed parameters, the friction model and the screw sizing (their
+    /// `Debug` forms, which print every `f64` in shortest round-trip form),
+    /// so a checkpoint of another stride or model is refused.
+    fn tag(&self) -> String {
+        let mut h = evo_opt::TagHasher::new();
+        h.write_str(&format!(
+            "{:?} {:?} {:?} {}",
+            self.reference, self.fixed, self.friction, self.size_screw
+        ));
+        format!("actuator-design {}", h.finish_hex())
+    }
 }
 
 /// Result of [`DesignProblem::polish`].
@@ -208,61 +221,52 @@ pub struct Polished {
 }
 
 impl DesignProblem {
-    /// Local refinement of a design (not in the thesis): MATLAB-`fminsearch`
-    /// Nelder-Mead over the seven continuous variables of Table III with the
-    /// lead fixed, `+inf` outside the Table III ranges, `TolX = 1e-9`,
-    /// `TolFun = 1e-7` C, at most `max_evaluations` evaluations. BBO finds
-    /// the basin; the optimum lies on the `|u| <= 1` boundary along a narrow
-    /// ridge (`q_C0 / C` just above the voltage the stride needs), which
-    /// migration and 2 % mutation approach slowly.
+    /// Local refinement of a design (not in the thesis): [`evo_opt::polish()`],
+    /// MATLAB-`fminsearch` Nelder-Mead over the seven continuous variables of
+    /// Table III in problem units with the lead frozen, `+inf` outside the
+    /// Table III ranges, `TolX = 1e-9`, `TolFun = 1e-7` C, one round of at
+    /// most `max_evaluations` simplex evaluations (plus the evaluation of the
+    /// start, counted in [`Polished::evaluations`]). BBO finds the basin; the
+    /// optimum lies on the `|u| <= 1` boundary along a narrow ridge
+    /// (`q_C0 / C` just above the voltage the stride needs), which migration
+    /// and 2 % mutation approach slowly.
     ///
     /// # Errors
-    /// [`EvoOptError`] from the simplex method (a non-finite start).
+    /// [`EvoOptError::InvalidStart`] for a start outside Table III or with a
+    /// lead not in the list; [`EvoOptError::InvalidSetting`] for
+    /// `max_evaluations = 0`.
     pub fn polish(
         &self,
         start: &DesignParams,
         max_evaluations: usize,
     ) -> Result<Polished, EvoOptError> {
-        let lead = start.lead_mm_per_rev;
-        let bounds: Vec<(f64, f64)> = self
-            .space
-            .variables()
-            .iter()
-            .map(|v| match v {
-                Variable::Continuous { lower, upper, .. } => (*lower, *upper),
-                _ => (f64::NEG_INFINITY, f64::INFINITY),
-            })
-            .collect();
-        let full = |x: &[f64]| {
-            let mut v = [0.0; 8];
-            v[..6].copy_from_slice(&x[..6]);
-            v[6] = lead;
-            v[7] = x[6];
-            v
-        };
-        let cost = |x: &[f64]| {
-            let v = full(x);
-            let inside = v.iter().zip(&bounds).all(|(x, (lo, hi))| x >= lo && x <= hi);
-            if inside { self.design_cost(&design_from_values(&v)) } else { f64::INFINITY }
-        };
-        let v0 = values_from_design(start);
-        let x0 = [v0[0], v0[1], v0[2], v0[3], v0[4], v0[5], v0[7]];
-        let options = evo_opt::nelder_mead::NelderMeadOptions {
-            tol_x: 1e-9,
-            tol_fun: 1e-7,
-            max_iterations: Some(max_evaluations),
-            max_evaluations: Some(max_evaluations),
-        };
-        let r = evo_opt::nelder_mead::minimize(cost, &x0, &options)?;
-        let start_cost = self.design_cost(start);
-        if r.cost < start_cost {
-            Ok(Polished {
-                design: design_from_values(&full(&r.x)),
-                cost: r.cost,
-                evaluations: r.evaluations,
-            })
-        } else {
-            Ok(Polished { design: *start, cost: start_cost, evaluations: r.evaluations })
+        let p = evo_opt::polish(
+            self,
+            &values_from_design(start),
+            &Self::polish_options(max_evaluations),
+        )?;
+        Ok(Polished {
+            design: design_from_values(&p.values),
+            cost: p.cost,
+            evaluations: p.evaluations,
+        })
+    }
+
+    /// The [`evo_opt::PolishOptions`] of [`DesignProblem::polish`], for
+    /// [`evo_opt::multi_start`].
+    #[must_use]
+    pub fn polish_options(max_evaluations: usize) -> evo_opt::PolishOptions {
+        evo_opt::PolishOptions {
+            nelder_mead: evo_opt::nelder_mead::NelderMeadOptions {
+                tol_x: 1e-9,
+                tol_fun: 1e-7,
+                max_iterations: Some(max_evaluations),
+                max_evaluations: Some(max_evaluations),
+            },
+            scaling: evo_opt::PolishScaling::ProblemUnits,
+            max_rounds: 1,
+            min_round_improvement: 0.0,
+            max_evaluations: max_evaluations.saturating_add(1),
         }
     }
 }

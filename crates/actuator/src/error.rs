@@ -82,10 +82,39 @@ pub enum ActuatorError {
     /// The design cannot realise the reference stride.
     #[error("infeasible design: {0}")]
     Infeasible(#[from] Infeasibility),
-    /// The integrator failed (non-finite state, bad step, ...).
+    /// The integrator failed (non-finite state, bad step, ...); the
+    /// integrator's error is the source.
     #[error("integration failed: {0}")]
-    Integration(String),
-    /// A bond-graph construction or evaluation failed.
+    Integration(#[from] ode::OdeError),
+    /// A bond-graph construction or evaluation failed; the bond-graph error
+    /// is the source.
     #[error("bond graph: {0}")]
-    BondGraph(String),
+    BondGraph(#[from] bondgraph::BondGraphError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    /// The wrapped errors stay reachable through `source()`, typed.
+    #[test]
+    fn integration_and_bond_graph_errors_keep_their_source() {
+        let e = ActuatorError::from(ode::OdeError::NonFiniteState { t: 0.25, index: 2 });
+        let source = e.source().expect("source kept");
+        assert!(matches!(
+            source.downcast_ref::<ode::OdeError>(),
+            Some(ode::OdeError::NonFiniteState { index: 2, .. })
+        ));
+        assert!(source.to_string().contains("0.25"), "{source}");
+
+        let e =
+            ActuatorError::from(bondgraph::BondGraphError::UnknownElement { index: 7, count: 3 });
+        let source = e.source().expect("source kept");
+        assert!(matches!(
+            source.downcast_ref::<bondgraph::BondGraphError>(),
+            Some(bondgraph::BondGraphError::UnknownElement { index: 7, count: 3 })
+        ));
+        assert!(e.to_string().starts_with("bond graph: "), "{e}");
+    }
 }

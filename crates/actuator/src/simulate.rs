@@ -290,9 +290,7 @@ impl<'a> StrideSystem<'a> {
                 continue;
             }
             self.branch.set(plan.branch[k]);
-            stepper
-                .step(system, ta, y, tb - ta)
-                .map_err(|e| ActuatorError::Integration(e.to_string()))?;
+            stepper.step(system, ta, y, tb - ta).map_err(ActuatorError::Integration)?;
         }
         self.branch.set(None);
         Ok(())
@@ -460,9 +458,9 @@ impl StrideSystem<'_> {
             y[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
         match y.iter().position(|v| !v.is_finite()) {
-            Some(index) => Err(ActuatorError::Integration(
-                ode::OdeError::NonFiniteState { t: t0 + h, index }.to_string(),
-            )),
+            Some(index) => {
+                Err(ActuatorError::Integration(ode::OdeError::NonFiniteState { t: t0 + h, index }))
+            }
             None => Ok(()),
         }
     }
@@ -938,10 +936,11 @@ pub fn simulate_stride(
         if let Some(why) = sys.infeasibility() {
             return Err(ActuatorError::Infeasible(why));
         }
-        if y.iter().any(|v| !v.is_finite()) {
-            return Err(ActuatorError::Integration(format!(
-                "state not finite after step {n}: {y:?}"
-            )));
+        if let Some(index) = y.iter().position(|v| !v.is_finite()) {
+            return Err(ActuatorError::Integration(ode::OdeError::NonFiniteState {
+                t: reference.time_of_step(n + 1),
+                index,
+            }));
         }
         observe(reference.time_of_step(n + 1), &y)?;
     }

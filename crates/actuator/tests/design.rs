@@ -94,3 +94,17 @@ fn complex_sized_problem_sizes_the_screw_per_candidate() {
         }
     }
 }
+
+/// The checkpoint tag follows what the cost depends on: equal for equal
+/// problems, different for another stride or friction model.
+#[test]
+fn problem_tag_covers_stride_and_model() {
+    let r = common::synthetic_reference(4);
+    let basic = DesignProblem::new(r.clone(), Friction::None).unwrap();
+    assert_eq!(basic.tag(), DesignProblem::new(r.clone(), Friction::None).unwrap().tag());
+    assert!(basic.tag().starts_with("actuator-design "), "{}", basic.tag());
+    let finer = DesignProblem::new(common::synthetic_reference(5), Friction::None).unwrap();
+    assert_ne!(basic.tag(), finer.tag());
+    let complex = DesignProblem::complex_sized(r).unwrap();
+    assert_ne!(basic.tag(), complex.tag());
+}

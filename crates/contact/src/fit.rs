@@ -446,65 +446,58 @@ pub struct Polished {
 }
 
 impl ContactFitProblem {
-    /// Local refinement of a decision vector (not in the thesis): Nelder-Mead
-    /// (`fminsearch` rules) in coordinates scaled to `[0, 1]` per variable,
-    /// the box enforced by a `+inf` cost outside it, restarted until a restart
-    /// no longer improves the cost by 1e-6 N (at most `restarts` times).
+    /// Nelder-Mead iteration limit of each polish round.
+    pub const POLISH_ROUND_ITERATIONS: usize = 2000;
+    /// Nelder-Mead evaluation limit of each polish round.
+    pub const POLISH_ROUND_EVALUATIONS: usize = 4000;
+
+    /// Local refinement of a decision vector (not in the thesis):
+    /// [`evo_opt::polish()`], Nelder-Mead (`fminsearch` rules, `TolX = TolFun
+    /// = 1e-7`) in coordinates scaled to `[0, 1]` per variable, the box
+    /// enforced by a `+inf` cost outside it, restarted until a round no
+    /// longer improves the cost by 1e-6 N (at most `restarts` rounds, each of
+    /// at most [`Self::POLISH_ROUND_ITERATIONS`] iterations and
+    /// [`Self::POLISH_ROUND_EVALUATIONS`] evaluations).
     ///
     /// The thesis' PSO (Table VII, `kappa = 0.45`) contracts its swarm within
     /// a few dozen generations; this tells whether the point it stopped at is
     /// a local minimum.
+    ///
+    /// # Errors
+    /// [`ContactError::DecisionVectorLength`] for a vector of the wrong
+    /// length; [`ContactError::Optimizer`] for one outside the box.
     pub fn polish(&self, x0: &[f64], restarts: usize) -> Result<Polished, ContactError> {
-        let bounds = self.bounds();
-        if x0.len() != bounds.len() {
+        let expected = self.variant.dimension();
+        if x0.len() != expected {
             return Err(ContactError::DecisionVectorLength {
                 variant: self.variant.name(),
-                expected: bounds.len(),
+                expected,
                 found: x0.len(),
             });
         }
-        let to_unit = |x: &[f64]| -> Vec<f64> {
-            x.iter()
-                .zip(&bounds)
-                .map(
-                    |(v, b)| {
-                        if b.upper > b.lower { (v - b.lower) / (b.upper - b.lower) } else { 0.0 }
-                    },
-                )
-                .collect()
-        };
-        let from_unit = |u: &[f64]| -> Vec<f64> {
-            u.iter().zip(&bounds).map(|(v, b)| b.lower + v * (b.upper - b.lower)).collect()
-        };
-        let mut best = x0.to_vec();
-        let mut best_cost = self.cost_of(x0)?;
-        let mut evaluations = 1;
-        let options = evo_opt::nelder_mead::NelderMeadOptions {
-            tol_x: 1e-7,
-            tol_fun: 1e-7,
-            max_iterations: Some(2000),
-            max_evaluations: Some(4000),
-        };
-        for _ in 0..restarts.max(1) {
-            let f = |u: &[f64]| {
-                if u.iter().any(|v| !(0.0..=1.0).contains(v)) {
-                    return f64::INFINITY;
-                }
-                let x = from_unit(u);
-                self.decode(&x).map_or(f64::INFINITY, |p| self.stride.cost(&p))
-            };
-            let r = evo_opt::nelder_mead::minimize(f, &to_unit(&best), &options)?;
-            evaluations += r.evaluations;
-            let improved = best_cost - r.cost;
-            if r.cost < best_cost {
-                best = from_unit(&r.x);
-                best_cost = r.cost;
-            }
-            if improved.is_nan() || improved <= 1e-6 {
-                break;
-            }
+        let p = evo_opt::polish(self, x0, &Self::polish_options(restarts))?;
+        Ok(Polished { values: p.values, cost_n: p.cost, evaluations: p.evaluations })
+    }
+
+    /// The [`evo_opt::PolishOptions`] of [`ContactFitProblem::polish`] with
+    /// at most `restarts` rounds, for [`evo_opt::multi_start`]. The budget
+    /// leaves every round its full [`Self::POLISH_ROUND_EVALUATIONS`] (plus
+    /// the `n + 1` a last simplex iteration may add).
+    pub fn polish_options(restarts: usize) -> evo_opt::PolishOptions {
+        let rounds = restarts.max(1);
+        let per_round_worst = Self::POLISH_ROUND_EVALUATIONS + ModelVariant::Novel.dimension() + 1;
+        evo_opt::PolishOptions {
+            nelder_mead: evo_opt::nelder_mead::NelderMeadOptions {
+                tol_x: 1e-7,
+                tol_fun: 1e-7,
+                max_iterations: Some(Self::POLISH_ROUND_ITERATIONS),
+                max_evaluations: Some(Self::POLISH_ROUND_EVALUATIONS),
+            },
+            scaling: evo_opt::PolishScaling::UnitBox,
+            max_rounds: rounds,
+            min_round_improvement: 1e-6,
+            max_evaluations: 1 + rounds * per_round_worst,
         }
-        Ok(Polished { values: best, cost_n: best_cost, evaluations })
     }
 }
 
@@ -532,6 +525,24 @@ impl evo_opt::Problem for ContactFitProblem {
     /// Cost (4.10) in N (the optimizer keeps candidates inside the box).
     fn cost(&self, param: &NovelParams) -> Result<f64, ContactError> {
         Ok(self.stride.cost(param))
+    }
+
+    /// `contact-fit {variant} {hash}`: the hash covers everything the cost
+    /// reads (heights, filtered penetration rates, measured force, cost
+    /// window) and the box, so a checkpoint of another stride, filter or
+    /// variant is refused.
+    fn tag(&self) -> String {
+        let mut h = evo_opt::TagHasher::new();
+        h.write_str(self.variant.name());
+        let s = &self.stride;
+        for series in [&s.heel_height_m, &s.toe_height_m, &s.heel_rate, &s.toe_rate, &s.measured_n]
+        {
+            h.write_f64s(series);
+        }
+        h.write_u64(s.window.start as u64);
+        h.write_u64(s.window.end as u64);
+        h.write_f64s(&self.bounds().iter().flat_map(|b| [b.lower, b.upper]).collect::<Vec<_>>());
+        format!("contact-fit {} {}", self.variant.name(), h.finish_hex())
     }
 }
 
@@ -678,6 +689,36 @@ mod tests {
         let novel = ContactFitProblem::new(stride, ModelVariant::Novel, space).unwrap();
         assert!(novel.cost_of(&[0.05, -1e4, -2e4, 3000.0, 0.0]).unwrap().is_infinite());
         assert!(novel.cost_of(&[0.05, -1e4, -2e4, 30.0, 0.0]).unwrap().is_finite());
+    }
+
+    /// The checkpoint tag follows the data: equal for equal problems,
+    /// different for another measured force, variant or box.
+    #[test]
+    fn problem_tag_covers_the_cost_data() {
+        use evo_opt::Problem;
+        let (t, heel, toe, vx) = synthetic(50);
+        let measured = vec![100.0; 50];
+        let stride = prepared(&measured, &t, &heel, &toe, &vx);
+        let ranges = ParameterRanges::table_viii().with_threshold(0.0, 0.1);
+        let novel = ContactFitProblem::new(stride.clone(), ModelVariant::Novel, ranges).unwrap();
+        assert_eq!(novel.tag(), novel.clone().tag());
+        assert!(novel.tag().starts_with("contact-fit novel "), "{}", novel.tag());
+        let mut other = measured.clone();
+        other[20] += 1e-9;
+        let changed = ContactFitProblem::new(
+            prepared(&other, &t, &heel, &toe, &vx),
+            ModelVariant::Novel,
+            ranges,
+        )
+        .unwrap();
+        assert_ne!(novel.tag(), changed.tag());
+        let initial =
+            ContactFitProblem::new(stride.clone(), ModelVariant::Initial, ranges).unwrap();
+        assert_ne!(novel.tag(), initial.tag());
+        let wider =
+            ContactFitProblem::new(stride, ModelVariant::Novel, ranges.with_threshold(0.0, 0.2))
+                .unwrap();
+        assert_ne!(novel.tag(), wider.tag());
     }
 
     #[test]

@@ -557,23 +557,30 @@ mod tests {
     /// A cost error aborts with the failing generation and candidate.
     #[test]
     fn cost_errors_abort_the_run() {
+        #[derive(Debug, thiserror::Error)]
+        #[error("missing data file")]
+        struct MissingData;
         struct Failing(SearchSpace);
         impl Problem for Failing {
             type Param = Vec<f64>;
-            type Error = String;
+            type Error = MissingData;
             fn space(&self) -> &SearchSpace {
                 &self.0
             }
             fn param(&self, v: &[f64]) -> Vec<f64> {
                 v.to_vec()
             }
-            fn cost(&self, p: &Vec<f64>) -> Result<f64, String> {
-                if p[0] > 0.9 { Err("missing data file".into()) } else { Ok(p[0]) }
+            fn cost(&self, p: &Vec<f64>) -> Result<f64, MissingData> {
+                if p[0] > 0.9 { Err(MissingData) } else { Ok(p[0]) }
             }
         }
         let problem = Failing(SearchSpace::uniform(1, 0.0, 1.0).unwrap());
         let r = small(50, 5).minimize(&problem, RunOptions::seeded(4));
         assert!(matches!(r, Err(EvoOptError::Cost { generation: 0, .. })), "{r:?}");
+        // The problem's own error is the source, not a copy of its message.
+        let e = r.unwrap_err();
+        let source = std::error::Error::source(&e).expect("source kept");
+        assert!(source.downcast_ref::<MissingData>().is_some(), "{source}");
     }
 
     /// A cost of -inf would win every comparison: it is reported, not used.
@@ -584,6 +591,9 @@ mod tests {
         });
         let r = small(20, 3).minimize(&problem, RunOptions::seeded(1));
         assert!(matches!(r, Err(EvoOptError::Cost { generation: 0, .. })), "{r:?}");
+        let e = r.unwrap_err();
+        let source = std::error::Error::source(&e).expect("source kept");
+        assert!(source.downcast_ref::<crate::UnboundedCost>().is_some(), "{source}");
     }
 
     #[test]

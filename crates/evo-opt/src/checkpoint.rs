@@ -1,8 +1,9 @@
 //! Checkpoint and resume: the whole run state as JSON, written atomically.
 //!
 //! A checkpoint holds the algorithm name and settings, the search space, the
-//! seed, the generation and evaluation counters, the random number
-//! generator's state, the history and the algorithm's own state (population,
+//! seed, the problem's tag, the generation and evaluation counters, the
+//! wall time so far, the random number generator's state, the history and
+//! the algorithm's own state (population,
 //! costs, velocities, covariance, ...). Resuming from it continues the run
 //! exactly: the resumed run is bit-identical to an uninterrupted one.
 //!
@@ -22,11 +23,14 @@ use crate::{EvoOptError, SearchSpace};
 ///
 /// With a checkpoint set, a run first looks for the file: if it exists, the
 /// run resumes from it (after checking it was written by the same algorithm,
-/// settings, search space and seed); otherwise it starts fresh. The file is
+/// settings, search space, seed and [`crate::Problem::tag`]); otherwise it
+/// starts fresh. The file is
 /// rewritten every `every_generations` generations, when the observer stops
 /// the run, and after the last generation (resuming a finished run returns its
 /// result without evaluating anything). On resume, the observer sees only the
-/// generations run after the checkpoint; the result's history is complete.
+/// generations run after the checkpoint; the result's history is complete and
+/// its [`crate::OptimizationResult::elapsed_s`] adds the wall time of the
+/// sessions before (stored in the file).
 ///
 /// # Example
 /// ```
@@ -72,6 +76,10 @@ struct Header {
     settings: serde_json::Value,
     space: SearchSpace,
     seed: u64,
+    /// Absent from a checkpoint written before tags existed: read as empty,
+    /// which no problem's tag matches.
+    #[serde(default)]
+    tag: String,
 }
 
 /// What a checkpoint must match to be resumed.
@@ -80,10 +88,11 @@ pub(crate) struct Expected<'a> {
     pub(crate) settings: &'a serde_json::Value,
     pub(crate) space: &'a SearchSpace,
     pub(crate) seed: u64,
+    pub(crate) tag: &'a str,
 }
 
 /// Reads the run state if the file exists, refusing a checkpoint written by
-/// another algorithm, settings, search space or seed.
+/// another algorithm, settings, search space, seed or problem tag.
 pub(crate) fn load<S: Serialize + DeserializeOwned>(
     cp: &Checkpoint,
     expected: &Expected<'_>,
@@ -117,6 +126,13 @@ pub(crate) fn load<S: Serialize + DeserializeOwned>(
             cp,
             format!("seed differs: checkpoint {}, run {}", header.seed, expected.seed),
         ));
+    }
+    if header.tag != expected.tag {
+        return Err(EvoOptError::ProblemTagMismatch {
+            path: cp.path.display().to_string(),
+            checkpoint_tag: header.tag,
+            problem_tag: expected.tag.to_owned(),
+        });
     }
     serde_json::from_slice(&bytes).map(Some).map_err(parse_err)
 }

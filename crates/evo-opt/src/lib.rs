@@ -24,7 +24,13 @@
 //!   run is bit-identical whatever the thread count (on a given platform:
 //!   `ln`, `exp`, `sin`, `cos` come from the platform's math library).
 //! - A [`Checkpoint`] saves the whole state as JSON (temp file + rename); a
-//!   resumed run is bit-identical to an uninterrupted one.
+//!   resumed run is bit-identical to an uninterrupted one. The checkpoint
+//!   records the problem's [`Problem::tag`], and a run refuses a checkpoint of
+//!   another problem.
+//! - [`multi_start`] runs seeded trials of any optimizer ([`Optimizer`]) on
+//!   rayon, each with its own checkpoint file and an optional [`polish()`]
+//!   (Nelder-Mead over the continuous variables, discrete ones frozen), and
+//!   returns every trial and the best; bit-identical for any thread count.
 //! - The [`OptimizationResult`] carries the best candidate and one
 //!   [`GenerationRecord`] per generation (best and mean cost, best candidate,
 //!   infeasible and NaN counts).
@@ -46,13 +52,17 @@
 //! - [`cmaes`]: CMA-ES with box bounds, the modern baseline.
 //! - [`nelder_mead`]: the downhill simplex of MATLAB's `fminsearch`, used by the
 //!   thesis for inverse kinematics.
+//! - [`multistart`]: seeded trials across threads, with the best.
+//! - [`polish`](mod@polish): Nelder-Mead refinement over the continuous variables.
 //! - [`space`], [`problem`], [`run`], [`checkpoint`], [`rng`], [`error`].
 
 pub mod bbo;
 pub mod checkpoint;
 pub mod cmaes;
 pub mod error;
+pub mod multistart;
 pub mod nelder_mead;
+pub mod polish;
 pub mod problem;
 pub mod pso;
 pub mod rng;
@@ -63,16 +73,21 @@ pub mod space;
 pub mod prelude {
     pub use crate::{
         Bbo, BboSettings, Checkpoint, Cmaes, CmaesSettings, EvoOptError, FnProblem,
-        GenerationRecord, OptimizationResult, Problem, ProgressLog, Pso, PsoSettings, RunOptions,
-        SearchSpace, Variable,
+        GenerationRecord, MultiStartOptions, OptimizationResult, PolishOptions, PolishScaling,
+        Problem, ProgressLog, Pso, PsoSettings, RunOptions, SearchSpace, Variable, multi_start,
+        polish,
     };
 }
 
 pub use bbo::{Bbo, BboSettings};
 pub use checkpoint::Checkpoint;
 pub use cmaes::{Cmaes, CmaesSettings};
-pub use error::EvoOptError;
-pub use problem::{FnProblem, Problem};
+pub use error::{EvoOptError, UnboundedCost};
+pub use multistart::{
+    MultiStartOptions, MultiStartResult, Optimizer, Trial, TrialCheckpoints, multi_start,
+};
+pub use polish::{PolishOptions, PolishScaling, Polished, polish};
+pub use problem::{FnProblem, Problem, TagHasher};
 pub use pso::{Pso, PsoSettings};
 pub use rng::Rng;
 pub use run::{GenerationRecord, Observer, OptimizationResult, ProgressLog, RunOptions};

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 
 use crate::checkpoint::{self, Checkpoint};
+use crate::error::UnboundedCost;
 use crate::{EvoOptError, Problem, Rng, SearchSpace};
 
 /// How one run is started and watched.
@@ -109,7 +110,11 @@ pub struct GenerationRecord {
 }
 
 /// The outcome of a run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Equality (`==`) compares the search (best, counts, history) and ignores
+/// [`OptimizationResult::elapsed_s`], so that two runs of one seed compare
+/// equal whatever the machine's load.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct OptimizationResult {
     /// Best candidate found, in problem units (pass it to [`Problem::param`]).
     pub best_values: Vec<f64>,
@@ -124,6 +129,21 @@ pub struct OptimizationResult {
     pub stopped_early: bool,
     /// One record per generation, starting with generation 0.
     pub history: Vec<GenerationRecord>,
+    /// Wall time of the whole run (s), summed over the sessions of a run
+    /// resumed from a [`crate::Checkpoint`].
+    #[serde(default)]
+    pub elapsed_s: f64,
+}
+
+impl PartialEq for OptimizationResult {
+    fn eq(&self, other: &Self) -> bool {
+        self.best_values == other.best_values
+            && self.best_cost.to_bits() == other.best_cost.to_bits()
+            && self.generations == other.generations
+            && self.evaluations == other.evaluations
+            && self.stopped_early == other.stopped_early
+            && self.history == other.history
+    }
 }
 
 impl OptimizationResult {
@@ -169,12 +189,12 @@ impl<P: Problem> Evaluator<'_, P> {
         genomes: &[Vec<f64>],
         generation: usize,
     ) -> Result<(Vec<f64>, EvalStats), EvoOptError> {
-        let one = |g: &Vec<f64>| -> Result<f64, String> {
+        let one = |g: &Vec<f64>| -> Result<f64, P::Error> {
             let values = self.problem.space().decode(g);
             let param = self.problem.param(&values);
-            self.problem.cost(&param).map_err(|e| e.to_string())
+            self.problem.cost(&param)
         };
-        let raw: Vec<Result<f64, String>> = if self.parallel {
+        let raw: Vec<Result<f64, P::Error>> = if self.parallel {
             genomes.par_iter().map(one).collect()
         } else {
             genomes.iter().map(one).collect()
@@ -182,7 +202,8 @@ impl<P: Problem> Evaluator<'_, P> {
         let mut stats = EvalStats { evaluations: genomes.len(), ..EvalStats::default() };
         let mut costs = Vec::with_capacity(raw.len());
         for (candidate, r) in raw.into_iter().enumerate() {
-            let c = r.map_err(|message| EvoOptError::Cost { generation, candidate, message })?;
+            let c =
+                r.map_err(|e| EvoOptError::Cost { generation, candidate, source: Box::new(e) })?;
             let c = if c.is_nan() {
                 stats.nan += 1;
                 f64::INFINITY
@@ -190,7 +211,7 @@ impl<P: Problem> Evaluator<'_, P> {
                 return Err(EvoOptError::Cost {
                     generation,
                     candidate,
-                    message: "cost is -inf; an unbounded problem cannot be minimised".into(),
+                    source: Box::new(UnboundedCost),
                 });
             } else {
                 c
@@ -254,6 +275,12 @@ pub(crate) struct RunState<S> {
     pub(crate) evaluations: usize,
     pub(crate) rng: Rng,
     pub(crate) history: Vec<GenerationRecord>,
+    /// The problem's [`Problem::tag`].
+    #[serde(default)]
+    pub(crate) tag: String,
+    /// Wall time of the run up to the last save (s), all sessions together.
+    #[serde(default)]
+    pub(crate) elapsed_s: f64,
     pub(crate) inner: S,
 }
 
@@ -283,9 +310,11 @@ pub(crate) fn drive<E: Engine, P: Problem>(
     problem: &P,
     mut options: RunOptions<'_>,
 ) -> Result<OptimizationResult, EvoOptError> {
+    let session = std::time::Instant::now();
     let ev = Evaluator { problem, parallel: options.parallel };
     let space = problem.space();
     let settings = engine.settings_json();
+    let tag = problem.tag();
     let resumed = match &options.checkpoint {
         Some(cp) => {
             let expected = checkpoint::Expected {
@@ -293,13 +322,19 @@ pub(crate) fn drive<E: Engine, P: Problem>(
                 settings: &settings,
                 space,
                 seed: options.seed,
+                tag: &tag,
             };
             checkpoint::load::<E::State>(cp, &expected)?
         }
         None => None,
     };
+    // Wall time of the sessions before this one (0 for a fresh run).
+    let mut previous_s = 0.0;
     let mut run = match resumed {
-        Some(run) => run,
+        Some(run) => {
+            previous_s = run.elapsed_s;
+            run
+        }
         None => {
             if options.initial_candidates.len() > engine.population_size() {
                 return Err(EvoOptError::InvalidStart {
@@ -320,7 +355,7 @@ pub(crate) fn drive<E: Engine, P: Problem>(
             let mut rng = Rng::seed_from_u64(options.seed);
             let (inner, stats) = engine.initialize(&ev, &mut rng, seeds)?;
             let rec = record(engine, problem, &inner, 0, stats.evaluations, stats);
-            let run = RunState {
+            let mut run = RunState {
                 algorithm: E::NAME.to_owned(),
                 settings,
                 space: space.clone(),
@@ -329,16 +364,20 @@ pub(crate) fn drive<E: Engine, P: Problem>(
                 evaluations: stats.evaluations,
                 rng,
                 history: vec![rec],
+                tag,
+                elapsed_s: 0.0,
                 inner,
             };
             let stop = notify(&mut options, &run);
             if stop {
+                run.elapsed_s = previous_s + session.elapsed().as_secs_f64();
                 save_if(&options, &run)?;
                 return Ok(finish(engine, problem, run, true));
             }
             if let Some(cp) = &options.checkpoint
                 && cp.every_generations > 0
             {
+                run.elapsed_s = previous_s + session.elapsed().as_secs_f64();
                 checkpoint::save(cp, &run)?;
             }
             run
@@ -355,13 +394,16 @@ pub(crate) fn drive<E: Engine, P: Problem>(
         if let Some(cp) = &options.checkpoint {
             let due = cp.every_generations > 0 && generation % cp.every_generations == 0;
             if due || stop || generation == engine.generations() {
+                run.elapsed_s = previous_s + session.elapsed().as_secs_f64();
                 checkpoint::save(cp, &run)?;
             }
         }
         if stop && generation < engine.generations() {
+            run.elapsed_s = previous_s + session.elapsed().as_secs_f64();
             return Ok(finish(engine, problem, run, true));
         }
     }
+    run.elapsed_s = previous_s + session.elapsed().as_secs_f64();
     Ok(finish(engine, problem, run, false))
 }
 
@@ -393,6 +435,7 @@ fn finish<E: Engine, P: Problem>(
         evaluations: run.evaluations,
         stopped_early,
         history: run.history,
+        elapsed_s: run.elapsed_s,
     }
 }
 

@@ -179,3 +179,102 @@ fn mismatched_checkpoints_are_refused() {
         "{e}"
     );
 }
+
+/// A checkpoint written for a problem with another tag (another cost) is
+/// refused with a typed error naming both tags and the file; so is one that
+/// has no tag at all.
+#[test]
+fn checkpoint_of_another_problem_is_refused() {
+    let space = SearchSpace::uniform(2, -1.0, 1.0).unwrap();
+    let stride_a = FnProblem::new(space.clone(), |x: &[f64]| x[0] * x[0] + x[1] * x[1])
+        .with_tag("contact-fit stride a");
+    let stride_b = FnProblem::new(space, |x: &[f64]| (x[0] - 0.5).powi(2) + x[1] * x[1])
+        .with_tag("contact-fit stride b");
+    let path = scratch("tag.json");
+    let cp = Checkpoint { path: path.clone(), every_generations: 1 };
+    let bbo = Bbo::new(BboSettings {
+        population_size: 10,
+        generations: 3,
+        ..BboSettings::thesis_actuator()
+    })
+    .unwrap();
+    let options = || RunOptions { checkpoint: Some(cp.clone()), ..RunOptions::seeded(1) };
+    let a = bbo.minimize(&stride_a, options()).unwrap();
+    // Same tag: resumes (the finished run comes back unchanged).
+    assert_eq!(bbo.minimize(&stride_a, options()).unwrap(), a);
+    let e = bbo.minimize(&stride_b, options()).unwrap_err();
+    match &e {
+        EvoOptError::ProblemTagMismatch { path: p, checkpoint_tag, problem_tag } => {
+            assert_eq!(checkpoint_tag, "contact-fit stride a");
+            assert_eq!(problem_tag, "contact-fit stride b");
+            assert_eq!(p, &path.display().to_string());
+        }
+        other => panic!("expected ProblemTagMismatch, got {other:?}"),
+    }
+    let message = e.to_string();
+    assert!(message.contains("stride a") && message.contains("stride b"), "{message}");
+    assert!(message.contains("tag.json"), "{message}");
+
+    // A checkpoint without a tag field (written before tags existed).
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    json.as_object_mut().unwrap().remove("tag");
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    let e = bbo.minimize(&stride_a, options()).unwrap_err();
+    assert!(
+        matches!(&e, EvoOptError::ProblemTagMismatch { checkpoint_tag, .. } if checkpoint_tag.is_empty()),
+        "{e:?}"
+    );
+}
+
+/// After a resume the result's history covers every generation and its wall
+/// time includes the sessions before the checkpoint. Each evaluation sleeps
+/// 2 ms (serial evaluation), so a run of `E` evaluations takes at least
+/// `2 E` ms; the resumed session alone runs fewer than half of them.
+#[test]
+fn resumed_run_keeps_history_and_total_wall_time() {
+    let space = SearchSpace::uniform(2, -1.0, 1.0).unwrap();
+    let slow = FnProblem::new(space, |x: &[f64]| {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+        x[0] * x[0] + x[1] * x[1]
+    });
+    let bbo = Bbo::new(BboSettings {
+        population_size: 10,
+        generations: 10,
+        ..BboSettings::thesis_actuator()
+    })
+    .unwrap();
+    let path = scratch("elapsed.json");
+    let cp = Checkpoint { path, every_generations: 0 };
+    let mut stopper = |r: &GenerationRecord| {
+        if r.generation == 6 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    };
+    let first = bbo
+        .minimize(
+            &slow,
+            RunOptions {
+                parallel: false,
+                checkpoint: Some(cp.clone()),
+                observer: Some(&mut stopper),
+                ..RunOptions::seeded(3)
+            },
+        )
+        .unwrap();
+    assert!(first.stopped_early);
+    let floor = |evaluations: usize| evaluations as f64 * 0.002;
+    assert!(first.elapsed_s >= floor(first.evaluations), "{}", first.elapsed_s);
+    let session = std::time::Instant::now();
+    let resumed = bbo
+        .minimize(
+            &slow,
+            RunOptions { parallel: false, checkpoint: Some(cp), ..RunOptions::seeded(3) },
+        )
+        .unwrap();
+    let session_s = session.elapsed().as_secs_f64();
+    assert!(!resumed.stopped_early);
+    let generations: Vec<usize> = resumed.history.iter().map(|r| r.generation).collect();
+    assert_eq!(generations, (0..=10).collect::<Vec<_>>());
+    assert!(session_s < floor(resumed.evaluations), "the resumed session is the shorter part");
+    assert!(resumed.elapsed_s >= floor(resumed.evaluations), "{}", resumed.elapsed_s);
+    assert!(resumed.elapsed_s >= first.elapsed_s + session_s * 0.5);
+}
