@@ -108,3 +108,42 @@ fn problem_tag_covers_stride_and_model() {
     let complex = DesignProblem::complex_sized(r).unwrap();
     assert_ne!(basic.tag(), complex.tag());
 }
+
+/// `evo_opt::multi_start` with [`DesignProblem::polish_options`] gives the
+/// same trials and polishes as single runs followed by
+/// [`DesignProblem::polish`], bit for bit.
+#[test]
+fn multi_start_matches_single_runs_and_polish() {
+    let r = common::synthetic_reference(4);
+    let p = DesignProblem::new(r, Friction::None).unwrap();
+    let bbo = Bbo::new(BboSettings {
+        population_size: 16,
+        generations: 4,
+        ..BboSettings::thesis_actuator()
+    })
+    .unwrap();
+    let options = evo_opt::MultiStartOptions {
+        initial_candidates: vec![values_from_design(&start())],
+        polish: Some(DesignProblem::polish_options(120)),
+        ..evo_opt::MultiStartOptions::with_seeds(vec![3, 8])
+    };
+    let runs = evo_opt::multi_start(&bbo, &p, &options).unwrap();
+    for t in &runs.trials {
+        let single = bbo
+            .minimize(
+                &p,
+                RunOptions {
+                    initial_candidates: vec![values_from_design(&start())],
+                    ..RunOptions::seeded(t.seed)
+                },
+            )
+            .unwrap();
+        assert_eq!(t.result, single);
+        let polished = p.polish(&design_from_values(&single.best_values), 120).unwrap();
+        let q = t.polished.as_ref().unwrap();
+        assert_eq!(design_from_values(&q.values), polished.design);
+        assert_eq!(q.cost.to_bits(), polished.cost.to_bits());
+        assert_eq!(q.evaluations, polished.evaluations);
+        assert!(q.cost <= t.result.best_cost);
+    }
+}

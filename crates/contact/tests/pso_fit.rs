@@ -11,7 +11,7 @@
 use contact::filter::DerivativeFilter;
 use contact::fit::{ContactFitProblem, ModelVariant, ParameterRanges, PreparedStride, StrideInput};
 use contact::model::{ContactPoint, Friction, NovelModel, NovelParams};
-use evo_opt::{Pso, PsoSettings, RunOptions};
+use evo_opt::{MultiStartOptions, Pso, PsoSettings, RunOptions, multi_start};
 use std::f64::consts::PI;
 
 fn bump(t: f64, t0: f64, t1: f64) -> f64 {
@@ -75,6 +75,7 @@ fn table_vii_pso_recovers_synthetic_truth() {
     let pso = Pso::new(PsoSettings::thesis_contact()).unwrap();
     let novel = ContactFitProblem::new(stride.clone(), ModelVariant::Novel, ranges).unwrap();
     let mut best_pso = f64::INFINITY;
+    let mut by_seed = Vec::new();
     for seed in 1..=5 {
         let r = pso
             .minimize(&novel, RunOptions { parallel: false, ..RunOptions::seeded(seed) })
@@ -100,6 +101,21 @@ fn table_vii_pso_recovers_synthetic_truth() {
             p.k_toe_n_per_m
         );
         assert!((p.b_heel / truth.b_heel - 1.0).abs() < 1e-4, "b_heel {}", p.b_heel);
+        by_seed.push((r, polished));
+    }
+    // The same five trials through evo_opt::multi_start, on threads, with
+    // the polish's options: the same runs and polishes, bit for bit.
+    let options = MultiStartOptions {
+        polish: Some(ContactFitProblem::polish_options(5)),
+        ..MultiStartOptions::first_seeds(5)
+    };
+    let trials = multi_start(&pso, &novel, &options).unwrap();
+    for (t, (r, polished)) in trials.trials.iter().zip(&by_seed) {
+        assert_eq!(&t.result, r, "seed {}", t.seed);
+        let p = t.polished.as_ref().unwrap();
+        assert_eq!(p.cost.to_bits(), polished.cost_n.to_bits(), "seed {}", t.seed);
+        assert_eq!(p.values, polished.values, "seed {}", t.seed);
+        assert_eq!(p.evaluations, polished.evaluations, "seed {}", t.seed);
     }
     // The swarm alone gets within 10 % of the peak force (it stops early:
     // kappa = 0.45 contracts it within a few dozen generations).
