@@ -5,7 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use gait_data::c3d::markerset::{HeelSubstitute, HipSubstitute, MarkerSet, RoleSource, Side};
-use gait_data::c3d::overground::{LegOptions, PhaseSource, plate_events, read_leg};
+use gait_data::c3d::overground::{
+    LegOptions, PhaseSource, c3d_events, kinematic_events, plate_events, read_leg,
+};
 use gait_data::c3d::{self, C3dTrial};
 use gait_data::data_dirs;
 use gait_data::error::GaitDataError;
@@ -247,6 +249,39 @@ fn gait_pig_leg_has_a_known_toe_off_stride() {
             assert_eq!(*known, fp.fy_n[k].is_finite());
         }
     }
+    // Zeni et al. (2008) events from the markers against the file's events (both sides).
+    let plane = pig.sagittal().unwrap();
+    let mut worst = 0.0f64;
+    let mut compared = 0;
+    for side in [Side::Left, Side::Right] {
+        let tracks = gait_data::c3d::markerset::resolve_leg(&pig, &set, side).unwrap();
+        let kin = kinematic_events(&pig, &plane, &tracks.tracks[3], &tracks.tracks[4]).unwrap();
+        let file = c3d_events(&pig, side);
+        // Only events whose ±0.25 s window lies in the record with the foot markers present.
+        let half = (0.25 * pig.frame_rate_hz) as usize;
+        let visible = |i: usize| {
+            i >= half
+                && i + half < pig.len()
+                && (i - half..=i + half)
+                    .all(|j| [3, 4].iter().all(|&r| tracks.tracks[r].xyz_m[j][0].is_finite()))
+        };
+        for e in file.events.iter().filter(|e| visible(e.index)) {
+            let d = kin
+                .events
+                .iter()
+                .filter(|k| k.kind == e.kind)
+                .map(|k| (k.time_s - e.time_s).abs())
+                .fold(f64::INFINITY, f64::min);
+            println!(
+                "  {side:?} {:?} file {:.3} s: nearest kinematic event {d:.3} s away",
+                e.kind, e.time_s
+            );
+            worst = worst.max(d);
+            compared += 1;
+        }
+    }
+    assert!(compared >= 7, "{compared} events compared");
+    assert!(worst <= 3.0 / pig.frame_rate_hz, "Zeni events {worst} s from the file's");
     // The file's EVENT group has no foot off before either plate stance, so
     // the file's events give no complete toe-off stride around them.
     assert!(!any_stride);
