@@ -26,13 +26,23 @@
 //! `read_trial2d` in [`crate::readers`] dispatches `.c3d` files here.
 //!
 //! # Example
+//! One leg of a Plug-in Gait trial, with the hip joint centre standing in
+//! for the trochanter and a heel fixed in the ankle–toe line (offsets measured
+//! for the subject), down to the Chapter V stride:
 //! ```no_run
-//! use gait_data::c3d::{self, markerset::{MarkerSet, Side}, overground::LegOptions};
+//! use gait_data::c3d::{self, markerset::{HeelSubstitute, HipSubstitute, MarkerSet, Side}};
+//! use gait_data::c3d::overground::{LegOptions, read_leg};
 //! let trial = c3d::read_c3d("gait-pig.c3d".as_ref())?;
-//! let leg = c3d::overground::read_leg(&trial, 75.0, Side::Right, &MarkerSet::plug_in_gait(), &LegOptions::default())?;
-//! // Markers renamed RGTRO, RLEK, RLM, RHEE, RMT5: the rest of the crate reads them as usual.
-//! let markers = gait_data::subject::LegMarkers::from_trial(&leg.trial.slice_frames(0..10)?, "R");
-//! for stride in &leg.known_toe_off_strides { println!("{:?}", stride.samples()); }
+//! let set = MarkerSet::plug_in_gait()
+//!     .with_hip_substitute(HipSubstitute::Harrington2007)
+//!     .with_heel_substitute(HeelSubstitute::FootFrame { along_m: -0.07, up_m: -0.03 });
+//! let leg = read_leg(&trial, 60.0, Side::Right, &set, &LegOptions::default())?;
+//! // Markers are renamed RGTRO, RLEK, RLM, RHEE, RMT5: the rest of the crate reads them as usual.
+//! for stride in &leg.known_toe_off_strides {
+//!     let stride_trial = leg.trial.slice_frames(stride.samples())?;
+//!     let markers = gait_data::subject::LegMarkers::from_trial(&stride_trial, "R")?;
+//!     println!("{} frames, GRF known throughout", markers.len());
+//! }
 //! # Ok::<(), gait_data::error::GaitDataError>(())
 //! ```
 
