@@ -60,3 +60,13 @@ pub mod reference;
 pub mod simulate;
 
 pub use error::{ActuatorError, Infeasibility};
+
+/// What a typical program simulating or designing the actuator writes.
+pub mod prelude {
+    pub use crate::design::DesignProblem;
+    pub use crate::model::Actuator;
+    pub use crate::params::DesignParams;
+    pub use crate::reference::{KneeSample, StrideReference};
+    pub use crate::simulate::{charge_gain, simulate_stride};
+    pub use crate::{ActuatorError, Infeasibility};
+}

@@ -74,3 +74,10 @@ pub use graph::{
     ModulusFn, ScalarFn, Source, StateView, TfConvention,
 };
 pub use model::{Model, Snapshot};
+
+/// What a typical program building a bond graph writes.
+pub mod prelude {
+    pub use crate::{
+        BondGraph, BondGraphError, Constitutive, EnergyBalance, Law, Model, Modulus, Source,
+    };
+}

@@ -58,3 +58,13 @@ pub mod fit;
 pub mod model;
 
 pub use error::ContactError;
+
+/// What a typical program fitting or using the contact model writes.
+pub mod prelude {
+    pub use crate::ContactError;
+    pub use crate::filter::DerivativeFilter;
+    pub use crate::fit::{
+        ContactFitProblem, ModelVariant, ParameterRanges, PreparedStride, StrideInput,
+    };
+    pub use crate::model::{Friction, NovelModel, NovelParams};
+}

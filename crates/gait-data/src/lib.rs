@@ -65,3 +65,13 @@ pub mod ik;
 pub mod resample;
 pub mod spline;
 pub mod subject;
+
+/// What a typical program reading a trial writes.
+pub mod prelude {
+    pub use crate::error::GaitDataError;
+    pub use crate::events::{EventConfig, Stride, StrideBoundary, detect_events, strides};
+    pub use crate::gaps::{GapPolicy, fill_trial_gaps};
+    pub use crate::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
+    pub use crate::readers::read_trial2d;
+    pub use crate::table::Trial2d;
+}

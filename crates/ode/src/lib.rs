@@ -61,6 +61,15 @@ pub use dopri5::{
     Direction, Dopri5, Dopri5Options, Dopri5Solution, Event, EventFunction, EventHit, StopReason,
 };
 pub use error::OdeError;
+
+/// What a typical program using the integrators writes.
+pub mod prelude {
+    pub use crate::{
+        AdaptiveRosenbrock, Dopri5, Dopri5Options, OdeError, OdeSystem, Rk4, RosenbrockMethod,
+        RosenbrockOptions, from_fn, integrate_rk4, solve_dopri5,
+    };
+}
+
 pub use rk4::{Rk4, Rk4Run, integrate_rk4};
 pub use rosenbrock::{AdaptiveRosenbrock, Ros2, Ros34pw2, RosenbrockMethod, RosenbrockOptions};
 
