@@ -55,4 +55,24 @@ pub enum EvoOptError {
         /// Underlying I/O or format error.
         reason: String,
     },
+    /// A multi-objective evaluation failed: the problem's own error, or an
+    /// unusable result ([`crate::nsga2::InvalidEvaluation`]).
+    #[error("objective evaluation failed in generation {generation}, candidate {candidate}")]
+    Objectives {
+        /// Generation of the failing evaluation (0 is the initial population).
+        generation: usize,
+        /// Index of the candidate in the evaluated batch.
+        candidate: usize,
+        /// The problem's own error or an [`crate::nsga2::InvalidEvaluation`].
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// A point set or reference point given to [`crate::hypervolume()`] is unusable.
+    #[error("hypervolume input, {what}: {reason}")]
+    HypervolumeInput {
+        /// Which input is wrong (for example `point 3, objective 1`).
+        what: String,
+        /// Why it is rejected.
+        reason: String,
+    },
 }

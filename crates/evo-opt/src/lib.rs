@@ -46,13 +46,20 @@
 //! - [`cmaes`]: CMA-ES with box bounds, the modern baseline.
 //! - [`nelder_mead`]: the downhill simplex of MATLAB's `fminsearch`, used by the
 //!   thesis for inverse kinematics.
+//! - [`nsga2`]: NSGA-II for several objectives, with constraints
+//!   ([`MultiObjectiveProblem`], [`Nsga2`]).
+//! - [`hypervolume`](mod@hypervolume): the exact hypervolume indicator;
+//!   [`pareto`]: dominance, non-dominated sorting, crowding distance.
 //! - [`space`], [`problem`], [`run`], [`checkpoint`], [`rng`], [`error`].
 
 pub mod bbo;
 pub mod checkpoint;
 pub mod cmaes;
 pub mod error;
+pub mod hypervolume;
 pub mod nelder_mead;
+pub mod nsga2;
+pub mod pareto;
 pub mod problem;
 pub mod pso;
 pub mod rng;
@@ -72,6 +79,11 @@ pub use bbo::{Bbo, BboSettings};
 pub use checkpoint::Checkpoint;
 pub use cmaes::{Cmaes, CmaesSettings};
 pub use error::EvoOptError;
+pub use hypervolume::hypervolume;
+pub use nsga2::{
+    Evaluation, FnMultiObjectiveProblem, FrontObserver, FrontRecord, MultiObjectiveOptions,
+    MultiObjectiveProblem, Nsga2, Nsga2Result, Nsga2Settings, ParetoSolution,
+};
 pub use problem::{FnProblem, Problem};
 pub use pso::{Pso, PsoSettings};
 pub use rng::Rng;
