@@ -150,6 +150,11 @@ mod tests {
     use super::*;
     use crate::Rng;
 
+    #[track_caller]
+    fn assert_exactly(a: f64, b: f64) {
+        assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
+    }
+
     /// Inclusion-exclusion over all subsets: the volume of a union of boxes
     /// `[p, r]` is the alternating sum of the volumes of their intersections,
     /// and the intersection of the boxes of a subset is the box of its
@@ -180,15 +185,15 @@ mod tests {
     fn two_objectives_by_hand() {
         let r = [4.0, 4.0];
         let base = vec![vec![1.0, 3.0], vec![2.0, 2.0], vec![3.0, 1.0]];
-        assert_eq!(hypervolume(&base, &r).unwrap(), 6.0);
+        assert_exactly(hypervolume(&base, &r).unwrap(), 6.0);
         let mut noisy = base.clone();
         noisy.extend([vec![3.0, 3.0], vec![5.0, 0.0], vec![4.0, 0.5], vec![2.0, 2.0]]);
         noisy.push(vec![f64::INFINITY, 0.0]);
-        assert_eq!(hypervolume(&noisy, &r).unwrap(), 6.0);
+        assert_exactly(hypervolume(&noisy, &r).unwrap(), 6.0);
         // One point: the box (4 - 1) x (4 - 3).
-        assert_eq!(hypervolume(&[vec![1.0, 3.0]], &r).unwrap(), 3.0);
-        assert_eq!(hypervolume(&[], &r).unwrap(), 0.0);
-        assert_eq!(hypervolume(&[vec![5.0, 5.0]], &r).unwrap(), 0.0);
+        assert_exactly(hypervolume(&[vec![1.0, 3.0]], &r).unwrap(), 3.0);
+        assert_exactly(hypervolume(&[], &r).unwrap(), 0.0);
+        assert_exactly(hypervolume(&[vec![5.0, 5.0]], &r).unwrap(), 0.0);
     }
 
     /// 3-D by hand, reference (2, 2, 2): (0, 1, 1), (1, 0, 1), (1, 1, 0).
@@ -204,25 +209,25 @@ mod tests {
     fn three_objectives_by_hand() {
         let r = [2.0, 2.0, 2.0];
         let base = vec![vec![0.0, 1.0, 1.0], vec![1.0, 0.0, 1.0], vec![1.0, 1.0, 0.0]];
-        assert_eq!(hypervolume(&base, &r).unwrap(), 4.0);
+        assert_exactly(hypervolume(&base, &r).unwrap(), 4.0);
         let mut more = base.clone();
         more.extend([vec![1.0, 1.0, 1.0], vec![0.5, 0.5, 3.0]]);
-        assert_eq!(hypervolume(&more, &r).unwrap(), 4.0);
+        assert_exactly(hypervolume(&more, &r).unwrap(), 4.0);
         more.push(vec![0.0, 0.0, 1.5]);
-        assert_eq!(hypervolume(&more, &r).unwrap(), 4.5);
+        assert_exactly(hypervolume(&more, &r).unwrap(), 4.5);
         // A single point: the box volume.
-        assert_eq!(hypervolume(&[vec![0.5, 1.0, 1.5]], &r).unwrap(), 1.5 * 1.0 * 0.5);
+        assert_exactly(hypervolume(&[vec![0.5, 1.0, 1.5]], &r).unwrap(), 1.5 * 1.0 * 0.5);
     }
 
     /// One and four objectives by hand.
     #[test]
     fn other_dimensions_by_hand() {
-        assert_eq!(hypervolume(&[vec![3.0], vec![1.0], vec![7.0]], &[5.0]).unwrap(), 4.0);
+        assert_exactly(hypervolume(&[vec![3.0], vec![1.0], vec![7.0]], &[5.0]).unwrap(), 4.0);
         // 4-D: (0, 1, 1, 0) and (1, 0, 1, 0) w.r.t. (2, 2, 2, 2): boxes
         // 2 x 1 x 1 x 2 = 4 each, intersection (corner (1, 1, 1, 0))
         // 1 x 1 x 1 x 2 = 2, union 6.
         let p = vec![vec![0.0, 1.0, 1.0, 0.0], vec![1.0, 0.0, 1.0, 0.0]];
-        assert_eq!(hypervolume(&p, &[2.0; 4]).unwrap(), 6.0);
+        assert_exactly(hypervolume(&p, &[2.0; 4]).unwrap(), 6.0);
     }
 
     /// Random sets of 10 points in 2, 3 and 4 objectives, some outside the

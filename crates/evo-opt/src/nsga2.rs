@@ -1028,7 +1028,7 @@ mod tests {
         let pop = select(vec![badly, feasible_bad, slightly, feasible_good], 3);
         assert_eq!(pop.rank, vec![0, 1, 2]);
         assert_eq!(pop.members[0].objectives, vec![1.0, 1.0]);
-        assert_eq!(pop.members[2].violation, 0.1);
+        assert_eq!(pop.members[2].violation.to_bits(), 0.1f64.to_bits());
     }
 
     /// The last front is cut by crowding distance: of five points on a line,
@@ -1067,7 +1067,7 @@ mod tests {
                 assert!((0.0..=10.0).contains(&c[0]));
                 assert!(c[1].fract() == 0.0 && (0.0..=4.0).contains(&c[1]), "{c:?}");
             }
-            if c1[0] != 4.0 {
+            if c1[0].to_bits() != 4.0f64.to_bits() {
                 crossed += 1;
                 assert!((c1[0] + c2[0] - 10.0).abs() < 1e-12);
                 let gap = (c1[0] - 4.0).abs().min((c1[0] - 6.0).abs());

@@ -103,6 +103,10 @@ pub(crate) fn sort_by_dominance(n: usize, dom: impl Fn(usize, usize) -> bool) ->
 /// the front is zero or not finite (infeasible members may carry `+inf`)
 /// contributes nothing. Fronts of one or two members are all `+inf`.
 #[must_use]
+#[expect(
+    clippy::needless_range_loop,
+    reason = "k is the objective index into every point, not an index into one slice"
+)]
 pub fn crowding_distance(points: &[Vec<f64>], front: &[usize]) -> Vec<f64> {
     let n = front.len();
     if n <= 2 {
@@ -111,10 +115,14 @@ pub fn crowding_distance(points: &[Vec<f64>], front: &[usize]) -> Vec<f64> {
     let objectives = points[front[0]].len();
     let mut distance = vec![0.0; n];
     let mut order: Vec<usize> = (0..n).collect();
+    let mut column = vec![0.0; n];
     for k in 0..objectives {
-        order.sort_by(|&a, &b| points[front[a]][k].total_cmp(&points[front[b]][k]));
-        let lo = points[front[order[0]]][k];
-        let hi = points[front[order[n - 1]]][k];
+        for (c, &i) in column.iter_mut().zip(front) {
+            *c = points[i][k];
+        }
+        order.sort_by(|&a, &b| column[a].total_cmp(&column[b]));
+        let lo = column[order[0]];
+        let hi = column[order[n - 1]];
         let range = hi - lo;
         if !(range.is_finite() && range > 0.0) {
             continue;
@@ -122,7 +130,7 @@ pub fn crowding_distance(points: &[Vec<f64>], front: &[usize]) -> Vec<f64> {
         distance[order[0]] = f64::INFINITY;
         distance[order[n - 1]] = f64::INFINITY;
         for w in 1..n - 1 {
-            let gap = points[front[order[w + 1]]][k] - points[front[order[w - 1]]][k];
+            let gap = column[order[w + 1]] - column[order[w - 1]];
             distance[order[w]] += gap / range;
         }
     }
@@ -168,14 +176,15 @@ mod tests {
         let p =
             vec![vec![1.5, 2.5], vec![0.0, 4.0], vec![4.0, 0.0], vec![1.0, 3.0], vec![3.0, 1.0]];
         let d = crowding_distance(&p, &[0, 1, 2, 3, 4]);
-        assert_eq!(d[1], f64::INFINITY);
-        assert_eq!(d[2], f64::INFINITY);
+        assert!(d[1].is_infinite() && d[2].is_infinite(), "{d:?}");
         assert!((d[3] - 2.0 * (1.5 - 0.0) / 4.0).abs() < 1e-15, "{d:?}");
         assert!((d[0] - 2.0 * (3.0 - 1.0) / 4.0).abs() < 1e-15, "{d:?}");
         assert!((d[4] - 2.0 * (4.0 - 1.5) / 4.0).abs() < 1e-15, "{d:?}");
-        assert_eq!(crowding_distance(&p, &[3, 4]), vec![f64::INFINITY; 2]);
+        assert!(crowding_distance(&p, &[3, 4]).iter().all(|x| x.is_infinite()));
         // Infinite objectives: no contribution from that objective.
         let q = vec![vec![0.0, f64::INFINITY], vec![1.0, 1.0], vec![2.0, 0.0]];
-        assert_eq!(crowding_distance(&q, &[0, 1, 2]), vec![f64::INFINITY, 1.0, f64::INFINITY]);
+        let d = crowding_distance(&q, &[0, 1, 2]);
+        assert!(d[0].is_infinite() && d[2].is_infinite(), "{d:?}");
+        assert_eq!(d[1].to_bits(), 1.0f64.to_bits(), "{d:?}");
     }
 }

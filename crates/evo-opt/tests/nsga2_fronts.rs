@@ -308,7 +308,7 @@ fn constr_front_is_approached_from_infeasible_starts() {
     let first = &r.history[0];
     assert!(first.nan > 0 && first.infeasible > first.nan, "{first:?}");
     for s in &r.front {
-        assert_eq!(s.constraint_violation, 0.0);
+        assert_eq!(s.constraint_violation.to_bits(), 0.0f64.to_bits());
         let (x1, x2) = (s.values[0], s.values[1]);
         assert!(x2 + 9.0 * x1 >= 6.0 && 9.0 * x1 - x2 >= 1.0, "{:?}", s.values);
         // Near the front: within 0.01 of a point of the true front in the
@@ -363,7 +363,9 @@ fn mixed_variables_find_the_best_lead() {
         .map(|s| s.objectives.clone())
         .collect();
     assert!(best.len() * 100 >= 85 * r.front.len(), "{} of {}", best.len(), r.front.len());
-    assert!(r.front.iter().all(|s| s.values[1] == 5.08 || s.values[1] == 5.0));
+    assert!(
+        r.front.iter().all(|s| [5.0f64, 5.08].iter().any(|l| l.to_bits() == s.values[1].to_bits()))
+    );
     let hv_best = hypervolume(&best, &[4.0, 4.0]).unwrap();
     assert!(hv_best / (40.0 / 3.0) > 0.99, "{hv_best}");
 }
