@@ -84,7 +84,10 @@ pub fn hypervolume(points: &[Vec<f64>], reference: &[f64]) -> Result<f64, EvoOpt
             inside.push(p.clone());
         }
     }
-    Ok(volume(filter(inside), reference))
+    // The slicing is exact for any set; dropping dominated points first only
+    // saves slices (the 2-D sweep skips them by itself).
+    let inside = if m >= 3 { filter(inside) } else { inside };
+    Ok(volume(inside, reference))
 }
 
 /// The non-dominated points of `points`, without exact duplicates.
@@ -99,8 +102,8 @@ fn filter(points: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
     out
 }
 
-/// Hypervolume of mutually non-dominated points that all strictly dominate
-/// `reference` (same dimension).
+/// Hypervolume of points that all strictly dominate `reference` (same
+/// dimension). Dominated points give the same result, only more slices.
 fn volume(mut points: Vec<Vec<f64>>, reference: &[f64]) -> f64 {
     let m = reference.len();
     if points.is_empty() {
@@ -122,7 +125,8 @@ fn volume(mut points: Vec<Vec<f64>>, reference: &[f64]) -> f64 {
                 }
                 let slice: Vec<Vec<f64>> =
                     points[..=i].iter().map(|p| p[..last].to_vec()).collect();
-                total += volume(filter(slice), &reference[..last]) * depth;
+                let slice = if last >= 3 { filter(slice) } else { slice };
+                total += volume(slice, &reference[..last]) * depth;
             }
             total
         }
