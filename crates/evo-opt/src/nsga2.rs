@@ -57,6 +57,15 @@
 //! and, if [`Nsga2Settings::reference_point`] is set, the front's exact
 //! [`hypervolume()`](crate::hypervolume()).
 //!
+//! # Departures from the reference code
+//! - The tournament compares rank, then crowding distance (the paper's
+//!   crowded-comparison operator, section III-C); the reference code's
+//!   `tourselect.c` compares Pareto dominance of the two members first.
+//!   With constrained domination the rank already encodes feasibility.
+//! - Genes that are discrete, and variables with equal bounds (never
+//!   mutated), are handled as described above; the reference code has only
+//!   real and binary-coded variables.
+//!
 //! The result's front is the feasible first front of the *final* population;
 //! NSGA-II keeps no archive, so a non-dominated point found earlier and later
 //! crowded out is not in it.
@@ -256,7 +265,8 @@ pub struct Nsga2Settings {
     /// Polynomial mutation distribution index `eta_m`, finite and `>= 0`.
     pub mutation_distribution_index: f64,
     /// Reference point for the hypervolume in the history (one finite value
-    /// per objective); `None`: no hypervolume.
+    /// per objective); `None`: no hypervolume. Like every setting, it must
+    /// match for a checkpoint to be resumed.
     pub reference_point: Option<Vec<f64>>,
 }
 
