@@ -136,8 +136,9 @@ impl Evaluation {
     /// right-hand side), since their violations are added.
     #[must_use]
     pub fn with_constraints(objectives: Vec<f64>, constraints: &[f64]) -> Self {
-        let constraint_violation =
-            constraints.iter().map(|&g| if g.is_nan() { f64::NAN } else { g.max(0.0) }).sum();
+        let constraint_violation = constraints
+            .iter()
+            .fold(0.0, |v, &g| if g.is_nan() { f64::NAN } else { v + g.max(0.0) });
         Self { objectives, constraint_violation }
     }
 }
@@ -1019,6 +1020,20 @@ mod tests {
 
     fn individual(objectives: Vec<f64>, violation: f64) -> Individual {
         Individual { genome: vec![0.0], objectives, violation }
+    }
+
+    /// Violation of g = (-1, 0.5, 2) is 0 + 0.5 + 2; a NaN constraint makes it NaN.
+    #[test]
+    fn violation_sums_the_positive_parts() {
+        let e = Evaluation::with_constraints(vec![1.0], &[-1.0, 0.5, 2.0]);
+        assert_eq!(e.constraint_violation.to_bits(), 2.5f64.to_bits());
+        for none_violated in [&[-1.0, -3.0][..], &[]] {
+            let e = Evaluation::with_constraints(vec![1.0], none_violated);
+            assert_eq!(e.constraint_violation.to_bits(), 0.0f64.to_bits());
+        }
+        assert!(
+            Evaluation::with_constraints(vec![1.0], &[f64::NAN, 1.0]).constraint_violation.is_nan()
+        );
     }
 
     /// Deb's rule on four candidates: feasible beats infeasible whatever the
