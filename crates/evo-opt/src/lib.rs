@@ -54,14 +54,21 @@
 //!   thesis for inverse kinematics.
 //! - [`multistart`]: seeded trials across threads, with the best.
 //! - [`polish`](mod@polish): Nelder-Mead refinement over the continuous variables.
+//! - [`nsga2`]: NSGA-II for several objectives, with constraints
+//!   ([`MultiObjectiveProblem`], [`Nsga2`]).
+//! - [`hypervolume`](mod@hypervolume): the exact hypervolume indicator;
+//!   [`pareto`]: dominance, non-dominated sorting, crowding distance.
 //! - [`space`], [`problem`], [`run`], [`checkpoint`], [`rng`], [`error`].
 
 pub mod bbo;
 pub mod checkpoint;
 pub mod cmaes;
 pub mod error;
+pub mod hypervolume;
 pub mod multistart;
 pub mod nelder_mead;
+pub mod nsga2;
+pub mod pareto;
 pub mod polish;
 pub mod problem;
 pub mod pso;
@@ -83,8 +90,13 @@ pub use bbo::{Bbo, BboSettings};
 pub use checkpoint::Checkpoint;
 pub use cmaes::{Cmaes, CmaesSettings};
 pub use error::{EvoOptError, UnboundedCost};
+pub use hypervolume::hypervolume;
 pub use multistart::{
     MultiStartOptions, MultiStartResult, Optimizer, Trial, TrialCheckpoints, multi_start,
+};
+pub use nsga2::{
+    Evaluation, FnMultiObjectiveProblem, FrontObserver, FrontRecord, MultiObjectiveOptions,
+    MultiObjectiveProblem, Nsga2, Nsga2Result, Nsga2Settings, ParetoSolution,
 };
 pub use polish::{PolishOptions, PolishScaling, Polished, polish};
 pub use problem::{FnProblem, Problem, TagHasher};
