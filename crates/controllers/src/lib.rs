@@ -10,6 +10,7 @@
 //! - [`switched`]: the 50 switched gains of §5.4 and Tables XIII-XV, XVII.
 //! - [`reference`](mod@reference): sampled reference trajectories, quintic Hermite interpolation.
 //! - [`cost`]: the stride cost (5.21) and divergence rules of §5.5.
+//! - [`physics`]: switching rule, T_IC rows, drive limits, knee energy split.
 //! - [`hip`]: the hip robot + treadmill contact + switched controller closed loop.
 //! - [`stride`]: one closed-loop stride, its cost, and the 50-gain BBO problem.
 //! - [`sim`]: a fixed-gain closed loop of any plant as an ODE system.
@@ -23,6 +24,7 @@ pub mod cost;
 mod error;
 pub mod fsm;
 pub mod hip;
+pub mod physics;
 pub mod plant;
 pub mod reference;
 pub mod robust;

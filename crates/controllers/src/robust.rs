@@ -20,11 +20,14 @@
 //!   (for ground contact `Te = -J^T F`, F the ground's force on the foot).
 //!   `T_IC` is its IC part, so the target impedance (5.5)
 //!   `I q~'' + b q~' + k q~ = -T_IC` is written in the same quantity the plant
-//!   sees. With [`ExternalCompensation::AllJoints`] (the default) the `T` of
-//!   (5.6) is the whole measured `Te`: (5.6) is an n-vector equation, and the
-//!   hip robot's MC joints then follow their trajectory "regardless of the
-//!   force and torque requirements" (Thesis §5.2).
-//!   [`ExternalCompensation::ImpedanceJointsOnly`] pads `T_IC` with zeros.
+//!   sees. As printed, (5.6)-(5.7) add `T_IC`, the external effects on the
+//!   IC joints: [`ExternalCompensation::ImpedanceJointsOnly`] (the default)
+//!   pads `T_IC` with zeros on the MC rows, so the hip slide and hip carry
+//!   the ground load through their feedback. With
+//!   [`ExternalCompensation::AllJoints`] the `T` of (5.6) is the whole
+//!   measured `Te` (the MC joints then follow their trajectory "regardless
+//!   of the force and torque requirements", Thesis §5.2); the load then
+//!   cancels from the plant equation exactly and acts only through `z`.
 //! - **K_f = identity.** Requiring `r -> 0` to reproduce (5.5): from `r = 0`,
 //!   `z = -I (q~' + Λ q~)`; inserting in (5.14) with (5.15)-(5.17) gives
 //!   `I q~'' + b q~' + k q~ = -K_f T_IC`, so (5.5) holds iff `K_f = 1`.
@@ -184,10 +187,12 @@ impl RobustTerm {
 /// Which external loads the feedforward `T` of (5.6) compensates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum ExternalCompensation {
-    /// The whole measured `Te` (default; see the module docs).
-    #[default]
+    /// The whole measured `Te` on every joint: it cancels from the plant
+    /// equation exactly and acts only through `z` (see the module docs).
     AllJoints,
-    /// Only the IC joints' `T_IC` (MC entries zero).
+    /// As printed in (5.6)-(5.7): only the IC joints' `T_IC` (MC entries
+    /// zero); the MC joints carry the load through their feedback (default).
+    #[default]
     ImpedanceJointsOnly,
 }
 
@@ -369,6 +374,11 @@ impl ControlLaw {
     pub fn with_compensation(mut self, mode: ExternalCompensation) -> Self {
         self.compensation = mode;
         self
+    }
+
+    /// Which external loads are compensated in (5.6).
+    pub fn compensation(&self) -> ExternalCompensation {
+        self.compensation
     }
 
     /// Number of joints.
@@ -608,7 +618,10 @@ mod tests {
             arm.parameters().to_vec(),
             RobustTerm::relative_to(arm.parameters(), 0.1).unwrap(),
         )
-        .unwrap();
+        .unwrap()
+        // The MC joint's 5 N load is fed forward too, so it tracks exactly
+        // and the IC joint sees only its own load.
+        .with_compensation(ExternalCompensation::AllJoints);
         let imp = Impedance { inertia: 0.5, damping: 4.0, stiffness: 200.0 };
         let gains = GainSet { lambda: vec![20.0, 30.0], k: vec![30.0, 10.0], impedance: vec![imp] };
         gains.validate(2, 1).unwrap();

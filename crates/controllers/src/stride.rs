@@ -26,6 +26,10 @@ use crate::hip::{
     HipSensing, Integration, LoopSettings, LoopStats, SwitchedController, TreadmillContact,
     simulate_closed_loop,
 };
+use crate::physics::{
+    KneeEnergyReport, KneeEnergySplit, LimitViolation, LoopPhysics, RobotReferenceEnergy,
+    SwitchRecord, ToeOffTimes,
+};
 use crate::reference::SampledReference;
 use crate::robust::{ControlLaw, RobustTerm};
 use crate::sim::Reference;
@@ -61,6 +65,92 @@ pub struct StrideSetup {
     pub integration: Integration,
     /// FSM state at the first sample; `None` classifies the first sample.
     pub initial_state: Option<GaitState>,
+    /// Switching rule, `T_IC` rows and drive limits (default
+    /// [`LoopPhysics::chapter5`]; [`LoopPhysics::as_built`] is the loop of
+    /// the first Chapter V runs).
+    pub physics: LoopPhysics,
+}
+
+/// What the knee energy term of (5.21) is compared with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum E3Target {
+    /// The human's knee energy from gait-lab inverse dynamics (what the
+    /// thesis' (5.21) means; the default).
+    #[default]
+    HumanInverseDynamics,
+    /// The robot's own inverse dynamics along the reference, no ground force.
+    RobotWithoutGround,
+    /// The robot's inverse dynamics along the reference with the contact
+    /// model's force along the reference kinematics.
+    RobotWithContactModel,
+}
+
+/// Why a closed-loop stride failed (its cost is then `+inf`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, thiserror::Error)]
+#[non_exhaustive]
+pub enum StrideFailure {
+    /// The thesis' divergence rule (§5.5): q4 moved more than 10° between
+    /// consecutive samples.
+    #[error("ankle jumped more than 10 degrees between samples at t = {t_s:.3} s")]
+    AnkleJump {
+        /// Time of the sample after the jump (s).
+        t_s: f64,
+    },
+    /// A recorded sample or the knee energy is not finite.
+    #[error("a recorded sample is not finite")]
+    NonFiniteSample,
+    /// The state became NaN or infinite inside the integrator.
+    #[error("the closed loop diverged (state {index} not finite) at t = {t_s} s")]
+    Diverged {
+        /// Time (s).
+        t_s: f64,
+        /// Index of the first non-finite state.
+        index: usize,
+    },
+    /// The adaptive step size underflowed.
+    #[error("step size {step_s} s too small at t = {t_s} s")]
+    StepUnderflow {
+        /// Time (s).
+        t_s: f64,
+        /// The step (s).
+        step_s: f64,
+    },
+    /// The step budget ran out.
+    #[error("more than {max_steps} steps needed; stopped at t = {t_s} s")]
+    StepBudget {
+        /// Time reached (s).
+        t_s: f64,
+        /// The budget.
+        max_steps: usize,
+    },
+    /// Another integrator failure (an invalid option reaching the solver).
+    #[error("the integrator failed at t = {t_s} s")]
+    Integrator {
+        /// Time (s).
+        t_s: f64,
+    },
+    /// The measured GRF has a stance (above the FSM's heel threshold) but the
+    /// FSM never left the swing states: the controller never switched to
+    /// its stance gains.
+    #[error("the FSM never left swing although the measured GRF shows a stance")]
+    NeverLeftSwing,
+    /// A drive limit was exceeded ([`crate::physics::LimitPolicy`]).
+    #[error(
+        "joint {} {} limit exceeded at t = {:.4} s: {} > {}",
+        .0.joint, .0.quantity, .0.t_s, .0.value, .0.limit
+    )]
+    LimitExceeded(LimitViolation),
+}
+
+impl StrideFailure {
+    fn from_ode(e: &ode::OdeError, t_s: f64) -> Self {
+        match *e {
+            ode::OdeError::NonFiniteState { t, index } => Self::Diverged { t_s: t, index },
+            ode::OdeError::StepSizeTooSmall { t, step_s } => Self::StepUnderflow { t_s: t, step_s },
+            ode::OdeError::TooManySteps { t, max_steps } => Self::StepBudget { t_s: t, max_steps },
+            _ => Self::Integrator { t_s },
+        }
+    }
 }
 
 /// Everything recorded over one stride, at the reference's sample times.
@@ -89,7 +179,39 @@ pub struct StrideRun {
     /// The cost terms (5.21).
     pub cost: StrideCost,
     /// Why the simulation failed, if it did (cost is then `+inf`).
-    pub failure: Option<String>,
+    pub failure: Option<StrideFailure>,
+    /// Every FSM switch with the command before and after it.
+    #[serde(default)]
+    pub switch_log: Vec<SwitchRecord>,
+    /// `max |u_i|` over the accepted steps (N, N m, N m, N m): the
+    /// peak command, switching transients included.
+    #[serde(default)]
+    pub peak_torque_nm: [f64; 4],
+    /// Where the knee's absorbed energy comes from (`None` for a failed run
+    /// or without [`LoopPhysics::knee_energy_split`]).
+    #[serde(default)]
+    pub knee_energy: Option<KneeEnergyReport>,
+}
+
+impl StrideRun {
+    /// The simulated total vertical load's and the measured GRF's last
+    /// falling crossings of `level_n` (the stride's toe off; linear
+    /// interpolation between samples).
+    pub fn toe_off_times(&self, grf_measured_n: &[f64], level_n: f64) -> ToeOffTimes {
+        let last_fall = |y: &[f64]| {
+            let n = y.len().min(self.time_s.len());
+            (1..n).rev().find(|&k| y[k - 1] >= level_n && y[k] < level_n).map(|k| {
+                let (t0, t1) = (self.time_s[k - 1], self.time_s[k]);
+                t0 + (t1 - t0) * (y[k - 1] - level_n) / (y[k - 1] - y[k])
+            })
+        };
+        // The measured stride runs toe off to toe off: its last crossing is at
+        // (or just after) the last sample; the simulated one may come earlier.
+        let measured = last_fall(grf_measured_n).or_else(|| {
+            grf_measured_n.last().filter(|&&g| g <= level_n).and(self.time_s.last().copied())
+        });
+        ToeOffTimes { simulated_s: last_fall(&self.grf_vertical_n), measured_s: measured, level_n }
+    }
 }
 
 impl StrideSetup {
@@ -196,7 +318,7 @@ impl StrideSetup {
         let t0 = t[0];
         let initial = self.initial_state.unwrap_or_else(|| self.classify_first_sample());
         let law = ControlLaw::new(4, 2, self.nominal.theta().0.to_vec(), self.robust.clone())?;
-        let controller = SwitchedController::new(
+        let mut controller = SwitchedController::new(
             law,
             self.nominal,
             gains.gain_sets(),
@@ -205,10 +327,10 @@ impl StrideSetup {
             self.table.clone(),
             initial,
             t0,
-        )?;
+        )?
+        .with_physics(self.physics)?;
         let (mut q0, mut qd0, mut qdd0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
         self.reference.sample(t0, &mut q0, &mut qd0, &mut qdd0);
-        let mut controller = controller;
         let settings = LoopSettings {
             record_interval_s: dt,
             records: n - 1,
@@ -228,33 +350,26 @@ impl StrideSetup {
         let (record, stats) = match result {
             Ok((r, stats)) if r.len() == n => (r, stats),
             Ok((r, stats)) if r.len() < n => {
-                let t = r.last().map_or(t0, |s| s.t_s);
-                return Ok((
-                    self.failed_run(
-                        stats,
-                        switches,
-                        format!(
-                            "ankle jumped more than 10 degrees between samples at t = {t:.3} s"
-                        ),
-                    ),
-                    None,
-                ));
+                let t_s = r.last().map_or(t0, |s| s.t_s);
+                let why = match controller.violation() {
+                    Some(v) => StrideFailure::LimitExceeded(v),
+                    None => StrideFailure::AnkleJump { t_s },
+                };
+                let mut run = self.failed_run(stats, switches, why);
+                run.switch_log = controller.switch_log().to_vec();
+                run.peak_torque_nm = controller.peak_abs_u();
+                return Ok((run, None));
             }
             Ok((r, _)) => {
                 return Err(ControlError::InvalidReference {
                     reason: format!("recorded {} samples for {n} reference samples", r.len()),
                 });
             }
-            Err(e) => {
-                let source = match &e {
-                    ControlError::Simulation { source, .. } => Some(source.clone()),
-                    _ => None,
-                };
-                return Ok((
-                    self.failed_run(LoopStats::default(), switches, e.to_string()),
-                    source,
-                ));
+            Err(ControlError::Simulation { t_s, source }) => {
+                let why = StrideFailure::from_ode(&source, t_s);
+                return Ok((self.failed_run(LoopStats::default(), switches, why), Some(source)));
             }
+            Err(e) => return Err(e),
         };
         let mut q: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
         let mut u: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
@@ -289,6 +404,30 @@ impl StrideSetup {
                 reference_energy_j: self.reference_energy_j,
             },
         )?;
+        let never_left_swing =
+            self.grf_reference_n.iter().any(|&g| g > crate::fsm::HEEL_LOAD_THRESHOLD_N)
+                && switches
+                    .iter()
+                    .all(|(_, s)| matches!(s, GaitState::SwingFlexion | GaitState::SwingExtension));
+        let failure = if cost.diverged {
+            let jump =
+                q[3].windows(2).position(|w| (w[1] - w[0]).abs() > crate::cost::MAX_ANKLE_JUMP_RAD);
+            Some(match jump {
+                Some(k) => StrideFailure::AnkleJump { t_s: t[k + 1] },
+                None => StrideFailure::NonFiniteSample,
+            })
+        } else if never_left_swing {
+            Some(StrideFailure::NeverLeftSwing)
+        } else {
+            None
+        };
+        let cost = if failure.is_some() { StrideCost::diverged() } else { cost };
+        let switch_log = controller.switch_log().to_vec();
+        let knee_energy = (failure.is_none() && self.physics.knee_energy_split).then(|| {
+            let last = &record[n - 1];
+            let total = -(last.actuator_work_j[2] - record[0].actuator_work_j[2]);
+            self.knee_energy_report(initial, &switch_log, last.knee_split_j, total, t0, t[n - 1])
+        });
         let run = StrideRun {
             time_s: t.to_vec(),
             q,
@@ -300,19 +439,219 @@ impl StrideSetup {
             state,
             switches,
             stats,
-            failure: cost
-                .diverged
-                .then(|| "ankle jumped more than 10 degrees between samples".to_string()),
+            failure,
             cost,
+            peak_torque_nm: controller.peak_abs_u(),
+            switch_log,
+            knee_energy,
         };
         Ok((run, None))
+    }
+
+    /// The split of [`KneeEnergyReport`] from the accumulators at every switch
+    /// and at the end, and the reference part by quadrature.
+    fn knee_energy_report(
+        &self,
+        initial: GaitState,
+        log: &[SwitchRecord],
+        end_accumulators_j: [f64; 4],
+        total_j: f64,
+        t0_s: f64,
+        t_end_s: f64,
+    ) -> KneeEnergyReport {
+        let windows: Vec<(f64, f64)> = log.iter().map(|r| (r.t_s, r.window_end_s)).collect();
+        let mut per_state = vec![KneeEnergySplit::default(); crate::fsm::STATE_COUNT];
+        let mut stride = KneeEnergySplit::default();
+        let mut state = initial;
+        let mut start = (t0_s, [0.0; 4]);
+        let ends = log.iter().map(|r| (r.t_s, r.knee_accumulators_j, Some(r.to)));
+        for (t_s, acc, next) in ends.chain(std::iter::once((t_end_s, end_accumulators_j, None))) {
+            let d = [0, 1, 2, 3].map(|k| acc[k] - start.1[k]);
+            let reference = self.reference_knee_energy_outside(start.0, t_s, &windows);
+            let part = KneeEnergySplit {
+                reference_tracking_j: reference,
+                inertia_gravity_deviation_j: d[0] - reference,
+                vertical_ground_j: d[1],
+                horizontal_friction_j: d[2],
+                switching_transient_j: d[3],
+                total_j: d[0] + d[1] + d[2] + d[3],
+                residual_j: 0.0,
+            };
+            for (into, p) in [(&mut per_state[state.index()], part), (&mut stride, part)] {
+                into.reference_tracking_j += p.reference_tracking_j;
+                into.inertia_gravity_deviation_j += p.inertia_gravity_deviation_j;
+                into.vertical_ground_j += p.vertical_ground_j;
+                into.horizontal_friction_j += p.horizontal_friction_j;
+                into.switching_transient_j += p.switching_transient_j;
+                into.total_j += p.total_j;
+            }
+            start = (t_s, acc);
+            if let Some(to) = next {
+                state = to;
+            }
+        }
+        for p in &mut per_state {
+            p.residual_j = p.total_j - p.parts_sum_j();
+        }
+        // The stride's total is the plant's own knee work state.
+        stride.total_j = total_j;
+        stride.residual_j = total_j - stride.parts_sum_j();
+        KneeEnergyReport { stride, per_state }
+    }
+
+    /// Knee power of the robot's inverse dynamics along the reference
+    /// (without ground force), `-u3(q_d, q_d', q_d'') q_d3'` (W), at `t_s`.
+    fn reference_knee_power_w(&self, t_s: f64, q_ext: &Vector4<f64>) -> f64 {
+        let (mut q, mut qd, mut qdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        self.reference.sample(t_s, &mut q, &mut qd, &mut qdd);
+        let u = self.plant.inverse_dynamics(
+            &Vector4::from(q),
+            &Vector4::from(qd),
+            &Vector4::from(qdd),
+            q_ext,
+        );
+        -u[2] * qd[2]
+    }
+
+    /// `∫ reference_knee_power_w dt` over `[a, b]` minus the parts inside
+    /// `windows` (composite Simpson, panels of at most 0.1 ms).
+    fn reference_knee_energy_outside(&self, a: f64, b: f64, windows: &[(f64, f64)]) -> f64 {
+        let zero = Vector4::zeros();
+        let simpson = |a: f64, b: f64| {
+            if b <= a {
+                return 0.0;
+            }
+            let m = (((b - a) / 1e-4).ceil() as usize).max(1) * 2;
+            let h = (b - a) / m as f64;
+            let mut s =
+                self.reference_knee_power_w(a, &zero) + self.reference_knee_power_w(b, &zero);
+            for k in 1..m {
+                let w = if k % 2 == 1 { 4.0 } else { 2.0 };
+                s += w * self.reference_knee_power_w(a + k as f64 * h, &zero);
+            }
+            s * h / 3.0
+        };
+        let inside: f64 = windows.iter().map(|&(w0, w1)| simpson(w0.max(a), w1.min(b))).sum();
+        simpson(a, b) - inside
+    }
+
+    /// Walks the reference on a grid of at most 0.1 ms (an even number of
+    /// panels, for Simpson's rule) with the contact model's filter states
+    /// integrated along the reference kinematics by RK4 from their steady
+    /// state; calls `f(k, panels, t, q_ext, forces)` at every grid point.
+    fn walk_reference_contact(
+        &self,
+        mut f: impl FnMut(usize, usize, f64, &Vector4<f64>, &hiprobot_dynamics::contact::FootForces),
+    ) {
+        use hiprobot_dynamics::contact::generalized_contact_force;
+        let t = self.reference.time_s();
+        let (a, b) = (t[0], t[t.len() - 1]);
+        let m = (((b - a) / 1e-4).ceil() as usize).max(1) * 2;
+        let h = (b - a) / m as f64;
+        let kin = |t_s: f64| {
+            let (mut q, mut qd, mut qdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            self.reference.sample(t_s, &mut q, &mut qd, &mut qdd);
+            let q = Vector4::from(q);
+            let trig = hiprobot_dynamics::kinematics::LegTrig::new(&q);
+            hiprobot_dynamics::kinematics::foot_kinematics_from_trig(
+                self.plant.params(),
+                &q,
+                &Vector4::from(qd),
+                &trig,
+            )
+        };
+        let filter_rate = |t_s: f64, s: &[f64; 2]| {
+            let (foot, _) = kin(t_s);
+            let mut d = [0.0; 2];
+            self.contact.forces(t_s, &foot, s, &mut d);
+            d
+        };
+        let mut s = [0.0; 2];
+        self.contact.initial_state(&kin(a).0, &mut s);
+        for k in 0..=m {
+            let tk = a + k as f64 * h;
+            let (foot, jac) = kin(tk);
+            let mut d = [0.0; 2];
+            let forces = self.contact.forces(tk, &foot, &s, &mut d);
+            f(k, m, tk, &generalized_contact_force(&jac, &forces), &forces);
+            if k < m {
+                let k1 = filter_rate(tk, &s);
+                let s2 = [s[0] + 0.5 * h * k1[0], s[1] + 0.5 * h * k1[1]];
+                let k2 = filter_rate(tk + 0.5 * h, &s2);
+                let s3 = [s[0] + 0.5 * h * k2[0], s[1] + 0.5 * h * k2[1]];
+                let k3 = filter_rate(tk + 0.5 * h, &s3);
+                let s4 = [s[0] + h * k3[0], s[1] + h * k3[1]];
+                let k4 = filter_rate(tk + h, &s4);
+                for i in 0..2 {
+                    s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+        }
+    }
+
+    /// The robot model's knee energy along the reference, with and without
+    /// the ground force (see [`RobotReferenceEnergy`]): Simpson's rule with
+    /// panels of at most 0.1 ms on the interpolated reference; the contact
+    /// model's force is the one along the reference kinematics (its filter
+    /// states integrated by RK4 on the same grid from their steady state).
+    pub fn reference_energy_robot(&self) -> RobotReferenceEnergy {
+        let (mut without, mut with, mut h) = (0.0, 0.0, 0.0);
+        let zero = Vector4::zeros();
+        let t = self.reference.time_s();
+        self.walk_reference_contact(|k, m, tk, q_ext, _| {
+            h = (t[t.len() - 1] - t[0]) / m as f64;
+            let w = if k == 0 || k == m {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            without += w * self.reference_knee_power_w(tk, &zero);
+            with += w * self.reference_knee_power_w(tk, q_ext);
+        });
+        RobotReferenceEnergy {
+            without_ground_j: without * h / 3.0,
+            with_contact_model_j: with * h / 3.0,
+        }
+    }
+
+    /// The contact model's total vertical force along the reference
+    /// kinematics at the reference's sample times (N): what the Chapter IV
+    /// fit compares with the measured GRF, here on the plant's foot (heel
+    /// offset included).
+    pub fn reference_contact_vertical_n(&self) -> Vec<f64> {
+        let t = self.reference.time_s();
+        let mut out = Vec::with_capacity(t.len());
+        let mut next = 0;
+        self.walk_reference_contact(|_, _, tk, _, f| {
+            while next < t.len() && t[next] <= tk + 1e-9 {
+                out.push(f.heel.vertical_n + f.toe.vertical_n);
+                next += 1;
+            }
+        });
+        out.resize(t.len(), f64::NAN);
+        out
+    }
+
+    /// The same setup with the E3 target of (5.21) set to `target`;
+    /// `human_reference_energy_j` is the human inverse dynamics' value
+    /// (the bundled stride's `reference_energy_j`, which (5.21) means: the
+    /// thesis' `∫ P3,ref dt` is the reference subject's knee power).
+    pub fn with_e3_target(mut self, target: E3Target, human_reference_energy_j: f64) -> Self {
+        self.reference_energy_j = match target {
+            E3Target::HumanInverseDynamics => human_reference_energy_j,
+            E3Target::RobotWithoutGround => self.reference_energy_robot().without_ground_j,
+            E3Target::RobotWithContactModel => self.reference_energy_robot().with_contact_model_j,
+        };
+        self
     }
 
     fn failed_run(
         &self,
         stats: LoopStats,
         switches: Vec<(f64, GaitState)>,
-        why: String,
+        why: StrideFailure,
     ) -> StrideRun {
         StrideRun {
             time_s: self.reference.time_s().to_vec(),
@@ -327,6 +666,9 @@ impl StrideSetup {
             stats,
             cost: StrideCost::diverged(),
             failure: Some(why),
+            switch_log: Vec::new(),
+            peak_torque_nm: [0.0; 4],
+            knee_energy: None,
         }
     }
 
@@ -491,6 +833,7 @@ pub fn demo_setup(threshold_m: Option<f64>) -> Result<StrideSetup, ControlError>
         hip: crate::switched::TABLE_XV_HIP,
         integration: Integration::chapter5(),
         initial_state: None,
+        physics: LoopPhysics::chapter5(),
     })
 }
 
@@ -562,9 +905,12 @@ mod integration_tests {
     use crate::hip::Tolerances;
     use crate::switched::{TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
 
+    /// The integrator studies were made on the as-built loop (all-joint
+    /// feedforward, `z` carried unchanged), whose hard impacts they need.
     fn run(integration: Integration) -> StrideRun {
         let mut setup = demo_setup(Some(0.16)).unwrap();
         setup.integration = integration;
+        setup.physics = LoopPhysics::as_built();
         let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP).unwrap();
         setup.simulate(&gains).unwrap()
     }

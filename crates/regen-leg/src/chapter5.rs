@@ -218,6 +218,7 @@ pub fn bundled_stride(
         hip: TABLE_XV_HIP,
         integration: Integration::chapter5(),
         initial_state: None,
+        physics: controllers::physics::LoopPhysics::as_built(),
     };
     Ok(BundledStride {
         setup,

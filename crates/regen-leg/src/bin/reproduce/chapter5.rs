@@ -310,7 +310,7 @@ fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
     BaselineOut {
         name: name.to_owned(),
         terms: c.into(),
-        failure: run.failure.clone(),
+        failure: run.failure.as_ref().map(ToString::to_string),
         fell_back_to_ros2: run.stats.fell_back_to_ros2,
         fsm: fsm_check(run, run.time_s.last().copied().unwrap_or(0.0)),
     }
@@ -468,7 +468,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
             f.entered_at_s,
             run.stats.accepted_steps,
             t0.elapsed().as_secs_f64(),
-            run.failure.as_deref().map(|f| format!("; failed: {f}")).unwrap_or_default()
+            run.failure.as_ref().map(|f| format!("; failed: {f}")).unwrap_or_default()
         );
         baselines.push(baseline(&format!("gains from {name}"), &run));
     }
@@ -1063,7 +1063,7 @@ fn check_integration(
                 c.cost,
                 c.delta_e3_j,
                 run.stats.accepted_steps,
-                run.failure.as_deref().map(|f| format!(" FAILED: {f}")).unwrap_or_default()
+                run.failure.as_ref().map(|f| format!(" FAILED: {f}")).unwrap_or_default()
             );
             rows.push(Row {
                 gains: name.clone(),
@@ -1078,7 +1078,7 @@ fn check_integration(
                 rhs_calls: run.stats.rhs_calls,
                 min_step_s: run.stats.min_step_s,
                 wall_time_s: wall,
-                failure: run.failure.clone(),
+                failure: run.failure.as_ref().map(ToString::to_string),
             });
         }
     }

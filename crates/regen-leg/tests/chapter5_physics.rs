@@ -1,0 +1,104 @@
+//! The Chapter V loop's physics on the bundled stride with the seed-1
+//! optimum (`tests/data/chapter5_seed1_gains.json`): the knee energy split
+//! closes on the plant's own knee work, bumpless switching bounds the torque
+//! jump at every FSM switch where the as-built loop has kilonewton-metre
+//! spikes, and a loop whose FSM never leaves swing is a failure.
+
+use regen_leg::chapter5::{BundledStride, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
+use regen_leg::controllers::physics::{LoopPhysics, SwitchRule};
+use regen_leg::controllers::stride::StrideFailure;
+use regen_leg::controllers::switched::{SwitchedGains, TABLE_XV_HIP};
+
+fn stride() -> BundledStride {
+    bundled_stride(true, FRICTION_SMOOTHING_M_PER_S).unwrap()
+}
+
+fn seed1() -> SwitchedGains {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/chapter5_seed1_gains.json"),
+    )
+    .unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let gains: Vec<f64> = serde_json::from_value(json["gains"].clone()).unwrap();
+    SwitchedGains::from_vector(&gains, TABLE_XV_HIP).unwrap()
+}
+
+#[test]
+fn knee_energy_split_sums_to_the_knee_work_and_bumpless_switching_bounds_the_jumps() {
+    let s = stride();
+    let gains = seed1();
+    let as_built = LoopPhysics::as_built();
+    for physics in [
+        as_built,
+        LoopPhysics { switching: SwitchRule::ContinuousR, ..as_built },
+        LoopPhysics::chapter5(),
+    ] {
+        let mut setup = s.setup.clone();
+        setup.physics = physics.with_knee_energy_split();
+        let run = setup.simulate(&gains).unwrap();
+        assert!(run.failure.is_none(), "{physics:?}: {:?}", run.failure);
+        let e = run.knee_energy.as_ref().unwrap();
+        // The parts are integrated as separate states, the total is the
+        // plant's knee work state: they agree to rounding because the split
+        // is an exact pointwise identity of the knee row (measured ~1e-12 J);
+        // 1e-6 J is the knee-work tolerance of the integrator.
+        assert!((e.stride.total_j - run.cost.delta_e3_j).abs() < 1e-12);
+        assert!(e.stride.residual_j.abs() < 1e-6, "{physics:?}: {:?}", e.stride);
+        let per_state_total: f64 = e.per_state.iter().map(|p| p.total_j).sum();
+        assert!(
+            (per_state_total - e.stride.total_j).abs() < 1e-6,
+            "{per_state_total} vs {:?}",
+            e.stride
+        );
+        // The reference part over the stride (less the switching windows) is
+        // the robot's inverse dynamics along the reference without ground
+        // force; with five 5 ms windows it differs from the whole-stride value
+        // by what those 25 ms carry (well under 1 J on this stride).
+        let robot = setup.reference_energy_robot();
+        assert!((e.stride.reference_tracking_j - robot.without_ground_j).abs() < 0.5);
+        assert!(run.switch_log.len() >= 4, "{:?}", run.switches);
+        let worst_knee = run.switch_log.iter().map(|r| r.torque_jump()[2]).fold(0.0, f64::max);
+        if physics.switching == SwitchRule::AsBuilt {
+            // The as-built loop's early -> middle stance spike (tens of kN m).
+            assert!(worst_knee > 5_000.0, "as built: {worst_knee} N m");
+        } else {
+            // r continuous: every switch's knee torque jump (at the switch and
+            // in the 5 ms after) stays below 100 N m, the order of the knee's
+            // peak moment in walking (measured 17-40 N m).
+            assert!(worst_knee < 100.0, "{physics:?}: {worst_knee} N m at a switch");
+        }
+    }
+}
+
+#[test]
+fn toe_off_times_are_reported_for_both() {
+    let s = stride();
+    let run = s.setup.simulate(&seed1()).unwrap();
+    let toe = run.toe_off_times(&s.setup.grf_reference_n, 50.0);
+    let (sim, measured) = (toe.simulated_s.unwrap(), toe.measured_s.unwrap());
+    // The measured stride ends at its toe off (9.16 s); the simulated toe
+    // unloads earlier, because the contact model replayed on the reference
+    // kinematics itself unloads at 9.11 s (`docs/chapter5.md`).
+    assert!((measured - s.stride_s.1).abs() < 0.011, "{measured} vs {:?}", s.stride_s);
+    assert!(sim < measured, "{sim} {measured}");
+    let replay = s.setup.reference_contact_vertical_n();
+    let t = s.setup.reference.time_s();
+    let replay_off =
+        (1..t.len()).rev().find(|&k| replay[k - 1] >= 50.0 && replay[k] < 50.0).map(|k| t[k]);
+    assert!(replay_off.is_some_and(|r| r < measured), "{replay_off:?}");
+}
+
+#[test]
+fn a_loop_that_never_leaves_swing_fails() {
+    // Thresholds no load reaches: the FSM stays in swing while the measured
+    // GRF has a whole stance.
+    let s = stride();
+    let mut setup = s.setup.clone();
+    setup.table =
+        regen_leg::controllers::fsm::TransitionTable::with_thresholds(1e9, 1e9, -10.0, 0.04)
+            .unwrap();
+    let run = setup.simulate(&seed1()).unwrap();
+    assert_eq!(run.failure, Some(StrideFailure::NeverLeftSwing));
+    assert!(run.cost.cost.is_infinite());
+}
