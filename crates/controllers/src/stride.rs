@@ -884,6 +884,63 @@ mod tests {
     }
 
     #[test]
+    fn drive_limits_saturate_torque_and_reject_speed() {
+        // In the air the exact loop needs the reference's inverse-dynamics
+        // torques; the unlimited run's peaks set the limits here.
+        use crate::physics::{ActuatorLimits, JointLimit, LimitPolicy, LimitQuantity};
+        let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[0], TABLE_XV_HIP).unwrap();
+        let free = setup().simulate(&gains).unwrap();
+        let knee_peak = free.peak_torque_nm[2];
+        assert!(knee_peak > 1.0, "{:?}", free.peak_torque_nm);
+        let cap = 0.95 * knee_peak;
+        let knee = JointLimit { peak_torque: cap, ..JointLimit::UNLIMITED };
+        let limits = ActuatorLimits {
+            joints: [JointLimit::UNLIMITED, JointLimit::UNLIMITED, knee, JointLimit::UNLIMITED],
+            policy: LimitPolicy::Saturate,
+        };
+        let mut limited = setup();
+        limited.physics = limited.physics.with_limits(limits);
+        let run = limited.simulate(&gains).unwrap();
+        // The command never exceeds the cap. (The loop does not survive it:
+        // with the knee held 5 % below what it needs, the knee's compensator
+        // winds up and, through the knee terms of the ankle row of Y(v, a),
+        // the ankle jumps by 10° within 70 ms: the law has no anti-windup.)
+        assert!(run.peak_torque_nm[2] <= cap * (1.0 + 1e-12), "{} > {cap}", run.peak_torque_nm[2]);
+        assert!(
+            matches!(run.failure, None | Some(StrideFailure::AnkleJump { .. })),
+            "{:?}",
+            run.failure
+        );
+        // The same limit as infeasible, and a speed limit below the
+        // reference's knee speed: typed failures, infinite cost.
+        let mut strict = setup();
+        strict.physics = strict
+            .physics
+            .with_limits(ActuatorLimits { policy: LimitPolicy::Infeasible, ..limits });
+        let run = strict.simulate(&gains).unwrap();
+        assert!(
+            matches!(run.failure, Some(StrideFailure::LimitExceeded(v)) if v.joint == 2 && v.quantity == LimitQuantity::Torque),
+            "{:?}",
+            run.failure
+        );
+        assert!(run.cost.cost.is_infinite());
+        let knee_speed =
+            limited.reference.velocities(2).iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        let slow = JointLimit { peak_speed: 0.5 * knee_speed, ..JointLimit::UNLIMITED };
+        let mut slow_setup = setup();
+        slow_setup.physics = slow_setup.physics.with_limits(ActuatorLimits {
+            joints: [JointLimit::UNLIMITED, JointLimit::UNLIMITED, slow, JointLimit::UNLIMITED],
+            policy: LimitPolicy::Saturate,
+        });
+        let run = slow_setup.simulate(&gains).unwrap();
+        assert!(
+            matches!(run.failure, Some(StrideFailure::LimitExceeded(v)) if v.quantity == LimitQuantity::Speed),
+            "{:?}",
+            run.failure
+        );
+    }
+
+    #[test]
     fn divergent_gains_give_infinite_cost_not_an_error() {
         // Through GainProblem: a gain vector out of (0, inf) is infeasible.
         let setup = setup();
