@@ -15,6 +15,18 @@
 //! to heel strike (the usual gait cycle) or toe off to toe off (the thesis'
 //! Chapter III–V stride starts at toe off), and records the opposite event
 //! inside each stride, hence the stance fraction.
+//!
+//! **Stride windows.** A stride is the closed window of samples from its
+//! starting event to its closing event, both included:
+//! [`Stride::samples`] is `start.index ..= end.index`, written as the
+//! half-open range `start.index..end.index + 1` so that it slices directly.
+//! Each event's index is the first sample of the new phase, so the window's
+//! first and last samples are the first samples of two consecutive stances
+//! (or swings): it spans `end.index - start.index` sample intervals, the
+//! stride's whole duration to within a sample, and a quantity integrated over
+//! it (knee work, the capacitor charge of Chapter III) covers one full cycle.
+//! Two consecutive strides share their boundary sample. Every study of
+//! regen-leg takes a stride's samples through [`Stride::samples`].
 
 use std::ops::Range;
 use std::path::Path;
@@ -210,10 +222,11 @@ impl Stride {
         self.end.time_s - self.start.time_s
     }
 
-    /// Sample range `start.index .. end.index` (first sample of the stride up
-    /// to, excluding, the first sample of the next one).
+    /// The stride's closed sample window, its closing event's sample
+    /// included: `start.index ..= end.index`, as the half-open range
+    /// `start.index..end.index + 1` (see the module docs, "Stride windows").
     pub fn samples(&self) -> Range<usize> {
-        self.start.index..self.end.index
+        self.start.index..self.end.index + 1
     }
 
     /// Fraction of the stride in stance, from the inner event.
@@ -282,7 +295,7 @@ mod tests {
         assert_eq!(kinds, vec![ToeOff, HeelStrike, ToeOff, HeelStrike]);
         let hs = strides(&ev, StrideBoundary::HeelStrike);
         assert_eq!(hs.len(), 1);
-        assert_eq!(hs[0].samples(), 4..8);
+        assert_eq!(hs[0].samples(), 4..9);
         // 50 N crossings: HS 0.03 + 0.01/12, TO 0.05 + 0.01*11/12, HS 0.07 + 0.01/12:
         // stance (0.02 + 0.01*10/12) of 0.04 s = 17/24.
         assert!((hs[0].stance_fraction().unwrap() - 17.0 / 24.0).abs() < 1e-12);

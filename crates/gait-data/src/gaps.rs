@@ -13,6 +13,12 @@
 //! gaps touching the first or last frame are a [`GaitDataError::GapAtEdge`]
 //! error (they cannot be interpolated; extrapolating a marker is guesswork).
 //!
+//! [`fill_short_gaps`] is the fill that loses nothing: it fills the same
+//! short gaps the same way, but leaves a longer or an edge gap missing
+//! (every frame of it NaN, also when the file coded it as zeros) and lists
+//! it in [`GapReport::unfilled`] instead of failing, so that a study can
+//! leave out only the strides that hold one.
+//!
 //! Fill methods ([`FillMethod`]):
 //! * `Linear`: straight line between the two valid neighbours of the gap;
 //! * `Spline`: MATLAB `interp1(..., 'spline')` — a not-a-knot cubic spline
@@ -80,13 +86,54 @@ pub struct Gap {
     pub kind: GapKind,
 }
 
-/// What [`fill_trial_gaps`] did.
+/// Why [`fill_short_gaps`] left a gap missing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UnfilledReason {
+    /// Longer than [`GapPolicy::max_gap_samples`] (the limit is given).
+    TooLong {
+        /// The policy's limit (frames).
+        max_samples: usize,
+    },
+    /// Touches the first or last frame: nothing to interpolate from.
+    AtEdge,
+}
+
+impl fmt::Display for UnfilledReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::TooLong { max_samples } => {
+                write!(f, "longer than the {max_samples}-frame fill limit")
+            }
+            Self::AtEdge => write!(f, "at the edge of the record (cannot be interpolated)"),
+        }
+    }
+}
+
+/// A gap left missing, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnfilledGap {
+    /// The gap.
+    pub gap: Gap,
+    /// Why it was not filled.
+    pub reason: UnfilledReason,
+}
+
+impl UnfilledGap {
+    /// Its frames, `start..start + len`.
+    pub fn frames(&self) -> std::ops::Range<usize> {
+        self.gap.start..self.gap.start + self.gap.len
+    }
+}
+
+/// What [`fill_trial_gaps`] or [`fill_short_gaps`] did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GapReport {
     /// Method used.
     pub method: FillMethod,
     /// Every gap that was filled.
     pub filled: Vec<Gap>,
+    /// Every gap left missing (always empty after [`fill_trial_gaps`]).
+    pub unfilled: Vec<UnfilledGap>,
 }
 
 impl GapReport {
@@ -116,6 +163,14 @@ impl fmt::Display for GapReport {
                 f,
                 "  {}: {} frames from t = {:.3} s (line {}, {:?})",
                 g.column, g.len, g.start_time_s, g.line, g.kind
+            )?;
+        }
+        for u in &self.unfilled {
+            let g = &u.gap;
+            writeln!(
+                f,
+                "  NOT filled: {}: {} frames from t = {:.3} s (line {}): {}",
+                g.column, g.len, g.start_time_s, g.line, u.reason
             )?;
         }
         Ok(())
@@ -202,6 +257,55 @@ pub fn fill_trial_gaps(
     markers: &[&str],
     policy: &GapPolicy,
 ) -> Result<GapReport> {
+    fill(trial, markers, policy, false)
+}
+
+/// Fill the gaps of the markers named in `markers` (all markers when empty)
+/// that [`fill_trial_gaps`] fills, the same way, and leave the others
+/// missing: a gap longer than [`GapPolicy::max_gap_samples`] or touching the
+/// first or last frame keeps its frames, set to NaN (also when coded as
+/// zeros, so no later step can take them for a position), and is listed in
+/// [`GapReport::unfilled`] with its reason.
+///
+/// The spline of [`FillMethod::Spline`] runs through the valid samples
+/// only, so an unfilled gap's frames never shape a filled one.
+///
+/// Nothing is changed when an error is returned.
+///
+/// # Errors
+/// [`GaitDataError::MissingColumn`] (unknown marker),
+/// [`GaitDataError::TooFewSamples`] (fewer than 2 valid frames).
+///
+/// # Example
+/// ```
+/// use gait_data::{data_dirs::bundled_csu_trial, gaps, readers::csu::read_csu_trial};
+/// let mut trial = read_csu_trial(&bundled_csu_trial(), 67.2)?;
+/// let hip = trial.markers.get_mut("RGTRO").expect("a right hip marker");
+/// for k in 100..123 {
+///     hip.x_m[k] = f64::NAN; // 23 frames (0.23 s at 100 Hz) lost
+/// }
+/// let report = gaps::fill_short_gaps(&mut trial, &[], &gaps::GapPolicy::default_for_markers())?;
+/// assert_eq!(report.unfilled.len(), 1);
+/// assert_eq!(report.unfilled[0].frames(), 100..123);
+/// assert!(trial.markers["RGTRO"].y_m[110].is_nan());
+/// # Ok::<(), gait_data::error::GaitDataError>(())
+/// ```
+pub fn fill_short_gaps(
+    trial: &mut Trial2d,
+    markers: &[&str],
+    policy: &GapPolicy,
+) -> Result<GapReport> {
+    fill(trial, markers, policy, true)
+}
+
+/// [`fill_trial_gaps`] (`keep_going = false`: a long or edge gap is an
+/// error) and [`fill_short_gaps`] (`true`: it is left missing and listed).
+fn fill(
+    trial: &mut Trial2d,
+    markers: &[&str],
+    policy: &GapPolicy,
+    keep_going: bool,
+) -> Result<GapReport> {
     let names: Vec<String> = if markers.is_empty() {
         trial.markers.keys().cloned().collect()
     } else {
@@ -212,59 +316,88 @@ pub fn fill_trial_gaps(
     };
     let n = trial.len();
     let mut filled = Vec::new();
+    let mut unfilled = Vec::new();
     let mut new_values = Vec::new();
     for name in &names {
         let m = &trial.markers[name];
         let mask = missing_mask(&m.x_m, &m.y_m, policy.zeros_are_missing);
-        let gap_runs = runs(&mask);
-        if gap_runs.is_empty() {
+        let all_runs = runs(&mask);
+        if all_runs.is_empty() {
             continue;
         }
-        for &(start, len, _) in &gap_runs {
+        let mut gap_runs = Vec::with_capacity(all_runs.len());
+        let mut left = Vec::new();
+        for &(start, len, kind) in &all_runs {
             let line = trial.line_of_frame(start);
-            if start == 0 || start + len == n {
-                return Err(GaitDataError::GapAtEdge {
-                    path: trial.source.clone(),
-                    line,
-                    column: name.clone(),
-                    edge: if start == 0 { "start" } else { "end" },
-                    gap_samples: len,
-                });
-            }
-            if len > policy.max_gap_samples {
-                return Err(GaitDataError::GapTooLong {
-                    path: trial.source.clone(),
-                    line,
-                    column: name.clone(),
-                    start_time_s: trial.time_s[start],
-                    gap_samples: len,
-                    max_samples: policy.max_gap_samples,
-                });
-            }
-        }
-        let x = fill_column(&trial.time_s, &m.x_m, &mask, &gap_runs, policy.method, name)?;
-        let y = fill_column(&trial.time_s, &m.y_m, &mask, &gap_runs, policy.method, name)?;
-        new_values.push((name.clone(), x, y));
-        for (start, len, kind) in gap_runs {
-            filled.push(Gap {
+            let reason = if start == 0 || start + len == n {
+                if !keep_going {
+                    return Err(GaitDataError::GapAtEdge {
+                        path: trial.source.clone(),
+                        line,
+                        column: name.clone(),
+                        edge: if start == 0 { "start" } else { "end" },
+                        gap_samples: len,
+                    });
+                }
+                Some(UnfilledReason::AtEdge)
+            } else if len > policy.max_gap_samples {
+                if !keep_going {
+                    return Err(GaitDataError::GapTooLong {
+                        path: trial.source.clone(),
+                        line,
+                        column: name.clone(),
+                        start_time_s: trial.time_s[start],
+                        gap_samples: len,
+                        max_samples: policy.max_gap_samples,
+                    });
+                }
+                Some(UnfilledReason::TooLong { max_samples: policy.max_gap_samples })
+            } else {
+                None
+            };
+            let gap = Gap {
                 column: name.clone(),
                 start,
                 len,
                 start_time_s: trial.time_s[start],
-                line: trial.line_of_frame(start),
+                line,
                 kind,
-            });
+            };
+            match reason {
+                Some(reason) => left.push(UnfilledGap { gap, reason }),
+                None => {
+                    gap_runs.push((start, len, kind));
+                    filled.push(gap);
+                }
+            }
         }
+        let (mut x, mut y) = if gap_runs.is_empty() {
+            (m.x_m.clone(), m.y_m.clone())
+        } else {
+            (
+                fill_column(&trial.time_s, &m.x_m, &mask, &gap_runs, policy.method, name)?,
+                fill_column(&trial.time_s, &m.y_m, &mask, &gap_runs, policy.method, name)?,
+            )
+        };
+        for u in &left {
+            for k in u.frames() {
+                x[k] = f64::NAN;
+                y[k] = f64::NAN;
+            }
+        }
+        new_values.push((name.clone(), x, y));
+        unfilled.extend(left);
     }
     for (name, x, y) in new_values {
         let m = trial.markers.get_mut(&name).expect("name taken from the map above");
         m.x_m = x;
         m.y_m = y;
     }
-    Ok(GapReport { method: policy.method, filled })
+    Ok(GapReport { method: policy.method, filled, unfilled })
 }
 
-/// Fill one coordinate at the masked frames (gaps already checked to be interior).
+/// Fill one coordinate at the `gap_runs` frames (interior gaps); the
+/// spline runs through the frames `mask` marks valid.
 fn fill_column(
     time_s: &[f64],
     v: &[f64],
@@ -368,6 +501,38 @@ mod tests {
         for (i, xi) in x.iter().enumerate().take(10).skip(7) {
             assert!((t.marker("M").unwrap().x_m[i] - xi).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn short_fill_fills_short_gaps_and_leaves_long_and_edge_ones_missing() {
+        let nan = f64::NAN;
+        // x = 1, 2, ..: a short NaN gap (frame 2), a 3-frame zero-coded gap
+        // (frames 5-7) over the limit of 2, and an edge gap (frame 10).
+        let x = vec![1.0, 2.0, nan, 4.0, 5.0, 0.0, 0.0, 0.0, 9.0, 10.0, nan];
+        let y = vec![1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0];
+        let mut t = trial(x, y);
+        let policy =
+            GapPolicy { max_gap_samples: 2, zeros_are_missing: true, method: FillMethod::Linear };
+        assert!(fill_trial_gaps(&mut t.clone(), &[], &policy).is_err());
+        let r = fill_short_gaps(&mut t, &[], &policy).unwrap();
+        let m = t.marker("M").unwrap();
+        assert!((m.x_m[2] - 3.0).abs() < 1e-12, "short gap filled on the line");
+        assert_eq!(r.filled.len(), 1);
+        assert_eq!(r.filled[0].start, 2);
+        assert_eq!(r.unfilled.len(), 2);
+        assert_eq!(r.unfilled[0].frames(), 5..8);
+        assert_eq!(r.unfilled[0].reason, UnfilledReason::TooLong { max_samples: 2 });
+        assert_eq!(r.unfilled[0].gap.kind, GapKind::Zero);
+        assert_eq!(r.unfilled[0].gap.line, 7);
+        assert_eq!(r.unfilled[1].frames(), 10..11);
+        assert_eq!(r.unfilled[1].reason, UnfilledReason::AtEdge);
+        for k in [5, 6, 7, 10] {
+            assert!(m.x_m[k].is_nan() && m.y_m[k].is_nan(), "frame {k} left missing as NaN");
+        }
+        for k in [0, 1, 3, 4, 8, 9] {
+            assert!(m.x_m[k].is_finite());
+        }
+        assert!(r.to_string().contains("NOT filled: M: 3 frames"));
     }
 
     #[test]

@@ -36,7 +36,7 @@ fn csu_trial_events_match_readme() {
     let t = strides(&ev, StrideBoundary::ToeOff);
     assert_eq!(t.len(), 1);
     assert!((t[0].duration_s() - 1.19).abs() <= 0.02);
-    assert!(t[0].samples().len() >= 118 && t[0].samples().len() <= 120);
+    assert!(t[0].samples().len() >= 119 && t[0].samples().len() <= 121);
 }
 
 #[test]
