@@ -51,4 +51,21 @@ pub enum StudyError {
         /// What it lacks.
         reason: String,
     },
+    /// Every stride of the trial holds a marker gap too long to fill.
+    #[error(
+        "{}: no complete stride left: all {strides} heel-strike strides hold an unfilled marker gap ({}); raise --max-gap or use another trial",
+        path.display(),
+        reasons.join("; ")
+    )]
+    NoCompleteStride {
+        /// The trial file.
+        path: PathBuf,
+        /// Heel-strike strides of the trial.
+        strides: usize,
+        /// Why each was left out.
+        reasons: Vec<String>,
+    },
+    /// A knee stride's input (a CSV file, a trial's stride) is unusable.
+    #[error(transparent)]
+    KneeStride(#[from] crate::knee_stride::KneeStrideError),
 }

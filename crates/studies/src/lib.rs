@@ -8,9 +8,12 @@
 //! files, CSV, JSON, SVG plots). The `reproduce` binary behind
 //! `cargo xtask reproduce chapterN` is argument parsing on top of them.
 
+pub mod chapter2;
+pub mod chapter3;
 pub mod chapter5;
 pub mod diagnostic;
 pub mod error;
+pub mod knee_stride;
 pub mod pipeline;
 pub mod report;
 pub mod trial;

@@ -1,8 +1,10 @@
-//! End-to-end test of `reproduce chapter3 --quick` (BBO shrunk to 40 x 20,
-//! polishes to 100 evaluations): the binary runs on the thesis' CC stride
+//! End-to-end test of Chapter III, quick (BBO shrunk to 40 x 20, polishes
+//! to 100 evaluations): `studies::chapter3::run` on the thesis' CC stride
 //! when `REGEN_LEG_DATA_DIR` is set (CI) and on the bundled CSU stride
-//! otherwise, writes its files atomically, and `summary.json` carries every
-//! key the issue lists, in SI units, with five trials per designed model.
+//! otherwise, its report written atomically, and `summary.json` carrying
+//! every key scripts read, in SI units, with five trials per designed model.
+//! One smoke test runs the `reproduce` binary on the bundled trial and checks
+//! that its charge is the library route's to the last bit.
 //!
 //! On the CC stride the fixed-parameter rows are checked against the
 //! thesis' printed values (Table IV: 0.3932 C, 11.94 J, 26.58 J, 1421 N;
@@ -13,7 +15,13 @@
 use std::path::Path;
 use std::process::Command;
 
+use actuator::model::Actuator;
+use actuator::params::DesignParams;
+use actuator::simulate::simulate_stride;
 use serde_json::Value;
+use studies::chapter3::{Config, REPORT_SUBSTEPS, run};
+use studies::knee_stride::knee_stride_from_trial;
+use studies::trial::{TrialSpec, load};
 
 fn number(summary: &Value, path: &[&str]) -> f64 {
     let mut v = summary;
@@ -33,15 +41,10 @@ fn within(what: &str, ours: f64, thesis: f64, rel: f64) {
 fn chapter3_quick_writes_every_summary_key() {
     let out_root = std::env::temp_dir().join(format!("regen-leg-ch3-{}", std::process::id()));
     let data = gait_data::data_dirs::shared_data_dir();
-    let mut command = Command::new(env!("CARGO_BIN_EXE_reproduce"));
-    command.args(["chapter3", "--quick"]).env("REGEN_LEG_REPRODUCE_DIR", &out_root);
-    let output = command.output().expect("reproduce binary runs");
-    assert!(
-        output.status.success(),
-        "reproduce chapter3 --quick failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let report = run(&Config { quick: true, ..Config::default() }).expect("chapter 3 runs");
     let dir = out_root.join("chapter3");
+    let index = report.write(&dir).expect("report written");
+    assert!(index.ends_with("index.html") && index.exists());
     let summary: Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written"),
     )
@@ -144,5 +147,81 @@ fn chapter3_quick_writes_every_summary_key() {
         .collect();
     assert!(leftovers.is_empty(), "temporary files left behind: {leftovers:?}");
     assert!(Path::new(&dir.join("table.txt")).exists());
+    std::fs::remove_dir_all(&out_root).expect("cleanup");
+}
+
+/// The bundled trial's first heel-strike stride, Table IV basic design: the
+/// documented library route (gap-filled trial, `Stride::samples()`,
+/// `knee_stride`, the one bridge to the actuator) and `reproduce chapter3
+/// --input` give the same charge gain, bit for bit.
+#[test]
+fn bundled_stride_charge_is_one_number_library_and_binary() {
+    use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
+    use gait_data::gaps::{GapPolicy, fill_trial_gaps};
+    use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
+    use studies::knee_stride::KneeStride;
+
+    // By hand from gait-data, as the gait-data docs describe it.
+    let path = gait_data::data_dirs::bundled_csu_trial();
+    let mut trial = gait_data::readers::csu::read_csu_trial(&path, 67.2).unwrap();
+    let names = ["RSHO", "RGTRO", "RLEK", "RLM", "RHEE", "RMT5"];
+    fill_trial_gaps(&mut trial, &names, &GapPolicy::default_for_markers()).unwrap();
+    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
+    let fy = &trial.force_plate().unwrap().fy_n;
+    let events =
+        detect_events(&trial.source, &trial.time_s, fy, &EventConfig::default_50n()).unwrap();
+    let stride = strides(&events, StrideBoundary::HeelStrike)[0];
+    let by_hand = KneeStride::from_gait_data(
+        id.knee_stride(stride.samples(), 67.2, &trial.source).unwrap(),
+        "by hand",
+        false,
+    );
+    // Through studies' own path.
+    let (library, excluded) =
+        knee_stride_from_trial(&load(&TrialSpec::bundled()).unwrap(), None).unwrap();
+    assert!(excluded.is_empty());
+    assert_eq!(library.time_s.len(), stride.end.index - stride.start.index + 1, "closed window");
+    assert_eq!(by_hand.time_s, library.time_s);
+    assert_eq!(by_hand.knee_moment_nm, library.knee_moment_nm);
+    let charge = |k: &KneeStride| {
+        let r = k.reference(REPORT_SUBSTEPS).unwrap();
+        simulate_stride(&Actuator::basic(DesignParams::table_iv()).unwrap(), &r)
+            .unwrap()
+            .summary
+            .charge_gain_c
+    };
+    let q_library = charge(&library);
+    assert_eq!(charge(&by_hand).to_bits(), q_library.to_bits());
+
+    // The binary on the same trial.
+    let out_root = std::env::temp_dir().join(format!("regen-leg-ch3-bin-{}", std::process::id()));
+    let bundled = path.display().to_string();
+    let output = Command::new(env!("CARGO_BIN_EXE_reproduce"))
+        .args(["chapter3", "--quick", "--input", &bundled, "--mass", "67.2"])
+        .env("REGEN_LEG_REPRODUCE_DIR", &out_root)
+        .output()
+        .expect("reproduce binary runs");
+    assert!(
+        output.status.success(),
+        "reproduce chapter3 --input failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    // The shortest decimal that names an f64 names exactly one: equal text
+    // is equal bits (no parse rounding in between).
+    let text = std::fs::read_to_string(out_root.join("chapter3").join("summary.json")).unwrap();
+    let group = text.find("\"basic_table_iv\"").expect("basic_table_iv in summary.json");
+    let key = "\"charge_gain_C\":";
+    let at = group + text[group..].find(key).expect("its charge_gain_C") + key.len();
+    let q_binary: String = text[at..]
+        .trim_start()
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || matches!(c, '.' | '-' | 'e' | 'E' | '+'))
+        .collect();
+    assert_eq!(
+        q_binary,
+        serde_json::to_string(&q_library).unwrap(),
+        "binary vs library charge (C)"
+    );
+    assert!(out_root.join("chapter3").join("index.html").exists());
     std::fs::remove_dir_all(&out_root).expect("cleanup");
 }

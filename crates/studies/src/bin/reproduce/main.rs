@@ -1,7 +1,9 @@
 //! The `reproduce` binary behind `cargo xtask reproduce chapterN`.
 //!
-//! Each chapter is one module with a `run(args)` function; outputs go under
-//! `target/reproduce/<chapter>/`, written atomically.
+//! Each chapter is one module with a `run(args)` function that parses its
+//! arguments into the chapter's `studies::chapterN::Config`, runs the
+//! study, writes its report under `target/reproduce/<chapter>/` (atomic
+//! files and an `index.html`) and prints its table.
 
 use std::error::Error;
 use std::process::ExitCode;
@@ -19,6 +21,83 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The trial options every chapter shares: `--input FILE --mass KG`
+/// (both, or neither for the bundled trial), `--side R|L`,
+/// `--markers GTRO,LEK,LM,HEE,MT5[,SHO]` and `--max-gap N`.
+#[derive(Default)]
+struct TrialArgs {
+    input: Option<std::path::PathBuf>,
+    mass_kg: Option<f64>,
+    side: Option<String>,
+    markers: Option<Vec<String>>,
+    max_gap: Option<usize>,
+}
+
+impl TrialArgs {
+    /// Takes `arg` (and its value from `it`) if it is a trial option.
+    fn take(
+        &mut self,
+        arg: &str,
+        it: &mut std::slice::Iter<'_, String>,
+    ) -> Result<bool, Box<dyn Error>> {
+        let mut value =
+            |name: &str| it.next().cloned().ok_or_else(|| format!("`{name}` needs a value"));
+        match arg {
+            "--input" => self.input = Some(value("--input")?.into()),
+            "--mass" => {
+                let v = value("--mass")?;
+                self.mass_kg =
+                    Some(v.parse().map_err(|_| format!("--mass: `{v}` is not a number"))?);
+            }
+            "--side" => self.side = Some(value("--side")?),
+            "--markers" => {
+                self.markers =
+                    Some(value("--markers")?.split(',').map(|s| s.trim().to_owned()).collect());
+            }
+            "--max-gap" => {
+                let v = value("--max-gap")?;
+                self.max_gap =
+                    Some(v.parse().map_err(|_| format!("--max-gap: `{v}` is not a whole number"))?);
+            }
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// Whether a trial file was named.
+    fn has_input(&self) -> bool {
+        self.input.is_some() || self.mass_kg.is_some()
+    }
+
+    /// The trial spec (validated by the study).
+    fn spec(&self) -> Result<studies::trial::TrialSpec, Box<dyn Error>> {
+        let mut spec = match (&self.input, self.mass_kg) {
+            (None, None) => studies::trial::TrialSpec::bundled(),
+            (Some(i), Some(m)) => studies::trial::TrialSpec::file(i, m),
+            (Some(_), None) => {
+                return Err("--input needs --mass KG (the subject's body mass)".into());
+            }
+            (None, Some(_)) => return Err("--mass is only meaningful with --input FILE".into()),
+        };
+        if self.side.is_some() {
+            spec.side.clone_from(&self.side);
+        }
+        spec.markers.clone_from(&self.markers);
+        if let Some(g) = self.max_gap {
+            spec.max_gap_frames = g;
+        }
+        spec.validate()?;
+        Ok(spec)
+    }
+}
+
+/// Creates the chapter's output folder and returns it (canonical).
+fn output_folder(chapter: &str) -> Result<std::path::PathBuf, Box<dyn Error>> {
+    let out = studies::report::output_dir(chapter);
+    std::fs::create_dir_all(&out)?;
+    Ok(out.canonicalize().unwrap_or(out))
 }
 
 fn try_main() -> Result<(), Box<dyn Error>> {
