@@ -328,6 +328,22 @@ fn concat(parts: impl Iterator<Item = Vec<f64>>) -> Vec<f64> {
     parts.flatten().collect()
 }
 
+/// `v` (segments of `lens` samples one after the other) with a NaN after
+/// each segment but the last, so that a plot lifts its pen over what was
+/// left out.
+fn pen_up(v: &[f64], lens: &[usize]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(v.len() + lens.len());
+    let mut at = 0;
+    for (k, &n) in lens.iter().enumerate() {
+        out.extend_from_slice(&v[at..(at + n).min(v.len())]);
+        at += n;
+        if k + 1 < lens.len() {
+            out.push(f64::NAN);
+        }
+    }
+    out
+}
+
 /// Runs Chapter II on the trial of `config` (module docs); progress on stderr.
 ///
 /// # Errors
@@ -407,6 +423,8 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         segments.push(Segment { range: range.clone(), trial, aligned, reference, id });
     }
     let t = concat(segments.iter().map(|s| s.reference.time_s.clone()));
+    let lens: Vec<usize> = segments.iter().map(|s| s.reference.time_s.len()).collect();
+    let pr = |v: &[f64]| pen_up(v, &lens);
     let n = t.len();
     let joint = |j: usize, f: fn(&gait_data::resample::ResampledSignal) -> &Vec<f64>| {
         concat(segments.iter().map(|s| f(&s.reference.joints[j]).clone()))
@@ -558,28 +576,42 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
                 .sum();
             knee_work.push(w);
         }
+        let id_lens: Vec<usize> = ids.iter().map(|id| id.time_s.len()).collect();
+        let pk = |v: &[f64]| pen_up(v, &id_lens);
         let figure = Figure::new(2)
-            .panel(
-                LinePlot::new("Knee moment (flexion +)", "time (s)", "N m/kg")
-                    .series("knee", &id_t, &knee_m),
-            )
-            .panel(LinePlot::new("Knee power", "time (s)", "W/kg").series("knee", &id_t, &knee_p))
-            .panel(
-                LinePlot::new("Ankle moment (plantarflexion +)", "time (s)", "N m/kg")
-                    .series("ankle", &id_t, &ankle_m),
-            )
-            .panel(
-                LinePlot::new("Ankle power", "time (s)", "W/kg").series("ankle", &id_t, &ankle_p),
-            )
+            .panel(LinePlot::new("Knee moment (flexion +)", "time (s)", "N m/kg").series(
+                "knee",
+                &pk(&id_t),
+                &pk(&knee_m),
+            ))
+            .panel(LinePlot::new("Knee power", "time (s)", "W/kg").series(
+                "knee",
+                &pk(&id_t),
+                &pk(&knee_p),
+            ))
+            .panel(LinePlot::new("Ankle moment (plantarflexion +)", "time (s)", "N m/kg").series(
+                "ankle",
+                &pk(&id_t),
+                &pk(&ankle_m),
+            ))
+            .panel(LinePlot::new("Ankle power", "time (s)", "W/kg").series(
+                "ankle",
+                &pk(&id_t),
+                &pk(&ankle_p),
+            ))
             .panel(
                 LinePlot::new("Ground reaction force", "time (s)", "N")
-                    .series("vertical", &id_t, &fy)
-                    .series("forward", &id_t, &fx),
+                    .series("vertical", &pk(&id_t), &pk(&fy))
+                    .series("forward", &pk(&id_t), &pk(&fx)),
             )
             .panel(
                 LinePlot::new("Knee flexion: IK (-q3) vs leg2d", "time (s)", "rad")
-                    .series("-q3 (IK, spline)", &t, &q3.iter().map(|v| -v).collect::<Vec<_>>())
-                    .dashed_series("leg2d (6 Hz)", &id_t, &knee_a),
+                    .series(
+                        "-q3 (IK, spline)",
+                        &pr(&t),
+                        &pr(&q3.iter().map(|v| -v).collect::<Vec<_>>()),
+                    )
+                    .dashed_series("leg2d (6 Hz)", &pk(&id_t), &pk(&knee_a)),
             );
         kinetics = Some((csv, figure));
     } else {
@@ -599,12 +631,12 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         figure7 = figure7
             .panel(
                 LinePlot::new(&format!("{title} (position)"), "time (s)", unit)
-                    .dashed_series("IK", &t, &raw)
-                    .series("spline (decimated)", &t, &position(j)),
+                    .dashed_series("IK", &pr(&t), &pr(&raw))
+                    .series("spline (decimated)", &pr(&t), &pr(&position(j))),
             )
             .panel(
                 LinePlot::new(&format!("{title} (velocity)"), "time (s)", &format!("{unit}/s"))
-                    .series("spline", &t, &joint(j, |s| &s.velocity)),
+                    .series("spline", &pr(&t), &pr(&joint(j, |s| &s.velocity))),
             )
             .panel(
                 LinePlot::new(
@@ -612,7 +644,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
                     "time (s)",
                     &format!("{unit}/s²"),
                 )
-                .series("spline", &t, &joint(j, |s| &s.acceleration)),
+                .series("spline", &pr(&t), &pr(&joint(j, |s| &s.acceleration))),
             );
     }
 
