@@ -124,6 +124,9 @@ pub struct Summary {
     pub strides_toe_off_to_toe_off: usize,
     /// Heel-strike strides left out for an unfilled marker gap.
     pub strides_excluded: usize,
+    /// Numbers (from 1, among all heel-strike strides of the trial) of the
+    /// strides processed, in the order of the per-stride values.
+    pub strides_used: Vec<usize>,
     /// IK RMS residual (m).
     pub ik_rms_residual_m: f64,
     /// IK RMS residual per marker (m).
@@ -667,6 +670,10 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         strides: used.len(),
         strides_toe_off_to_toe_off: n_to_strides,
         strides_excluded: diagnostics.iter().filter(|d| d.code == "stride_excluded_gap").count(),
+        strides_used: events.as_ref().map_or_else(Vec::new, |ev| {
+            let all = strides(ev, StrideBoundary::HeelStrike);
+            used.iter().filter_map(|u| all.iter().position(|a| a == u).map(|i| i + 1)).collect()
+        }),
         ik_rms_residual_m: lm_run.rms_residual_m,
         ik_rms_per_marker_m: lm_run.rms_per_marker_m,
         ik_marker_order: MARKER_NAMES,
@@ -834,7 +841,8 @@ impl Report {
             let _ = writeln!(o, "  knee angle, IK vs leg2d     {d:.2} deg RMS");
         }
         for (k, w) in s.knee_net_work_per_stride_j_per_kg.iter().enumerate() {
-            let _ = writeln!(o, "  knee net work, stride {}     {w:.3} J/kg", k + 1);
+            let number = s.strides_used.get(k).copied().unwrap_or(k + 1);
+            let _ = writeln!(o, "  knee net work, stride {number}     {w:.3} J/kg");
         }
         for d in &s.diagnostics {
             let _ = writeln!(o, "  {d}");

@@ -71,6 +71,7 @@ fn a_23_sample_hip_gap_leaves_out_only_its_stride() {
     let s = &report.summary;
     assert_eq!((s.strides, s.strides_excluded), (1, 1));
     assert_eq!(s.segments, vec![[83, 301]]);
+    assert_eq!(s.strides_used, vec![2]);
     assert_eq!(s.gap_samples_unfilled, 23);
     assert!(s.diagnostics.iter().any(|d| d.code == "stride_excluded_gap"
         && d.message.contains("heel-strike stride 1 ")));
@@ -80,6 +81,7 @@ fn a_23_sample_hip_gap_leaves_out_only_its_stride() {
     // to the inverse dynamics' filter edge effect (the segment starts 0.6 s
     // before the stride).
     let full = run(&Config::bundled()).unwrap();
+    assert_eq!(full.summary.strides_used, vec![1, 2]);
     let (w, w_full) =
         (s.knee_net_work_per_stride_j_per_kg[0], full.summary.knee_net_work_per_stride_j_per_kg[1]);
     assert!((w - w_full).abs() < 0.02 * w_full.abs(), "stride 2 knee work {w} vs {w_full} J/kg");
