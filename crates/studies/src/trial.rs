@@ -151,6 +151,39 @@ impl LoadedTrial {
     pub fn is_complete(&self) -> bool {
         self.gaps.unfilled.is_empty()
     }
+
+    /// For a study that needs the whole record: an error for the first gap
+    /// left unfilled (as [`gait_data::gaps::fill_trial_gaps`] would have
+    /// failed), `Ok` when there is none.
+    ///
+    /// # Errors
+    /// [`gait_data::error::GaitDataError::GapTooLong`] or
+    /// [`gait_data::error::GaitDataError::GapAtEdge`] naming the file, line
+    /// and marker.
+    pub fn require_complete(&self) -> Result<(), StudyError> {
+        use gait_data::error::GaitDataError;
+        use gait_data::gaps::UnfilledReason;
+        let Some(u) = self.gaps.unfilled.first() else { return Ok(()) };
+        let g = &u.gap;
+        Err(match u.reason {
+            UnfilledReason::TooLong { max_samples } => GaitDataError::GapTooLong {
+                path: self.trial.source.clone(),
+                line: g.line,
+                column: g.column.clone(),
+                start_time_s: g.start_time_s,
+                gap_samples: g.len,
+                max_samples,
+            },
+            UnfilledReason::AtEdge => GaitDataError::GapAtEdge {
+                path: self.trial.source.clone(),
+                line: g.line,
+                column: g.column.clone(),
+                edge: if g.start == 0 { "start" } else { "end" },
+                gap_samples: g.len,
+            },
+        }
+        .into())
+    }
 }
 
 /// Reads a trial in any supported format: Winter's Table A.1 CSV (with the

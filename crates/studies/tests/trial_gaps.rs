@@ -55,6 +55,15 @@ fn a_23_sample_hip_gap_leaves_out_only_its_stride() {
     assert_eq!(loaded.gaps.unfilled[0].gap.column, "RGTRO");
     assert_eq!(loaded.gaps.unfilled[0].frames(), 60..83);
     assert!(loaded.trial.markers["RGTRO"].x_m[70].is_nan());
+    assert!(matches!(
+        loaded.require_complete(),
+        Err(StudyError::GaitData(gait_data::error::GaitDataError::GapTooLong {
+            gap_samples: 23,
+            max_samples: 10,
+            ..
+        }))
+    ));
+    assert!(load(&TrialSpec::bundled()).unwrap().require_complete().is_ok());
     let events = gait_events(&loaded).unwrap().unwrap();
     let (kept, excluded) = usable_strides(&loaded, &events);
     assert_eq!(kept.len(), 1);
