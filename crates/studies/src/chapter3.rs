@@ -482,11 +482,60 @@ pub struct BboComplex {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ThesisValues {
     /// Table IV, basic model.
-    pub basic_table_iv: serde_json::Value,
+    pub basic_table_iv: ThesisBasic,
     /// Table IV, complex model.
-    pub complex_table_iv: serde_json::Value,
+    pub complex_table_iv: ThesisComplex,
     /// Table V, trials 1-5.
-    pub generalized_table_v: Vec<serde_json::Value>,
+    pub generalized_table_v: Vec<ThesisGeneralized>,
+}
+
+/// Table IV, basic model, as printed (§3.3.1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ThesisBasic {
+    /// Charge gain (C).
+    #[serde(rename = "charge_gain_C")]
+    pub charge_gain_c: f64,
+    /// Capacitor energy gain (J).
+    #[serde(rename = "energy_gain_J")]
+    pub energy_gain_j: f64,
+    /// Net human input (J).
+    #[serde(rename = "human_energy_J")]
+    pub human_energy_j: f64,
+    /// Peak axial force (N).
+    #[serde(rename = "peak_axial_force_N")]
+    pub peak_axial_force_n: f64,
+    /// Tracking RMS (rad).
+    pub tracking_rms_rad: f64,
+}
+
+/// Table IV, complex model, as printed (§3.3.2).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ThesisComplex {
+    /// Charge gain (C).
+    #[serde(rename = "charge_gain_C")]
+    pub charge_gain_c: f64,
+    /// Capacitor energy gain (J).
+    #[serde(rename = "energy_gain_J")]
+    pub energy_gain_j: f64,
+    /// Lowest screw efficiency.
+    pub min_screw_efficiency: f64,
+    /// Preload (N).
+    #[serde(rename = "preload_N")]
+    pub preload_n: f64,
+}
+
+/// One Table V trial, as printed (§3.3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ThesisGeneralized {
+    /// Charge gain (C).
+    #[serde(rename = "charge_gain_C")]
+    pub charge_gain_c: f64,
+    /// Capacitor energy gain (J).
+    #[serde(rename = "energy_gain_J")]
+    pub energy_gain_j: f64,
+    /// Friction loss (J).
+    #[serde(rename = "friction_loss_J")]
+    pub friction_loss_j: f64,
 }
 
 /// `summary.json` of Chapter III.
@@ -1009,10 +1058,11 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     let mut gen_trials = Vec::new();
     for trial in gen_runs {
         let Trial { seed, run, best, secs, polished } = trial;
-        let polished = polished.ok_or(StudyError::Option {
-            option: "polish",
-            reason: "a generalized trial ran without its polish".into(),
-        })?;
+        // Each generalized job polishes in its thread; the same polish here otherwise.
+        let polished = match polished {
+            Some(p) => p,
+            None => gen_polish_problem.polish(&best, polish_evaluations)?,
+        };
         let sim = resimulate(&Actuator::generalized(best)?, &report_ref, &bbo_ref)?;
         let polished_sim = simulate_stride(&Actuator::generalized(polished.design)?, &report_ref)?;
         check_charge(&format!("BBO generalized optimum, seed {seed}"), &sim, &mut found);
@@ -1029,10 +1079,10 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     let mut complex_trials = Vec::new();
     for (trial_index, trial) in complex_runs.into_iter().enumerate() {
         let Trial { seed, run, best, secs, polished } = trial;
-        let polished = polished.ok_or(StudyError::Option {
-            option: "polish",
-            reason: "a complex trial ran without its polish".into(),
-        })?;
+        let polished = match polished {
+            Some(p) => p,
+            None => complex_polish_problem.polish(&best, polish_evaluations)?,
+        };
         let name = format!("bbo_complex_trial{}", trial_index + 1);
         let act = complex_polish_problem.actuator(best)?;
         let preload_n = match act.friction() {
@@ -1204,11 +1254,26 @@ fn summarize(
         bbo_wall_time_s: runs.bbo_secs,
         bbo_threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
         thesis: ThesisValues {
-            basic_table_iv: serde_json::json!({ "charge_gain_C": thesis::BASIC_CHARGE_C, "energy_gain_J": thesis::BASIC_ENERGY_J, "human_energy_J": thesis::HUMAN_ENERGY_J, "peak_axial_force_N": thesis::PEAK_AXIAL_FORCE_N, "tracking_rms_rad": thesis::BASIC_RMS_RAD }),
-            complex_table_iv: serde_json::json!({ "charge_gain_C": thesis::COMPLEX_CHARGE_C, "energy_gain_J": thesis::COMPLEX_ENERGY_J, "min_screw_efficiency": thesis::COMPLEX_MIN_EFFICIENCY, "preload_N": thesis::PRELOAD_N }),
+            basic_table_iv: ThesisBasic {
+                charge_gain_c: thesis::BASIC_CHARGE_C,
+                energy_gain_j: thesis::BASIC_ENERGY_J,
+                human_energy_j: thesis::HUMAN_ENERGY_J,
+                peak_axial_force_n: thesis::PEAK_AXIAL_FORCE_N,
+                tracking_rms_rad: thesis::BASIC_RMS_RAD,
+            },
+            complex_table_iv: ThesisComplex {
+                charge_gain_c: thesis::COMPLEX_CHARGE_C,
+                energy_gain_j: thesis::COMPLEX_ENERGY_J,
+                min_screw_efficiency: thesis::COMPLEX_MIN_EFFICIENCY,
+                preload_n: thesis::PRELOAD_N,
+            },
             generalized_table_v: thesis::TABLE_V
                 .iter()
-                .map(|(q, e, f)| serde_json::json!({"charge_gain_C": q, "energy_gain_J": e, "friction_loss_J": f}))
+                .map(|&(charge_gain_c, energy_gain_j, friction_loss_j)| ThesisGeneralized {
+                    charge_gain_c,
+                    energy_gain_j,
+                    friction_loss_j,
+                })
                 .collect(),
         },
         diagnostics,
