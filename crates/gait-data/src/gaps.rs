@@ -44,7 +44,8 @@ pub enum FillMethod {
 /// What counts as a gap and what is filled.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GapPolicy {
-    /// Longest gap (frames) that is filled; a longer one is an error.
+    /// Longest gap (frames) that is filled; a longer one is an error of
+    /// [`fill_trial_gaps`], or left missing and listed by [`fill_short_gaps`].
     pub max_gap_samples: usize,
     /// Treat frames where both coordinates are exactly zero as missing.
     pub zeros_are_missing: bool,
