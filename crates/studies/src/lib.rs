@@ -20,3 +20,9 @@ pub mod trial;
 
 pub use diagnostic::{Diagnostic, Severity};
 pub use error::StudyError;
+
+/// The Rust examples of `docs/USER-GUIDE.md`, compiled as doctests so that
+/// the guide cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/USER-GUIDE.md")]
+struct UserGuideExamples;
