@@ -77,6 +77,27 @@ pub fn shared_data_dir() -> Option<PathBuf> {
     Some(dir)
 }
 
+/// The shared data folder, if [`SHARED_DATA_ENV`] is set, for programs: a
+/// variable that names no folder is an error, not a panic.
+///
+/// # Errors
+/// [`crate::error::GaitDataError::SharedDataDirMissing`] when the variable
+/// is set but does not name an existing folder.
+pub fn shared_data_dir_checked() -> Result<Option<PathBuf>, crate::error::GaitDataError> {
+    let Some(value) = std::env::var_os(SHARED_DATA_ENV) else { return Ok(None) };
+    if value.is_empty() {
+        return Ok(None);
+    }
+    let dir = PathBuf::from(value);
+    if !dir.is_dir() {
+        return Err(crate::error::GaitDataError::SharedDataDirMissing {
+            variable: SHARED_DATA_ENV,
+            path: dir,
+        });
+    }
+    Ok(Some(dir))
+}
+
 /// For tests: the shared data folder, or `None` after printing why the
 /// calling test is skipped.
 pub fn shared_data_dir_or_skip(test_name: &str) -> Option<PathBuf> {

@@ -19,6 +19,15 @@ pub type Result<T, E = GaitDataError> = std::result::Result<T, E>;
 #[non_exhaustive]
 pub enum GaitDataError {
     // ----- files and readers -------------------------------------------------
+    /// The shared data folder variable names no folder.
+    #[error("{variable}={} is set but is not a folder", path.display())]
+    SharedDataDirMissing {
+        /// The environment variable.
+        variable: &'static str,
+        /// What it names.
+        path: PathBuf,
+    },
+
     /// The file could not be opened or read.
     #[error("{}: cannot read file: {source}", path.display())]
     Io {

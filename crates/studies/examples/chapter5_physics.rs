@@ -14,12 +14,10 @@ use std::error::Error;
 
 use actuator::geometry::CrankSlider;
 use actuator::params::DesignParams;
-use studies::chapter5::{CSU_BODY_MASS_KG, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
 use controllers::physics::{ActuatorLimits, JointLimit, LoopPhysics, SwitchRule};
 use controllers::stride::{StrideRun, StrideSetup};
-use controllers::switched::{
-    SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII,
-};
+use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII};
+use studies::chapter5::{CSU_BODY_MASS_KG, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
 
 /// Maxon RE 65 (thesis Table I, the Chapter III knee motor): speed limit
 /// taken as 5000 rpm and peak power as twice its 250 W rating (catalogue
@@ -162,8 +160,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let id = {
         use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
         let bundled = gait_data::data_dirs::bundled_csu_trial();
-        let mut trial =
-            gait_data::readers::csu::read_csu_trial(&bundled, CSU_BODY_MASS_KG)?;
+        let mut trial = gait_data::readers::csu::read_csu_trial(&bundled, CSU_BODY_MASS_KG)?;
         gait_data::gaps::fill_trial_gaps(
             &mut trial,
             &[],

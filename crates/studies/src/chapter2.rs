@@ -36,7 +36,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use gait_data::alignment::{AlignedTrajectory, AlignmentOptions, ReferenceTrajectories, align};
-use gait_data::data_dirs::shared_data_dir;
+use gait_data::data_dirs::shared_data_dir_checked;
 use gait_data::events::{Stride, StrideBoundary, strides};
 use gait_data::foot::RobotLeg;
 use gait_data::ik::{
@@ -652,7 +652,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     }
 
     // §2.1: the CC stride (Figure 3), when the shared data is there.
-    let cc = match shared_data_dir() {
+    let cc = match shared_data_dir_checked()? {
         Some(dir) => Some(cc_stride(&dir)?),
         None => {
             eprintln!("chapter2: REGEN_LEG_DATA_DIR not set: the CC stride (Figure 3) is skipped");

@@ -50,7 +50,7 @@ use actuator::params::{ComplexFrictionParams, DesignParams};
 use actuator::reference::StrideReference;
 use actuator::simulate::{StrideSimulation, StrideSummary, simulate_stride};
 use evo_opt::{Bbo, BboSettings, OptimizationResult, ProgressLog, RunOptions};
-use gait_data::data_dirs::shared_data_dir;
+use gait_data::data_dirs::shared_data_dir_checked;
 use gait_data::readers::orthotrak::read_cc_knee_stride;
 use serde::{Deserialize, Serialize};
 
@@ -145,14 +145,14 @@ pub fn load_stride(source: &StrideSource) -> Result<(KneeStride, Vec<Diagnostic>
     match source {
         StrideSource::Csv { path } => Ok((read_user_csv(path)?, Vec::new())),
         StrideSource::ThesisCc => {
-            let dir = shared_data_dir().ok_or(StudyError::Option {
+            let dir = shared_data_dir_checked()?.ok_or(StudyError::Option {
                 option: "stride",
                 reason: "the thesis' CC stride needs REGEN_LEG_DATA_DIR".into(),
             })?;
             Ok((cc(&dir)?, Vec::new()))
         }
         StrideSource::Trial { trial, stride } => knee_stride_from_trial(&load(trial)?, *stride),
-        StrideSource::Auto => match shared_data_dir() {
+        StrideSource::Auto => match shared_data_dir_checked()? {
             Some(dir) => Ok((cc(&dir)?, Vec::new())),
             None => knee_stride_from_trial(&load(&TrialSpec::bundled())?, None),
         },

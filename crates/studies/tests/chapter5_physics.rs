@@ -4,10 +4,10 @@
 //! jump at every FSM switch where the as-built loop has kilonewton-metre
 //! spikes, and a loop whose FSM never leaves swing is a failure.
 
-use studies::chapter5::{BundledStride, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
 use controllers::physics::{LoopPhysics, SwitchRule};
 use controllers::stride::StrideFailure;
 use controllers::switched::{SwitchedGains, TABLE_XV_HIP};
+use studies::chapter5::{BundledStride, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
 
 fn stride() -> BundledStride {
     bundled_stride(true, FRICTION_SMOOTHING_M_PER_S).unwrap()
@@ -96,8 +96,7 @@ fn a_loop_that_never_leaves_swing_fails() {
     let s = stride();
     let mut setup = s.setup.clone();
     setup.table =
-        controllers::fsm::TransitionTable::with_thresholds(1e9, 1e9, -10.0, 0.04)
-            .unwrap();
+        controllers::fsm::TransitionTable::with_thresholds(1e9, 1e9, -10.0, 0.04).unwrap();
     let run = setup.simulate(&seed1()).unwrap();
     assert_eq!(run.failure, Some(StrideFailure::NeverLeftSwing));
     assert!(run.cost.cost.is_infinite());
