@@ -8,9 +8,11 @@
 //! files, CSV, JSON, SVG plots). The `reproduce` binary behind
 //! `cargo xtask reproduce chapterN` is argument parsing on top of them.
 
+pub mod chapter4;
 pub mod chapter5;
 pub mod diagnostic;
 pub mod error;
+pub mod events;
 pub mod pipeline;
 pub mod report;
 pub mod trial;

@@ -122,6 +122,41 @@ pub fn robot_reference(trial: &Trial2d, side: &str) -> Result<RobotReference, Pi
     Ok(out)
 }
 
+/// [`robot_reference`] of a trial loaded by [`crate::trial::load`], whatever
+/// its leg markers are called: a side prefix (`R`, `L`, none) is passed on,
+/// other names (`--markers`, Winter's) are first copied to the model's
+/// names `GTRO`, `LEK`, `LM`, `HEE`, `MT5`.
+///
+/// # Errors
+/// As [`robot_reference`].
+pub fn robot_reference_of(
+    loaded: &crate::trial::LoadedTrial,
+) -> Result<RobotReference, PipelineError> {
+    if matches!(loaded.side_label.as_str(), "R" | "L" | "") {
+        return robot_reference(&loaded.trial, &loaded.side_label);
+    }
+    robot_reference_named(&loaded.trial, &loaded.leg_markers)
+}
+
+/// [`robot_reference`] with the trial's own names of the five leg markers
+/// in model order (greater trochanter, lateral knee, lateral malleolus,
+/// heel, fifth metatarsal).
+///
+/// # Errors
+/// As [`robot_reference`]; [`GaitDataError::MissingColumn`] for a name the
+/// trial lacks.
+pub fn robot_reference_named(
+    trial: &Trial2d,
+    names: &[String; 5],
+) -> Result<RobotReference, PipelineError> {
+    let mut renamed = trial.clone();
+    renamed.markers.clear();
+    for (from, to) in names.iter().zip(gait_data::subject::MARKER_NAMES) {
+        renamed.markers.insert(to.to_owned(), trial.marker(from)?.clone());
+    }
+    robot_reference(&renamed, "")
+}
+
 /// Treadmill belt surface velocity (m/s), which the files do not record:
 /// the median horizontal velocity of the lower contact point (heel or toe)
 /// over the samples where the vertical GRF exceeds `min_force_n`; 0 when
