@@ -1,5 +1,6 @@
-//! End-to-end test of `reproduce chapter5 --evaluate-only` on the bundled
-//! CSU trial with an optimized gain set: the state machine of the optimized
+//! Smoke test of the `reproduce chapter5` binary (`--evaluate-only` on the bundled
+//! CSU trial with an optimized gain set; the library's tests are in
+//! `chapter5.rs`): the state machine of the optimized
 //! closed loop must go once around the five states, in order, without
 //! chattering (issue "FSM visits every state in order, once per stride,
 //! without chattering (test on the optimized run)").
@@ -65,30 +66,4 @@ fn optimized_gains_cycle_the_state_machine_once_in_order() {
         let seed_cost = seed["cost"].as_f64().unwrap_or(f64::INFINITY);
         assert!(cost < seed_cost, "optimum {cost} not below {}: {seed_cost}", seed["name"]);
     }
-}
-
-/// Where ROS34PW2 cannot pass a stride (a step-size underflow in middle
-/// stance), the stride is integrated again with ROS2 instead of being
-/// scored as a diverged controller. The gains
-/// (`tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json`, the seed-5
-/// optimum of a ROS34PW2 BBO run) on the plant with masses and inertias x
-/// 0.9 were such a case (ROS34PW2 failed at t = 8.51 s at tolerances x 10,
-/// x 1 and x 0.1; ROS2 at `Tolerances::ros2` x 1 and x 0.01 and fixed steps
-/// all finished). Asserted: the default run finishes, says it fell back,
-/// and its cost matches an independent ROS2 run at `Tolerances::ros2` x 0.1
-/// to 2e-3.
-#[test]
-fn a_ros34pw2_failure_falls_back_to_ros2() {
-    let gains = "chapter5_ros34pw2_fails_at_mass_0.9_gains.json";
-    let run = |tag: &str, extra: &[&str]| {
-        let args: Vec<&str> = ["--mass-scale", "0.9"].iter().chain(extra).copied().collect();
-        evaluate_only(tag, gains, &args).1
-    };
-    let default = run("default", &[]);
-    assert!(default["failure"].is_null(), "{default}");
-    assert_eq!(default["fell_back_to_ros2"].as_bool(), Some(true), "{default}");
-    let ros2 = run("ros2", &["--method", "ros2", "--tolerance-scale", "0.1"]);
-    assert_eq!(ros2["fell_back_to_ros2"].as_bool(), Some(false), "{ros2}");
-    let (a, b) = (default["cost"].as_f64().unwrap(), ros2["cost"].as_f64().unwrap());
-    assert!(a.is_finite() && (a - b).abs() < 2e-3, "default {a} vs ROS2 {b}");
 }

@@ -1,0 +1,127 @@
+//! Chapter V through the library: the set-up on any trial
+//! (`stride_from_trial`), the study's failure diagnostics, and the ROS2
+//! fallback of the error-controlled integration.
+
+use std::path::PathBuf;
+
+use studies::chapter5::{Config, StrideOptions, bundled_stride, run, stride_from_trial};
+use studies::trial::{TrialSpec, load};
+
+fn test_data(file: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(file)
+}
+
+/// The bundled trial named as a file, read by the CSU reader with its side
+/// given, builds the same stride as `bundled_stride`, to the last bit.
+#[test]
+fn the_bundled_trial_as_a_file_gives_the_bundled_stride() {
+    let bundled = bundled_stride(true, studies::chapter5::FRICTION_SMOOTHING_M_PER_S).unwrap();
+    let spec = TrialSpec {
+        side: Some("R".into()),
+        ..TrialSpec::file(gait_data::data_dirs::bundled_csu_trial(), 67.2)
+    };
+    let stride = stride_from_trial(&load(&spec).unwrap(), &StrideOptions::default()).unwrap();
+    assert_eq!(
+        stride.setup.reference_energy_j.to_bits(),
+        bundled.setup.reference_energy_j.to_bits()
+    );
+    assert_eq!(stride.contact_cost_n.to_bits(), bundled.contact_cost_n.to_bits());
+    assert_eq!(stride.stride_s, bundled.stride_s);
+    assert!(!stride.overground && stride.belt_surface_velocity_m_per_s < -0.5);
+    // The bundled trial has two toe offs: one toe-off to toe-off stride.
+    let err = stride_from_trial(
+        &load(&spec).unwrap(),
+        &StrideOptions { stride: 2, ..StrideOptions::default() },
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("--stride 2: the trial has 1"), "{err}");
+}
+
+/// Without heel leveling the CSU foot never loads its heel and the closed
+/// loop never leaves swing (thesis §4.4): every baseline is then a failure
+/// with a `fsm_stuck_in_swing` diagnostic, not a finite cost that looks
+/// like walking.
+#[test]
+fn a_closed_loop_stuck_in_swing_is_a_failure() {
+    let config = Config {
+        evaluate_only: true,
+        stride: StrideOptions { heel_leveling: false, ..StrideOptions::default() },
+        ..Config::default()
+    };
+    let summary = run(&config).unwrap().summary.expect("a summary");
+    let stuck: Vec<_> =
+        summary.diagnostics.iter().filter(|d| d.code == "fsm_stuck_in_swing").collect();
+    assert_eq!(stuck.len(), summary.baselines.len(), "{:?}", summary.diagnostics);
+    for b in &summary.baselines {
+        assert_eq!(b.fsm.sequence, [3, 4], "{}", b.name);
+        assert!(b.failure.as_deref().is_some_and(|f| f.contains("never left swing")), "{}", b.name);
+    }
+    // With the heel leveled (the default) the same baselines walk.
+    let leveled = run(&Config { evaluate_only: true, ..Config::default() }).unwrap();
+    let summary = leveled.summary.expect("a summary");
+    assert!(summary.diagnostics.is_empty(), "{:?}", summary.diagnostics);
+    assert!(summary.baselines.iter().all(|b| b.failure.is_none() && !b.fsm.stuck_in_swing()));
+}
+
+/// Winter's Appendix A trial (overground, one force plate, its own event
+/// labels; shared data): the stride from toe off (frame 1) to toe off
+/// (frame 70) has its stance on the plate, the ground is still, and the
+/// time stamps, rounded to the millisecond in the file, are put on the
+/// uniform 69.9 Hz clock.
+#[test]
+fn chapter5_sets_up_an_overground_stride() {
+    let Some(dir) = gait_data::data_dirs::shared_data_dir() else {
+        eprintln!("skipped: {} is not set", gait_data::data_dirs::SHARED_DATA_ENV);
+        return;
+    };
+    let spec = TrialSpec::file(dir.join("winter/winter_A1_raw_marker_coordinates_cm.csv"), 56.7);
+    let stride = stride_from_trial(&load(&spec).unwrap(), &StrideOptions::default()).unwrap();
+    assert!(stride.overground);
+    assert!(stride.belt_surface_velocity_m_per_s.abs() < 1e-300, "still ground");
+    assert_eq!(stride.setup.reference.time_s().len(), 70, "frames 1-70");
+    let dt = stride.setup.reference.time_s()[1] - stride.setup.reference.time_s()[0];
+    assert!((1.0 / dt - 69.9).abs() < 0.1, "{} Hz", 1.0 / dt);
+    assert!(stride.diagnostics.iter().any(|d| d.code == "time_stamps_rounded"));
+    // Swing then stance: no load at the start, the plate's stance at the end.
+    let grf = &stride.setup.grf_reference_n;
+    assert!(grf[0] < 50.0 && grf.iter().copied().fold(0.0, f64::max) > 500.0);
+    let e = stride.setup.reference_energy_j;
+    assert!(e.is_finite() && e > 0.0, "the knee absorbs energy over a stride: {e} J");
+}
+
+/// Where ROS34PW2 cannot pass a stride (a step-size underflow in middle
+/// stance), the stride is integrated again with ROS2 instead of being
+/// scored as a diverged controller. The gains
+/// (`tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json`, the seed-5
+/// optimum of a ROS34PW2 BBO run) on the plant with masses and inertias x
+/// 0.9 were such a case (ROS34PW2 failed at t = 8.51 s at tolerances x 10,
+/// x 1 and x 0.1; ROS2 at `Tolerances::ros2` x 1 and x 0.01 and fixed steps
+/// all finished). Asserted: the default run finishes, says it fell back,
+/// and its cost matches an independent ROS2 run at `Tolerances::ros2` x 0.1
+/// to 2e-3.
+#[test]
+fn a_ros34pw2_failure_falls_back_to_ros2() {
+    let evaluate = |config: Config| {
+        let summary = run(&Config {
+            evaluate_only: true,
+            mass_scale: Some(0.9),
+            gains_files: vec![test_data("chapter5_ros34pw2_fails_at_mass_0.9_gains.json")],
+            ..config
+        })
+        .unwrap()
+        .summary
+        .expect("a summary");
+        summary.baselines.into_iter().find(|b| b.name.starts_with("gains from")).expect("reported")
+    };
+    let default = evaluate(Config::default());
+    assert!(default.failure.is_none(), "{default:?}");
+    assert!(default.fell_back_to_ros2, "{default:?}");
+    let ros2 = evaluate(Config {
+        method: controllers::hip::Method::Ros2,
+        tolerance_scale: 0.1,
+        ..Config::default()
+    });
+    assert!(!ros2.fell_back_to_ros2, "{ros2:?}");
+    let (a, b) = (default.terms.cost, ros2.terms.cost);
+    assert!(a.is_finite() && (a - b).abs() < 2e-3, "default {a} vs ROS2 {b}");
+}
