@@ -125,3 +125,29 @@ fn a_ros34pw2_failure_falls_back_to_ros2() {
     let (a, b) = (default.terms.cost, ros2.terms.cost);
     assert!(a.is_finite() && (a - b).abs() < 2e-3, "default {a} vs ROS2 {b}");
 }
+
+/// A C3D trial: the bundled trial written as C3D (32-bit floats, one plate)
+/// and read back by the C3D reader gives the same Chapter V stride, to the
+/// precision C3D stores. The file is kept in the test's target folder
+/// (`CARGO_TARGET_TMPDIR/bundled_csu.c3d`) for runs by hand.
+#[test]
+fn chapter5_sets_up_a_stride_of_a_c3d_trial() {
+    let csu =
+        gait_data::readers::csu::read_csu_trial(&gait_data::data_dirs::bundled_csu_trial(), 67.2)
+            .unwrap();
+    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bundled_csu.c3d");
+    gait_data::c3d::write_trial2d_c3d(&csu, &path).unwrap();
+    let spec = TrialSpec { side: Some("R".into()), ..TrialSpec::file(&path, 67.2) };
+    // A C3D file is taken for an overground trial unless told otherwise.
+    let options = StrideOptions { overground: Some(false), ..StrideOptions::default() };
+    let stride = stride_from_trial(&load(&spec).unwrap(), &options).unwrap();
+    let bundled = bundled_stride(true, studies::chapter5::FRICTION_SMOOTHING_M_PER_S).unwrap();
+    assert_eq!(stride.setup.reference.time_s().len(), bundled.setup.reference.time_s().len());
+    assert!((stride.stride_s.0 - bundled.stride_s.0).abs() < 1e-6, "{:?}", stride.stride_s);
+    let (e, e0) = (stride.setup.reference_energy_j, bundled.setup.reference_energy_j);
+    assert!((e - e0).abs() < 1e-3 * e0.abs(), "{e} J vs {e0} J");
+    let (b, b0) = (stride.belt_surface_velocity_m_per_s, bundled.belt_surface_velocity_m_per_s);
+    assert!((b - b0).abs() < 1e-3, "{b} vs {b0} m/s");
+    let overground = stride_from_trial(&load(&spec).unwrap(), &StrideOptions::default()).unwrap();
+    assert!(overground.overground && overground.belt_surface_velocity_m_per_s.abs() < 1e-300);
+}

@@ -467,7 +467,7 @@ struct Plot {
 fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
     let c = run.cost;
     let fsm = fsm_check(run);
-    let failure = run.failure.clone().or_else(|| {
+    let failure = run.failure.as_ref().map(ToString::to_string).or_else(|| {
         fsm.stuck_in_swing().then(|| {
             format!(
                 "the FSM never left swing (states entered {:?}): the foot never took the ground",
@@ -659,7 +659,7 @@ pub fn run_on_stride(
             f.entered_at_s,
             run.stats.accepted_steps,
             t0.elapsed().as_secs_f64(),
-            run.failure.as_deref().map(|f| format!("; failed: {f}")).unwrap_or_default()
+            run.failure.as_ref().map(|f| format!("; failed: {f}")).unwrap_or_default()
         );
         baselines.push(baseline(&format!("gains from {name}"), &run));
     }
@@ -1325,7 +1325,7 @@ fn check_integration(
                 c.cost,
                 c.delta_e3_j,
                 run.stats.accepted_steps,
-                run.failure.as_deref().map(|f| format!(" FAILED: {f}")).unwrap_or_default()
+                run.failure.as_ref().map(|f| format!(" FAILED: {f}")).unwrap_or_default()
             );
             rows.push(Row {
                 gains: name.clone(),
@@ -1340,7 +1340,7 @@ fn check_integration(
                 rhs_calls: run.stats.rhs_calls,
                 min_step_s: run.stats.min_step_s,
                 wall_time_s: wall,
-                failure: run.failure.clone(),
+                failure: run.failure.as_ref().map(ToString::to_string),
             });
         }
     }
