@@ -58,6 +58,9 @@ pub const EVENT_MATCH_S: f64 = 0.15;
 pub const FILTER_LEAD_IN_S: f64 = 0.3;
 /// A fit above this fraction of body weight (RMS) is flagged.
 pub const FLAG_FRACTION_OF_BODY_WEIGHT: f64 = 0.15;
+/// Shortest complete marker segment (frames) carried through IK when a
+/// trial's gaps are left unfilled: about one stride at 100 Hz.
+const MIN_SEGMENT_FRAMES: usize = 100;
 /// Default number of seeded PSO runs per stride and model.
 pub const DEFAULT_SEEDS: u64 = 10;
 /// Standard gravity (m/s^2) for body weight.
@@ -492,6 +495,8 @@ struct Dataset {
     /// Events labelled in the file (Winter's TOR/HCR), used instead of the
     /// GRF events when the force plate saw only one stance.
     labelled_events: Option<GaitEvents>,
+    /// Unfilled marker gaps behind missing samples: (marker, frames, why).
+    gaps: Vec<(String, std::ops::Range<usize>, String)>,
 }
 
 /// Which stride of a dataset.
@@ -507,21 +512,41 @@ struct StrideSpec {
 /// sample at its first event to the sample at the next one, both included;
 /// the filter starts [`FILTER_LEAD_IN_S`] earlier, and a tail of
 /// [`EVENT_MATCH_S`] after it lets the event matcher see a late modelled
-/// event.
+/// event; both are cut short by a missing sample.
 fn stride_ranges(
     ds: &Dataset,
     s: &StrideSpec,
 ) -> (std::ops::Range<usize>, std::ops::Range<usize>, usize, usize) {
     let (i0, i1) = (s.start.index, s.end.index.min(ds.time_s.len() - 1));
-    let lead = index_at(&ds.time_s, ds.time_s[i0] - FILTER_LEAD_IN_S);
-    let tail = index_at(&ds.time_s, ds.time_s[i1] + EVENT_MATCH_S);
-    (lead..tail.max(i1) + 1, (i0 - lead)..(i1 + 1 - lead), i0, i1)
+    let mut lead = index_at(&ds.time_s, ds.time_s[i0] - FILTER_LEAD_IN_S);
+    let mut tail = index_at(&ds.time_s, ds.time_s[i1] + EVENT_MATCH_S).max(i1);
+    // Lead-in and tail stop short of a missing sample (an unfilled gap).
+    let complete = |k: usize| {
+        [
+            &ds.heel_z_m,
+            &ds.toe_z_m,
+            &ds.heel_vx,
+            &ds.toe_vx,
+            &ds.grf_vertical_n,
+            &ds.grf_horizontal_n,
+        ]
+        .iter()
+        .all(|v| v[k].is_finite())
+    };
+    if let Some(k) = (lead..i0).rev().find(|&k| !complete(k)) {
+        lead = k + 1;
+    }
+    if let Some(k) = (i1 + 1..=tail).find(|&k| !complete(k)) {
+        tail = k - 1;
+    }
+    (lead..tail + 1, (i0 - lead)..(i1 + 1 - lead), i0, i1)
 }
 
 /// The diagnostic leaving the stride out, if a series it needs has a
 /// missing (non-finite) sample in its range.
 fn missing_sample(ds: &Dataset, s: &StrideSpec) -> Option<Diagnostic> {
-    let (r, ..) = stride_ranges(ds, s);
+    let (_, _, i0, i1) = stride_ranges(ds, s);
+    let r = i0..i1 + 1;
     let series = [
         ("heel height", &ds.heel_z_m),
         ("toe height", &ds.toe_z_m),
@@ -532,12 +557,30 @@ fn missing_sample(ds: &Dataset, s: &StrideSpec) -> Option<Diagnostic> {
     ];
     series.iter().find_map(|(what, v)| {
         let k = r.clone().find(|&k| !v[k].is_finite())?;
+        let t = &ds.time_s;
+        let gaps: Vec<String> = ds
+            .gaps
+            .iter()
+            .map(|(marker, f, why)| {
+                format!(
+                    "marker {marker} missing for {} frames ({:.3}-{:.3} s): {why}",
+                    f.len(),
+                    t[f.start],
+                    t[f.end - 1]
+                )
+            })
+            .collect();
+        let cause = if gaps.is_empty() {
+            String::new()
+        } else {
+            format!(" (unfilled gaps of the trial, IK only on complete segments of at least {MIN_SEGMENT_FRAMES} frames: {})", gaps.join("; "))
+        };
         Some(Diagnostic::new(
             Severity::Excluded,
             "stride_excluded_missing_sample",
             format!(
-                "{} {} stride {} ({:.2}-{:.2} s) left out: {what} is missing at {:.3} s",
-                ds.name, s.window, s.stride, s.start.time_s, s.end.time_s, ds.time_s[k]
+                "{} {} stride {} ({:.2}-{:.2} s) left out: {what} is missing at {:.3} s{cause}",
+                ds.name, s.window, s.stride, s.start.time_s, s.end.time_s, t[k]
             ),
         ))
     })
@@ -1033,8 +1076,36 @@ fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String>), StudyEr
         let mut markers =
             dataset_from_trial(&format!("{name}-markers"), &loaded.trial, treadmill, heel_toe)?;
         markers.labelled_events = labelled_events(&loaded.trial)?;
-        let ik =
-            with_ik_kinematics(&markers, &name, &crate::pipeline::robot_reference_of(&loaded)?)?;
+        let ik = if loaded.is_complete() {
+            with_ik_kinematics(&markers, &name, &crate::pipeline::robot_reference_of(&loaded)?)?
+        } else {
+            // Unfilled marker gaps: the pipeline on each complete segment.
+            let (series, longest) =
+                crate::pipeline::segmented_foot_kinematics(&loaded, MIN_SEGMENT_FRAMES)?;
+            let [hz, tz, hvx, tvx] = series;
+            let reference = crate::pipeline::RobotReference {
+                heel_z_m: hz,
+                toe_z_m: tz,
+                heel_vx_m_per_s: hvx,
+                toe_vx_m_per_s: tvx,
+                reference: gait_data::alignment::ReferenceTrajectories {
+                    time_s: markers.time_s.clone(),
+                    ..longest.reference.clone()
+                },
+                ..longest
+            };
+            let mut ik = with_ik_kinematics(&markers, &name, &reference)?;
+            ik.gaps = loaded
+                .gaps
+                .unfilled
+                .iter()
+                .map(|u| (u.gap.column.clone(), u.frames(), u.reason.to_string()))
+                .collect();
+            ik.kinematics.push_str(
+                "; unfilled marker gaps: IK on each complete marker segment separately (IK RMS of the longest)",
+            );
+            ik
+        };
         return Ok((vec![ik, markers], skipped));
     }
     let spec = TrialSpec::bundled();
@@ -1245,6 +1316,7 @@ fn dataset_from_trial(
         belt_surface_velocity_m_per_s: belt,
         treadmill,
         labelled_events: None,
+        gaps: Vec::new(),
     })
 }
 

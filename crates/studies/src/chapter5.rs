@@ -115,6 +115,18 @@ pub enum SetupError {
         /// Inverse-dynamics frames.
         inverse_dynamics: usize,
     },
+    /// The stride holds an unfilled marker gap.
+    #[error(
+        "toe-off to toe-off stride {stride} ({start_s:.3}-{end_s:.3} s) holds an unfilled marker gap; pick another with --stride or allow longer gaps with --max-gap"
+    )]
+    StrideHasGap {
+        /// The stride (1-based).
+        stride: usize,
+        /// Its start (s).
+        start_s: f64,
+        /// Its end (s).
+        end_s: f64,
+    },
     /// Inverse dynamics needs a trunk marker (the hip angle's upper segment).
     #[error(
         "the trial has no trunk marker for the inverse dynamics of the reference knee power; name it as the sixth of --markers"
@@ -331,6 +343,35 @@ pub fn stride_from_trial(
     loaded: &LoadedTrial,
     options: &StrideOptions,
 ) -> Result<TrialStride, StudyError> {
+    // The stride, from the whole trial's force plate and events.
+    let whole = loaded.trial.force_plate()?;
+    let events = match labelled_events(&loaded.trial)? {
+        Some(e) => e,
+        None => grf_events(&loaded.path, &loaded.trial.time_s, &whole.fy_n)?,
+    };
+    let window =
+        toe_off_stride(&loaded.path, &loaded.trial.time_s, &whole.fy_n, &events, options.stride)?;
+    // With unfilled marker gaps, the set-up runs on the complete marker
+    // segment that holds the stride.
+    let segment;
+    let (loaded, offset) = if loaded.is_complete() {
+        (loaded, 0)
+    } else {
+        let t = &loaded.trial.time_s;
+        let seg = crate::trial::complete_segments(loaded)
+            .into_iter()
+            .find(|s| s.start <= window.start && window.end <= s.end)
+            .ok_or(SetupError::StrideHasGap {
+                stride: options.stride,
+                start_s: t[window.start],
+                end_s: t[window.end - 1],
+            })?;
+        segment = LoadedTrial {
+            trial: crate::pipeline::slice_trial(&loaded.trial, seg.clone()),
+            ..loaded.clone()
+        };
+        (&segment, seg.start)
+    };
     let trial = &loaded.trial;
     let id = reference_knee_power(loaded)?;
     let crate::pipeline::RobotReference {
@@ -358,11 +399,7 @@ pub fn stride_from_trial(
     }
     let grf = plate.fy_n.clone();
     let overground = options.overground.unwrap_or_else(|| is_overground(&loaded.path));
-    let events = match labelled_events(trial)? {
-        Some(e) => e,
-        None => grf_events(&loaded.path, t, &grf)?,
-    };
-    let window = toe_off_stride(&loaded.path, t, &grf, &events, options.stride)?;
+    let window = window.start - offset..window.end - offset;
     let (i0, i1) = (window.start, window.end - 1);
     // Belt surface velocity: median horizontal velocity of the lower contact
     // point while the foot carries more than half the body weight.

@@ -157,10 +157,87 @@ pub fn robot_reference_named(
     robot_reference(&renamed, "")
 }
 
+/// The frames `frames` of a trial as a trial of their own (markers, force
+/// plate, times and file lines).
+pub fn slice_trial(trial: &Trial2d, frames: std::ops::Range<usize>) -> Trial2d {
+    let cut = |v: &[f64]| v[frames.clone()].to_vec();
+    Trial2d {
+        source: trial.source.clone(),
+        time_s: cut(&trial.time_s),
+        row_lines: trial.row_lines.get(frames.clone()).map(<[usize]>::to_vec).unwrap_or_default(),
+        markers: trial
+            .markers
+            .iter()
+            .map(|(k, m)| {
+                (k.clone(), gait_data::table::Marker2d { x_m: cut(&m.x_m), y_m: cut(&m.y_m) })
+            })
+            .collect(),
+        force_plate: trial.force_plate.as_ref().map(|p| gait_data::table::ForcePlate2d {
+            fx_n: cut(&p.fx_n),
+            fy_n: cut(&p.fy_n),
+            mz_nm: cut(&p.mz_nm),
+        }),
+        body_mass_kg: trial.body_mass_kg,
+    }
+}
+
+/// Heel and toe kinematics of a trial with marker gaps left unfilled
+/// ([`crate::trial::complete_segments`]): the pipeline
+/// ([`robot_reference_of`]) on each complete segment of at least
+/// `min_frames` frames separately, its heel and toe series written at the
+/// segment's frames, NaN elsewhere; the time base is the trial's. The
+/// subject's dimensions are estimated per segment. Returns the series
+/// `[heel z, toe z, heel vx, toe vx]` with the reference of the longest
+/// segment (for its IK residuals).
+///
+/// # Errors
+/// As [`robot_reference_of`], for a segment; [`GaitDataError::TooFewSamples`]
+/// when no segment is long enough.
+pub fn segmented_foot_kinematics(
+    loaded: &crate::trial::LoadedTrial,
+    min_frames: usize,
+) -> Result<([Vec<f64>; 4], RobotReference), PipelineError> {
+    let n = loaded.trial.len();
+    let mut out: [Vec<f64>; 4] = std::array::from_fn(|_| vec![f64::NAN; n]);
+    let mut longest: Option<(usize, RobotReference)> = None;
+    for seg in crate::trial::complete_segments(loaded) {
+        if seg.len() < min_frames {
+            continue;
+        }
+        let part = crate::trial::LoadedTrial {
+            trial: slice_trial(&loaded.trial, seg.clone()),
+            ..loaded.clone()
+        };
+        let r = robot_reference_of(&part)?;
+        if r.heel_z_m.len() != seg.len() {
+            return Err(GaitDataError::LengthMismatch {
+                what: "robot reference of a complete segment".into(),
+                expected: seg.len(),
+                found: r.heel_z_m.len(),
+            }
+            .into());
+        }
+        for (series, v) in
+            out.iter_mut().zip([&r.heel_z_m, &r.toe_z_m, &r.heel_vx_m_per_s, &r.toe_vx_m_per_s])
+        {
+            series[seg.clone()].copy_from_slice(v);
+        }
+        if longest.as_ref().is_none_or(|(len, _)| seg.len() > *len) {
+            longest = Some((seg.len(), r));
+        }
+    }
+    let (_, reference) = longest.ok_or(GaitDataError::TooFewSamples {
+        what: "frames of a complete marker segment".into(),
+        required: min_frames,
+        found: 0,
+    })?;
+    Ok((out, reference))
+}
+
 /// Treadmill belt surface velocity (m/s), which the files do not record:
 /// the median horizontal velocity of the lower contact point (heel or toe)
 /// over the samples where the vertical GRF exceeds `min_force_n`; 0 when
-/// there are none.
+/// there are none. Missing (non-finite) samples are skipped.
 pub fn belt_surface_velocity(
     heel_z_m: &[f64],
     toe_z_m: &[f64],
@@ -172,6 +249,7 @@ pub fn belt_surface_velocity(
     let mut v: Vec<f64> = (0..vertical_grf_n.len())
         .filter(|&i| vertical_grf_n[i] > min_force_n)
         .map(|i| if heel_z_m[i] <= toe_z_m[i] { heel_vx_m_per_s[i] } else { toe_vx_m_per_s[i] })
+        .filter(|v| v.is_finite())
         .collect();
     if v.is_empty() {
         return 0.0;
@@ -184,7 +262,8 @@ pub fn belt_surface_velocity(
 /// the heel must be lowered to be level with the toe when the foot is flat.
 /// It is the median of `heel_z_m - toe_z_m` over the middle third of every
 /// complete stance (vertical GRF above `stance_level_n`, not cut by the start
-/// or end of the record, at least 6 samples); 0 when there is no such stance.
+/// or end of the record, at least 6 samples; missing samples skipped); 0
+/// when there is no such stance.
 /// The same rule as `reproduce chapter4`'s `*-leveled` datasets.
 pub fn heel_leveling_offset(
     heel_z_m: &[f64],
@@ -203,7 +282,11 @@ pub fn heel_leveling_offset(
             }
             let len = i - start;
             if start > 0 && i < n && len >= 6 {
-                d.extend((start + len / 3..start + 2 * len / 3).map(|k| heel_z_m[k] - toe_z_m[k]));
+                d.extend(
+                    (start + len / 3..start + 2 * len / 3)
+                        .map(|k| heel_z_m[k] - toe_z_m[k])
+                        .filter(|x| x.is_finite()),
+                );
             }
         } else {
             i += 1;

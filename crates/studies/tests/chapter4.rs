@@ -71,3 +71,53 @@ fn a_fit_that_never_touches_the_ground_is_flagged() {
         to_to.cost_n
     );
 }
+
+/// The bundled trial with its hip marker (RGTRO) lost for 23 frames
+/// (60..83, 7.60-7.82 s, inside heel-strike stride 1 at 7.22-8.42 s): the
+/// gap is not filled, the IK dataset leaves out the stride holding it and
+/// names the marker, and fits the others; the marker dataset (heel and toe
+/// only) fits every stride. The trial is a temporary copy of the bundled
+/// file with the marker's cells `NaN`, the lab's code for a lost marker.
+#[test]
+fn a_23_frame_hip_gap_leaves_out_only_its_stride() {
+    let text = std::fs::read_to_string(gait_data::data_dirs::bundled_csu_trial()).unwrap();
+    let mut out = String::new();
+    for (line, row) in text.lines().enumerate() {
+        // Line 1 is the header, frame k is on line k + 2.
+        if line > 0 && (60..83).contains(&(line - 1)) {
+            let mut fields: Vec<&str> = row.split('\t').collect();
+            fields[3] = "NaN";
+            fields[4] = "NaN";
+            out.push_str(&fields.join("\t"));
+        } else {
+            out.push_str(row);
+        }
+        out.push('\n');
+    }
+    let dir = std::env::temp_dir().join(format!("regen-leg-ch4-gap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("rawdata.txt");
+    std::fs::write(&path, out).unwrap();
+    let trial = TrialSpec { side: Some("R".into()), ..TrialSpec::file(&path, 67.2) };
+    let report = run(&Config { trial: Some(trial), seeds: 1, printed_threshold_range: false })
+        .expect("a gap in one stride does not stop the trial");
+    std::fs::remove_dir_all(&dir).unwrap();
+    let s = &report.summary;
+    let fitted: Vec<(&str, &str, usize)> =
+        s.fits.iter().map(|f| (f.dataset.as_str(), f.window, f.stride)).collect();
+    assert!(!fitted.contains(&("rawdata", "HS-HS", 1)), "{fitted:?}");
+    for stride in [("rawdata", "HS-HS", 2), ("rawdata", "TO-TO", 1)] {
+        assert!(fitted.contains(&stride), "{stride:?} not fitted: {fitted:?}");
+    }
+    for (window, stride) in [("TO-TO", 1), ("HS-HS", 1), ("HS-HS", 2)] {
+        assert!(fitted.contains(&("rawdata-markers", window, stride)), "{fitted:?}");
+    }
+    let excluded: Vec<_> =
+        s.diagnostics.iter().filter(|d| d.severity == Severity::Excluded).collect();
+    assert_eq!(excluded.len(), 1, "{:?}", s.diagnostics);
+    let m = &excluded[0].message;
+    assert!(
+        m.contains("rawdata HS-HS stride 1") && m.contains("RGTRO") && m.contains("23 frames"),
+        "{m}"
+    );
+}

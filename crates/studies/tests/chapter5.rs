@@ -151,3 +151,39 @@ fn chapter5_sets_up_a_stride_of_a_c3d_trial() {
     let overground = stride_from_trial(&load(&spec).unwrap(), &StrideOptions::default()).unwrap();
     assert!(overground.overground && overground.belt_surface_velocity_m_per_s.abs() < 1e-300);
 }
+
+/// The bundled trial with its hip marker lost for 23 frames (60..83,
+/// 7.60-7.82 s) before the toe-off stride (7.97-9.16 s): the gap is left
+/// unfilled and the stride is set up on the complete marker segment after
+/// it. The IK, the subject's dimensions and the inverse dynamics then see
+/// 7.83-10.0 s instead of the whole trial, so the set-up is close to, not
+/// equal to, the bundled one.
+#[test]
+fn a_stride_after_a_marker_gap_is_set_up_on_its_segment() {
+    let text = std::fs::read_to_string(gait_data::data_dirs::bundled_csu_trial()).unwrap();
+    let mut out = String::new();
+    for (line, row) in text.lines().enumerate() {
+        if line > 0 && (60..83).contains(&(line - 1)) {
+            let mut fields: Vec<&str> = row.split('\t').collect();
+            fields[3] = "NaN";
+            fields[4] = "NaN";
+            out.push_str(&fields.join("\t"));
+        } else {
+            out.push_str(row);
+        }
+        out.push('\n');
+    }
+    let dir = std::env::temp_dir().join(format!("regen-leg-ch5-gap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("rawdata.txt");
+    std::fs::write(&path, out).unwrap();
+    let spec = TrialSpec { side: Some("R".into()), ..TrialSpec::file(&path, 67.2) };
+    let loaded = load(&spec).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(!loaded.is_complete());
+    let stride = stride_from_trial(&loaded, &StrideOptions::default()).unwrap();
+    let bundled = bundled_stride(true, studies::chapter5::FRICTION_SMOOTHING_M_PER_S).unwrap();
+    assert_eq!(stride.stride_s, bundled.stride_s);
+    let (e, e0) = (stride.setup.reference_energy_j, bundled.setup.reference_energy_j);
+    assert!((e - e0).abs() < 0.01 * e0, "{e} J vs {e0} J");
+}
