@@ -2,7 +2,7 @@
 //! CSU trial with an optimized gain set; the library's tests are in
 //! `chapter5.rs`): the state machine of the optimized
 //! closed loop must go once around the five states, in order, without
-//! chattering (issue "FSM visits every state in order, once per stride,
+//! chattering ("FSM visits every state in order, once per stride,
 //! without chattering (test on the optimized run)").
 //!
 //! The gains (`tests/data/chapter5_seed1_gains.json`) are the best of the
