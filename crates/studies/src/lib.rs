@@ -10,9 +10,11 @@
 
 pub mod chapter2;
 pub mod chapter3;
+pub mod chapter4;
 pub mod chapter5;
 pub mod diagnostic;
 pub mod error;
+pub mod events;
 pub mod knee_stride;
 pub mod pipeline;
 pub mod report;
