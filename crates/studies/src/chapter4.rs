@@ -41,7 +41,7 @@ use contact::fit::{
     ContactFitProblem, ModelVariant, ParameterRanges, Polished, PreparedStride, StrideInput,
 };
 use contact::model::{Friction, NovelModel, NovelParams};
-use evo_opt::{OptimizationResult, Pso, PsoSettings, RunOptions};
+use evo_opt::{MultiStartOptions, OptimizationResult, Pso, PsoSettings};
 use gait_data::events::{GaitEvent, GaitEventKind, GaitEvents};
 use gait_data::table::Trial2d;
 use serde::{Deserialize, Serialize};
@@ -1008,35 +1008,42 @@ struct SeededBest {
     polished_seed_costs: Vec<f64>,
 }
 
-/// Seeded PSO runs 1..=seeds; the best is kept (the thesis' practice), and
-/// every seed's result is also polished by Nelder-Mead.
+/// Seeded PSO runs 1..=seeds (`evo_opt::multi_start`); the best is kept
+/// (the thesis' practice), and every seed's result is also polished by
+/// Nelder-Mead ([`ContactFitProblem::polish_options`], 5 rounds).
 fn best_of_seeds(problem: &ContactFitProblem, seeds: u64) -> Result<SeededBest, StudyError> {
-    let mut best: Option<(OptimizationResult, u64)> = None;
-    let mut polished: Option<Polished> = None;
-    let (mut seed_costs, mut polished_seed_costs) = (Vec::new(), Vec::new());
-    for seed in 1..=seeds.max(1) {
-        let result = optimize(problem, seed)?;
-        seed_costs.push(result.best_cost);
-        let p = problem.polish(&result.best_values, 5)?;
-        polished_seed_costs.push(p.cost_n);
-        if polished.as_ref().is_none_or(|b| p.cost_n < b.cost_n) {
-            polished = Some(p);
-        }
-        if best.as_ref().is_none_or(|(b, _)| result.best_cost < b.best_cost) {
-            best = Some((result, seed));
-        }
+    if seeds == 0 {
+        return Err(StudyError::Option { option: "--seeds", reason: "must be at least 1".into() });
     }
-    let ((best, best_seed), polished) = best
-        .zip(polished)
-        .ok_or(StudyError::Option { option: "--seeds", reason: "must be at least 1".into() })?;
-    Ok(SeededBest { best, best_seed, seed_costs, polished, polished_seed_costs })
-}
-
-/// One PSO run with the thesis' Table VII settings. Sequential evaluation:
-/// one cost is well under a microsecond, far below rayon's task overhead.
-fn optimize(problem: &ContactFitProblem, seed: u64) -> Result<OptimizationResult, StudyError> {
+    // Sequential evaluation inside a run: one cost is well under a
+    // microsecond, far below rayon's task overhead.
     let pso = Pso::new(PsoSettings::thesis_contact())?;
-    Ok(pso.minimize(problem, RunOptions { parallel: false, ..RunOptions::seeded(seed) })?)
+    let options = MultiStartOptions {
+        polish: Some(ContactFitProblem::polish_options(5)),
+        ..MultiStartOptions::first_seeds(seeds)
+    };
+    let runs = evo_opt::multi_start(&pso, problem, &options)?;
+    let polished_of = |t: &evo_opt::Trial| {
+        t.polished.as_ref().map(|p| Polished {
+            values: p.values.clone(),
+            cost_n: p.cost,
+            evaluations: p.evaluations,
+        })
+    };
+    let best_trial = &runs.trials[runs.best_unpolished_index()];
+    let polished = polished_of(runs.best())
+        .ok_or(StudyError::Option { option: "--seeds", reason: "no polished trial".into() })?;
+    Ok(SeededBest {
+        best: best_trial.result.clone(),
+        best_seed: best_trial.seed,
+        seed_costs: runs.trials.iter().map(|t| t.result.best_cost).collect(),
+        polished,
+        polished_seed_costs: runs
+            .trials
+            .iter()
+            .map(|t| t.polished.as_ref().map_or(f64::INFINITY, |p| p.cost))
+            .collect(),
+    })
 }
 
 fn pso_settings_out() -> PsoOut {

@@ -45,7 +45,7 @@ use controllers::reference::SampledReference;
 use controllers::robust::RobustTerm;
 use controllers::stride::StrideSetup;
 use controllers::switched::TABLE_XV_HIP;
-use evo_opt::{Pso, PsoSettings, RunOptions};
+use evo_opt::{Pso, PsoSettings};
 use gait_data::events::{GaitEventKind, GaitEvents};
 use gait_data::inverse_dynamics::{InverseDynamics, InverseDynamicsConfig, inverse_dynamics_2d};
 use hiprobot_dynamics::{RobotModel, SlideFriction};
@@ -290,17 +290,13 @@ pub fn fit_stride_contact(
         .fold(f64::INFINITY, f64::min);
     let ranges = ParameterRanges::table_viii().with_threshold(low - 0.01, low + 0.06);
     let problem = ContactFitProblem::new(prepared, ModelVariant::Novel, ranges)?;
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    for seed in 1..=CONTACT_FIT_SEEDS {
-        let pso = Pso::new(PsoSettings::thesis_contact())?;
-        let res =
-            pso.minimize(&problem, RunOptions { parallel: false, ..RunOptions::seeded(seed) })?;
-        let polished = problem.polish(&res.best_values, 5)?;
-        if best.as_ref().is_none_or(|(c, _)| polished.cost_n < *c) {
-            best = Some((polished.cost_n, polished.values));
-        }
-    }
-    let (cost, x) = best.unwrap_or_default();
+    let pso = Pso::new(PsoSettings::thesis_contact())?;
+    let options = evo_opt::MultiStartOptions {
+        polish: Some(ContactFitProblem::polish_options(5)),
+        ..evo_opt::MultiStartOptions::first_seeds(CONTACT_FIT_SEEDS)
+    };
+    let best = evo_opt::multi_start(&pso, &problem, &options)?;
+    let (cost, x) = (best.best().best_cost(), best.best().best_values().to_vec());
     Ok((problem.decode(&x)?, cost))
 }
 
