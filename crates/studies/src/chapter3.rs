@@ -39,8 +39,6 @@
 //! ```
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use actuator::ActuatorError;
@@ -49,7 +47,7 @@ use actuator::model::{Actuator, Friction, GENERALIZED_SCREW_EFFICIENCY};
 use actuator::params::{ComplexFrictionParams, DesignParams};
 use actuator::reference::StrideReference;
 use actuator::simulate::{StrideSimulation, StrideSummary, simulate_stride};
-use evo_opt::{Bbo, BboSettings, OptimizationResult, ProgressLog, RunOptions};
+use evo_opt::{Bbo, BboSettings, MultiStartOptions, OptimizationResult, ProgressLog};
 use gait_data::data_dirs::shared_data_dir_checked;
 use gait_data::readers::orthotrak::read_cc_knee_stride;
 use serde::{Deserialize, Serialize};
@@ -804,53 +802,55 @@ struct TrialJob<'a> {
     polish_on: Option<&'a DesignProblem>,
 }
 
-fn bbo(job: &TrialJob<'_>, settings: &BboSettings, parallel: bool) -> Result<Trial, StudyError> {
-    let start = Instant::now();
-    let mut log = ProgressLog { label: format!("{} seed {}", job.label, job.seed), every: 25 };
-    let options = RunOptions { observer: Some(&mut log), parallel, ..RunOptions::seeded(job.seed) };
-    let run = Bbo::new(settings.clone())?.minimize(job.problem, options)?;
-    let best = actuator::design::design_from_values(&run.best_values);
-    let polished = match job.polish_on {
-        Some(p) => Some(p.polish(&best, job.polish_evaluations)?),
-        None => None,
-    };
-    Ok(Trial { seed: job.seed, run, best, secs: start.elapsed().as_secs_f64(), polished })
-}
-
-/// Run independent BBO trials in parallel, one per thread (as many threads
-/// as cores). Each trial is a pure function of its seed (evo-opt runs are
-/// bit-identical for any thread count), so the results do not depend on the
-/// scheduling; they are returned in job order. A panicking trial panics here.
+/// Runs the jobs' BBO trials: one `evo_opt::multi_start` per problem (the
+/// jobs come grouped by problem; each trial a pure function of its seed, so
+/// the results do not depend on scheduling), then each optimum polished on
+/// its job's report-step problem, the polishes in parallel. Returned in job
+/// order; a trial's `secs` is its BBO wall time plus its polish.
 fn bbo_trials(jobs: &[TrialJob<'_>], settings: &BboSettings) -> Result<Vec<Trial>, StudyError> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(jobs.len());
-    // With several trials per thread pool, evaluate each population serially.
-    let inner_parallel = threads <= 1;
-    let next = AtomicUsize::new(0);
-    let slots: Vec<Mutex<Option<Result<Trial, StudyError>>>> =
-        jobs.iter().map(|_| Mutex::new(None)).collect();
-    std::thread::scope(|scope| {
-        for _ in 0..threads.max(1) {
-            scope.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(job) = jobs.get(i) else { break };
-                    let result = bbo(job, settings, inner_parallel);
-                    if let Ok(mut slot) = slots[i].lock() {
-                        *slot = Some(result);
-                    }
-                }
+    let bbo = Bbo::new(settings.clone())?;
+    let mut trials = Vec::with_capacity(jobs.len());
+    for group in jobs.chunk_by(|a, b| std::ptr::eq(a.problem, b.problem)) {
+        let options = MultiStartOptions {
+            progress: Some(ProgressLog { label: group[0].label.to_owned(), every: 25 }),
+            ..MultiStartOptions::with_seeds(group.iter().map(|j| j.seed).collect())
+        };
+        let runs = evo_opt::multi_start(&bbo, group[0].problem, &options)?;
+        let polished: Vec<Result<(Option<Polished>, f64), StudyError>> =
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = group
+                    .iter()
+                    .zip(&runs.trials)
+                    .map(|(job, trial)| {
+                        scope.spawn(move || {
+                            let start = Instant::now();
+                            let best =
+                                actuator::design::design_from_values(&trial.result.best_values);
+                            let polished = match job.polish_on {
+                                Some(p) => Some(p.polish(&best, job.polish_evaluations)?),
+                                None => None,
+                            };
+                            Ok((polished, start.elapsed().as_secs_f64()))
+                        })
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+                    .collect()
+            });
+        for (trial, polish) in runs.trials.into_iter().zip(polished) {
+            let (polished, polish_secs) = polish?;
+            trials.push(Trial {
+                seed: trial.seed,
+                best: actuator::design::design_from_values(&trial.result.best_values),
+                secs: trial.result.elapsed_s + polish_secs,
+                run: trial.result,
+                polished,
             });
         }
-    });
-    // `scope` re-raises a thread's panic, so every slot is filled here.
-    slots
-        .into_iter()
-        .map(|slot| {
-            slot.into_inner()
-                .unwrap_or_else(std::sync::PoisonError::into_inner)
-                .expect("std::thread::scope joined every trial thread, which filled its slot")
-        })
-        .collect()
+    }
+    Ok(trials)
 }
 
 /// Simulate a BBO optimum at the report step; an optimum on the `|u| <= 1`
