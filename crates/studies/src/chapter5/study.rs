@@ -26,7 +26,9 @@ use controllers::stride::{GainProblem, StrideRun, StrideSetup};
 use controllers::switched::{
     STATE_GAIN_NAMES, SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII,
 };
-use evo_opt::{Bbo, BboSettings, Checkpoint, GenerationRecord, Observer, RunOptions};
+use evo_opt::{
+    Bbo, BboSettings, GenerationRecord, MultiStartOptions, ProgressLog, TrialCheckpoints,
+};
 use hiprobot_dynamics::RobotModel;
 use serde::{Deserialize, Serialize};
 
@@ -538,31 +540,6 @@ fn scaled_plant(setup: &StrideSetup, scale: f64) -> Result<StrideSetup, StudyErr
     Ok(s)
 }
 
-/// Progress on stderr and per-generation history for the convergence plot.
-struct Progress {
-    label: String,
-    history: Vec<GenerationRecord>,
-    started: Instant,
-}
-
-impl Observer for Progress {
-    fn observe(&mut self, r: &GenerationRecord) -> std::ops::ControlFlow<()> {
-        if r.generation.is_multiple_of(10) {
-            eprintln!(
-                "{}: generation {} best {:.5} mean {:.4e} infeasible {} ({:.0} s)",
-                self.label,
-                r.generation,
-                r.best_cost,
-                r.mean_cost,
-                r.infeasible,
-                self.started.elapsed().as_secs_f64()
-            );
-        }
-        self.history.push(r.clone());
-        std::ops::ControlFlow::Continue(())
-    }
-}
-
 /// Builds the stride of `config` and runs the study (progress on stderr).
 ///
 /// # Errors
@@ -681,28 +658,28 @@ pub fn run_on_stride(
     let mut best_runs = Vec::new();
     let mut histories = Vec::new();
     if !config.evaluate_only {
-        for k in 0..config.trials {
-            let seed = config.first_seed + k as u64;
-            let t0 = Instant::now();
-            let mut progress = Progress {
-                label: format!("chapter5 trial {} (seed {seed})", k + 1),
-                history: Vec::new(),
-                started: t0,
-            };
-            let checkpoint = config.checkpoint_dir.as_ref().map(|dir| Checkpoint {
-                path: dir.join(checkpoint_name(config, seed, &setup.integration, path)),
+        // The trials one after another, each population on rayon (one
+        // stride costs tens of milliseconds); each trial checkpoints to its
+        // own file and resumes from it.
+        let options = MultiStartOptions {
+            initial_candidates: seeds.clone(),
+            parallel_trials: false,
+            parallel_population: true,
+            checkpoints: config.checkpoint_dir.as_ref().map(|dir| TrialCheckpoints {
+                dir: dir.clone(),
+                prefix: checkpoint_prefix(config, &setup.integration, path),
                 every_generations: 5,
-            });
-            let result = bbo.minimize(
-                &problem,
-                RunOptions {
-                    initial_candidates: seeds.clone(),
-                    observer: Some(&mut progress),
-                    checkpoint,
-                    ..RunOptions::seeded(seed)
-                },
-            )?;
-            let wall = t0.elapsed().as_secs_f64();
+            }),
+            progress: Some(ProgressLog { label: "chapter5 trial".into(), every: 10 }),
+            ..MultiStartOptions::with_seeds(
+                (0..config.trials as u64).map(|k| config.first_seed + k).collect(),
+            )
+        };
+        let runs = evo_opt::multi_start(&bbo, &problem, &options)?;
+        for (k, trial) in runs.trials.into_iter().enumerate() {
+            let (seed, result) = (trial.seed, trial.result);
+            // Over every session of a resumed trial.
+            let wall = result.elapsed_s;
             let gains = SwitchedGains::from_vector(&result.best_values, TABLE_XV_HIP)?;
             let run = setup.simulate(&gains)?;
             let c = run.cost;
@@ -739,11 +716,7 @@ pub fn run_on_stride(
                 robustness,
                 fine_step,
             });
-            histories.push(if progress.history.is_empty() {
-                result.history.clone()
-            } else {
-                progress.history
-            });
+            histories.push(result.history.clone());
             best_runs.push(run);
         }
     }
@@ -853,11 +826,11 @@ impl Report {
     }
 }
 
-/// The checkpoint file of a BBO trial: seed, size, integration and heel
-/// leveling, and, for any other trial or stride than the bundled first
+/// The checkpoint file prefix of the BBO trials (`evo_opt` appends
+/// `_seed<N>.json`): size, integration and heel leveling, and, for any other trial or stride than the bundled first
 /// one, the trial's file name and the stride, so that no run resumes
 /// another's checkpoint.
-fn checkpoint_name(config: &Config, seed: u64, integration: &Integration, path: &Path) -> String {
+fn checkpoint_prefix(config: &Config, integration: &Integration, path: &Path) -> String {
     let trial = if config.is_bundled_first_stride() {
         String::new()
     } else {
@@ -869,7 +842,7 @@ fn checkpoint_name(config: &Config, seed: u64, integration: &Integration, path: 
         )
     };
     format!(
-        "checkpoint_seed{seed}_{}x{}_{}{}{trial}.json",
+        "checkpoint_{}x{}_{}{}{trial}",
         config.population,
         config.generations,
         integration_tag(integration),
