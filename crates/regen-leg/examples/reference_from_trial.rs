@@ -8,21 +8,17 @@ use regen_leg::prelude::*;
 
 fn main() -> Result<(), regen_leg::Error> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let spec = match args.as_slice() {
+    let trial = match args.as_slice() {
         [path, mass] => TrialSpec::file(path, mass.parse().unwrap_or(f64::NAN)),
         _ => TrialSpec::bundled(),
     };
-    let loaded = load(&spec)?;
-    loaded.require_complete()?;
-    let robot = robot_reference(&loaded.trial, &loaded.side_label)?;
+    let robot = reference(&trial)?;
     let knee = &robot.reference.joints[2].position;
     let (lo, hi) =
         knee.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &q| (a.min(q), b.max(q)));
     println!(
-        "{} samples, knee angle q3 {:.3}..{:.3} rad, thigh {:.3} m, shank {:.3} m, IK RMS {:.4} m",
+        "{} samples, knee angle q3 {lo:.3}..{hi:.3} rad, thigh {:.3} m, shank {:.3} m, IK RMS {:.4} m",
         robot.reference.time_s.len(),
-        lo,
-        hi,
         robot.leg.thigh_length_m,
         robot.leg.shank_length_m,
         robot.ik.rms_m

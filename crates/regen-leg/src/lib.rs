@@ -41,6 +41,7 @@ pub mod prelude {
     pub use hiprobot_dynamics::prelude::*;
     pub use ode::prelude::*;
     pub use studies::pipeline::{RobotReference, robot_reference};
+    pub use studies::tasks::{charge_of_design, closed_loop_stride, contact_fit, reference};
     pub use studies::trial::{LoadedTrial, TrialSpec, load};
     pub use studies::{Diagnostic, StudyError};
 }

@@ -18,6 +18,7 @@ pub mod events;
 pub mod knee_stride;
 pub mod pipeline;
 pub mod report;
+pub mod tasks;
 pub mod trial;
 
 pub use diagnostic::{Diagnostic, Severity};
