@@ -91,6 +91,31 @@ pub fn values_from_design(d: &DesignParams) -> Vec<f64> {
 }
 
 /// The design problem for one model on one reference stride.
+///
+/// # Example
+/// Its cost (3.23) is minus the charge gain, `+inf` for an infeasible
+/// design; it is an `evo_opt::Problem`, so any optimizer of `evo-opt` runs
+/// on it (the thesis' BBO: `evo_opt::BboSettings::thesis_actuator`).
+/// ```
+/// use actuator::design::DesignProblem;
+/// use actuator::model::{Actuator, Friction};
+/// use actuator::params::DesignParams;
+/// use actuator::reference::{KneeSample, StrideReference};
+/// // A smooth stand-in knee stride (1 s, 50 samples); real studies take the
+/// // knee stride of a trial (`studies::knee_stride`).
+/// let w = 2.0 * std::f64::consts::PI;
+/// let stride = StrideReference::from_fn(0.0, 1.0, 50, 8, |t| KneeSample {
+///     knee_angle_rad: 0.6 + 0.45 * (w * t).sin(),
+///     knee_velocity_rad_per_s: 0.45 * w * (w * t).cos(),
+///     knee_acceleration_rad_per_s2: -0.45 * w * w * (w * t).sin(),
+///     knee_moment_nm: 35.0 * (w * t + 0.6).sin() - 8.0,
+/// })?;
+/// let design = DesignParams { initial_charge_c: 12000.0, ..DesignParams::table_iv() };
+/// let problem = DesignProblem::new(stride.clone(), Friction::None).expect("Table III space");
+/// let gain = actuator::simulate::charge_gain(&Actuator::basic(design)?, &stride)?;
+/// assert_eq!(problem.design_cost(&design), -gain);
+/// # Ok::<(), actuator::ActuatorError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct DesignProblem {
     space: SearchSpace,

@@ -133,6 +133,30 @@ pub struct InversionTerms {
 
 /// One actuator: fixed and designed parameters plus a friction model, with
 /// the derived constants the equations need.
+///
+/// # Example
+/// The three models of Ch. III at one design: friction can only lose
+/// charge, so the basic model's gain bounds the other two.
+/// ```
+/// use actuator::model::Actuator;
+/// use actuator::params::DesignParams;
+/// use actuator::simulate::charge_gain;
+/// use actuator::reference::{KneeSample, StrideReference};
+/// // A smooth stand-in knee stride (1 s, 50 samples); real studies take the
+/// // knee stride of a trial (`studies::knee_stride`).
+/// let w = 2.0 * std::f64::consts::PI;
+/// let stride = StrideReference::from_fn(0.0, 1.0, 50, 8, |t| KneeSample {
+///     knee_angle_rad: 0.6 + 0.45 * (w * t).sin(),
+///     knee_velocity_rad_per_s: 0.45 * w * (w * t).cos(),
+///     knee_acceleration_rad_per_s2: -0.45 * w * w * (w * t).sin(),
+///     knee_moment_nm: 35.0 * (w * t + 0.6).sin() - 8.0,
+/// })?;
+/// let design = DesignParams { initial_charge_c: 12000.0, ..DesignParams::table_iv() };
+/// let basic = charge_gain(&Actuator::basic(design)?, &stride)?;
+/// let generalized = charge_gain(&Actuator::generalized(design)?, &stride)?;
+/// assert!(generalized < basic, "friction loses charge: {generalized} vs {basic} C");
+/// # Ok::<(), actuator::ActuatorError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Actuator {
     fixed: FixedParams,

@@ -334,6 +334,37 @@ impl ModelVariant {
 ///
 /// Decision vector order: `[threshold_m, k_heel, k_toe, b_heel, b_toe]`
 /// (the first three for [`ModelVariant::Initial`]).
+///
+/// # Example
+/// A stride whose "measured" force is the model's own at known parameters:
+/// the cost (4.10) is zero there and positive elsewhere, so an optimizer of
+/// `evo-opt` (the thesis' PSO, Table VII) can recover them.
+/// ```
+/// use contact::filter::DerivativeFilter;
+/// use contact::fit::{ContactFitProblem, ModelVariant, ParameterRanges, PreparedStride, StrideInput};
+/// use contact::model::{Friction, NovelModel, NovelParams};
+/// use evo_opt::Problem;
+/// let n = 101;
+/// let time: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
+/// let heel: Vec<f64> = time.iter().map(|&t| 0.06 - 0.02 * (std::f64::consts::PI * t).sin()).collect();
+/// let toe: Vec<f64> = time.iter().map(|&t| 0.065 - 0.02 * (std::f64::consts::PI * t).sin()).collect();
+/// let (belt, zeros) = (vec![-1.0; n], vec![0.0; n]);
+/// let truth = NovelParams { threshold_m: 0.055, k_heel_n_per_m: -40_000.0, k_toe_n_per_m: -60_000.0, b_heel: 100.0, b_toe: 0.0 };
+/// let filter = DerivativeFilter::thesis();
+/// let model = NovelModel::new(truth, Friction::thesis(-1.0)?, filter)?;
+/// let probe = StrideInput {
+///     time_s: &time, heel_height_m: &heel, toe_height_m: &toe,
+///     heel_horizontal_velocity_m_per_s: &belt, toe_horizontal_velocity_m_per_s: &belt,
+///     measured_vertical_grf_n: &zeros, cost_window: 0..n,
+/// };
+/// let measured: Vec<f64> = PreparedStride::new(&probe, filter)?.simulate(&model).forces.iter().map(|f| f.total_vertical_n()).collect();
+/// let input = StrideInput { measured_vertical_grf_n: &measured, ..probe };
+/// let problem = ContactFitProblem::new(PreparedStride::new(&input, filter)?, ModelVariant::Novel, ParameterRanges::table_viii().with_threshold(0.03, 0.08))?;
+/// let at = |x: [f64; 5]| problem.cost(&problem.param(&x)).expect("a cost");
+/// assert!(at([0.055, -40_000.0, -60_000.0, 100.0, 0.0]) < 1e-9);
+/// assert!(at([0.050, -40_000.0, -60_000.0, 100.0, 0.0]) > 10.0);
+/// # Ok::<(), contact::ContactError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct ContactFitProblem {
     stride: PreparedStride,

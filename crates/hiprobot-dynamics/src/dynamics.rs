@@ -575,6 +575,24 @@ pub fn inverse_dynamics_from_trig(
 }
 
 /// Convenience: the Theta, gravity and friction of one robot.
+///
+/// # Example
+/// Forward then inverse dynamics is a round trip: the generalized force
+/// that produces the accelerations of `forward_dynamics` is the one put in.
+/// ```
+/// use hiprobot_dynamics::{FootGeometry, HipRobotParams, LinkLengths, RobotModel, SlideFriction};
+/// use nalgebra::Vector4;
+/// let lengths = LinkLengths { thigh_m: 0.42, shank_m: 0.43, foot_m: 0.25 };
+/// let foot = FootGeometry { heel_distance_m: 0.08, toe_distance_m: 0.18, sole_height_m: -0.06 };
+/// let robot = RobotModel::new(HipRobotParams::table_x(lengths, foot)?, SlideFriction::smoothed_default())?;
+/// let q = Vector4::new(0.9, -1.4, -0.3, 1.6); // hip height (m), hip, knee, ankle (rad)
+/// let qd = Vector4::new(0.1, 0.5, -1.0, 0.3);
+/// let force = Vector4::new(420.0, 10.0, -5.0, 2.0); // N, N m, N m, N m
+/// let a = robot.forward_dynamics(&q, &qd, &force)?;
+/// let back = robot.inverse_dynamics(&q, &qd, &a.qdd, &Vector4::zeros());
+/// assert!((back - force).norm() < 1e-8 * force.norm());
+/// # Ok::<(), hiprobot_dynamics::DynamicsError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RobotModel {
     /// Physical parameters (validated by [`RobotModel::new`]).
