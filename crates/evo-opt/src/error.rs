@@ -61,6 +61,16 @@ pub enum EvoOptError {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    /// The problem's cost function returned its own error (or `-inf`) on a
+    /// sample of a sensitivity analysis ([`crate::sensitivity`]).
+    #[error("cost of sensitivity sample {sample} failed: {source}")]
+    SampleCost {
+        /// 0-based index of the sample in the analysis' evaluation order.
+        sample: usize,
+        /// The problem's own error, or [`UnboundedCost`] for a cost of `-inf`.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     /// One trial of a [`crate::multi_start()`] failed.
     #[error("trial with seed {seed} failed: {source}")]
     Trial {

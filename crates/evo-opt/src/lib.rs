@@ -31,6 +31,10 @@
 //!   rayon, each with its own checkpoint file and an optional [`polish()`]
 //!   (Nelder-Mead over the continuous variables, discrete ones frozen), and
 //!   returns every trial and the best; bit-identical for any thread count.
+//! - [`sensitivity`] gives global sensitivity of a problem's cost over its
+//!   space: Morris elementary effects ([`morris`]) and Sobol indices with
+//!   bootstrap intervals ([`sobol`]), seeded and bit-identical for any
+//!   thread count, infeasible samples counted and dropped by a stated rule.
 //! - The [`OptimizationResult`] carries the best candidate and one
 //!   [`GenerationRecord`] per generation (best and mean cost, best candidate,
 //!   infeasible and NaN counts).
@@ -54,6 +58,7 @@
 //!   thesis for inverse kinematics.
 //! - [`multistart`]: seeded trials across threads, with the best.
 //! - [`polish`](mod@polish): Nelder-Mead refinement over the continuous variables.
+//! - [`sensitivity`]: Morris and Sobol global sensitivity.
 //! - [`space`], [`problem`], [`run`], [`checkpoint`], [`rng`], [`error`].
 
 pub mod bbo;
@@ -67,6 +72,7 @@ pub mod problem;
 pub mod pso;
 pub mod rng;
 pub mod run;
+pub mod sensitivity;
 pub mod space;
 
 /// What a typical optimization program writes.
@@ -91,4 +97,8 @@ pub use problem::{FnProblem, Problem, TagHasher};
 pub use pso::{Pso, PsoSettings};
 pub use rng::Rng;
 pub use run::{GenerationRecord, Observer, OptimizationResult, ProgressLog, RunOptions};
+pub use sensitivity::{
+    MorrisIndex, MorrisResult, MorrisSettings, SobolIndex, SobolResult, SobolSettings, morris,
+    sobol,
+};
 pub use space::{SearchSpace, Variable};

@@ -1,0 +1,761 @@
+//! Global sensitivity analysis of a [`Problem`]'s cost over its
+//! [`SearchSpace`]: Morris elementary effects and Sobol indices.
+//!
+//! # Factors
+//! Every variable of the space is a factor, mapped from the unit interval:
+//! - a continuous variable `[lower, upper]` takes `lower + u (upper - lower)`;
+//! - a discrete variable with `m` values is sampled **uniformly over its
+//!   index**: Sobol takes index `floor(u m)` (clamped to `m - 1`), Morris
+//!   takes index `round(u (m - 1))` of its grid level `u`.
+//!
+//! To hold a variable fixed, give the analysis a problem whose space leaves it
+//! out (a wrapper that inserts the fixed value in [`Problem::param`]).
+//!
+//! # Determinism
+//! All random numbers (sample matrices, trajectories, bootstrap resamples)
+//! are drawn from one [`Rng`] seeded by the caller, in a fixed order and
+//! outside the parallel section; the costs are evaluated on rayon (if
+//! `parallel`) and collected in sample order. The result is bit-identical for
+//! any thread count.
+//!
+//! # Infeasible samples
+//! A cost of `+inf` (or NaN, counted with them) marks an infeasible sample.
+//! - Morris: an elementary effect with an infeasible end point is dropped;
+//!   the indices of a variable are over its remaining effects
+//!   ([`MorrisIndex::effects`]), and the dropped ones are counted.
+//! - Sobol: a base row `j` is dropped with its whole Saltelli block (`A_j`,
+//!   `B_j` and every `AB_j^(i)`) if any of its `k + 2` costs is infeasible,
+//!   so that every estimator is over the same rows; the count is reported.
+//!
+//! The indices then describe the cost *restricted to feasible samples*; when
+//! many samples are infeasible, analyse the feasibility indicator
+//! separately (a problem whose cost is `1` for an infeasible design, `0`
+//! otherwise).
+//!
+//! A cost error or `-inf` aborts with [`EvoOptError::SampleCost`].
+//!
+//! # Example
+//! ```
+//! use evo_opt::sensitivity::{SobolSettings, sobol};
+//! use evo_opt::{FnProblem, SearchSpace};
+//! // f = x0 + 0 * x1: all the variance is x0's.
+//! let problem = FnProblem::new(SearchSpace::uniform(2, 0.0, 1.0)?, |x: &[f64]| x[0]);
+//! let r = sobol(&problem, &SobolSettings { base_samples: 1024, ..SobolSettings::default() }, 3)?;
+//! assert!((r.indices[0].first_order - 1.0).abs() < 0.05);
+//! assert!(r.indices[1].total.abs() < 1e-12);
+//! # Ok::<(), evo_opt::EvoOptError>(())
+//! ```
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::{EvoOptError, Problem, Rng, SearchSpace, UnboundedCost, Variable};
+
+/// Maps a point of the unit cube to values in problem units (module docs).
+fn unit_to_values(space: &SearchSpace, unit: &[f64], morris_grid: bool) -> Vec<f64> {
+    space
+        .variables()
+        .iter()
+        .zip(unit)
+        .map(|(v, &u)| match v {
+            Variable::Continuous { lower, upper, .. } => {
+                (lower + u * (upper - lower)).clamp(*lower, *upper)
+            }
+            Variable::Discrete { values, .. } => {
+                let m = values.len();
+                let k = if morris_grid {
+                    (u * (m - 1) as f64).round() as usize
+                } else {
+                    (u * m as f64).floor() as usize
+                };
+                values[k.min(m - 1)]
+            }
+        })
+        .collect()
+}
+
+/// Costs of `points` (unit cube), in order; NaN becomes `+inf`. Returns the
+/// costs and the number of NaN costs.
+fn evaluate<P: Problem>(
+    problem: &P,
+    points: &[Vec<f64>],
+    morris_grid: bool,
+    parallel: bool,
+) -> Result<(Vec<f64>, usize), EvoOptError> {
+    let one = |u: &Vec<f64>| -> Result<f64, P::Error> {
+        let values = unit_to_values(problem.space(), u, morris_grid);
+        problem.cost(&problem.param(&values))
+    };
+    let raw: Vec<Result<f64, P::Error>> = if parallel {
+        points.par_iter().map(one).collect()
+    } else {
+        points.iter().map(one).collect()
+    };
+    let mut nan = 0;
+    let mut costs = Vec::with_capacity(raw.len());
+    for (sample, r) in raw.into_iter().enumerate() {
+        let c = r.map_err(|e| EvoOptError::SampleCost { sample, source: Box::new(e) })?;
+        if c == f64::NEG_INFINITY {
+            return Err(EvoOptError::SampleCost { sample, source: Box::new(UnboundedCost) });
+        }
+        if c.is_nan() {
+            nan += 1;
+            costs.push(f64::INFINITY);
+        } else {
+            costs.push(c);
+        }
+    }
+    Ok((costs, nan))
+}
+
+fn variable_names(space: &SearchSpace) -> Vec<String> {
+    space.variables().iter().map(|v| v.name().to_owned()).collect()
+}
+
+// ---------------------------------------------------------------------------
+// Morris
+// ---------------------------------------------------------------------------
+
+/// Settings of [`morris`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MorrisSettings {
+    /// Number of trajectories `r` (each costs `k + 1` evaluations), `>= 2`.
+    pub trajectories: usize,
+    /// Number of grid levels `p` per factor, even and `>= 2`; the step is
+    /// `Delta = p / (2 (p - 1))` of the range (Morris 1991).
+    pub levels: usize,
+    /// Evaluate the samples on rayon.
+    pub parallel: bool,
+}
+
+impl Default for MorrisSettings {
+    /// `r = 20`, `p = 4` (Campolongo et al. 2007, Saltelli et al. 2008 §3.3),
+    /// parallel.
+    fn default() -> Self {
+        Self { trajectories: 20, levels: 4, parallel: true }
+    }
+}
+
+/// Morris indices of one variable, in units of the cost per unit of the
+/// variable's *normalised* range (a step of the whole range is `1`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MorrisIndex {
+    /// The variable's name.
+    pub name: String,
+    /// Mean elementary effect `mu` (Morris 1991).
+    pub mu: f64,
+    /// Mean absolute elementary effect `mu*` (Campolongo et al. 2007).
+    pub mu_star: f64,
+    /// Standard deviation of the elementary effects (`n - 1` denominator;
+    /// `0` with fewer than two effects): interaction or non-linearity.
+    pub sigma: f64,
+    /// Elementary effects kept (feasible at both ends).
+    pub effects: usize,
+}
+
+/// Result of [`morris`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MorrisResult {
+    /// One entry per variable, in search-space order.
+    pub indices: Vec<MorrisIndex>,
+    /// The settings used.
+    pub settings: MorrisSettings,
+    /// Cost evaluations, `r (k + 1)`.
+    pub evaluations: usize,
+    /// Infeasible evaluations (`+inf` or NaN).
+    pub infeasible_evaluations: usize,
+    /// NaN costs (counted in `infeasible_evaluations` too).
+    pub nan_evaluations: usize,
+    /// Elementary effects dropped for an infeasible end point.
+    pub dropped_effects: usize,
+}
+
+impl MorrisResult {
+    /// Variable indices sorted by decreasing `mu*` (ties by index).
+    #[must_use]
+    pub fn ranking(&self) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.indices.len()).collect();
+        order.sort_by(|&a, &b| {
+            self.indices[b].mu_star.total_cmp(&self.indices[a].mu_star).then(a.cmp(&b))
+        });
+        order
+    }
+}
+
+/// Morris elementary-effects screening (Morris 1991, with the `mu*` of
+/// Campolongo et al. 2007) of `problem`'s cost over its whole search space.
+///
+/// Each trajectory starts at a random grid point `x*` (levels `0, 1/(p-1),
+/// ..., 1 - Delta`), draws a random direction per factor and a random factor
+/// order, and moves one factor at a time by `Delta`: for direction `+` from
+/// `x*_i` to `x*_i + Delta`, for `-` from `x*_i + Delta` to `x*_i`. The
+/// elementary effect is `(f(after) - f(before)) / step`, with the signed step
+/// in normalised units.
+///
+/// # Errors
+/// [`EvoOptError::InvalidSetting`] for `trajectories < 2` or `levels` odd or
+/// `< 2`; [`EvoOptError::SampleCost`] for a cost error or `-inf`.
+pub fn morris<P: Problem>(
+    problem: &P,
+    settings: &MorrisSettings,
+    seed: u64,
+) -> Result<MorrisResult, EvoOptError> {
+    if settings.trajectories < 2 {
+        return Err(EvoOptError::InvalidSetting {
+            setting: "trajectories",
+            value: settings.trajectories.to_string(),
+            reason: "needs at least 2 trajectories",
+        });
+    }
+    if settings.levels < 2 || !settings.levels.is_multiple_of(2) {
+        return Err(EvoOptError::InvalidSetting {
+            setting: "levels",
+            value: settings.levels.to_string(),
+            reason: "needs an even number of levels >= 2",
+        });
+    }
+    let space = problem.space();
+    let k = space.dim();
+    let p = settings.levels;
+    let grid = (p - 1) as f64;
+    let delta_levels = p / 2; // Delta = p / (2 (p - 1)) is p/2 grid steps.
+    let delta = delta_levels as f64 / grid;
+    let mut rng = Rng::seed_from_u64(seed);
+
+    // Points and, per trajectory step, (factor, signed step).
+    let mut points = Vec::with_capacity(settings.trajectories * (k + 1));
+    let mut moves = Vec::with_capacity(settings.trajectories * k);
+    for _ in 0..settings.trajectories {
+        let base: Vec<usize> = (0..k).map(|_| rng.below(p - delta_levels)).collect();
+        let up: Vec<bool> = (0..k).map(|_| rng.next_u64() & 1 == 1).collect();
+        let mut order: Vec<usize> = (0..k).collect();
+        for i in (1..k).rev() {
+            let j = rng.below(i + 1);
+            order.swap(i, j);
+        }
+        let mut x: Vec<f64> = (0..k)
+            .map(|i| (base[i] + if up[i] { 0 } else { delta_levels }) as f64 / grid)
+            .collect();
+        points.push(x.clone());
+        for &i in &order {
+            let step = if up[i] { delta } else { -delta };
+            x[i] = (base[i] + if up[i] { delta_levels } else { 0 }) as f64 / grid;
+            points.push(x.clone());
+            moves.push((i, step));
+        }
+    }
+    let (costs, nan) = evaluate(problem, &points, true, settings.parallel)?;
+
+    let mut effects: Vec<Vec<f64>> = vec![Vec::new(); k];
+    let mut dropped = 0;
+    for t in 0..settings.trajectories {
+        for s in 0..k {
+            let (i, step) = moves[t * k + s];
+            let (before, after) = (costs[t * (k + 1) + s], costs[t * (k + 1) + s + 1]);
+            if before.is_finite() && after.is_finite() {
+                effects[i].push((after - before) / step);
+            } else {
+                dropped += 1;
+            }
+        }
+    }
+    let names = variable_names(space);
+    let indices = effects
+        .iter()
+        .zip(names)
+        .map(|(e, name)| {
+            let n = e.len();
+            if n == 0 {
+                return MorrisIndex {
+                    name,
+                    mu: f64::NAN,
+                    mu_star: f64::NAN,
+                    sigma: f64::NAN,
+                    effects: 0,
+                };
+            }
+            let mu = e.iter().sum::<f64>() / n as f64;
+            let mu_star = e.iter().map(|x| x.abs()).sum::<f64>() / n as f64;
+            let sigma = if n > 1 {
+                (e.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+            } else {
+                0.0
+            };
+            MorrisIndex { name, mu, mu_star, sigma, effects: n }
+        })
+        .collect();
+    Ok(MorrisResult {
+        indices,
+        settings: *settings,
+        evaluations: costs.len(),
+        infeasible_evaluations: costs.iter().filter(|c| **c == f64::INFINITY).count(),
+        nan_evaluations: nan,
+        dropped_effects: dropped,
+    })
+}
+
+// ---------------------------------------------------------------------------
+// Sobol
+// ---------------------------------------------------------------------------
+
+/// Settings of [`sobol`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SobolSettings {
+    /// Base sample size `N` (rows of `A` and `B`), `>= 2`; the analysis costs
+    /// `N (k + 2)` evaluations.
+    pub base_samples: usize,
+    /// Bootstrap resamples of the rows for the confidence intervals (`0`: no
+    /// intervals, they are reported as NaN).
+    pub bootstrap_resamples: usize,
+    /// Confidence level of the percentile bootstrap intervals, in `(0, 1)`.
+    pub confidence_level: f64,
+    /// Evaluate the samples on rayon.
+    pub parallel: bool,
+}
+
+impl Default for SobolSettings {
+    /// `N = 1024`, 500 bootstrap resamples, 95 % intervals, parallel.
+    fn default() -> Self {
+        Self {
+            base_samples: 1024,
+            bootstrap_resamples: 500,
+            confidence_level: 0.95,
+            parallel: true,
+        }
+    }
+}
+
+/// Sobol indices of one variable with their bootstrap intervals.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SobolIndex {
+    /// The variable's name.
+    pub name: String,
+    /// First-order index `S_i` (Saltelli et al. 2010, Table 2 (b)).
+    pub first_order: f64,
+    /// Percentile bootstrap interval of `S_i`, `[low, high]`.
+    pub first_order_ci: [f64; 2],
+    /// Total-effect index `S_Ti` (Jansen 1999, Saltelli et al. 2010 Table 2 (f)).
+    pub total: f64,
+    /// Percentile bootstrap interval of `S_Ti`, `[low, high]`.
+    pub total_ci: [f64; 2],
+}
+
+/// Result of [`sobol`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SobolResult {
+    /// One entry per variable, in search-space order.
+    pub indices: Vec<SobolIndex>,
+    /// The settings used.
+    pub settings: SobolSettings,
+    /// Cost evaluations, `N (k + 2)`.
+    pub evaluations: usize,
+    /// Infeasible evaluations (`+inf` or NaN).
+    pub infeasible_evaluations: usize,
+    /// NaN costs (counted in `infeasible_evaluations` too).
+    pub nan_evaluations: usize,
+    /// Base rows dropped with their whole block for an infeasible cost.
+    pub dropped_rows: usize,
+    /// Rows the indices are computed from, `N - dropped_rows`.
+    pub used_rows: usize,
+    /// Mean of the cost over the `A` and `B` samples of the used rows.
+    pub mean: f64,
+    /// Variance of the cost over the `A` and `B` samples of the used rows
+    /// (the denominator of every index).
+    pub variance: f64,
+}
+
+/// The two estimators over a list of rows.
+fn sobol_estimates(
+    rows: &[usize],
+    f_a: &[f64],
+    f_b: &[f64],
+    f_ab: &[Vec<f64>],
+) -> (Vec<f64>, Vec<f64>, f64, f64) {
+    let n = rows.len() as f64;
+    let mean = rows.iter().map(|&j| f_a[j] + f_b[j]).sum::<f64>() / (2.0 * n);
+    let variance =
+        rows.iter().map(|&j| (f_a[j] - mean).powi(2) + (f_b[j] - mean).powi(2)).sum::<f64>()
+            / (2.0 * n - 1.0);
+    let mut first = Vec::with_capacity(f_ab.len());
+    let mut total = Vec::with_capacity(f_ab.len());
+    for ab in f_ab {
+        let v1 = rows.iter().map(|&j| f_b[j] * (ab[j] - f_a[j])).sum::<f64>() / n;
+        let vt = rows.iter().map(|&j| (f_a[j] - ab[j]).powi(2)).sum::<f64>() / (2.0 * n);
+        first.push(v1 / variance);
+        total.push(vt / variance);
+    }
+    (first, total, mean, variance)
+}
+
+/// Percentile of sorted data (linear interpolation between order statistics).
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    let pos = q * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = pos.ceil() as usize;
+    sorted[lo] + (pos - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+/// Sobol first-order and total indices of `problem`'s cost over its whole
+/// search space: the Saltelli et al. (2010) design (`A`, `B` and `k`
+/// matrices `AB^(i)`, `A` with column `i` from `B`) on pseudo-random uniform
+/// samples of the crate's [`Rng`], first order
+/// `S_i = mean(f(B) (f(AB^(i)) - f(A))) / V` and total (Jansen)
+/// `S_Ti = mean((f(A) - f(AB^(i)))^2) / (2 V)`, `V` the variance of `f(A)`
+/// and `f(B)` together. Confidence intervals: percentile bootstrap over the
+/// used rows (`bootstrap_resamples` resamples at `confidence_level`).
+///
+/// Draw order: `A` row by row, then `B` row by row, then the bootstrap row
+/// indices resample by resample.
+///
+/// # Errors
+/// [`EvoOptError::InvalidSetting`] for `base_samples < 2` or a level outside
+/// `(0, 1)`; [`EvoOptError::SampleCost`] for a cost error or `-inf`.
+/// If fewer than two rows survive, or the cost is constant over them, the
+/// indices are NaN (reported, not an error).
+pub fn sobol<P: Problem>(
+    problem: &P,
+    settings: &SobolSettings,
+    seed: u64,
+) -> Result<SobolResult, EvoOptError> {
+    if settings.base_samples < 2 {
+        return Err(EvoOptError::InvalidSetting {
+            setting: "base_samples",
+            value: settings.base_samples.to_string(),
+            reason: "needs at least 2 base samples",
+        });
+    }
+    if !(settings.confidence_level > 0.0 && settings.confidence_level < 1.0) {
+        return Err(EvoOptError::InvalidSetting {
+            setting: "confidence_level",
+            value: settings.confidence_level.to_string(),
+            reason: "must be in (0, 1)",
+        });
+    }
+    let space = problem.space();
+    let k = space.dim();
+    let n = settings.base_samples;
+    let mut rng = Rng::seed_from_u64(seed);
+    let a: Vec<Vec<f64>> = (0..n).map(|_| (0..k).map(|_| rng.next_f64()).collect()).collect();
+    let b: Vec<Vec<f64>> = (0..n).map(|_| (0..k).map(|_| rng.next_f64()).collect()).collect();
+    // Sample order: A, B, AB^(0), ..., AB^(k-1), each row by row.
+    let mut points = Vec::with_capacity(n * (k + 2));
+    points.extend(a.iter().cloned());
+    points.extend(b.iter().cloned());
+    for i in 0..k {
+        for j in 0..n {
+            let mut x = a[j].clone();
+            x[i] = b[j][i];
+            points.push(x);
+        }
+    }
+    let (costs, nan) = evaluate(problem, &points, false, settings.parallel)?;
+    let f_a = &costs[..n];
+    let f_b = &costs[n..2 * n];
+    let f_ab: Vec<Vec<f64>> = (0..k).map(|i| costs[(2 + i) * n..(3 + i) * n].to_vec()).collect();
+    let rows: Vec<usize> = (0..n)
+        .filter(|&j| {
+            f_a[j].is_finite() && f_b[j].is_finite() && f_ab.iter().all(|ab| ab[j].is_finite())
+        })
+        .collect();
+    let names = variable_names(space);
+    let nan_ci = [f64::NAN, f64::NAN];
+    let (first, total, mean, variance) = if rows.len() >= 2 {
+        sobol_estimates(&rows, f_a, f_b, &f_ab)
+    } else {
+        (vec![f64::NAN; k], vec![f64::NAN; k], f64::NAN, f64::NAN)
+    };
+    let mut cis = vec![(nan_ci, nan_ci); k];
+    if settings.bootstrap_resamples > 0 && rows.len() >= 2 {
+        let m = rows.len();
+        let mut boot_first = vec![Vec::with_capacity(settings.bootstrap_resamples); k];
+        let mut boot_total = vec![Vec::with_capacity(settings.bootstrap_resamples); k];
+        let mut resample = vec![0; m];
+        for _ in 0..settings.bootstrap_resamples {
+            for r in &mut resample {
+                *r = rows[rng.below(m)];
+            }
+            let (s1, st, _, _) = sobol_estimates(&resample, f_a, f_b, &f_ab);
+            for i in 0..k {
+                boot_first[i].push(s1[i]);
+                boot_total[i].push(st[i]);
+            }
+        }
+        let alpha = 1.0 - settings.confidence_level;
+        for i in 0..k {
+            boot_first[i].sort_by(f64::total_cmp);
+            boot_total[i].sort_by(f64::total_cmp);
+            let ci = |s: &[f64]| [percentile(s, alpha / 2.0), percentile(s, 1.0 - alpha / 2.0)];
+            cis[i] = (ci(&boot_first[i]), ci(&boot_total[i]));
+        }
+    }
+    let indices = names
+        .into_iter()
+        .enumerate()
+        .map(|(i, name)| SobolIndex {
+            name,
+            first_order: first[i],
+            first_order_ci: cis[i].0,
+            total: total[i],
+            total_ci: cis[i].1,
+        })
+        .collect();
+    Ok(SobolResult {
+        indices,
+        settings: *settings,
+        evaluations: costs.len(),
+        infeasible_evaluations: costs.iter().filter(|c| **c == f64::INFINITY).count(),
+        nan_evaluations: nan,
+        dropped_rows: n - rows.len(),
+        used_rows: rows.len(),
+        mean,
+        variance,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::PI;
+
+    use super::*;
+    use crate::FnProblem;
+
+    const A: f64 = 7.0;
+    const B: f64 = 0.1;
+
+    fn ishigami() -> FnProblem<impl Fn(&[f64]) -> f64 + Sync> {
+        FnProblem::new(SearchSpace::uniform(3, -PI, PI).unwrap(), |x: &[f64]| {
+            x[0].sin() + A * x[1].sin().powi(2) + B * x[2].powi(4) * x[0].sin()
+        })
+    }
+
+    /// Closed forms (Ishigami & Homma 1990; Saltelli et al. 2008 §4.9) for
+    /// `x_i ~ U(-pi, pi)`: `V1 = (1 + b pi^4 / 5)^2 / 2`, `V2 = a^2 / 8`,
+    /// `V3 = 0`, `V13 = b^2 pi^8 (1/18 - 1/50)`, `V = V1 + V2 + V13`.
+    /// Returns (S, ST).
+    fn ishigami_exact() -> ([f64; 3], [f64; 3]) {
+        let v1 = 0.5 * (1.0 + B * PI.powi(4) / 5.0).powi(2);
+        let v2 = A * A / 8.0;
+        let v13 = B * B * PI.powi(8) * (1.0 / 18.0 - 1.0 / 50.0);
+        let v = v1 + v2 + v13;
+        ([v1 / v, v2 / v, 0.0], [(v1 + v13) / v, v2 / v, v13 / v])
+    }
+
+    #[test]
+    fn ishigami_closed_forms_match_the_published_values() {
+        // The published values (Saltelli et al. 2010, §4): a check of
+        // the closed forms, not of the estimator.
+        let (s, st) = ishigami_exact();
+        assert!((s[0] - 0.3139).abs() < 1e-4 && (s[1] - 0.4424).abs() < 1e-4);
+        assert!((st[0] - 0.5576).abs() < 1e-4 && (st[2] - 0.2437).abs() < 1e-4);
+    }
+
+    #[test]
+    fn sobol_recovers_ishigami_indices() {
+        let settings = SobolSettings {
+            base_samples: 1 << 14,
+            bootstrap_resamples: 200,
+            ..SobolSettings::default()
+        };
+        let r = sobol(&ishigami(), &settings, 11).unwrap();
+        let (s, st) = ishigami_exact();
+        assert_eq!(r.evaluations, (1 << 14) * 5);
+        assert_eq!(r.dropped_rows, 0);
+        for i in 0..3 {
+            let got = &r.indices[i];
+            assert!(
+                (got.first_order - s[i]).abs() < 0.03,
+                "S{} = {} vs {}",
+                i + 1,
+                got.first_order,
+                s[i]
+            );
+            assert!((got.total - st[i]).abs() < 0.03, "ST{} = {} vs {}", i + 1, got.total, st[i]);
+            assert!(
+                got.first_order_ci[0] <= got.first_order
+                    && got.first_order <= got.first_order_ci[1]
+            );
+            assert!(got.total_ci[0] <= got.total && got.total <= got.total_ci[1]);
+            // The intervals are narrow enough to mean something at this N.
+            assert!(got.total_ci[1] - got.total_ci[0] < 0.06, "{got:?}");
+        }
+    }
+
+    /// Sobol G function on [0, 1]^8 with a = (0, 1, 4.5, 9, 99, 99, 99, 99):
+    /// `V_i = 1 / (3 (1 + a_i)^2)`, `V = prod(1 + V_i) - 1`,
+    /// `S_i = V_i / V`, `ST_i = V_i prod_{j != i} (1 + V_j) / V`.
+    #[test]
+    fn sobol_recovers_g_function_indices() {
+        let a = [0.0, 1.0, 4.5, 9.0, 99.0, 99.0, 99.0, 99.0];
+        let g = move |x: &[f64]| -> f64 {
+            x.iter().zip(a).map(|(xi, ai)| ((4.0 * xi - 2.0).abs() + ai) / (1.0 + ai)).product()
+        };
+        let problem = FnProblem::new(SearchSpace::uniform(8, 0.0, 1.0).unwrap(), g);
+        let vi: Vec<f64> = a.iter().map(|ai| 1.0 / (3.0 * (1.0 + ai) * (1.0 + ai))).collect();
+        let v = vi.iter().map(|x| 1.0 + x).product::<f64>() - 1.0;
+        let settings = SobolSettings {
+            base_samples: 1 << 14,
+            bootstrap_resamples: 0,
+            ..SobolSettings::default()
+        };
+        let r = sobol(&problem, &settings, 5).unwrap();
+        for i in 0..8 {
+            let s = vi[i] / v;
+            let st = vi[i] * (0..8).filter(|&j| j != i).map(|j| 1.0 + vi[j]).product::<f64>() / v;
+            let got = &r.indices[i];
+            assert!((got.first_order - s).abs() < 0.03, "S{i} = {} vs {s}", got.first_order);
+            assert!((got.total - st).abs() < 0.03, "ST{i} = {} vs {st}", got.total);
+            assert!(got.first_order_ci[0].is_nan(), "no bootstrap asked for");
+        }
+    }
+
+    #[test]
+    fn sobol_intervals_shrink_with_n() {
+        let width = |n: usize| {
+            let s = SobolSettings {
+                base_samples: n,
+                bootstrap_resamples: 300,
+                ..SobolSettings::default()
+            };
+            let r = sobol(&ishigami(), &s, 2).unwrap();
+            r.indices.iter().map(|x| x.total_ci[1] - x.total_ci[0]).collect::<Vec<_>>()
+        };
+        let (small, large) = (width(256), width(4096));
+        for i in 0..3 {
+            // Expected ratio sqrt(16) = 4; ask for 2.
+            assert!(large[i] < small[i] / 2.0, "ST{} width {} -> {}", i + 1, small[i], large[i]);
+        }
+    }
+
+    #[test]
+    fn sobol_drops_whole_blocks_of_infeasible_rows() {
+        // Infeasible where x1 >= 0.9. Row j is dropped iff A_j1 or B_j1 is in
+        // the region (AB^(0) keeps A's x1, AB^(1) takes B's): P = 1 - 0.9^2.
+        let problem = FnProblem::new(SearchSpace::uniform(2, 0.0, 1.0).unwrap(), |x: &[f64]| {
+            if x[1] >= 0.9 { f64::INFINITY } else { x[0] }
+        });
+        let s = SobolSettings {
+            base_samples: 4096,
+            bootstrap_resamples: 50,
+            ..SobolSettings::default()
+        };
+        let r = sobol(&problem, &s, 9).unwrap();
+        let frac = r.dropped_rows as f64 / 4096.0;
+        assert!((frac - 0.19).abs() < 0.02, "dropped fraction {frac}");
+        assert_eq!(r.used_rows + r.dropped_rows, 4096);
+        assert!(r.infeasible_evaluations > 0);
+        // On the kept rows the cost is x0 alone.
+        assert!((r.indices[0].first_order - 1.0).abs() < 0.05, "{:?}", r.indices[0]);
+        assert!(r.indices[1].total.abs() < 1e-12, "{:?}", r.indices[1]);
+    }
+
+    fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
+    }
+
+    #[test]
+    fn bit_identical_for_any_thread_count() {
+        let s = SobolSettings {
+            base_samples: 512,
+            bootstrap_resamples: 50,
+            ..SobolSettings::default()
+        };
+        let m = MorrisSettings { trajectories: 30, ..MorrisSettings::default() };
+        let one = in_pool(1, || {
+            (sobol(&ishigami(), &s, 4).unwrap(), morris(&ishigami(), &m, 4).unwrap())
+        });
+        let three = in_pool(3, || {
+            (sobol(&ishigami(), &s, 4).unwrap(), morris(&ishigami(), &m, 4).unwrap())
+        });
+        let bits = |r: &SobolResult| -> Vec<u64> {
+            r.indices
+                .iter()
+                .flat_map(|x| [x.first_order, x.total, x.first_order_ci[0], x.total_ci[1]])
+                .map(f64::to_bits)
+                .collect()
+        };
+        assert_eq!(bits(&one.0), bits(&three.0));
+        assert_eq!(one.1, three.1);
+        let serial = sobol(&ishigami(), &SobolSettings { parallel: false, ..s }, 4).unwrap();
+        assert_eq!(bits(&one.0), bits(&serial));
+    }
+
+    #[test]
+    fn morris_linear_effects_are_the_coefficients_times_the_range() {
+        // f = 3 x0 - 2 x1 on x0 in [0, 2], x1 in [1, 1.5]: every elementary
+        // effect of x0 is 3 * 2 = 6, of x1 is -2 * 0.5 = -1, exactly (up to
+        // rounding of the grid).
+        let space = SearchSpace::new(vec![
+            Variable::continuous("x0", 0.0, 2.0),
+            Variable::continuous("x1", 1.0, 1.5),
+        ])
+        .unwrap();
+        let problem = FnProblem::new(space, |x: &[f64]| 3.0 * x[0] - 2.0 * x[1]);
+        let r = morris(&problem, &MorrisSettings::default(), 1).unwrap();
+        assert!(
+            (r.indices[0].mu - 6.0).abs() < 1e-12 && (r.indices[0].mu_star - 6.0).abs() < 1e-12
+        );
+        assert!(
+            (r.indices[1].mu + 1.0).abs() < 1e-12 && (r.indices[1].mu_star - 1.0).abs() < 1e-12
+        );
+        assert!(r.indices[0].sigma < 1e-9);
+        assert_eq!(r.evaluations, 20 * 3);
+        assert_eq!(r.indices[0].effects, 20);
+    }
+
+    #[test]
+    fn morris_ranks_inert_variables_last() {
+        // Variables 1 and 3 do not enter the cost.
+        let problem = FnProblem::new(SearchSpace::uniform(5, -1.0, 1.0).unwrap(), |x: &[f64]| {
+            x[0] + 4.0 * x[2] * x[2] + 0.5 * x[4] * x[0]
+        });
+        let r =
+            morris(&problem, &MorrisSettings { trajectories: 40, ..MorrisSettings::default() }, 3)
+                .unwrap();
+        let rank = r.ranking();
+        let last: Vec<usize> = rank[3..].to_vec();
+        assert!(last.contains(&1) && last.contains(&3), "ranking {rank:?}");
+        assert_eq!(r.indices[1].mu_star.to_bits(), 0.0f64.to_bits());
+        assert_eq!(r.indices[3].mu_star.to_bits(), 0.0f64.to_bits());
+        assert!(r.indices[4].mu_star > 0.1 && r.indices[4].sigma > 0.0, "interaction seen");
+    }
+
+    #[test]
+    fn morris_drops_effects_at_infeasible_points_and_samples_discrete_indices() {
+        let space = SearchSpace::new(vec![
+            Variable::continuous("x", 0.0, 1.0),
+            Variable::discrete("lead", vec![1.0, 2.0, 4.0, 8.0]),
+        ])
+        .unwrap();
+        let problem = FnProblem::new(space, |x: &[f64]| {
+            assert!([1.0, 2.0, 4.0, 8.0].contains(&x[1]));
+            if x[0] > 0.9 { f64::NAN } else { x[1] }
+        });
+        let r =
+            morris(&problem, &MorrisSettings { trajectories: 50, ..MorrisSettings::default() }, 8)
+                .unwrap();
+        assert!(r.dropped_effects > 0 && r.nan_evaluations > 0);
+        assert_eq!(r.indices[0].effects + r.indices[1].effects + r.dropped_effects, 100);
+        assert!(r.indices[0].mu_star == 0.0 && r.indices[1].mu_star > 0.0);
+    }
+
+    #[test]
+    fn bad_settings_and_cost_errors_are_typed() {
+        let p = ishigami();
+        let bad = MorrisSettings { levels: 5, ..MorrisSettings::default() };
+        assert!(matches!(
+            morris(&p, &bad, 0),
+            Err(EvoOptError::InvalidSetting { setting: "levels", .. })
+        ));
+        let bad = SobolSettings { confidence_level: 1.0, ..SobolSettings::default() };
+        assert!(matches!(
+            sobol(&p, &bad, 0),
+            Err(EvoOptError::InvalidSetting { setting: "confidence_level", .. })
+        ));
+        let unbounded =
+            FnProblem::new(SearchSpace::uniform(1, 0.0, 1.0).unwrap(), |_: &[f64]| {
+                f64::NEG_INFINITY
+            });
+        let e = sobol(&unbounded, &SobolSettings::default(), 0).unwrap_err();
+        assert!(matches!(e, EvoOptError::SampleCost { sample: 0, .. }), "{e}");
+    }
+}
