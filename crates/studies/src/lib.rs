@@ -9,10 +9,13 @@
 //! `cargo xtask reproduce chapterN` is argument parsing on top of them.
 
 pub mod chapter5;
+pub mod cross_strides;
 pub mod diagnostic;
 pub mod error;
 pub mod pipeline;
 pub mod report;
+pub mod report_heatmap;
+pub mod sensitivity;
 pub mod trial;
 
 pub use diagnostic::{Diagnostic, Severity};
