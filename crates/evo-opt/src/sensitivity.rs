@@ -40,8 +40,9 @@
 //! use evo_opt::{FnProblem, SearchSpace};
 //! // f = x0 + 0 * x1: all the variance is x0's.
 //! let problem = FnProblem::new(SearchSpace::uniform(2, 0.0, 1.0)?, |x: &[f64]| x[0]);
-//! let r = sobol(&problem, &SobolSettings { base_samples: 1024, ..SobolSettings::default() }, 3)?;
-//! assert!((r.indices[0].first_order - 1.0).abs() < 0.05);
+//! let r = sobol(&problem, &SobolSettings { base_samples: 4096, ..SobolSettings::default() }, 3)?;
+//! assert!((r.indices[0].total - 1.0).abs() < 0.1);
+//! assert!(r.indices[0].total_ci[0] < 1.0 && 1.0 < r.indices[0].total_ci[1]);
 //! assert!(r.indices[1].total.abs() < 1e-12);
 //! # Ok::<(), evo_opt::EvoOptError>(())
 //! ```
