@@ -57,8 +57,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         for c in &m.capacitance {
             println!(
-                "  C x {:4}: gain q0 held {:?}, V0 held {:?}",
-                c.scale, c.gain_q0_held_c, c.gain_v0_held_c
+                "  C x {:4}: gain q0 held {:?} ({:?} J), V0 held {:?} ({:?} J)",
+                c.scale, c.gain_q0_held_c, c.energy_q0_held_j, c.gain_v0_held_c, c.energy_v0_held_j
             );
         }
         println!("  best design {:?}", m.full_bbo.best_design);

@@ -198,7 +198,9 @@ pub struct Config {
 }
 
 impl Default for Config {
-    /// Both models; Table II BBO, seeds 1-3; Sobol `N = 4096`, 500
+    /// The shared data folder of `REGEN_LEG_DATA_DIR` if set
+    /// ([`gait_data::data_dirs::shared_data_dir`]); both models; Table II
+    /// BBO, seeds 1-3; Sobol `N = 4096`, 500
     /// bootstrap resamples, 95 %; Morris `r = 100`, `p = 4`; `w = 0.05`;
     /// freeze below 1 % of the largest `mu*`.
     fn default() -> Self {
@@ -246,6 +248,16 @@ pub struct CapacitanceRow {
     pub gain_q0_held_c: Option<f64>,
     /// Gain (C) with `V0 = q_C0 / C` held; `None` if infeasible.
     pub gain_v0_held_c: Option<f64>,
+    /// Energy stored over the stride with `q_C0` held,
+    /// `((q_C0 + dq)^2 - q_C0^2) / (2 C)` (J).
+    pub energy_q0_held_j: Option<f64>,
+    /// The same with `V0` held (J).
+    pub energy_v0_held_j: Option<f64>,
+}
+
+/// Energy added to a capacitor `capacitance_f` charged from `q0_c` by `dq_c`.
+fn stored_energy_j(capacitance_f: f64, q0_c: f64, dq_c: f64) -> f64 {
+    ((q0_c + dq_c).powi(2) - q0_c * q0_c) / (2.0 * capacitance_f)
 }
 
 /// Results of one model.
@@ -335,8 +347,7 @@ fn local_space(best: &[f64], w: f64, voltage: bool) -> Result<SearchSpace, Study
     let mut vars = Vec::with_capacity(8);
     for (i, v) in table.variables().iter().enumerate() {
         match v {
-            Variable::Continuous { name, lower, upper } if i == 7 && voltage => {
-                let _ = (lower, upper, name);
+            Variable::Continuous { .. } if i == 7 && voltage => {
                 let v0 = best[7] / best[0];
                 vars.push(Variable::continuous(
                     "initial_voltage_v",
@@ -437,10 +448,13 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
                 q_held[0] = best[0] * scale;
                 let mut v_held = q_held.clone();
                 v_held[7] = best[7] * scale;
+                let (gq, gv) = (gain(&problem, &q_held), gain(&problem, &v_held));
                 CapacitanceRow {
                     scale,
-                    gain_q0_held_c: gain(&problem, &q_held),
-                    gain_v0_held_c: gain(&problem, &v_held),
+                    gain_q0_held_c: gq,
+                    gain_v0_held_c: gv,
+                    energy_q0_held_j: gq.map(|dq| stored_energy_j(q_held[0], q_held[7], dq)),
+                    energy_v0_held_j: gv.map(|dq| stored_energy_j(v_held[0], v_held[7], dq)),
                 }
             })
             .collect();
@@ -636,6 +650,9 @@ mod tests {
         let direct = gain(&problem, best);
         assert_eq!(at_one.gain_q0_held_c, direct);
         assert_eq!(at_one.gain_v0_held_c, direct);
+        // Energy by hand: Table IV's check, 6726 C on 221.54 F gaining
+        // 0.3932 C stores 11.94 J.
+        assert!((stored_energy_j(221.54, 6726.0, 0.3932) - 11.94).abs() < 0.01);
         // The best full-BBO gain is the largest seed gain and is x*'s gain.
         let top = m.full_bbo.gains_c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         assert_eq!(direct.map(f64::to_bits), Some(top.to_bits()));
