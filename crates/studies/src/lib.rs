@@ -12,12 +12,15 @@ pub mod chapter2;
 pub mod chapter3;
 pub mod chapter4;
 pub mod chapter5;
+pub mod cross_strides;
 pub mod diagnostic;
 pub mod error;
 pub mod events;
 pub mod knee_stride;
 pub mod pipeline;
 pub mod report;
+pub mod report_heatmap;
+pub mod sensitivity;
 pub mod tasks;
 pub mod trial;
 
