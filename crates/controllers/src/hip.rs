@@ -24,7 +24,9 @@ use hiprobot_dynamics::simulate::{ControlInput, ControlLaw as RobotControlLaw};
 use nalgebra::{DMatrix, Vector4};
 
 use crate::fsm::{GaitSignals, GaitState, GaitStateMachine, TransitionTable};
-use crate::physics::{LimitQuantity, LimitViolation, LoopPhysics, SwitchRecord};
+use crate::physics::{
+    ANTI_WINDUP_RAMP, AntiWindup, LimitQuantity, LimitViolation, LoopPhysics, SwitchRecord,
+};
 use crate::plant::Plant;
 use crate::reference::SampledReference;
 use crate::robust::{ControlLaw, Desired, GainSet, LawWork};
@@ -350,6 +352,18 @@ impl<'a> SwitchedController<'a> {
 
     /// The law's command (before limits) and `z'`, with `z + offset`.
     fn command(&self, input: &ControlInput<'_>, state: &[f64], z_dot: &mut [f64]) -> Vector4<f64> {
+        self.command_held(input, state, &[], z_dot)
+    }
+
+    /// [`Self::command`] with the compensators held by the fractions `hold`
+    /// ([`ControlLaw::evaluate_held`]).
+    fn command_held(
+        &self,
+        input: &ControlInput<'_>,
+        state: &[f64],
+        hold: &[f64],
+        z_dot: &mut [f64],
+    ) -> Vector4<f64> {
         let mut w = self.work.borrow_mut();
         let (work, refs) = &mut *w;
         let (rq, rest) = refs.split_at_mut(4);
@@ -358,7 +372,7 @@ impl<'a> SwitchedController<'a> {
         let te = input.external_torque_te();
         let z = [state[0] + self.z_offset[0], state[1] + self.z_offset[1]];
         let mut u = Vector4::zeros();
-        self.law.evaluate(
+        self.law.evaluate_held(
             &self.nominal,
             &self.gain_sets[self.fsm.state().index()],
             input.q.as_slice(),
@@ -366,6 +380,7 @@ impl<'a> SwitchedController<'a> {
             Desired { q: rq, qd: rqd, qdd: rqdd },
             &z,
             te.as_slice(),
+            hold,
             u.as_mut_slice(),
             z_dot,
             work,
@@ -434,6 +449,21 @@ impl RobotControlLaw for SwitchedController<'_> {
         if let Some(limits) = self.physics.limits
             && limits.policy == crate::physics::LimitPolicy::Saturate
         {
+            if self.physics.anti_windup == AntiWindup::ConditionalIntegration {
+                // Hold z_j while u_j is saturated and z_j' drives it further in.
+                let mut hold = [0.0; 2];
+                for (j, h) in hold.iter_mut().enumerate() {
+                    let i = 2 + j;
+                    let limit = &limits.joints[i];
+                    let excess = u[i] - limit.saturate(u[i], input.qd[i]);
+                    if excess * state_dot[j] < 0.0 {
+                        *h = (excess.abs() / (ANTI_WINDUP_RAMP * limit.peak_torque)).min(1.0);
+                    }
+                }
+                if hold.iter().any(|&h| h != 0.0) {
+                    u = self.command_held(input, state, &hold, &mut state_dot[..2]);
+                }
+            }
             for j in 0..4 {
                 u[j] = limits.joints[j].saturate(u[j], input.qd[j]);
             }

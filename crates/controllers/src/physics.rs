@@ -192,6 +192,47 @@ impl ActuatorLimits {
     }
 }
 
+/// How the compensator `z` of (5.14) is kept from winding up while a
+/// saturating drive ([`LimitPolicy::Saturate`]) cannot deliver the command.
+///
+/// With an impedance joint's torque capped below what its target impedance
+/// needs, the tracking error grows and `z' = A z + K_p q~ + K_d q~' + T_IC`
+/// integrates it: `z` (and, through `a = q_d'' - Λ q~' - z' / I` of (5.12),
+/// `z'`) grows without bound, and the other rows of `Y(q, q', v, a)` carry
+/// the knee's virtual velocity and acceleration to the other joints (on the
+/// demonstration stride a knee capped 5 % below need made the ankle jump by
+/// 10° within 70 ms). The motion-controlled joints have no integrator, and
+/// the robust term (5.19) has no state and is bounded by `|Y diag(ρ_k)|`, so
+/// only `z` can wind up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum AntiWindup {
+    /// No anti-windup: `z` integrates whatever the drive delivers.
+    None,
+    /// Conditional integration (Åström & Hägglund, *Advanced PID Control*,
+    /// ISA 2006, §3.5; Åström & Rundqwist, "Integrator windup and how to
+    /// avoid it", ACC 1989): the compensator of IC joint `j` is held
+    /// (`z_j' = 0`, and `a_j` without its `z'` term, see
+    /// [`crate::robust::ControlLaw::evaluate_frozen`]) while its command
+    /// `u_j` is saturated and the unheld `z_j'` would drive it further into
+    /// saturation, `(u_j - sat(u_j)) z_j' < 0` (`u_j` decreases with `z_j`:
+    /// `∂u_j/∂z_j = -K_j / I_j` through `-K r`, `-M_jj / I_j` per unit `z_j'`
+    /// through `Y Θ`). The hold ramps in with the excess, `z_j'` scaled by
+    /// `1 - min(1, |u_j - sat(u_j)| / (ANTI_WINDUP_RAMP peak_torque_j))`,
+    /// so the right-hand side stays continuous (a hard hold makes it
+    /// switch on the saturation surface, and the error-controlled
+    /// integrator chatters along it: 400 000 rejected steps on the
+    /// demonstration stride). The excess is that of the unheld law at the
+    /// current state; without saturation nothing changes, bit for bit (the
+    /// default).
+    #[default]
+    ConditionalIntegration,
+}
+
+/// Width of the ramp of [`AntiWindup::ConditionalIntegration`], as a
+/// fraction of the joint's peak torque: the compensator is fully held once
+/// the unheld command exceeds the saturated one by 5 % of the limit.
+pub const ANTI_WINDUP_RAMP: f64 = 0.05;
+
 /// Default length of the window after a switch whose knee energy is counted
 /// as the switching transient (s): 5 ms, long against the ~30 µs of the
 /// as-built transient and short against the 40 ms minimum dwell.
@@ -216,6 +257,10 @@ pub struct LoopPhysics {
     /// report a run.
     #[serde(default)]
     pub knee_energy_split: bool,
+    /// Anti-windup of `z` while a drive saturates (only acts with
+    /// [`LimitPolicy::Saturate`] limits).
+    #[serde(default)]
+    pub anti_windup: AntiWindup,
 }
 
 impl Default for LoopPhysics {
@@ -227,7 +272,8 @@ impl Default for LoopPhysics {
 
 impl LoopPhysics {
     /// The default: `r` continuous at switches, `T_IC` fed forward on the
-    /// knee and ankle rows only (as printed in (5.6)-(5.7)), no limits (add
+    /// knee and ankle rows only (as printed in (5.6)-(5.7)), conditional
+    /// integration of `z` under saturation, no limits (add
     /// them with [`LoopPhysics::with_limits`]: the knee's limit comes from
     /// the Chapter III actuator, which this crate does not depend on).
     pub fn chapter5() -> Self {
@@ -237,11 +283,13 @@ impl LoopPhysics {
             limits: None,
             transient_window_s: DEFAULT_TRANSIENT_WINDOW_S,
             knee_energy_split: false,
+            anti_windup: AntiWindup::ConditionalIntegration,
         }
     }
 
     /// The loop of the first Chapter V runs: `z` unchanged at switches, the
-    /// whole ground load fed forward on all four joints, no limits.
+    /// whole ground load fed forward on all four joints, no limits (the
+    /// anti-windup, which only acts under saturation, is the default's).
     pub fn as_built() -> Self {
         Self {
             switching: SwitchRule::AsBuilt,
@@ -249,12 +297,18 @@ impl LoopPhysics {
             limits: None,
             transient_window_s: DEFAULT_TRANSIENT_WINDOW_S,
             knee_energy_split: false,
+            anti_windup: AntiWindup::ConditionalIntegration,
         }
     }
 
     /// The same with drive limits.
     pub fn with_limits(self, limits: ActuatorLimits) -> Self {
         Self { limits: Some(limits), ..self }
+    }
+
+    /// The same with another anti-windup rule.
+    pub fn with_anti_windup(self, anti_windup: AntiWindup) -> Self {
+        Self { anti_windup, ..self }
     }
 
     /// The same with the knee energy split integrated.

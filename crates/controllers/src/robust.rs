@@ -439,6 +439,34 @@ impl ControlLaw {
         z_dot: &mut [f64],
         work: &mut LawWork,
     ) {
+        self.evaluate_held(plant, gains, q, qd, desired, z, t_ext, &[], u, z_dot, work);
+    }
+
+    /// [`ControlLaw::evaluate`] with the compensator of IC joint `j` held by
+    /// the fraction `hold[j]` in `[0, 1]`: `z_j' = (1 - hold_j) (A z_j + K_p q~
+    /// + K_d q~' + T_IC,j)`, and `a_j` of (5.12) uses that `z_j'`, so that the
+    /// virtual acceleration stays the derivative of the virtual velocity and
+    /// the other rows of `Y(q, q', v, a)` see no acceleration of a
+    /// compensator that is not integrating. This is the conditional
+    /// integration of anti-windup ([`crate::physics::AntiWindup`]). A `hold`
+    /// shorter than the IC joints (e.g. empty) holds none of the rest; where
+    /// every hold is 0 the arithmetic is exactly that of
+    /// [`ControlLaw::evaluate`].
+    #[allow(clippy::too_many_arguments, reason = "one argument per signal of (5.6)-(5.14)")]
+    pub fn evaluate_held<P: Plant + ?Sized>(
+        &self,
+        plant: &P,
+        gains: &GainSet,
+        q: &[f64],
+        qd: &[f64],
+        desired: Desired<'_>,
+        z: &[f64],
+        t_ext: &[f64],
+        hold: &[f64],
+        u: &mut [f64],
+        z_dot: &mut [f64],
+        work: &mut LawWork,
+    ) {
         let (n, n_mc) = (self.n, self.n_mc);
         for i in 0..n {
             let e = q[i] - desired.q[i];
@@ -453,8 +481,13 @@ impl ControlLaw {
                 let j = i - n_mc;
                 let (a_c, kp, kd) = self.compensator(gains, j);
                 let fr = 1.0 / gains.impedance[j].inertia; // (5.15)
-                // (5.14) with K_f = 1.
+                // (5.14) with K_f = 1, less the anti-windup hold.
                 z_dot[j] = a_c * z[j] + kp * e + kd * ed + t_ext[i];
+                if let Some(&h) = hold.get(j)
+                    && h != 0.0
+                {
+                    z_dot[j] *= 1.0 - h;
+                }
                 // (5.11)-(5.13)
                 work.v[i] = desired.qd[i] - lambda * e - fr * z[j];
                 work.a[i] = desired.qdd[i] - lambda * ed - fr * z_dot[j];

@@ -745,6 +745,56 @@ impl Problem for GainProblem<'_> {
             Err(_) => Ok(f64::INFINITY),
         }
     }
+
+    /// `chapter5-gains {hash}`: an [`evo_opt::TagHasher`] hash over
+    /// everything the cost (5.21) reads, so that a checkpoint of another
+    /// stride or setting is refused: the reference samples (times,
+    /// positions, velocities, accelerations), the measured GRF, the
+    /// reference energy (the E3 target), the plant and nominal models, the
+    /// contact parameters, friction (coefficient, belt speed, smoothing),
+    /// derivative filter and heel offset, the FSM table, sensing, robust
+    /// term, hip gains, integration settings, initial state, loop physics
+    /// and the gain bounds. Numbers held in structs are hashed through their
+    /// JSON form (shortest round-trip decimals, exact for finite values;
+    /// infinite drive limits are `null`, the only non-finite value a valid
+    /// setup holds); the data series bit for bit.
+    fn tag(&self) -> String {
+        let s = self.setup;
+        let mut h = evo_opt::TagHasher::new();
+        let r = &s.reference;
+        h.write_f64s(r.time_s());
+        for j in 0..r.joints() {
+            h.write_f64s(r.positions(j));
+            h.write_f64s(r.velocities(j));
+            h.write_f64s(r.accelerations(j));
+        }
+        h.write_f64s(&s.grf_reference_n);
+        let m = s.contact.model();
+        let f = m.friction();
+        h.write_f64s(&[
+            s.reference_energy_j,
+            s.contact.heel_offset_m(),
+            f.mu(),
+            f.belt_surface_velocity_m_per_s(),
+            f.smoothing_velocity_m_per_s(),
+            m.filter().time_constant_s(),
+        ]);
+        let json = |h: &mut evo_opt::TagHasher, v: Result<String, serde_json::Error>| {
+            h.write_str(&v.unwrap_or_else(|e| format!("unserializable: {e}")));
+        };
+        json(&mut h, serde_json::to_string(&s.plant));
+        json(&mut h, serde_json::to_string(&s.nominal));
+        json(&mut h, serde_json::to_string(m.params()));
+        json(&mut h, serde_json::to_string(&s.table));
+        json(&mut h, serde_json::to_string(&s.sensing));
+        json(&mut h, serde_json::to_string(&s.robust));
+        json(&mut h, serde_json::to_string(&s.hip));
+        json(&mut h, serde_json::to_string(&s.integration));
+        json(&mut h, serde_json::to_string(&s.initial_state));
+        json(&mut h, serde_json::to_string(&s.physics));
+        json(&mut h, serde_json::to_string(&self.space));
+        format!("chapter5-gains {}", h.finish_hex())
+    }
 }
 
 /// The demonstration reference of [`demo_setup`]: 1 Hz sinusoids in all four
@@ -849,6 +899,7 @@ mod tests {
     //! simulation).
     use super::*;
     use crate::switched::{TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+    use hiprobot_dynamics::{HipRobotParams, SlideFriction};
 
     fn setup() -> StrideSetup {
         demo_setup(None).unwrap()
@@ -901,16 +952,10 @@ mod tests {
         let mut limited = setup();
         limited.physics = limited.physics.with_limits(limits);
         let run = limited.simulate(&gains).unwrap();
-        // The command never exceeds the cap. (The loop does not survive it:
-        // with the knee held 5 % below what it needs, the knee's compensator
-        // winds up and, through the knee terms of the ankle row of Y(v, a),
-        // the ankle jumps by 10° within 70 ms: the law has no anti-windup.)
+        // The command never exceeds the cap, and with the default
+        // anti-windup the loop survives it (see the anti-windup test).
         assert!(run.peak_torque_nm[2] <= cap * (1.0 + 1e-12), "{} > {cap}", run.peak_torque_nm[2]);
-        assert!(
-            matches!(run.failure, None | Some(StrideFailure::AnkleJump { .. })),
-            "{:?}",
-            run.failure
-        );
+        assert!(run.failure.is_none(), "{:?}", run.failure);
         // The same limit as infeasible, and a speed limit below the
         // reference's knee speed: typed failures, infinite cost.
         let mut strict = setup();
@@ -938,6 +983,191 @@ mod tests {
             "{:?}",
             run.failure
         );
+    }
+
+    /// Largest `|q4 - q4_ref|` (rad) and largest q4 step between samples
+    /// (rad) of a run.
+    fn ankle_excursion(setup: &StrideSetup, run: &StrideRun) -> (f64, f64) {
+        let reference = setup.q_reference(3);
+        let err = run.q[3].iter().zip(reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let step = run.q[3].windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+        (err, step)
+    }
+
+    #[test]
+    fn anti_windup_keeps_the_ankle_when_the_knee_is_capped_below_need() {
+        use crate::physics::{ActuatorLimits, AntiWindup, JointLimit, LimitPolicy};
+        let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[0], TABLE_XV_HIP).unwrap();
+        let free = setup().simulate(&gains).unwrap();
+        let (free_err, free_step) = ankle_excursion(&setup(), &free);
+        let knee_peak = free.peak_torque_nm[2];
+        let capped = |fraction: f64, anti_windup: AntiWindup| {
+            let knee = JointLimit { peak_torque: fraction * knee_peak, ..JointLimit::UNLIMITED };
+            let mut s = setup();
+            s.physics = s
+                .physics
+                .with_limits(ActuatorLimits {
+                    joints: [
+                        JointLimit::UNLIMITED,
+                        JointLimit::UNLIMITED,
+                        knee,
+                        JointLimit::UNLIMITED,
+                    ],
+                    policy: LimitPolicy::Saturate,
+                })
+                .with_anti_windup(anti_windup);
+            let run = s.simulate(&gains).unwrap();
+            let excursion = if run.failure.is_none() {
+                ankle_excursion(&s, &run)
+            } else {
+                (f64::NAN, f64::NAN)
+            };
+            (run, excursion)
+        };
+        // Without anti-windup the knee's compensator winds up and, through
+        // the knee terms of the ankle row of Y(v, a), throws the ankle more
+        // than 10° between samples (measured: at 0.07 s with the knee capped
+        // 5 % below need, at 0.01 s 20 % below). Held, the ankle stays within
+        // 1 mrad of its reference (measured 0.03 / 0.39 mrad; 1e-6 mrad
+        // unlimited) and moves no more between samples than unlimited.
+        for fraction in [0.95, 0.8] {
+            let (wound, _) = capped(fraction, AntiWindup::None);
+            assert!(
+                matches!(wound.failure, Some(StrideFailure::AnkleJump { .. })),
+                "x{fraction}: {:?}",
+                wound.failure
+            );
+            let (held, (err, step)) = capped(fraction, AntiWindup::ConditionalIntegration);
+            assert!(held.failure.is_none(), "x{fraction}: {:?}", held.failure);
+            assert!(held.peak_torque_nm[2] <= fraction * knee_peak * (1.0 + 1e-12));
+            assert!(err < 1e-3, "x{fraction}: ankle {err} rad off (unlimited {free_err})");
+            assert!(step < 1.001 * free_step, "x{fraction}: step {step} vs {free_step} rad");
+            // The knee cannot follow: its error is what the cost sees.
+            assert!(held.cost.q3_rms_rad > free.cost.q3_rms_rad);
+        }
+    }
+
+    #[test]
+    fn without_saturation_anti_windup_is_bit_identical() {
+        // Limits ten times the unlimited run's peaks never saturate: with or
+        // without anti-windup, and without limits, the runs are equal bit for
+        // bit (the saturated branch is never taken).
+        use crate::physics::{ActuatorLimits, AntiWindup, JointLimit, LimitPolicy};
+        let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP).unwrap();
+        let mut base = demo_setup(Some(0.16)).unwrap();
+        base.physics = LoopPhysics::as_built();
+        let free = base.simulate(&gains).unwrap();
+        assert!(free.failure.is_none(), "{:?}", free.failure);
+        let joints = [0, 1, 2, 3].map(|j| JointLimit {
+            peak_torque: 10.0 * free.peak_torque_nm[j],
+            ..JointLimit::UNLIMITED
+        });
+        let limits = ActuatorLimits { joints, policy: LimitPolicy::Saturate };
+        for anti_windup in [AntiWindup::None, AntiWindup::ConditionalIntegration] {
+            let mut s = base.clone();
+            s.physics = s.physics.with_limits(limits).with_anti_windup(anti_windup);
+            let run = s.simulate(&gains).unwrap();
+            assert_eq!(run, free, "{anti_windup:?}");
+            assert_eq!(run.cost.cost.to_bits(), free.cost.cost.to_bits());
+        }
+    }
+
+    #[test]
+    fn the_tag_changes_with_everything_the_cost_reads() {
+        use contact::filter::DerivativeFilter;
+        use contact::model::{Friction, NovelModel, NovelParams};
+        let base = demo_setup(Some(0.16)).unwrap();
+        let tag = |s: &StrideSetup| GainProblem::new(s).unwrap().tag();
+        let t0 = tag(&base);
+        assert!(t0.starts_with("chapter5-gains "), "{t0}");
+        assert_eq!(tag(&base.clone()), t0, "deterministic");
+        let contact_with = |params: NovelParams, friction: Friction, tau: f64| {
+            TreadmillContact::new(
+                NovelModel::new(params, friction, DerivativeFilter::new(tau).unwrap()).unwrap(),
+            )
+        };
+        let m = *base.contact.model();
+        let (p, f, tau) = (*m.params(), *m.friction(), m.filter().time_constant_s());
+        let mut changes: Vec<(&str, StrideSetup)> = Vec::new();
+        let mut push = |name, change: &dyn Fn(&mut StrideSetup)| {
+            let mut s = base.clone();
+            change(&mut s);
+            changes.push((name, s));
+        };
+        push("reference sample", &|s| {
+            let t = s.reference.time_s().to_vec();
+            s.reference = SampledReference::from_fn(t, |t| {
+                let mut a = demo_trajectory(t);
+                a[0][2] += 1e-9;
+                a
+            })
+            .unwrap();
+        });
+        push("GRF reference", &|s| s.grf_reference_n[7] += 1e-9);
+        push("reference energy", &|s| s.reference_energy_j += 1e-12);
+        push("plant", &|s| {
+            let p = HipRobotParams::table_x_example().with_mass_scale(0.9);
+            s.plant = RobotModel::new(p, SlideFriction::smoothed_default()).unwrap();
+        });
+        push("nominal", &|s| {
+            let p = HipRobotParams::table_x_example().with_mass_scale(1.1);
+            s.nominal = RobotModel::new(p, SlideFriction::smoothed_default()).unwrap();
+        });
+        push("contact threshold", &|s| {
+            s.contact = contact_with(NovelParams { threshold_m: 0.161, ..p }, f, tau);
+        });
+        push("heel offset", &|s| s.contact = s.contact.with_heel_offset(0.03).unwrap());
+        push("friction smoothing", &|s| {
+            let smooth = Friction::new(f.mu(), f.belt_surface_velocity_m_per_s(), 0.01).unwrap();
+            s.contact = contact_with(p, smooth, tau);
+        });
+        push("friction coefficient", &|s| {
+            let g = Friction::new(
+                0.25,
+                f.belt_surface_velocity_m_per_s(),
+                f.smoothing_velocity_m_per_s(),
+            );
+            s.contact = contact_with(p, g.unwrap(), tau);
+        });
+        push("derivative filter", &|s| s.contact = contact_with(p, f, 0.02));
+        push("FSM table", &|s| {
+            s.table = TransitionTable::with_thresholds(30.0, 25.0, -1.75, 0.04).unwrap();
+        });
+        push("FSM dwell", &|s| {
+            s.table = TransitionTable::new(s.table.transitions().to_vec(), 0.05).unwrap();
+        });
+        push("sensing", &|s| s.sensing.ankle_offset_rad += 1e-3);
+        push("robust term", &|s| s.robust = RobustTerm::off());
+        push("hip gains", &|s| s.hip.k[0] *= 1.01);
+        push("integration", &|s| {
+            s.integration = Integration::Adaptive(crate::hip::Tolerances::ros2())
+        });
+        push("initial state", &|s| s.initial_state = Some(GaitState::SwingExtension));
+        push("switch rule", &|s| s.physics.switching = crate::physics::SwitchRule::AsBuilt);
+        push("compensation", &|s| s.physics = LoopPhysics::as_built());
+        push("limits", &|s| {
+            use crate::physics::{ActuatorLimits, JointLimit};
+            s.physics = s.physics.with_limits(ActuatorLimits::rig_with_knee(JointLimit::UNLIMITED));
+        });
+        push("anti-windup", &|s| {
+            s.physics = s.physics.with_anti_windup(crate::physics::AntiWindup::None);
+        });
+        push("E3 target", &|s| {
+            *s = s.clone().with_e3_target(E3Target::RobotWithoutGround, s.reference_energy_j);
+        });
+        let mut seen = std::collections::HashSet::from([t0.clone()]);
+        for (name, s) in &changes {
+            let t = tag(s);
+            assert!(seen.insert(t.clone()), "{name}: tag {t} not new");
+        }
+        // Gain bounds: the space is Table XIII's; a problem over another
+        // space hashes differently.
+        let mut p2 = GainProblem::new(&base).unwrap();
+        p2.space = SearchSpace::new(
+            (0..GAIN_COUNT).map(|i| Variable::continuous(format!("x{i}"), 0.1, 2.0)).collect(),
+        )
+        .unwrap();
+        assert_ne!(p2.tag(), t0);
     }
 
     #[test]
