@@ -14,12 +14,10 @@ use std::error::Error;
 
 use actuator::geometry::CrankSlider;
 use actuator::params::DesignParams;
-use studies::chapter5::{CSU_BODY_MASS_KG, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
-use controllers::physics::{ActuatorLimits, JointLimit, LoopPhysics, SwitchRule};
+use controllers::physics::{ActuatorLimits, AntiWindup, JointLimit, LoopPhysics, SwitchRule};
 use controllers::stride::{StrideRun, StrideSetup};
-use controllers::switched::{
-    SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII,
-};
+use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII};
+use studies::chapter5::{CSU_BODY_MASS_KG, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
 
 /// Maxon RE 65 (thesis Table I, the Chapter III knee motor): speed limit
 /// taken as 5000 rpm and peak power as twice its 250 W rating (catalogue
@@ -37,6 +35,7 @@ const RE65_PEAK_POWER_W: f64 = 500.0;
 fn knee_limit(
     knee_angle_rad: &[f64],
     knee_moment_ext_nm: &[f64],
+    sample_dt_s: f64,
 ) -> Result<JointLimit, Box<dyn Error>> {
     let d = DesignParams::table_iv();
     let cs = CrankSlider {
@@ -58,6 +57,35 @@ fn knee_limit(
     println!(
         "knee drive (Table IV linkage, lead {} mm/rev, Table I RE 65): peak axial force {:.0} N, G {:.1}-{:.1} rad/m",
         d.lead_mm_per_rev, peak_axial, g_min, g_max
+    );
+    // The unit chain of (3.20), phi' = G l theta_m': the motor's speed limit
+    // through the lead (m/rad) and G (rad/m) at each knee angle, against the
+    // human knee speed at that angle (central differences of the angle).
+    let l = d.lead_m_per_rad();
+    println!(
+        "unit chain: {:.0} rpm = {:.1} rad/s; lead {} mm/rev = {:.4e} m/rad; screw speed {:.3} m/s; knee {:.2}-{:.2} rad/s over the stride's G",
+        RE65_MAX_SPEED_RAD_S * 60.0 / (2.0 * std::f64::consts::PI),
+        RE65_MAX_SPEED_RAD_S,
+        d.lead_mm_per_rev,
+        l,
+        l * RE65_MAX_SPEED_RAD_S,
+        g_min * l * RE65_MAX_SPEED_RAD_S,
+        g_max * l * RE65_MAX_SPEED_RAD_S
+    );
+    let mut worst_ratio = 0.0f64;
+    let mut at = (0.0, 0.0, 0.0);
+    for k in 1..knee_angle_rad.len().saturating_sub(1) {
+        let speed = (knee_angle_rad[k + 1] - knee_angle_rad[k - 1]).abs() / (2.0 * sample_dt_s);
+        let g = cs.modulus(knee_angle_rad[k]).map_err(|e| format!("{e:?}"))?.g_rad_per_m;
+        let limit = g * l * RE65_MAX_SPEED_RAD_S;
+        if speed / limit > worst_ratio {
+            worst_ratio = speed / limit;
+            at = (knee_angle_rad[k], speed, limit);
+        }
+    }
+    println!(
+        "human knee speed against the angle-dependent limit G(phi) l w_max: worst {:.2} of the limit ({:.2} rad/s at phi {:.3} rad, limit there {:.2} rad/s)",
+        worst_ratio, at.1, at.0, at.2
     );
     Ok(JointLimit {
         peak_torque: peak_axial / g_max,
@@ -162,8 +190,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let id = {
         use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
         let bundled = gait_data::data_dirs::bundled_csu_trial();
-        let mut trial =
-            gait_data::readers::csu::read_csu_trial(&bundled, CSU_BODY_MASS_KG)?;
+        let mut trial = gait_data::readers::csu::read_csu_trial(&bundled, CSU_BODY_MASS_KG)?;
         gait_data::gaps::fill_trial_gaps(
             &mut trial,
             &[],
@@ -178,7 +205,8 @@ fn main() -> Result<(), Box<dyn Error>> {
     let phi: Vec<f64> = idx.iter().map(|&k| id.knee.angle_rad[k]).collect();
     let m_ext: Vec<f64> =
         idx.iter().map(|&k| -id.knee.moment_nm_per_kg[k] * CSU_BODY_MASS_KG).collect();
-    let knee = knee_limit(&phi, &m_ext)?;
+    let dt_id = (id.time_s[idx[idx.len() - 1]] - id.time_s[idx[0]]) / (idx.len() - 1) as f64;
+    let knee = knee_limit(&phi, &m_ext, dt_id)?;
     let limits = ActuatorLimits::rig_with_knee(knee);
     println!("limits (peak torque, speed, power): {:?}", limits.joints);
     // What the reference itself needs (robot inverse dynamics with the contact
@@ -196,6 +224,16 @@ fn main() -> Result<(), Box<dyn Error>> {
     let gains: Vec<f64> = serde_json::from_value(json["gains"].clone())?;
     let seed1 = SwitchedGains::from_vector(&gains, TABLE_XV_HIP)?;
 
+    let mut no_knee_speed = limits;
+    no_knee_speed.joints[2].peak_speed = f64::INFINITY;
+    let mut no_speed = limits;
+    for j in &mut no_speed.joints {
+        j.peak_speed = f64::INFINITY;
+    }
+    let mut no_knee_torque = limits;
+    no_knee_torque.joints[2].peak_torque = f64::INFINITY;
+    let mut no_knee = limits;
+    no_knee.joints[2] = JointLimit::UNLIMITED;
     let as_built = LoopPhysics::as_built();
     let printed = LoopPhysics::chapter5();
     let variants: Vec<(&str, LoopPhysics)> = vec![
@@ -219,7 +257,16 @@ fn main() -> Result<(), Box<dyn Error>> {
             "r continuous, T on all joints + limits",
             LoopPhysics { switching: SwitchRule::ContinuousR, ..as_built }.with_limits(limits),
         ),
-        ("default + limits", printed.with_limits(limits)),
+        (
+            "default + limits, no anti-windup",
+            printed.with_limits(limits).with_anti_windup(AntiWindup::None),
+        ),
+        ("default + limits (saturate + anti-windup)", printed.with_limits(limits)),
+        ("default + limits, knee speed unlimited", printed.with_limits(no_knee_speed)),
+        ("as built + limits, knee speed unlimited", as_built.with_limits(no_knee_speed)),
+        ("default + limits, no speed limits", printed.with_limits(no_speed)),
+        ("default + limits, knee torque unlimited", printed.with_limits(no_knee_torque)),
+        ("default + limits, knee unlimited", printed.with_limits(no_knee)),
     ];
     println!("\n# Seed-1 optimum");
     for (name, physics) in &variants {
@@ -245,7 +292,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
 
     println!(
-        "\n# Baselines (as built | r continuous, T all joints | default | default + limits): cost / ΔE3 (J) / peak knee, ankle (N m) / largest knee jump (N m)"
+        "\n# Baselines (as built | default | default + limits (saturate + anti-windup) | default + limits, knee speed unlimited): cost / ΔE3 (J) / peak knee, ankle (N m) / largest knee jump (N m)"
     );
     let mut baselines: Vec<(String, SwitchedGains)> = Vec::new();
     for (k, c) in TABLE_XIV_CANDIDATES.iter().enumerate() {
@@ -260,8 +307,9 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     for (name, g) in &baselines {
         let mut cells = Vec::new();
-        let r_all = LoopPhysics { switching: SwitchRule::ContinuousR, ..as_built };
-        for physics in [as_built, r_all, printed, printed.with_limits(limits)] {
+        for physics in
+            [as_built, printed, printed.with_limits(limits), printed.with_limits(no_knee_speed)]
+        {
             let mut setup = stride.setup.clone();
             setup.physics = physics;
             let run = setup.simulate(g)?;

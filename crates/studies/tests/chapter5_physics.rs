@@ -4,10 +4,10 @@
 //! jump at every FSM switch where the as-built loop has kilonewton-metre
 //! spikes, and a loop whose FSM never leaves swing is a failure.
 
-use studies::chapter5::{BundledStride, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
 use controllers::physics::{LoopPhysics, SwitchRule};
 use controllers::stride::StrideFailure;
 use controllers::switched::{SwitchedGains, TABLE_XV_HIP};
+use studies::chapter5::{BundledStride, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
 
 fn stride() -> BundledStride {
     bundled_stride(true, FRICTION_SMOOTHING_M_PER_S).unwrap()
@@ -96,9 +96,93 @@ fn a_loop_that_never_leaves_swing_fails() {
     let s = stride();
     let mut setup = s.setup.clone();
     setup.table =
-        controllers::fsm::TransitionTable::with_thresholds(1e9, 1e9, -10.0, 0.04)
-            .unwrap();
+        controllers::fsm::TransitionTable::with_thresholds(1e9, 1e9, -10.0, 0.04).unwrap();
     let run = setup.simulate(&seed1()).unwrap();
     assert_eq!(run.failure, Some(StrideFailure::NeverLeftSwing));
     assert!(run.cost.cost.is_infinite());
+}
+
+/// The plant with every mass and inertia scaled by `scale`.
+fn scaled_plant(
+    setup: &controllers::stride::StrideSetup,
+    scale: f64,
+) -> controllers::stride::StrideSetup {
+    let p = setup.plant.params().with_mass_scale(scale);
+    let mut s = setup.clone();
+    s.plant = hiprobot_dynamics::RobotModel::new(p, setup.plant.friction()).unwrap();
+    s
+}
+
+fn gains_file(name: &str) -> SwitchedGains {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name),
+    )
+    .unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let gains: Vec<f64> = serde_json::from_value(json["gains"].clone()).unwrap();
+    SwitchedGains::from_vector(&gains, TABLE_XV_HIP).unwrap()
+}
+
+/// Where ROS34PW2 cannot pass a stride (a step-size underflow in middle
+/// stance), the stride is integrated again with ROS2 instead of being scored
+/// as a diverged controller. The case: the gains of
+/// `tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json` (the seed-5
+/// optimum of a ROS34PW2 BBO run) on the plant with masses and inertias x
+/// 0.9, **on the as-built loop** (`LoopPhysics::as_built`, what that run
+/// optimized): ROS34PW2 underflows at t = 8.51 s there. The physics is set
+/// here, not taken from the setup's default, because the underflow belongs
+/// to that one trajectory: on the default loop (`r` continuous, `T_IC` as
+/// printed) the same gains give another trajectory, which ROS34PW2 passes
+/// (measured: 5849 steps, no fallback, cost 1.47). Asserted: the run
+/// finishes, says it fell back (so ROS34PW2 did fail), and its cost matches
+/// an independent ROS2 run at `Tolerances::ros2` x 0.1 to 2e-3.
+#[test]
+fn a_ros34pw2_failure_falls_back_to_ros2() {
+    use controllers::hip::{Integration, Tolerances};
+    let s = stride();
+    let gains = gains_file("chapter5_ros34pw2_fails_at_mass_0.9_gains.json");
+    let mut setup = scaled_plant(&s.setup, 0.9);
+    setup.physics = LoopPhysics::as_built();
+    let default = setup.simulate(&gains).unwrap();
+    assert!(default.failure.is_none(), "{:?}", default.failure);
+    assert!(default.stats.fell_back_to_ros2, "{:?}", default.stats);
+    setup.integration = Integration::Adaptive(Tolerances::ros2().scaled(0.1));
+    let ros2 = setup.simulate(&gains).unwrap();
+    assert!(!ros2.stats.fell_back_to_ros2);
+    let (a, b) = (default.cost.cost, ros2.cost.cost);
+    assert!(a.is_finite() && (a - b).abs() < 2e-3, "fallback {a} vs ROS2 {b}");
+}
+
+#[test]
+fn a_knee_capped_below_need_saturates_without_winding_up_on_the_real_stride() {
+    // Table XVII trial 1 on the default loop needs about 50 N m at the knee;
+    // capped 5 % below its unlimited peak (saturating) the stride stays
+    // feasible with or without anti-windup, and its cost moves by less than
+    // 0.01 (measured when written: 1.40173 against 1.40195). Here the two
+    // runs are equal: the knee saturates briefly and z' never points further
+    // into saturation, so conditional integration never holds z (unlike the
+    // demonstration stride of `controllers`, where it must).
+    use controllers::physics::{ActuatorLimits, AntiWindup, JointLimit, LimitPolicy};
+    use controllers::switched::TABLE_XVII;
+    let s = stride();
+    let gains = SwitchedGains::new(TABLE_XV_HIP, TABLE_XVII[0]).unwrap();
+    let mut setup = s.setup.clone();
+    setup.physics = LoopPhysics::chapter5();
+    let free = setup.simulate(&gains).unwrap();
+    assert!(free.failure.is_none(), "{:?}", free.failure);
+    let cap = 0.95 * free.peak_torque_nm[2];
+    let knee = JointLimit { peak_torque: cap, ..JointLimit::UNLIMITED };
+    let limits = ActuatorLimits {
+        joints: [JointLimit::UNLIMITED, JointLimit::UNLIMITED, knee, JointLimit::UNLIMITED],
+        policy: LimitPolicy::Saturate,
+    };
+    for anti_windup in [AntiWindup::ConditionalIntegration, AntiWindup::None] {
+        let mut limited = setup.clone();
+        limited.physics = setup.physics.with_limits(limits).with_anti_windup(anti_windup);
+        let run = limited.simulate(&gains).unwrap();
+        assert!(run.failure.is_none(), "{anti_windup:?}: {:?}", run.failure);
+        assert!(run.peak_torque_nm[2] <= cap * (1.0 + 1e-12));
+        let (c, f) = (run.cost.cost, free.cost.cost);
+        assert!((c - f).abs() < 0.01, "{anti_windup:?}: {c} vs {f}");
+    }
 }
