@@ -278,17 +278,20 @@ fn main() -> Result<(), Box<dyn Error>> {
         println!("wall {:.1} ms", start.elapsed().as_secs_f64() * 1e3);
     }
 
-    println!("\n# E3 target = robot inverse dynamics (seed 1, default physics)");
+    println!("\n# E3 target = robot inverse dynamics (seed 1)");
     for target in [
         controllers::stride::E3Target::RobotWithoutGround,
         controllers::stride::E3Target::RobotWithContactModel,
     ] {
-        let setup = stride.setup.clone().with_e3_target(target, human_j);
-        let run = setup.simulate(&seed1)?;
-        println!(
-            "{target:?}: target {:.3} J, cost {:.4}, E3 cost {:.3} J",
-            setup.reference_energy_j, run.cost.cost, run.cost.e3_cost_j
-        );
+        for (name, physics) in [("default", printed), ("as built", as_built)] {
+            let mut setup = stride.setup.clone().with_e3_target(target, human_j);
+            setup.physics = physics;
+            let run = setup.simulate(&seed1)?;
+            println!(
+                "{target:?}, {name}: target {:.3} J, cost {:.4}, E3 cost {:.3} J",
+                setup.reference_energy_j, run.cost.cost, run.cost.e3_cost_j
+            );
+        }
     }
 
     println!(
