@@ -32,7 +32,7 @@
 
 pub mod study;
 
-pub use study::{Config, Report, run};
+pub use study::{Config, PhysicsChoice, Report, run};
 
 use std::ops::Range;
 

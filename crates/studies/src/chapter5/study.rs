@@ -22,6 +22,7 @@ use std::time::Instant;
 use controllers::cost::StrideCost;
 use controllers::fsm::DEFAULT_MIN_DWELL_S;
 use controllers::hip::{Integration, Method, Tolerances};
+use controllers::physics::LoopPhysics;
 use controllers::stride::{GainProblem, StrideRun, StrideSetup};
 use controllers::switched::{
     STATE_GAIN_NAMES, SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII,
@@ -96,6 +97,34 @@ pub struct Config {
     /// A `summary.json` of an earlier run whose trials' gains the
     /// integration check also simulates.
     pub previous_summary: Option<PathBuf>,
+    /// The closed loop's physics: the loop of the BBO runs of
+    /// `docs/chapter5.md` (default) or the thesis' T_IC with bumpless
+    /// switching (`controllers::physics::LoopPhysics::chapter5`).
+    pub physics: PhysicsChoice,
+}
+
+/// Which `controllers::physics::LoopPhysics` a run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PhysicsChoice {
+    /// `LoopPhysics::as_built`: the ground force fed forward on all four
+    /// joints, the compensator state carried across switches (the loop the
+    /// documented BBO trials were optimized on).
+    #[default]
+    AsBuilt,
+    /// `LoopPhysics::chapter5`: T_IC as printed (knee and ankle rows),
+    /// r continuous across switches, anti-windup.
+    Chapter5,
+}
+
+impl PhysicsChoice {
+    /// The loop physics of this choice.
+    pub fn physics(self) -> LoopPhysics {
+        match self {
+            Self::AsBuilt => LoopPhysics::as_built(),
+            Self::Chapter5 => LoopPhysics::chapter5(),
+        }
+    }
 }
 
 impl Default for Config {
@@ -120,6 +149,7 @@ impl Default for Config {
             mass_scale: None,
             checkpoint_dir: None,
             previous_summary: None,
+            physics: PhysicsChoice::AsBuilt,
         }
     }
 }
@@ -567,6 +597,7 @@ pub fn run_on_stride(
     let started = Instant::now();
     config.validate()?;
     r.setup.integration = config.integration();
+    r.setup.physics = config.physics.physics();
     if let Some(scale) = config.mass_scale {
         eprintln!("chapter5: plant masses and inertias x {scale} (controller Θ0 nominal)");
         r.setup = scaled_plant(&r.setup, scale)?;
@@ -841,8 +872,12 @@ fn checkpoint_prefix(config: &Config, integration: &Integration, path: &Path) ->
             config.stride.stride
         )
     };
+    let physics = match config.physics {
+        PhysicsChoice::AsBuilt => "",
+        PhysicsChoice::Chapter5 => "_physics-chapter5",
+    };
     format!(
-        "checkpoint_{}x{}_{}{}{trial}",
+        "checkpoint_{}x{}_{}{}{physics}{trial}",
         config.population,
         config.generations,
         integration_tag(integration),

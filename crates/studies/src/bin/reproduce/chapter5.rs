@@ -16,12 +16,12 @@ use std::error::Error;
 use std::path::PathBuf;
 
 use controllers::hip::Method;
-use studies::chapter5::Config;
+use studies::chapter5::{Config, PhysicsChoice};
 use studies::report::output_dir;
 
 use crate::chapter4::{any_side, trial_flag, trial_spec};
 
-const USAGE: &str = "usage: reproduce chapter5 [--input FILE --mass KG [--side L|R] [--markers ...] [--max-gap N]] [--stride K] [--overground|--treadmill] [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--knee-tolerance J] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling] [--friction-smoothing V] [--mass-scale S]";
+const USAGE: &str = "usage: reproduce chapter5 [--input FILE --mass KG [--side L|R] [--markers ...] [--max-gap N]] [--stride K] [--overground|--treadmill] [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--knee-tolerance J] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling] [--friction-smoothing V] [--mass-scale S] [--physics as-built|chapter5]";
 
 /// `value` parsed as the option `flag` needs.
 fn parsed<T: std::str::FromStr>(flag: &str, value: String) -> Result<T, String>
@@ -69,6 +69,17 @@ fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
             "--no-heel-leveling" => c.stride.heel_leveling = false,
             "--friction-smoothing" => c.stride.friction_smoothing_m_per_s = parsed(flag, value()?)?,
             "--mass-scale" => c.mass_scale = Some(parsed(flag, value()?)?),
+            "--physics" => {
+                c.physics = match value()?.as_str() {
+                    "as-built" => PhysicsChoice::AsBuilt,
+                    "chapter5" => PhysicsChoice::Chapter5,
+                    other => {
+                        return Err(
+                            format!("--physics: `{other}` is not as-built or chapter5").into()
+                        );
+                    }
+                }
+            }
             other => return Err(format!("unknown argument `{other}`; {USAGE}").into()),
         }
     }
