@@ -12,6 +12,7 @@ mod chapter2;
 mod chapter3;
 mod chapter4;
 mod chapter5;
+mod studies_extra;
 
 fn main() -> ExitCode {
     match try_main() {
@@ -103,7 +104,7 @@ fn output_folder(chapter: &str) -> Result<std::path::PathBuf, Box<dyn Error>> {
 fn try_main() -> Result<(), Box<dyn Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let Some(chapter) = args.first() else {
-        return Err("usage: reproduce <chapter2|chapter3|chapter4|chapter5> [ARGS...]".into());
+        return Err("usage: reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness> [ARGS...]".into());
     };
     let rest = &args[1..];
     match chapter.as_str() {
@@ -111,6 +112,8 @@ fn try_main() -> Result<(), Box<dyn Error>> {
         "chapter3" => chapter3::run(rest),
         "chapter4" => chapter4::run(rest),
         "chapter5" => chapter5::run(rest),
+        "sensitivity" => studies_extra::run_sensitivity(rest),
+        "robustness" => studies_extra::run_robustness(rest),
         other => Err(format!("unknown chapter `{other}`").into()),
     }
 }

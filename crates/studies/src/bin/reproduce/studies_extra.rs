@@ -1,0 +1,35 @@
+//! `reproduce sensitivity` (Chapter III global sensitivity, the capacitance
+//! question, reduced vs full BBO) and `reproduce robustness` (Chapter III
+//! designs across the nine Cleveland Clinic strides): `docs/sensitivity.md`.
+
+use std::error::Error;
+
+use studies::{cross_strides, sensitivity};
+
+/// `reproduce sensitivity`: takes no options (the bundled CSU stride
+/// without `REGEN_LEG_DATA_DIR`, the thesis' CC stride with it).
+pub(crate) fn run_sensitivity(args: &[String]) -> Result<(), Box<dyn Error>> {
+    if let Some(a) = args.first() {
+        return Err(format!("unknown argument `{a}`; usage: reproduce sensitivity").into());
+    }
+    let report = sensitivity::run(&sensitivity::Config::default())?;
+    let out = crate::output_folder("sensitivity")?;
+    report.write(&out)?;
+    eprintln!("sensitivity: {} -> {}", report.stride_source, out.display());
+    Ok(())
+}
+
+/// `reproduce robustness`: needs the nine strides of `REGEN_LEG_DATA_DIR`.
+pub(crate) fn run_robustness(args: &[String]) -> Result<(), Box<dyn Error>> {
+    if let Some(a) = args.first() {
+        return Err(format!("unknown argument `{a}`; usage: reproduce robustness").into());
+    }
+    let dir = gait_data::data_dirs::shared_data_dir_checked()?.ok_or(
+        "reproduce robustness needs the nine Cleveland Clinic strides of REGEN_LEG_DATA_DIR",
+    )?;
+    let report = cross_strides::run(&cross_strides::Config::new(dir))?;
+    let out = crate::output_folder("robustness")?;
+    report.write(&out)?;
+    eprintln!("robustness: -> {}", out.display());
+    Ok(())
+}
