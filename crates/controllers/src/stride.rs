@@ -38,6 +38,22 @@ use crate::switched::{
 };
 
 /// Everything of a Chapter V stride simulation except the 50 gains.
+///
+/// A set-up from a gait trial comes from `studies::chapter5::stride_from_trial`
+/// (reference, fitted contact, GRF, reference knee energy); [`demo_setup`]
+/// is a closed-form one for tests. The same gains on the same set-up give
+/// the same stride to the bit, and [`StrideSetup::cost`] is the cost (5.21)
+/// of [`StrideSetup::simulate`]'s run:
+/// ```
+/// use controllers::stride::demo_setup;
+/// use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+/// let setup = demo_setup(None)?;
+/// let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP)?;
+/// let run = setup.simulate(&gains)?;
+/// assert!(run.failure.is_none(), "{:?}", run.failure);
+/// assert_eq!(setup.cost(&gains)?.cost.to_bits(), run.cost.cost.to_bits());
+/// # Ok::<(), controllers::ControlError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct StrideSetup {
     /// The simulated robot (true plant).
