@@ -38,7 +38,7 @@ use actuator::design::{
 };
 use actuator::model::{Friction, GENERALIZED_SCREW_EFFICIENCY};
 use actuator::params::{DesignParams, LEADS_MM_PER_REV};
-use actuator::reference::{KneeSample, StrideReference};
+use actuator::reference::StrideReference;
 use evo_opt::{
     Bbo, BboSettings, FnProblem, MorrisResult, MorrisSettings, MultiStartOptions, Problem,
     SearchSpace, SobolResult, SobolSettings, Variable, morris, multi_start, sobol,
@@ -71,21 +71,20 @@ pub struct KneeStrideData {
 impl KneeStrideData {
     /// The [`StrideReference`] of the stride: cubic splines of the angle (and
     /// their two derivatives) and of the moment, on the RK4 grid of
-    /// `substeps` steps per data interval (as `reproduce chapter3`).
+    /// `substeps` steps per data interval: [`crate::knee_stride::KneeStride::reference`].
     ///
     /// # Errors
     /// [`StudyError::GaitData`] for a stride the splines refuse,
     /// [`StudyError::Actuator`] for an invalid grid.
     pub fn reference(&self, substeps: usize) -> Result<StrideReference, StudyError> {
-        let angle = gait_data::spline::SplineDerivatives::fit(&self.time_s, &self.knee_angle_rad)?;
-        let moment = gait_data::spline::spline(&self.time_s, &self.knee_moment_nm)?;
-        let (t0, t1) = (self.time_s[0], self.time_s[self.time_s.len() - 1]);
-        Ok(StrideReference::from_fn(t0, t1, self.time_s.len() - 1, substeps, |t| KneeSample {
-            knee_angle_rad: angle.position.evaluate(t),
-            knee_velocity_rad_per_s: angle.velocity.evaluate(t),
-            knee_acceleration_rad_per_s2: angle.acceleration.evaluate(t),
-            knee_moment_nm: moment.evaluate(t),
-        })?)
+        crate::knee_stride::KneeStride {
+            source: self.source.clone(),
+            comparable_with_thesis: false,
+            time_s: self.time_s.clone(),
+            knee_angle_rad: self.knee_angle_rad.clone(),
+            knee_moment_nm: self.knee_moment_nm.clone(),
+        }
+        .reference(substeps)
     }
 
     /// An Orthotrak stride file with its body mass from the summary.
