@@ -265,6 +265,22 @@ fn plan(loaded: &LoadedTrial) -> Result<Plan, StudyError> {
         Some(ev) => usable_strides(loaded, ev),
         None => (Vec::new(), Vec::new()),
     };
+    diagnostics.splice(0..0, loaded.diagnostics.iter().cloned());
+    if let Some(c3d) = &loaded.c3d {
+        let known = c3d.grf_known.iter().filter(|k| **k).count();
+        if known < c3d.grf_known.len() {
+            diagnostics.push(Diagnostic::new(
+                Severity::Warning,
+                "grf_partly_unknown",
+                format!(
+                    "{}: the {} foot's GRF is known on {known} of {} frames (clean plate stances and swing); the inverse dynamics needs it at every frame, so the knee and ankle kinetics are left out (Chapter V computes the reference knee power on the stride whose GRF is known)",
+                    loaded.path.display(),
+                    loaded.side_label,
+                    c3d.grf_known.len()
+                ),
+            ));
+        }
+    }
     if loaded.is_complete() {
         return Ok(Plan { ranges: std::iter::once(0..n).collect(), events, used, diagnostics });
     }
@@ -415,8 +431,12 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     for ((range, trial), sol) in ranges.iter().zip(trials).zip(&ik) {
         let aligned = align(sol, direction, AlignmentOptions::lab_origin())?;
         let reference = ReferenceTrajectories::from_aligned(&aligned, config.decimation)?;
+        let grf_known = trial
+            .force_plate
+            .as_ref()
+            .is_some_and(|p| p.fx_n.iter().chain(&p.fy_n).chain(&p.mz_nm).all(|v| v.is_finite()));
         let id = match (&trial.force_plate, &trunk) {
-            (Some(_), Some(sho)) => {
+            (Some(_), Some(sho)) if grf_known => {
                 let [gtro, lek, lm, hee, mt5] = names;
                 let c = InverseDynamicsConfig::leg2d(ID_CUTOFF_HZ, [sho, gtro, lek, lm, hee, mt5]);
                 Some(inverse_dynamics_2d(&trial, &c)?)

@@ -341,7 +341,8 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     for s in &skipped {
         eprintln!("chapter4: skipped {s}");
     }
-    let mut diagnostics = Vec::new();
+    let mut diagnostics: Vec<Diagnostic> =
+        datasets.first().map(|d| d.trial_diagnostics.clone()).unwrap_or_default();
     let filter = DerivativeFilter::thesis();
     let mut fits = Vec::new();
     let mut curves = Vec::new();
@@ -497,6 +498,8 @@ struct Dataset {
     labelled_events: Option<GaitEvents>,
     /// Unfilled marker gaps behind missing samples: (marker, frames, why).
     gaps: Vec<(String, std::ops::Range<usize>, String)>,
+    /// What reading the trial reported (substitute markers), for the report.
+    trial_diagnostics: Vec<Diagnostic>,
 }
 
 /// Which stride of a dataset.
@@ -1075,7 +1078,15 @@ fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String>), StudyEr
         let heel_toe = (loaded.leg_markers[3].as_str(), loaded.leg_markers[4].as_str());
         let mut markers =
             dataset_from_trial(&format!("{name}-markers"), &loaded.trial, treadmill, heel_toe)?;
-        markers.labelled_events = labelled_events(&loaded.trial)?;
+        markers.labelled_events = match &loaded.c3d {
+            // A C3D leg: plate events on the plates, the file's or the
+            // markers' events off them; strides whose GRF is unknown
+            // anywhere (a stance off the plates) are left out as holding a
+            // missing sample, so the fits are on clean plate stances.
+            Some(c3d) => Some(c3d.events.clone()),
+            None => labelled_events(&loaded.trial)?,
+        };
+        markers.trial_diagnostics = loaded.diagnostics.clone();
         let ik = if loaded.is_complete() {
             with_ik_kinematics(&markers, &name, &crate::pipeline::robot_reference_of(&loaded)?)?
         } else {
@@ -1317,6 +1328,7 @@ fn dataset_from_trial(
         treadmill,
         labelled_events: None,
         gaps: Vec::new(),
+        trial_diagnostics: Vec::new(),
     })
 }
 

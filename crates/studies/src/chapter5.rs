@@ -10,7 +10,10 @@
 //!    reference knee power);
 //! 3. [`toe_off_stride`]: the K-th toe-off to toe-off stride (events by
 //!    [`crate::events`], or the trial's own labels), whose GRF must be known
-//!    (its stance on the force plate);
+//!    (its stance on the force plate); for a C3D trial, the K-th of
+//!    [`crate::trial::C3dLeg::known_toe_off_strides`] (swing plus a clean
+//!    plate stance), and the set-up runs on the stretch of the record
+//!    around it where the GRF is known;
 //! 4. [`crate::pipeline::heel_leveling_offset`]: thesis §4.4 heel leveling;
 //! 5. [`fit_stride_contact`]: the novel contact model fitted to the stride
 //!    (Table VII PSO, best of 3 seeds + Nelder-Mead);
@@ -126,6 +129,17 @@ pub enum SetupError {
         start_s: f64,
         /// Its end (s).
         end_s: f64,
+    },
+    /// An overground (C3D) trial has no such toe-off to toe-off stride with
+    /// the foot's GRF known at every frame (swing plus a clean plate stance).
+    #[error(
+        "toe-off to toe-off stride {stride} with the GRF known throughout does not exist: the trial has {available} (swing plus a clean plate stance of this foot); pick one with --stride, or the other foot with --side"
+    )]
+    NoKnownGrfStride {
+        /// The stride asked for (1-based).
+        stride: usize,
+        /// Strides with the GRF known throughout.
+        available: usize,
     },
     /// Inverse dynamics needs a trunk marker (the hip angle's upper segment).
     #[error(
@@ -343,22 +357,30 @@ pub fn stride_from_trial(
     loaded: &LoadedTrial,
     options: &StrideOptions,
 ) -> Result<TrialStride, StudyError> {
-    // The stride, from the whole trial's force plate and events.
-    let whole = loaded.trial.force_plate()?;
-    let events = match labelled_events(&loaded.trial)? {
-        Some(e) => e,
-        None => grf_events(&loaded.path, &loaded.trial.time_s, &whole.fy_n)?,
-    };
-    let window =
-        toe_off_stride(&loaded.path, &loaded.trial.time_s, &whole.fy_n, &events, options.stride)?;
-    // With unfilled marker gaps, the set-up runs on the complete marker
-    // segment that holds the stride.
-    let segment;
-    let (loaded, offset) = if loaded.is_complete() {
-        (loaded, 0)
+    let n_all = loaded.trial.len();
+    let window = if let Some(c3d) = &loaded.c3d {
+        // A C3D trial: the toe-off strides whose GRF is known throughout.
+        let known = &c3d.known_toe_off_strides;
+        let s = options.stride.checked_sub(1).and_then(|k| known.get(k)).ok_or(
+            SetupError::NoKnownGrfStride { stride: options.stride, available: known.len() },
+        )?;
+        s.samples().start..s.samples().end.min(n_all)
     } else {
+        // The stride, from the whole trial's force plate and events.
+        let whole = loaded.trial.force_plate()?;
+        let events = match labelled_events(&loaded.trial)? {
+            Some(e) => e,
+            None => grf_events(&loaded.path, &loaded.trial.time_s, &whole.fy_n)?,
+        };
+        toe_off_stride(&loaded.path, &loaded.trial.time_s, &whole.fy_n, &events, options.stride)?
+    };
+    // With unfilled marker gaps, or a GRF known only on part of the record
+    // (an overground C3D trial), the set-up runs on the stretch around the
+    // stride where every marker and the GRF are known.
+    let mut seg = 0..n_all;
+    if !loaded.is_complete() {
         let t = &loaded.trial.time_s;
-        let seg = crate::trial::complete_segments(loaded)
+        seg = crate::trial::complete_segments(loaded)
             .into_iter()
             .find(|s| s.start <= window.start && window.end <= s.end)
             .ok_or(SetupError::StrideHasGap {
@@ -366,6 +388,23 @@ pub fn stride_from_trial(
                 start_s: t[window.start],
                 end_s: t[window.end - 1],
             })?;
+    }
+    if let Some(c3d) = &loaded.c3d {
+        let known = &c3d.grf_known;
+        let mut a = window.start;
+        while a > seg.start && known[a - 1] {
+            a -= 1;
+        }
+        let mut b = window.end;
+        while b < seg.end && known[b] {
+            b += 1;
+        }
+        seg = a..b;
+    }
+    let segment;
+    let (loaded, offset) = if seg == (0..n_all) {
+        (loaded, 0)
+    } else {
         segment = LoadedTrial {
             trial: crate::pipeline::slice_trial(&loaded.trial, seg.clone()),
             ..loaded.clone()
@@ -429,7 +468,7 @@ pub fn stride_from_trial(
         fy_n: &grf,
     };
     let (contact_params, contact_cost_n) = fit_stride_contact(&series, window.clone())?;
-    let mut diagnostics = Vec::new();
+    let mut diagnostics = loaded.diagnostics.clone();
     if let Some(d) = never_touches(&series, window.clone(), contact_params, belt, contact_cost_n)? {
         diagnostics.push(d);
     }

@@ -26,6 +26,9 @@
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
+use gait_data::c3d::markerset::{HeelSubstitute, HipSubstitute, MarkerSet, Role, RoleSource, Side};
+use gait_data::c3d::overground::{LegOptions, PhaseSource, PlateStance, read_leg};
+use gait_data::c3d::read_c3d;
 use gait_data::events::{EventConfig, GaitEvents, Stride, StrideBoundary, detect_events, strides};
 use gait_data::gaps::{GapPolicy, GapReport, fill_short_gaps};
 use gait_data::subject::MARKER_NAMES;
@@ -59,6 +62,94 @@ pub struct TrialSpec {
     /// Longest marker gap that is filled (frames); a longer one leaves the
     /// strides it touches out (see the module docs, "The gap rule").
     pub max_gap_frames: usize,
+    /// C3D only: a JSON marker map
+    /// ([`gait_data::c3d::markerset::MarkerSet::from_json_file`]); `None`
+    /// detects a built-in set (CSU or Plug-in Gait) from the file's names.
+    #[serde(default)]
+    pub marker_map: Option<PathBuf>,
+    /// C3D only: the stand-in for a missing hip (trochanter) marker, used
+    /// only when asked for and reported as a warning.
+    #[serde(default)]
+    pub hip_substitute: Option<HipSubstituteSpec>,
+    /// C3D only: the stand-in for a missing heel marker, a point fixed in
+    /// the ankle-toe foot line at the user's measured offsets; reported as
+    /// a warning.
+    #[serde(default)]
+    pub heel_substitute: Option<HeelOffsets>,
+    /// C3D only: the marker that stands for the trunk in the inverse
+    /// dynamics (`--trunk-marker NAME`), for a file without a shoulder
+    /// marker (`{S}SHO`). It sets only the trunk segment's direction, so the
+    /// hip angle and hip power, not the knee's; one that is not a shoulder
+    /// marker is reported as a warning.
+    #[serde(default)]
+    pub trunk_marker: Option<String>,
+}
+
+/// The hip substitutes a C3D trial can ask for (`--hip-substitute`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HipSubstituteSpec {
+    /// The hip joint centre of Harrington et al. (2007, J. Biomech.
+    /// 40:595-602) from the ASIS and PSIS (or SACR) markers.
+    Harrington2007,
+}
+
+impl HipSubstituteSpec {
+    /// Parses the command-line value (`harrington2007`, any case).
+    pub fn parse(text: &str) -> Option<Self> {
+        text.eq_ignore_ascii_case("harrington2007").then_some(Self::Harrington2007)
+    }
+}
+
+/// Offsets of a heel point fixed in the ankle-toe foot line
+/// (`--heel-substitute ALONG_M,UP_M`): heel = ankle + `along_m` u + `up_m` w,
+/// u the unit vector from ankle to toe, w perpendicular to it toward the
+/// vertical ([`gait_data::c3d::markerset::HeelSubstitute::FootFrame`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HeelOffsets {
+    /// Along the ankle-toe line (m; negative = behind the ankle).
+    pub along_m: f64,
+    /// Perpendicular to it, toward the vertical (m; negative = below).
+    pub up_m: f64,
+}
+
+impl HeelOffsets {
+    /// Parses the command-line value `ALONG_M,UP_M` (two finite numbers,
+    /// metres).
+    pub fn parse(text: &str) -> Option<Self> {
+        let (a, u) = text.split_once(',')?;
+        let (along_m, up_m) = (a.trim().parse::<f64>().ok()?, u.trim().parse::<f64>().ok()?);
+        (along_m.is_finite() && up_m.is_finite()).then_some(Self { along_m, up_m })
+    }
+}
+
+/// What `--heel-substitute` expects, for error messages.
+pub const HEEL_SUBSTITUTE_FORMAT: &str = "ALONG_M,UP_M (metres, e.g. -0.07,-0.03)";
+
+/// What the C3D route ([`gait_data::c3d::overground::read_leg`]) knows
+/// about the leg beyond its [`Trial2d`]: where the foot's GRF is known, its
+/// events and their source, its plate stances and the toe-off strides whose
+/// GRF is known throughout, and where each marker role came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct C3dLeg {
+    /// The marker set used (its name).
+    pub marker_set: String,
+    /// Per frame: is this foot's GRF known (on a clean plate stance, or in
+    /// swing)? The trial's force plate is NaN where it is not.
+    pub grf_known: Vec<bool>,
+    /// The foot's events: plate events on the plates, the phase source off
+    /// them (marker frame indices).
+    pub events: GaitEvents,
+    /// Where the events off the plates came from.
+    pub phase_source: PhaseSource,
+    /// Every plate stance of this foot; `clean` ones feed the contact fit.
+    pub plate_stances: Vec<PlateStance>,
+    /// Toe-off to toe-off strides with the GRF known at every frame (swing
+    /// plus a clean plate stance): the Chapter V strides.
+    pub known_toe_off_strides: Vec<Stride>,
+    /// Source of each role (hip, knee, ankle, heel, toe): a marker, or a
+    /// flagged substitute.
+    pub sources: [RoleSource; 5],
 }
 
 impl TrialSpec {
@@ -70,6 +161,10 @@ impl TrialSpec {
             side: Some("R".into()),
             markers: None,
             max_gap_frames: GapPolicy::default_for_markers().max_gap_samples,
+            marker_map: None,
+            hip_substitute: None,
+            heel_substitute: None,
+            trunk_marker: None,
         }
     }
 
@@ -134,6 +229,12 @@ pub struct LoadedTrial {
     pub trunk_marker: Option<String>,
     /// What the gap filling did, with the gaps it left missing.
     pub gaps: GapReport,
+    /// For a C3D trial: what [`gait_data::c3d::overground::read_leg`] knows
+    /// (events, GRF mask, plate stances, marker sources); `None` otherwise.
+    pub c3d: Option<C3dLeg>,
+    /// What reading the trial found worth reporting (a substitute marker, a
+    /// fallback phase source): every study copies these into its report.
+    pub diagnostics: Vec<Diagnostic>,
 }
 
 impl LoadedTrial {
@@ -213,8 +314,23 @@ pub fn read_any_trial(path: &Path, body_mass_kg: f64) -> Result<Trial2d, StudyEr
 pub fn load(spec: &TrialSpec) -> Result<LoadedTrial, StudyError> {
     spec.validate()?;
     let path = spec.resolved_path();
-    let mut trial = read_any_trial(&path, spec.body_mass_kg)?;
-    let (side_label, leg_markers, trunk) = leg_marker_names(spec, &trial)?;
+    let (mut trial, c3d, diagnostics, (side_label, leg_markers, trunk)) = if is_c3d(&path) {
+        let (trial, leg, diagnostics, names) = load_c3d(spec, &path)?;
+        (trial, Some(leg), diagnostics, names)
+    } else {
+        if spec.marker_map.is_some()
+            || spec.hip_substitute.is_some()
+            || spec.heel_substitute.is_some()
+        {
+            return Err(StudyError::Option {
+                option: "--marker-map/--hip-substitute/--heel-substitute/--trunk-marker",
+                reason: format!("apply to C3D files only, not {}", path.display()),
+            });
+        }
+        let trial = read_any_trial(&path, spec.body_mass_kg)?;
+        let names = leg_marker_names(spec, &trial)?;
+        (trial, None, Vec::new(), names)
+    };
     let trunk_marker = trial.markers.contains_key(&trunk).then_some(trunk);
     let mut fill: Vec<&str> = leg_markers.iter().map(String::as_str).collect();
     if let Some(t) = &trunk_marker {
@@ -223,7 +339,198 @@ pub fn load(spec: &TrialSpec) -> Result<LoadedTrial, StudyError> {
     let policy =
         GapPolicy { max_gap_samples: spec.max_gap_frames, ..GapPolicy::default_for_markers() };
     let gaps = fill_short_gaps(&mut trial, &fill, &policy)?;
-    Ok(LoadedTrial { trial, path, side_label, leg_markers, trunk_marker, gaps })
+    Ok(LoadedTrial { trial, path, side_label, leg_markers, trunk_marker, gaps, c3d, diagnostics })
+}
+
+/// Whether `path` names a C3D file (extension `.c3d`, any case).
+pub fn is_c3d(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("c3d"))
+}
+
+/// Trunk markers tried for a C3D trial, `{S}` the side letter: the shoulder
+/// (acromion) marker that `leg2d.m`'s trunk segment runs to.
+const C3D_TRUNK_NAMES: [&str; 3] = ["{S}SHO", "{S}.SHO", "{S}SHOULDER"];
+
+type LegNames = (String, [String; 5], String);
+
+/// The C3D route: the marker set (map file, `--markers`, or detected), the
+/// substitutes asked for, [`read_leg`] on the side (given, or the first of
+/// right and left whose roles resolve), the trunk marker projected beside
+/// the five roles, and the diagnostics of the substitutes used.
+fn load_c3d(
+    spec: &TrialSpec,
+    path: &Path,
+) -> Result<(Trial2d, C3dLeg, Vec<Diagnostic>, LegNames), StudyError> {
+    let c3d = read_c3d(path)?;
+    let mut set = if let Some(map) = &spec.marker_map {
+        MarkerSet::from_json_file(map)?
+    } else if let Some(m) = &spec.markers {
+        MarkerSet {
+            name: "--markers".into(),
+            names: std::array::from_fn(|i| vec![m[i].clone()]),
+            hip_substitute: None,
+            heel_substitute: None,
+        }
+    } else {
+        MarkerSet::detect(&c3d).ok_or_else(|| StudyError::Trial {
+            path: path.to_owned(),
+            reason: "its marker names are neither the CSU set (RLEK/LLEK) nor Plug-in Gait (RKNE/LKNE); give a JSON map with --marker-map FILE.json".into(),
+        })?
+    };
+    if let Some(HipSubstituteSpec::Harrington2007) = spec.hip_substitute {
+        set = set.with_hip_substitute(HipSubstitute::Harrington2007);
+    }
+    if let Some(h) = spec.heel_substitute {
+        set = set
+            .with_heel_substitute(HeelSubstitute::FootFrame { along_m: h.along_m, up_m: h.up_m });
+    }
+    let sides: Vec<Side> = match spec.side.as_deref() {
+        Some("R") => vec![Side::Right],
+        Some("L") => vec![Side::Left],
+        _ => vec![Side::Right, Side::Left],
+    };
+    let mut diagnostics = Vec::new();
+    let mut first_err = None;
+    let mut found = None;
+    for side in sides {
+        match read_leg_with_phases(&c3d, spec.body_mass_kg, side, &set, &mut diagnostics) {
+            Ok(leg) => {
+                found = Some(leg);
+                break;
+            }
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    let Some(leg) = found else {
+        return Err(match first_err {
+            Some(e) => with_flag_hint(e).into(),
+            None => StudyError::Trial { path: path.to_owned(), reason: "no side to read".into() },
+        });
+    };
+    let s = leg.side.letter();
+    let mut trial = leg.trial;
+    let trunk = format!("{s}SHO");
+    let found_trunk = match &spec.trunk_marker {
+        Some(name) => {
+            let (full, m) = c3d.marker(name).ok_or_else(|| StudyError::Trial {
+                path: path.to_owned(),
+                reason: format!("no marker `{name}` (named with --trunk-marker)"),
+            })?;
+            if !C3D_TRUNK_NAMES.iter().any(|p| p.replace("{S}", s) == name.as_str()) {
+                diagnostics.push(Diagnostic::new(
+                    Severity::Warning,
+                    "trunk_substitute",
+                    format!(
+                        "{}: the trunk segment of the inverse dynamics runs from the hip to {full}, not to a shoulder marker: the hip angle and hip power are relative to that line; the knee and ankle kinetics do not depend on it",
+                        path.display()
+                    ),
+                ));
+            }
+            Some(m)
+        }
+        None => {
+            C3D_TRUNK_NAMES.iter().find_map(|p| c3d.marker(&p.replace("{S}", s)).map(|(_, m)| m))
+        }
+    };
+    if let Some(m) = found_trunk {
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        trial.markers.insert(
+            trunk.clone(),
+            gait_data::table::Marker2d {
+                x_m: m.xyz_m.iter().map(|p| dot(*p, leg.plane.forward)).collect(),
+                y_m: m.xyz_m.iter().map(|p| dot(*p, leg.plane.up)).collect(),
+            },
+        );
+    }
+    for (role, source) in Role::ALL.iter().zip(&leg.sources) {
+        if let RoleSource::Substitute(what) = source {
+            diagnostics.push(Diagnostic::new(
+                Severity::Warning,
+                "marker_substitute",
+                format!(
+                    "{}: the {} {} is not a marker of the file but a substitute: {what}",
+                    path.display(),
+                    leg.side.name(),
+                    role.name()
+                ),
+            ));
+        }
+    }
+    let names = (s.to_owned(), Role::ALL.map(|r| format!("{s}{}", r.csu_name())), trunk);
+    let info = C3dLeg {
+        marker_set: set.name.clone(),
+        grf_known: leg.grf_known,
+        events: leg.events,
+        phase_source: leg.phase_source,
+        plate_stances: leg.plate_stances,
+        known_toe_off_strides: leg.known_toe_off_strides,
+        sources: leg.sources,
+    };
+    Ok((trial, info, diagnostics, names))
+}
+
+/// [`read_leg`] with the file's events or kinematics off the plates
+/// ([`PhaseSource::Auto`]); when that gives no toe-off stride with the GRF
+/// known throughout and the marker kinematics
+/// ([`PhaseSource::Kinematics`], Zeni et al. 2008) do, the latter, with a
+/// note: a file's `EVENT` group often lacks the foot off before a plate
+/// stance.
+fn read_leg_with_phases(
+    c3d: &gait_data::c3d::C3dTrial,
+    mass_kg: f64,
+    side: Side,
+    set: &MarkerSet,
+    diagnostics: &mut Vec<Diagnostic>,
+) -> Result<gait_data::c3d::overground::LegTrial, gait_data::error::GaitDataError> {
+    let auto = read_leg(c3d, mass_kg, side, set, &LegOptions::default())?;
+    if !auto.known_toe_off_strides.is_empty() || auto.phase_source == PhaseSource::Kinematics {
+        return Ok(auto);
+    }
+    let opts = LegOptions { phases: PhaseSource::Kinematics, ..LegOptions::default() };
+    match read_leg(c3d, mass_kg, side, set, &opts) {
+        Ok(kin) if !kin.known_toe_off_strides.is_empty() => {
+            diagnostics.push(Diagnostic::new(
+                Severity::Note,
+                "phases_from_kinematics",
+                format!(
+                    "{}: the file's EVENT group gives the {} foot no toe-off to toe-off stride with the GRF known throughout; the phases off the plates come from the markers (Zeni et al. 2008)",
+                    c3d.source.display(),
+                    side.name()
+                ),
+            ));
+            Ok(kin)
+        }
+        _ => Ok(auto),
+    }
+}
+
+/// A missing marker role, with the command-line flag that supplies a
+/// substitute (or a map) added to its hint.
+fn with_flag_hint(e: gait_data::error::GaitDataError) -> gait_data::error::GaitDataError {
+    use gait_data::error::GaitDataError;
+    match e {
+        GaitDataError::MarkerRoleMissing { path, role, side, looked_for, hint } => {
+            let flag = match role {
+                "hip" => {
+                    "--hip-substitute harrington2007 (or name the marker in --marker-map FILE.json)"
+                }
+                "heel" => {
+                    "--heel-substitute ALONG_M,UP_M with the subject's measured offsets (or name the marker in --marker-map FILE.json)"
+                }
+                _ => "--marker-map FILE.json naming the lab's marker",
+            };
+            GaitDataError::MarkerRoleMissing {
+                path,
+                role,
+                side,
+                looked_for,
+                hint: format!("{hint}; on the command line: {flag}"),
+            }
+        }
+        other => other,
+    }
 }
 
 /// `(label, five leg-marker names, trunk name)` for the trial.
@@ -271,11 +578,16 @@ fn leg_marker_names(
 
 /// Gait events of the trial from its force plate's vertical force (50 N
 /// threshold, ±20 N hysteresis: [`EventConfig::default_50n`]); `None`
-/// without a force plate.
+/// without a force plate. A C3D trial's are those of its leg
+/// ([`C3dLeg::events`]: plate events on the plates, the file's events or
+/// the marker kinematics off them).
 ///
 /// # Errors
 /// [`gait_data::error::GaitDataError`] of [`detect_events`] (a NaN force).
 pub fn gait_events(loaded: &LoadedTrial) -> Result<Option<GaitEvents>, StudyError> {
+    if let Some(c3d) = &loaded.c3d {
+        return Ok(Some(c3d.events.clone()));
+    }
     let Some(fp) = &loaded.trial.force_plate else { return Ok(None) };
     Ok(Some(detect_events(
         &loaded.trial.source,

@@ -2,7 +2,7 @@
 //! -> write -> table (the study is `studies::chapter2`).
 //!
 //! ```text
-//! reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N] [--max-gap N]
+//! reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]
 //! ```
 //!
 //! Without `--input` it runs on the bundled CSU trial (67.2 kg). Outputs
@@ -16,7 +16,7 @@ use std::error::Error;
 
 use studies::chapter2::{Config, run as run_study};
 
-const USAGE: &str = "usage: reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N] [--max-gap N]";
+const USAGE: &str = "usage: reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]";
 
 fn parse_args(args: &[String]) -> Result<Config, Box<dyn Error>> {
     let mut trial = crate::TrialArgs::default();

@@ -2,7 +2,9 @@
 //! ([`studies::chapter4`]).
 //!
 //! Usage: `reproduce chapter4 [--input FILE --mass KG [--side L|R]
-//! [--markers HIP,KNEE,ANKLE,HEEL,TOE[,TRUNK]] [--max-gap N]] [--seeds N]
+//! [--markers HIP,KNEE,ANKLE,HEEL,TOE[,TRUNK]] [--max-gap N]
+//! [--marker-map FILE.json] [--hip-substitute harrington2007]
+//! [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]] [--seeds N]
 //! [--table-viii-threshold]`. Without `--input` it fits the thesis'
 //! datasets. Writes under `target/reproduce/chapter4/`.
 
@@ -13,10 +15,11 @@ use studies::chapter4::Config;
 use studies::report::output_dir;
 use studies::trial::TrialSpec;
 
-const USAGE: &str = "usage: reproduce chapter4 [--input FILE --mass KG [--side L|R] [--markers A,B,C,D,E[,F]] [--max-gap N]] [--seeds N] [--table-viii-threshold]";
+const USAGE: &str = "usage: reproduce chapter4 [--input FILE --mass KG [--side L|R] [--markers A,B,C,D,E[,F]] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]] [--seeds N] [--table-viii-threshold]";
 
 /// The trial options shared by chapters 4 and 5: `--input`, `--mass`,
-/// `--side`, `--markers`, `--max-gap`. Returns `false` for another flag.
+/// `--side`, `--markers`, `--max-gap`, and for C3D `--marker-map`,
+/// `--hip-substitute`, `--heel-substitute`. Returns `false` for another flag.
 pub(crate) fn trial_flag(
     flag: &str,
     value: &mut dyn FnMut() -> Result<String, String>,
@@ -29,6 +32,25 @@ pub(crate) fn trial_flag(
         "--markers" => input.2.markers = Some(value()?.split(',').map(str::to_owned).collect()),
         "--max-gap" => {
             input.2.max_gap_frames = value()?.parse().map_err(|e| format!("--max-gap: {e}"))?;
+        }
+        "--trunk-marker" => input.2.trunk_marker = Some(value()?),
+        "--marker-map" => input.2.marker_map = Some(PathBuf::from(value()?)),
+        "--hip-substitute" => {
+            let v = value()?;
+            input.2.hip_substitute = Some(
+                studies::trial::HipSubstituteSpec::parse(&v)
+                    .ok_or_else(|| format!("--hip-substitute: `{v}`, expected harrington2007"))?,
+            );
+        }
+        "--heel-substitute" => {
+            let v = value()?;
+            input.2.heel_substitute =
+                Some(studies::trial::HeelOffsets::parse(&v).ok_or_else(|| {
+                    format!(
+                        "--heel-substitute: `{v}`, expected {}",
+                        studies::trial::HEEL_SUBSTITUTE_FORMAT
+                    )
+                })?);
         }
         _ => return Ok(false),
     }
@@ -54,7 +76,7 @@ pub(crate) fn trial_spec(
         (Some(_), None) => Err("--input needs --mass KG".into()),
         (None, Some(_)) => Err("--mass needs --input FILE".into()),
         (None, None) if base != any_side() => {
-            Err("--side, --markers and --max-gap need --input FILE".into())
+            Err("--side, --markers, --max-gap and the C3D marker options need --input FILE".into())
         }
         (None, None) => Ok(None),
     }

@@ -25,7 +25,9 @@ fn main() -> ExitCode {
 
 /// The trial options every chapter shares: `--input FILE --mass KG`
 /// (both, or neither for the bundled trial), `--side R|L`,
-/// `--markers GTRO,LEK,LM,HEE,MT5[,SHO]` and `--max-gap N`.
+/// `--markers GTRO,LEK,LM,HEE,MT5[,SHO]` and `--max-gap N`; for a C3D
+/// file also `--marker-map FILE.json`, `--hip-substitute harrington2007`
+/// `--heel-substitute ALONG_M,UP_M` and `--trunk-marker NAME`.
 #[derive(Default)]
 struct TrialArgs {
     input: Option<std::path::PathBuf>,
@@ -33,6 +35,10 @@ struct TrialArgs {
     side: Option<String>,
     markers: Option<Vec<String>>,
     max_gap: Option<usize>,
+    marker_map: Option<std::path::PathBuf>,
+    hip_substitute: Option<studies::trial::HipSubstituteSpec>,
+    heel_substitute: Option<studies::trial::HeelOffsets>,
+    trunk_marker: Option<String>,
 }
 
 impl TrialArgs {
@@ -61,6 +67,25 @@ impl TrialArgs {
                 self.max_gap =
                     Some(v.parse().map_err(|_| format!("--max-gap: `{v}` is not a whole number"))?);
             }
+            "--trunk-marker" => self.trunk_marker = Some(value("--trunk-marker")?),
+            "--marker-map" => self.marker_map = Some(value("--marker-map")?.into()),
+            "--hip-substitute" => {
+                let v = value("--hip-substitute")?;
+                self.hip_substitute =
+                    Some(studies::trial::HipSubstituteSpec::parse(&v).ok_or_else(|| {
+                        format!("--hip-substitute: `{v}`, expected harrington2007")
+                    })?);
+            }
+            "--heel-substitute" => {
+                let v = value("--heel-substitute")?;
+                self.heel_substitute =
+                    Some(studies::trial::HeelOffsets::parse(&v).ok_or_else(|| {
+                        format!(
+                            "--heel-substitute: `{v}`, expected {}",
+                            studies::trial::HEEL_SUBSTITUTE_FORMAT
+                        )
+                    })?);
+            }
             _ => return Ok(false),
         }
         Ok(true)
@@ -88,6 +113,10 @@ impl TrialArgs {
         if let Some(g) = self.max_gap {
             spec.max_gap_frames = g;
         }
+        spec.marker_map.clone_from(&self.marker_map);
+        spec.hip_substitute = self.hip_substitute;
+        spec.heel_substitute = self.heel_substitute;
+        spec.trunk_marker.clone_from(&self.trunk_marker);
         spec.validate()?;
         Ok(spec)
     }
