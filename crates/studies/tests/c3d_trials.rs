@@ -105,7 +105,7 @@ fn chapter5_stride_on_gait_pig_is_overground_with_the_grf_known_throughout() {
         studies::chapter5::stride_from_trial(&loaded, &studies::chapter5::StrideOptions::default())
             .expect("the stride set-up runs");
     assert!(stride.overground);
-    assert_eq!(stride.belt_surface_velocity_m_per_s, 0.0);
+    assert!(stride.belt_surface_velocity_m_per_s.abs() < 1e-12, "belt moves");
     let known = &c3d.known_toe_off_strides[0];
     assert!((stride.stride_s.0 - known.start.time_s).abs() < 1e-9, "{:?}", stride.stride_s);
     assert!((stride.stride_s.1 - known.end.time_s).abs() < 0.011, "{:?}", stride.stride_s);
@@ -114,7 +114,7 @@ fn chapter5_stride_on_gait_pig_is_overground_with_the_grf_known_throughout() {
     assert_eq!(grf.len(), known.samples().len());
     assert!(grf.iter().all(|f| f.is_finite()), "GRF unknown inside the stride");
     // Swing (zero force) then a stance that carries about body weight.
-    assert_eq!(grf[0], 0.0);
+    assert!(grf[0].abs() < 1e-12, "swing force {} N", grf[0]);
     let peak = grf.iter().copied().fold(f64::MIN, f64::max);
     assert!(peak > 0.9 * stride.body_weight_n, "peak {peak} N, BW {} N", stride.body_weight_n);
     assert!(stride.diagnostics.iter().any(|d| d.code == "marker_substitute"));
