@@ -573,7 +573,10 @@ fn missing_sample(ds: &Dataset, s: &StrideSpec) -> Option<Diagnostic> {
                 )
             })
             .collect();
-        let cause = if gaps.is_empty() {
+        let grf_unknown = what.contains("GRF") && crate::trial::is_c3d(Path::new(&ds.source));
+        let cause = if grf_unknown {
+            " (the foot's GRF is not known there: a stance off the force plates, or one shared with the other foot or partly off the plate)".to_owned()
+        } else if gaps.is_empty() {
             String::new()
         } else {
             format!(" (unfilled gaps of the trial, IK only on complete segments of at least {MIN_SEGMENT_FRAMES} frames: {})", gaps.join("; "))

@@ -127,8 +127,13 @@ fn a_ros34pw2_failure_falls_back_to_ros2() {
 }
 
 /// A C3D trial: the bundled trial written as C3D (32-bit floats, one plate)
-/// and read back by the C3D reader gives the same Chapter V stride, to the
-/// precision C3D stores. The file is kept in the test's target folder
+/// and read back through the C3D route gives the same Chapter V stride
+/// window, the belt speed within 5 mm/s and the reference knee energy
+/// within 5 %: the C3D route keeps only this foot's GRF, known on its clean
+/// plate stances and in swing, so the set-up (IK, subject dimensions,
+/// inverse dynamics) runs on the stretch of known GRF around the stride,
+/// not on the whole record.
+/// The file is kept in the test's target folder
 /// (`CARGO_TARGET_TMPDIR/bundled_csu.c3d`) for runs by hand.
 #[test]
 fn chapter5_sets_up_a_stride_of_a_c3d_trial() {
@@ -145,9 +150,9 @@ fn chapter5_sets_up_a_stride_of_a_c3d_trial() {
     assert_eq!(stride.setup.reference.time_s().len(), bundled.setup.reference.time_s().len());
     assert!((stride.stride_s.0 - bundled.stride_s.0).abs() < 1e-6, "{:?}", stride.stride_s);
     let (e, e0) = (stride.setup.reference_energy_j, bundled.setup.reference_energy_j);
-    assert!((e - e0).abs() < 1e-3 * e0.abs(), "{e} J vs {e0} J");
+    assert!((e - e0).abs() < 0.05 * e0.abs(), "{e} J vs {e0} J");
     let (b, b0) = (stride.belt_surface_velocity_m_per_s, bundled.belt_surface_velocity_m_per_s);
-    assert!((b - b0).abs() < 1e-3, "{b} vs {b0} m/s");
+    assert!((b - b0).abs() < 5e-3, "{b} vs {b0} m/s");
     let overground = stride_from_trial(&load(&spec).unwrap(), &StrideOptions::default()).unwrap();
     assert!(overground.overground && overground.belt_surface_velocity_m_per_s.abs() < 1e-300);
 }
