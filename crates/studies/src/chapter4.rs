@@ -341,7 +341,8 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     for s in &skipped {
         eprintln!("chapter4: skipped {s}");
     }
-    let mut diagnostics = Vec::new();
+    let mut diagnostics: Vec<Diagnostic> =
+        datasets.first().map(|d| d.trial_diagnostics.clone()).unwrap_or_default();
     let filter = DerivativeFilter::thesis();
     let mut fits = Vec::new();
     let mut curves = Vec::new();
@@ -497,6 +498,8 @@ struct Dataset {
     labelled_events: Option<GaitEvents>,
     /// Unfilled marker gaps behind missing samples: (marker, frames, why).
     gaps: Vec<(String, std::ops::Range<usize>, String)>,
+    /// What reading the trial reported (substitute markers), for the report.
+    trial_diagnostics: Vec<Diagnostic>,
 }
 
 /// Which stride of a dataset.
@@ -570,7 +573,10 @@ fn missing_sample(ds: &Dataset, s: &StrideSpec) -> Option<Diagnostic> {
                 )
             })
             .collect();
-        let cause = if gaps.is_empty() {
+        let grf_unknown = what.contains("GRF") && crate::trial::is_c3d(Path::new(&ds.source));
+        let cause = if grf_unknown {
+            " (the foot's GRF is not known there: a stance off the force plates, or one shared with the other foot or partly off the plate)".to_owned()
+        } else if gaps.is_empty() {
             String::new()
         } else {
             format!(" (unfilled gaps of the trial, IK only on complete segments of at least {MIN_SEGMENT_FRAMES} frames: {})", gaps.join("; "))
@@ -1082,7 +1088,15 @@ fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String>), StudyEr
         let heel_toe = (loaded.leg_markers[3].as_str(), loaded.leg_markers[4].as_str());
         let mut markers =
             dataset_from_trial(&format!("{name}-markers"), &loaded.trial, treadmill, heel_toe)?;
-        markers.labelled_events = labelled_events(&loaded.trial)?;
+        markers.labelled_events = match &loaded.c3d {
+            // A C3D leg: plate events on the plates, the file's or the
+            // markers' events off them; strides whose GRF is unknown
+            // anywhere (a stance off the plates) are left out as holding a
+            // missing sample, so the fits are on clean plate stances.
+            Some(c3d) => Some(c3d.events.clone()),
+            None => labelled_events(&loaded.trial)?,
+        };
+        markers.trial_diagnostics = loaded.diagnostics.clone();
         let ik = if loaded.is_complete() {
             with_ik_kinematics(&markers, &name, &crate::pipeline::robot_reference_of(&loaded)?)?
         } else {
@@ -1324,6 +1338,7 @@ fn dataset_from_trial(
         treadmill,
         labelled_events: None,
         gaps: Vec::new(),
+        trial_diagnostics: Vec::new(),
     })
 }
 
