@@ -451,5 +451,8 @@ pub fn knee_stride_from_trial(
     let knee = KneeStride::from_gait_data(knee, description, false);
     check_uniform(&loaded.trial.source, &knee.time_s, &[])?;
     knee.check_length()?;
-    Ok((knee, excluded))
+    // The trial's own findings (substituted markers) come first.
+    let mut diagnostics = loaded.diagnostics.clone();
+    diagnostics.extend(excluded);
+    Ok((knee, diagnostics))
 }
