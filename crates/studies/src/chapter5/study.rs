@@ -22,7 +22,7 @@ use std::time::Instant;
 use controllers::cost::StrideCost;
 use controllers::fsm::DEFAULT_MIN_DWELL_S;
 use controllers::hip::{Integration, Method, Tolerances};
-use controllers::physics::LoopPhysics;
+use controllers::physics::{KneeEnergyReport, LoopPhysics, RobotReferenceEnergy};
 use controllers::stride::{GainProblem, StrideRun, StrideSetup};
 use controllers::switched::{
     STATE_GAIN_NAMES, SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII,
@@ -293,6 +293,12 @@ pub struct TrialOut {
     /// fixed steps: a quarter of the step): the integration sensitivity of
     /// each term.
     pub fine_step: RobustnessOut,
+    /// Peak commanded torque (force) per joint: slide (N), hip, knee, ankle (N m).
+    #[serde(rename = "peak_torque_Nm")]
+    pub peak_torque_nm: [f64; 4],
+    /// Where the absorbed knee energy comes from, per stride and FSM state (J).
+    #[serde(rename = "knee_energy_split_J")]
+    pub knee_energy_split_j: Option<KneeEnergyReport>,
 }
 
 /// The FSM over one simulated stride.
@@ -347,6 +353,12 @@ pub struct BaselineOut {
     pub fell_back_to_ros2: bool,
     /// The FSM.
     pub fsm: FsmCheck,
+    /// Peak commanded torque (force) per joint: slide (N), hip, knee, ankle (N m).
+    #[serde(rename = "peak_torque_Nm")]
+    pub peak_torque_nm: [f64; 4],
+    /// Where the absorbed knee energy comes from, per stride and FSM state (J).
+    #[serde(rename = "knee_energy_split_J")]
+    pub knee_energy_split_j: Option<KneeEnergyReport>,
 }
 
 /// What `summary.json` holds.
@@ -355,6 +367,11 @@ pub struct Summary {
     /// Reference knee energy over the stride (J).
     #[serde(rename = "reference_energy_J")]
     pub reference_energy_j: f64,
+    /// The robot model's own knee energy along the reference (its inverse
+    /// dynamics without ground force and with the contact model's), beside
+    /// the human's `reference_energy_J` (J).
+    #[serde(rename = "reference_energy_robot_J")]
+    pub reference_energy_robot_j: RobotReferenceEnergy,
     /// The BBO trials.
     pub trials: Vec<TrialOut>,
     /// The baselines.
@@ -496,6 +513,18 @@ struct Plot {
     convergence: Vec<(f64, StrideCost)>,
 }
 
+/// The knee-energy decomposition of `gains` on `setup`: the same stride run
+/// again with the split's accumulators on (they leave the other states'
+/// error norm as it is; the step sequence may differ at rounding level).
+fn energy_split(
+    setup: &StrideSetup,
+    gains: &SwitchedGains,
+) -> Result<Option<KneeEnergyReport>, StudyError> {
+    let mut split = setup.clone();
+    split.physics = split.physics.with_knee_energy_split();
+    Ok(split.simulate(gains)?.knee_energy)
+}
+
 fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
     let c = run.cost;
     let fsm = fsm_check(run);
@@ -513,6 +542,8 @@ fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
         failure,
         fell_back_to_ros2: run.stats.fell_back_to_ros2,
         fsm,
+        peak_torque_nm: run.peak_torque_nm,
+        knee_energy_split_j: None,
     }
 }
 
@@ -642,7 +673,9 @@ pub fn run_on_stride(
             run.cost.cost,
             t0.elapsed().as_secs_f64()
         );
-        baselines.push(baseline(&format!("Table XIV candidate {}", k + 1), &run));
+        let mut b = baseline(&format!("Table XIV candidate {}", k + 1), &run);
+        b.knee_energy_split_j = energy_split(setup, &g)?;
+        baselines.push(b);
     }
     for (k, trial) in TABLE_XVII.iter().enumerate() {
         let g = SwitchedGains::new(TABLE_XV_HIP, *trial)?;
@@ -650,7 +683,9 @@ pub fn run_on_stride(
         eprintln!("chapter5: thesis Table XVII trial {} gains: cost {:.4}", k + 1, run.cost.cost);
         let f = fsm_check(&run);
         eprintln!("chapter5:   FSM {:?} entered at {:.3?} s", f.sequence, f.entered_at_s);
-        baselines.push(baseline(&format!("Table XVII trial {} gains", k + 1), &run));
+        let mut b = baseline(&format!("Table XVII trial {} gains", k + 1), &run);
+        b.knee_energy_split_j = energy_split(setup, &g)?;
+        baselines.push(b);
     }
     for (name, g) in &extra_gains {
         let t0 = Instant::now();
@@ -669,7 +704,9 @@ pub fn run_on_stride(
             t0.elapsed().as_secs_f64(),
             run.failure.as_ref().map(|f| format!("; failed: {f}")).unwrap_or_default()
         );
-        baselines.push(baseline(&format!("gains from {name}"), &run));
+        let mut b = baseline(&format!("gains from {name}"), &run);
+        b.knee_energy_split_j = energy_split(setup, g)?;
+        baselines.push(b);
     }
     for b in &baselines {
         diagnostics.extend(stuck_diagnostic(&b.name, &b.fsm, b.terms.cost));
@@ -746,6 +783,8 @@ pub fn run_on_stride(
                 fsm,
                 robustness,
                 fine_step,
+                peak_torque_nm: run.peak_torque_nm,
+                knee_energy_split_j: energy_split(setup, &gains)?,
             });
             histories.push(result.history.clone());
             best_runs.push(run);
@@ -785,6 +824,7 @@ pub fn run_on_stride(
     };
     let summary = Summary {
         reference_energy_j: setup.reference_energy_j,
+        reference_energy_robot_j: setup.reference_energy_robot(),
         trials,
         baselines,
         data: DataOut {
