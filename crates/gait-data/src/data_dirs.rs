@@ -17,43 +17,13 @@ pub fn fixtures_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("..").join("fixtures")
 }
 
-/// The bundled CSU walking trial's bytes, embedded in the crate so that a
-/// packaged `gait-data` works outside this repository (the file is
-/// `fixtures/csu-walking/rawdata.txt`; licence and origin in
-/// [`BUNDLED_CSU_TRIAL_NOTICE`]).
-pub const BUNDLED_CSU_TRIAL: &str = include_str!("../data/csu-walking-rawdata.txt");
-
-/// Origin and licence (Apache-2.0) of [`BUNDLED_CSU_TRIAL`].
-pub const BUNDLED_CSU_TRIAL_NOTICE: &str = include_str!("../data/csu-walking-NOTICE.md");
-
-/// The bundled CSU walking trial as a file: `fixtures/csu-walking/rawdata.txt`
-/// in the repository; outside it (a packaged crate), the embedded copy
-/// [`BUNDLED_CSU_TRIAL`] written once to
-/// `<temp dir>/regen-leg-<version>/csu-walking/rawdata.txt`.
-///
-/// # Panics
-/// Outside the repository, when the temporary folder cannot be written
-/// (nothing else can then be written either).
+/// The bundled CSU walking trial (`fixtures/csu-walking/rawdata.txt`, with
+/// its licence and origin in `NOTICE.md` beside it). It lives in the
+/// repository's `fixtures/`, not inside the crate, so a packaged `gait-data`
+/// outside this tree has no bundled trial: the path then names no file and
+/// the readers say so.
 pub fn bundled_csu_trial() -> PathBuf {
-    let in_tree = fixtures_dir().join("csu-walking").join("rawdata.txt");
-    if in_tree.is_file() {
-        return in_tree;
-    }
-    let dir = std::env::temp_dir()
-        .join(concat!("regen-leg-", env!("CARGO_PKG_VERSION")))
-        .join("csu-walking");
-    let path = dir.join("rawdata.txt");
-    if std::fs::read_to_string(&path).is_ok_and(|t| t == BUNDLED_CSU_TRIAL) {
-        return path;
-    }
-    let tmp = dir.join(format!("rawdata.txt.tmp-{}", std::process::id()));
-    let written = std::fs::create_dir_all(&dir)
-        .and_then(|()| std::fs::write(&tmp, BUNDLED_CSU_TRIAL))
-        .and_then(|()| std::fs::rename(&tmp, &path));
-    if let Err(e) = written {
-        panic!("cannot write the embedded bundled trial to {}: {e}", path.display());
-    }
-    path
+    fixtures_dir().join("csu-walking").join("rawdata.txt")
 }
 
 /// The shared data folder, if [`SHARED_DATA_ENV`] is set.
@@ -111,15 +81,6 @@ pub fn shared_data_dir_or_skip(test_name: &str) -> Option<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn embedded_trial_is_the_fixture_byte_for_byte() {
-        let fixture =
-            std::fs::read_to_string(fixtures_dir().join("csu-walking").join("rawdata.txt"))
-                .expect("fixture readable");
-        assert_eq!(fixture, BUNDLED_CSU_TRIAL);
-        assert!(BUNDLED_CSU_TRIAL_NOTICE.contains("Apache"));
-    }
 
     #[test]
     fn bundled_trial_is_present() {
