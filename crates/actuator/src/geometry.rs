@@ -3,7 +3,7 @@
 //! # Conventions
 //! - `theta2 = pi - phi_l - phi_k` (3.1), `phi_k` the knee flexion angle.
 //! - Screw length (3.4), as re-derived from the loop equations (3.2)
-//!   (READING-NOTES: the printed (3.4) is garbled):
+//!   (docs/thesis-reading.md: the printed (3.4) is garbled):
 //!   `b = -c cos(gamma) + sqrt(a^2 + d^2 - 2 a d cos(theta2) - c^2 sin^2(gamma))`.
 //! - Inverse (3.3): `theta2 = pi + acos(x)`, `x = (-a^2 + b^2 + 2 b c cos(gamma)
 //!   + c^2 - d^2) / (2 a d)`. Squaring the loop equations shows `x = -cos(theta2)`
@@ -11,7 +11,7 @@
 //!   mirror image (`theta2 -> 2 pi - theta2`) of the same mechanism.
 //! - Modulus (3.6): the printed, positive expression
 //!   `G = (b + c cos(gamma)) / (a d sqrt(1 - x^2)) = sqrt(S) / (a d |sin(theta2)|)`.
-//!   It is `d(phi_k)/db` on the branch of (3.3) (READING-NOTES: the printed
+//!   It is `d(phi_k)/db` on the branch of (3.3) (docs/thesis-reading.md: the printed
 //!   `d(theta2)/db` has the opposite sign), which is what (3.7) uses:
 //!   `phi_k' = G l theta_m'`. On that branch screw extension (`b' > 0`) is
 //!   knee flexion; the model never uses `b` itself, only `G`.

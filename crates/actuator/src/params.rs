@@ -7,7 +7,7 @@
 //! kept in the unit of the thesis' tables (mm/rev) because the BBO chooses it
 //! from a discrete catalogue; every equation uses
 //! [`DesignParams::lead_m_per_rad`], `l_SI = l_mm * 1e-3 / (2 pi)` m/rad
-//! (READING-NOTES: "Units and conventions").
+//! (docs/thesis-reading.md: "Units and conventions").
 
 use crate::error::ActuatorError;
 use std::f64::consts::PI;
@@ -242,7 +242,7 @@ mod tests {
 
     #[test]
     fn table_iv_charge_energy_check_from_reading_notes() {
-        // READING-NOTES: with Table IV, E = q^2/(2C) and q0 = 6726 C, a gain of
+        // docs/thesis-reading.md: with Table IV, E = q^2/(2C) and q0 = 6726 C, a gain of
         // 0.3932 C is 11.94 J. Independent of any simulation.
         let p = DesignParams::table_iv();
         let q0 = p.initial_charge_c;

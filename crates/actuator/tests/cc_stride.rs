@@ -1,5 +1,5 @@
 //! Thesis Tables IV and V on the thesis' own Cleveland Clinic stride
-//! (READING-NOTES; `REGEN_LEG_DATA_DIR` required, skipped on a fresh clone).
+//! (docs/thesis-reading.md; `REGEN_LEG_DATA_DIR` required, skipped on a fresh clone).
 //!
 //! Thesis values (§3.3.1-§3.3.3): basic at Table IV: 0.3932 C, 11.94 J,
 //! human input 26.58 J, peak axial force 1421 N, tracking RMS (3.24)

@@ -19,7 +19,7 @@
 //! States, in this order: `x = [φ_k (rad), p_m = J_m θ_m' (N m s), q_C (C)]`.
 //!
 //! Conventions: `G = dφ_k/db` (1/m, positive, the printed (3.6); see
-//! READING-NOTES), with `e4 = G e3` (screw force = G × knee torque) and
+//! docs/thesis-reading.md), with `e4 = G e3` (screw force = G × knee torque) and
 //! `f3 = G f4`; the lead `l` in m/rad with `e7 = l e6`, `f6 = l f7`; the
 //! converter with `e12 = u e13` and `f13 = u f12`; the motor gyrator
 //! `e9 = α f10`, `e10 = α f9`. All half arrows point from the knee to the

@@ -25,7 +25,7 @@ const GAMMA: f64 = 1.32;
 const PHI_L: f64 = 1.17;
 
 /// `G = dφ_k/db` from (3.3)/(3.6) with `b(θ2)` from the loop equations
-/// (READING-NOTES form of (3.4)) and `θ2 = π - φ_l - φ_k` (3.1).
+/// (docs/thesis-reading.md form of (3.4)) and `θ2 = π - φ_l - φ_k` (3.1).
 fn modulus_g(phi_k: f64) -> f64 {
     let theta2 = PI - PHI_L - phi_k;
     let b = -C_LINK * GAMMA.cos()

@@ -50,7 +50,7 @@
 //!
 //! # References
 //! Thesis Ch. IV, §4.1 (models), §4.2 (optimization), Tables VI-IX;
-//! `READING-NOTES.md` (frames, signs of k, `b_knee` = `b_toe`).
+//! `docs/thesis-reading.md` (frames, signs of k, `b_knee` = `b_toe`).
 
 pub mod error;
 pub mod filter;

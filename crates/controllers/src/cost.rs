@@ -10,7 +10,7 @@
 //! `ΔE3` is the energy **absorbed** at the knee over the stride, positive when
 //! absorbing: `ΔE3_sim = -∫ u3 q3' dt` (the knee actuator's negative work),
 //! and its reference `E3_ref = -∫ P_knee,ref dt` from the reference inverse
-//! dynamics (READING-NOTES). The thesis' `E3_cost` is printed as
+//! dynamics (docs/thesis-reading.md). The thesis' `E3_cost` is printed as
 //! `|(E3(t2) - E3(t1)) - ∫ P3,ref dt|`, i.e. with the reference written as
 //! the same (absorbed) quantity; both sides here use one sign.
 //!

@@ -29,7 +29,7 @@
 //! The thesis negates every IK coordinate of its +x walker and, for the -x
 //! walkers, negates the hip height and adds π to the hip angle, to reach its
 //! Figure 6 frame. That frame is the vertical mirror image of the z-up frame
-//! this workspace uses (READING-NOTES; `hiprobot-dynamics`), so here the +x
+//! this workspace uses (docs/thesis-reading.md; `hiprobot-dynamics`), so here the +x
 //! walker needs no change and the -x walker the mirror above. The thesis'
 //! `-q1` (hip height measured downward) is `-(q1 + datum)` here.
 //!

@@ -21,7 +21,7 @@
 //!
 //! The thesis' own Figure 6 frame is the mirror image of this one (its
 //! alignment negates every coordinate of its +x walker); this workspace keeps
-//! z up (READING-NOTES), so the thesis' q4 of about -90° is +90° here and its
+//! z up (docs/thesis-reading.md), so the thesis' q4 of about -90° is +90° here and its
 //! ankle threshold of -100° (Table XI) is +100°.
 //!
 //! # References

@@ -1,5 +1,5 @@
 //! Thesis §2.1 on the thesis' own Cleveland Clinic stride (shared data,
-//! `ccf-orthotrak/orthotrak_sub1_fast_walk.csv`, READING-NOTES): 55 samples
+//! `ccf-orthotrak/orthotrak_sub1_fast_walk.csv`, docs/thesis-reading.md): 55 samples
 //! give a 54 x 4 coefficient matrix, and the knee angular velocity from the
 //! §2.1 derivative-matrix product, times the knee moment, reproduces the
 //! power column that Orthotrak computed independently (the shared data

@@ -40,7 +40,7 @@
 //! # References
 //! - Thesis Chapter V §5.1, eqs. (5.1)-(5.4); Appendix H (Jacobians);
 //!   Appendix I (M, C, G, R, Theta); Table X (parameters); §2.2.5 eqs.
-//!   (2.19)-(2.22) (foot kinematics); READING-NOTES (z up, signed gravity,
+//!   (2.19)-(2.22) (foot kinematics); docs/thesis-reading.md (z up, signed gravity,
 //!   M(3,3), C(1,3), the sign of `T_e`, `sign()` at zero velocity).
 
 pub mod appendix_i;

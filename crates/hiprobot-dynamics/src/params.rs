@@ -8,7 +8,7 @@
 //!   hanging straight down has `q2 = -pi/2`); link 3 the shank (knee angle
 //!   `q3`, relative); link 4 the foot (ankle angle `q4`, relative). The
 //!   absolute link angles are `q2`, `q2 + q3`, `q2 + q3 + q4` (thesis Figure 6,
-//!   READING-NOTES).
+//!   docs/thesis-reading.md).
 //! - Link 4's centre of gravity lies on the foot's own x axis (absolute angle
 //!   `q2 + q3 + q4`) at `c4 = l4 / 2` from the ankle (Table X).
 //! - Gravity is stored as the *signed* z component of the gravitational

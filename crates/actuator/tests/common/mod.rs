@@ -1,5 +1,5 @@
 //! Shared helpers of the integration tests: the thesis' Cleveland Clinic
-//! stride (READING-NOTES: `ccf-orthotrak/orthotrak_sub1_fast_walk.csv`, knee
+//! stride (docs/thesis-reading.md: `ccf-orthotrak/orthotrak_sub1_fast_walk.csv`, knee
 //! flexion angle in rad as phi_k, knee moment column x 78.0 kg as M_k),
 //! splined as in thesis §2.1.
 

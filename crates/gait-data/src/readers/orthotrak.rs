@@ -7,7 +7,7 @@
 //! per kg. Body masses are in `orthotrak_trials_summary.csv`.
 //!
 //! [`read_cc_knee_stride`] loads the stride the thesis used in §2.1 and
-//! Chapter III (READING-NOTES: `orthotrak_sub1_fast_walk.csv`, 55 samples,
+//! Chapter III (docs/thesis-reading.md: `orthotrak_sub1_fast_walk.csv`, 55 samples,
 //! 78.0 kg): the knee flexion angle φ_k (rad, flexion positive) and the knee
 //! moment M_k = column × body mass (N m, the column's sign: extensor
 //! positive), which with Table IV reproduces the thesis' charge gain.
@@ -196,7 +196,7 @@ pub fn read_orthotrak_knee_stride(stride_path: &Path, summary_path: &Path) -> Re
 }
 
 /// The thesis' CC stride: `ccf-orthotrak/orthotrak_sub1_fast_walk.csv` under
-/// the shared data folder `data_dir` (READING-NOTES).
+/// the shared data folder `data_dir` (docs/thesis-reading.md).
 ///
 /// # Errors
 /// Those of [`read_orthotrak_knee_stride`].
