@@ -253,6 +253,7 @@ pub struct SwitchedController<'a> {
     in_window: bool,
     switch_log: Vec<SwitchRecord>,
     peak_abs_u: [f64; 4],
+    peak_limit_use: [f64; 4],
     violation: Option<LimitViolation>,
     work: RefCell<(LawWork, [f64; 12])>,
 }
@@ -302,6 +303,7 @@ impl<'a> SwitchedController<'a> {
             in_window: false,
             switch_log: Vec::new(),
             peak_abs_u: [0.0; 4],
+            peak_limit_use: [0.0; 4],
             violation: None,
             work: RefCell::new((LawWork::new(4, 12), [0.0; 12])),
         })
@@ -337,6 +339,26 @@ impl<'a> SwitchedController<'a> {
     /// `max |u_i|` over accepted step ends so far (N, N m).
     pub fn peak_abs_u(&self) -> [f64; 4] {
         self.peak_abs_u
+    }
+
+    /// Per joint, the largest share of its drive's torque cap the delivered
+    /// command used at an accepted step end, `max |u_drive(q)| / cap(q)`
+    /// (1 = at the cap; 0 without limits).
+    pub fn peak_limit_use(&self) -> [f64; 4] {
+        self.peak_limit_use
+    }
+
+    /// Updates the peak command and the peak share of the torque caps.
+    fn track_peaks(&mut self, u: &Vector4<f64>, q: &Vector4<f64>) {
+        for j in 0..4 {
+            self.peak_abs_u[j] = self.peak_abs_u[j].max(u[j].abs());
+        }
+        if let Some(limits) = self.physics.limits {
+            for (j, l) in limits.joints.iter().enumerate() {
+                let share = l.drive_torque(u[j], q[j]).abs() / l.caps_at(q[j]).0;
+                self.peak_limit_use[j] = self.peak_limit_use[j].max(share);
+            }
+        }
     }
 
     /// The first drive limit exceeded (the run stops there), if any.
@@ -393,6 +415,7 @@ impl<'a> SwitchedController<'a> {
         &self,
         t_s: f64,
         u: &Vector4<f64>,
+        q: &Vector4<f64>,
         qd: &Vector4<f64>,
     ) -> Option<LimitViolation> {
         let limits = self.physics.limits?;
@@ -404,15 +427,25 @@ impl<'a> SwitchedController<'a> {
                 value,
                 limit,
             };
-            if qd[j].abs() > l.peak_speed {
-                return Some(v(LimitQuantity::Speed, qd[j].abs(), l.peak_speed));
+            if let Some(e) = &l.envelope {
+                if q[j] < e.angle_min_rad {
+                    return Some(v(LimitQuantity::Angle, q[j], e.angle_min_rad));
+                }
+                if q[j] > e.angle_max_rad {
+                    return Some(v(LimitQuantity::Angle, q[j], e.angle_max_rad));
+                }
+            }
+            let (torque_cap, speed_cap) = l.caps_at(q[j]);
+            if qd[j].abs() > speed_cap {
+                return Some(v(LimitQuantity::Speed, qd[j].abs(), speed_cap));
             }
             if limits.policy == crate::physics::LimitPolicy::Infeasible {
-                if u[j].abs() > l.peak_torque {
-                    return Some(v(LimitQuantity::Torque, u[j].abs(), l.peak_torque));
+                let drive = l.drive_torque(u[j], q[j]);
+                if drive.abs() > torque_cap {
+                    return Some(v(LimitQuantity::Torque, drive.abs(), torque_cap));
                 }
-                if (u[j] * qd[j]).abs() > l.peak_power_w {
-                    return Some(v(LimitQuantity::Power, (u[j] * qd[j]).abs(), l.peak_power_w));
+                if (drive * qd[j]).abs() > l.peak_power_w {
+                    return Some(v(LimitQuantity::Power, (drive * qd[j]).abs(), l.peak_power_w));
                 }
             }
         }
@@ -455,9 +488,10 @@ impl RobotControlLaw for SwitchedController<'_> {
                 for (j, h) in hold.iter_mut().enumerate() {
                     let i = 2 + j;
                     let limit = &limits.joints[i];
-                    let excess = u[i] - limit.saturate(u[i], input.qd[i]);
+                    let excess = u[i] - limit.saturate(u[i], input.q[i], input.qd[i]);
                     if excess * state_dot[j] < 0.0 {
-                        *h = (excess.abs() / (ANTI_WINDUP_RAMP * limit.peak_torque)).min(1.0);
+                        let cap = limit.caps_at(input.q[i]).0;
+                        *h = (excess.abs() / (ANTI_WINDUP_RAMP * cap)).min(1.0);
                     }
                 }
                 if hold.iter().any(|&h| h != 0.0) {
@@ -465,7 +499,7 @@ impl RobotControlLaw for SwitchedController<'_> {
                 }
             }
             for j in 0..4 {
-                u[j] = limits.joints[j].saturate(u[j], input.qd[j]);
+                u[j] = limits.joints[j].saturate(u[j], input.q[j], input.qd[j]);
             }
         }
         if !self.physics.knee_energy_split {
@@ -538,15 +572,11 @@ impl RobotControlLaw for SwitchedController<'_> {
                 knee_accumulators_j: acc,
                 window_end_s: t,
             });
-            for j in 0..4 {
-                self.peak_abs_u[j] = self.peak_abs_u[j].max(u_after[j].abs());
-            }
+            self.track_peaks(&u_after, input.q);
         } else {
             self.fsm.update(t, &s);
             let u = self.torque(input, state, &mut scratch);
-            for j in 0..4 {
-                self.peak_abs_u[j] = self.peak_abs_u[j].max(u[j].abs());
-            }
+            self.track_peaks(&u, input.q);
             if self.in_window
                 && let Some(rec) = self.switch_log.last_mut()
             {
@@ -562,7 +592,7 @@ impl RobotControlLaw for SwitchedController<'_> {
         }
         if self.violation.is_none() && self.physics.limits.is_some() {
             let u = self.command(input, state, &mut scratch[..2]);
-            self.violation = self.check_limits(t, &u, input.qd);
+            self.violation = self.check_limits(t, &u, input.q, input.qd);
         }
         if self.violation.is_some() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
     }

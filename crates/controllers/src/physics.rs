@@ -42,6 +42,9 @@
 
 use crate::fsm::GaitState;
 
+mod envelope;
+pub use envelope::{AngleEnvelope, ENVELOPE_POINTS};
+
 /// How the compensator state `z` is carried across an FSM gain switch (see
 /// the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -89,14 +92,53 @@ pub struct JointLimit {
     pub peak_torque: f64,
     /// Peak joint speed (m/s, rad/s).
     pub peak_speed: f64,
-    /// Peak mechanical power, `|u q'|` (W).
+    /// Peak mechanical power of the drive, `|u_drive q'|` (W).
     pub peak_power_w: f64,
+    /// Angle-dependent torque and speed caps and a parallel spring (a drive
+    /// behind a position-dependent transmission, see [`AngleEnvelope`]);
+    /// they apply on top of the constant caps above. `None`: the constant
+    /// caps alone, no spring.
+    #[serde(default)]
+    pub envelope: Option<AngleEnvelope>,
 }
 
 impl JointLimit {
     /// No limit.
-    pub const UNLIMITED: Self =
-        Self { peak_torque: f64::INFINITY, peak_speed: f64::INFINITY, peak_power_w: f64::INFINITY };
+    pub const UNLIMITED: Self = Self {
+        peak_torque: f64::INFINITY,
+        peak_speed: f64::INFINITY,
+        peak_power_w: f64::INFINITY,
+        envelope: None,
+    };
+
+    /// Constant caps, no envelope.
+    pub const fn constant(peak_torque: f64, peak_speed: f64, peak_power_w: f64) -> Self {
+        Self { peak_torque, peak_speed, peak_power_w, envelope: None }
+    }
+
+    /// The drive's share of a joint torque command `u` at angle `q`: `u`
+    /// minus the parallel spring's torque (N, N m).
+    #[inline]
+    pub fn drive_torque(&self, u: f64, q: f64) -> f64 {
+        match &self.envelope {
+            Some(e) => u - e.spring_torque_nm(q),
+            None => u,
+        }
+    }
+
+    /// Drive torque cap and speed cap at angle `q` (the envelope's, clamped
+    /// to its range, under the constant caps).
+    #[inline]
+    pub fn caps_at(&self, q: f64) -> (f64, f64) {
+        match &self.envelope {
+            Some(e) => {
+                let q = q.clamp(e.angle_min_rad, e.angle_max_rad);
+                let (t, s) = e.caps_at(q).unwrap_or((0.0, 0.0));
+                (t.min(self.peak_torque), s.min(self.peak_speed))
+            }
+            None => (self.peak_torque, self.peak_speed),
+        }
+    }
 
     /// Checks that every limit is positive (infinity allowed).
     ///
@@ -116,15 +158,26 @@ impl JointLimit {
                 });
             }
         }
-        Ok(())
+        match &self.envelope {
+            Some(e) => e.validate(joint),
+            None => Ok(()),
+        }
     }
 
-    /// `u` saturated to the torque limit and to `|u q'| <= P`.
+    /// `u` at angle `q` and speed `q'` saturated so that the drive's share
+    /// ([`Self::drive_torque`]) keeps to the torque cap and to
+    /// `|u_drive q'| <= P`; the spring's torque passes unchanged.
     #[inline]
-    pub fn saturate(&self, u: f64, qd: f64) -> f64 {
+    pub fn saturate(&self, u: f64, q: f64, qd: f64) -> f64 {
         let by_power = if qd != 0.0 { self.peak_power_w / qd.abs() } else { f64::INFINITY };
-        let cap = self.peak_torque.min(by_power);
-        u.clamp(-cap, cap)
+        let cap = self.caps_at(q).0.min(by_power);
+        match &self.envelope {
+            Some(e) => {
+                let spring = e.spring_torque_nm(q);
+                spring + (u - spring).clamp(-cap, cap)
+            }
+            None => u.clamp(-cap, cap),
+        }
     }
 }
 
@@ -152,25 +205,24 @@ pub struct ActuatorLimits {
 /// drive that carries the leg's and rig's weight and a walking subject's
 /// vertical hip motion: 2000 N peak (about three times the 52.5 kg slide
 /// mass's weight of Table X), 1.5 m/s, 1500 W.
-pub const RIG_SLIDE_LIMIT: JointLimit =
-    JointLimit { peak_torque: 2000.0, peak_speed: 1.5, peak_power_w: 1500.0 };
+pub const RIG_SLIDE_LIMIT: JointLimit = JointLimit::constant(2000.0, 1.5, 1500.0);
 
 /// Hip joint of the hip-robot rig (assumption, not a datasheet): 200 N m
 /// peak (twice a 67 kg subject's ~1 N m/kg peak hip moment in walking),
 /// 10 rad/s, 1000 W.
-pub const RIG_HIP_LIMIT: JointLimit =
-    JointLimit { peak_torque: 200.0, peak_speed: 10.0, peak_power_w: 1000.0 };
+pub const RIG_HIP_LIMIT: JointLimit = JointLimit::constant(200.0, 10.0, 1000.0);
 
 /// Ankle drive: a maxon EC-4pole 30 brushless motor (200 W class, the motor
 /// family of published powered ankles, e.g. Sup, Varol, Goldfarb's
 /// knee-ankle prosthesis, Thesis ref. \[45\]) through a Harmonic Drive
 /// CSG-25-100 (ratio 100). Limits taken as the gear's repeated peak torque,
-/// 157 N m; the gear's rated input speed over the ratio, 5600 rpm / 100 =
-/// 5.86 rad/s; and twice the motor's 200 W rating for short bursts, 400 W.
-/// These are catalogue values as the doc states them; check them against
-/// the current datasheets before relying on them.
-pub const ANKLE_EC4POLE30_CSG25_100: JointLimit =
-    JointLimit { peak_torque: 157.0, peak_speed: 7.85, peak_power_w: 400.0 };
+/// 157 N m; the gear's maximum input speed with oil lubrication over the
+/// ratio, 7500 rpm / 100 = 7.85 rad/s (the grease rating, 5600 rpm / 100 =
+/// 5.86 rad/s, is below the bundled stride's 6.1 rad/s reference ankle
+/// speed); and twice the motor's 200 W rating for short bursts, 400 W.
+/// These are catalogue values as stated here, not checked against a
+/// current datasheet; check them before relying on them.
+pub const ANKLE_EC4POLE30_CSG25_100: JointLimit = JointLimit::constant(157.0, 7.85, 400.0);
 
 impl ActuatorLimits {
     /// The hip-robot rig ([`RIG_SLIDE_LIMIT`], [`RIG_HIP_LIMIT`]), the
@@ -396,6 +448,8 @@ pub enum LimitQuantity {
     Speed,
     /// Peak power.
     Power,
+    /// Joint angle outside the range the drive's transmission can reach.
+    Angle,
 }
 
 impl std::fmt::Display for LimitQuantity {
@@ -404,6 +458,7 @@ impl std::fmt::Display for LimitQuantity {
             LimitQuantity::Torque => "torque",
             LimitQuantity::Speed => "speed",
             LimitQuantity::Power => "power",
+            LimitQuantity::Angle => "angle",
         })
     }
 }
@@ -508,15 +563,51 @@ mod tests {
 
     #[test]
     fn saturation_respects_torque_and_power() {
-        let l = JointLimit { peak_torque: 100.0, peak_speed: 5.0, peak_power_w: 200.0 };
-        assert!((l.saturate(150.0, 0.0) - 100.0).abs() < 1e-12);
-        assert!((l.saturate(-150.0, 1.0) + 100.0).abs() < 1e-12);
+        let l = JointLimit::constant(100.0, 5.0, 200.0);
+        assert!((l.saturate(150.0, 0.3, 0.0) - 100.0).abs() < 1e-12);
+        assert!((l.saturate(-150.0, 0.3, 1.0) + 100.0).abs() < 1e-12);
         // At 4 rad/s the power cap is 50 N m.
-        assert!((l.saturate(80.0, -4.0) - 50.0).abs() < 1e-12);
-        assert!((l.saturate(30.0, 4.0) - 30.0).abs() < 1e-12);
+        assert!((l.saturate(80.0, 0.3, -4.0) - 50.0).abs() < 1e-12);
+        assert!((l.saturate(30.0, 0.3, 4.0) - 30.0).abs() < 1e-12);
         assert!(matches!(
             JointLimit { peak_speed: 0.0, ..l }.validate(3),
             Err(crate::ControlError::InvalidParameter { parameter, .. }) if parameter == "limits[3].peak_speed"
         ));
+    }
+
+    /// A drive behind `G(q) = 20 + 10 q` rad/m, 1000 N screw, 0.5 m/s screw
+    /// speed, 40 N m/rad spring relaxed at q = 0.2 rad, 300 W.
+    fn transmission_drive() -> JointLimit {
+        let envelope = AngleEnvelope::tabulate(0.0, 1.0, 40.0, 0.2, |q| {
+            let g = 20.0 + 10.0 * q;
+            (1000.0 / g, 0.5 * g)
+        })
+        .unwrap();
+        JointLimit {
+            envelope: Some(envelope),
+            ..JointLimit::constant(f64::INFINITY, f64::INFINITY, 300.0)
+        }
+    }
+
+    #[test]
+    fn an_envelope_caps_the_drive_share_and_passes_the_spring() {
+        let l = transmission_drive();
+        // At q = 0 (a table point): cap 50 N m, spring +8 N m; so the total
+        // torque lies in [8 - 50, 8 + 50].
+        assert!((l.saturate(100.0, 0.0, 0.0) - 58.0).abs() < 1e-12);
+        assert!((l.saturate(-100.0, 0.0, 0.0) + 42.0).abs() < 1e-12);
+        assert!((l.saturate(30.0, 0.0, 0.0) - 30.0).abs() < 1e-12);
+        // At q = 1: cap 1000 / 30 N m, spring -32 N m.
+        let cap = 1000.0 / 30.0;
+        assert!((l.saturate(100.0, 1.0, 0.0) - (cap - 32.0)).abs() < 1e-12);
+        assert!((l.drive_torque(l.saturate(-100.0, 1.0, 0.0), 1.0) + cap).abs() < 1e-12);
+        // The power cap applies to the drive's share: at 10 rad/s, 30 N m.
+        assert!((l.drive_torque(l.saturate(100.0, 0.0, 10.0), 0.0) - 30.0).abs() < 1e-12);
+        // Speed cap along the stroke: 10 rad/s at q = 0, 15 rad/s at q = 1.
+        assert!((l.caps_at(0.0).1 - 10.0).abs() < 1e-12);
+        assert!((l.caps_at(1.0).1 - 15.0).abs() < 1e-12);
+        // Beyond the table the end values hold (the loop flags the angle).
+        assert_eq!(l.caps_at(1.5), l.caps_at(1.0));
+        assert!(l.validate(2).is_ok());
     }
 }

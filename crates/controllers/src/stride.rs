@@ -203,6 +203,11 @@ pub struct StrideRun {
     /// peak command, switching transients included.
     #[serde(default)]
     pub peak_torque_nm: [f64; 4],
+    /// Per joint, the largest share of the drive's torque cap the command
+    /// used, `max |u_drive(q)| / cap(q)` over the accepted steps (1 = at the
+    /// cap; 0 without [`LoopPhysics::limits`]).
+    #[serde(default)]
+    pub peak_limit_use: [f64; 4],
     /// Where the knee's absorbed energy comes from (`None` for a failed run
     /// or without [`LoopPhysics::knee_energy_split`]).
     #[serde(default)]
@@ -374,6 +379,7 @@ impl StrideSetup {
                 let mut run = self.failed_run(stats, switches, why);
                 run.switch_log = controller.switch_log().to_vec();
                 run.peak_torque_nm = controller.peak_abs_u();
+                run.peak_limit_use = controller.peak_limit_use();
                 return Ok((run, None));
             }
             Ok((r, _)) => {
@@ -458,6 +464,7 @@ impl StrideSetup {
             failure,
             cost,
             peak_torque_nm: controller.peak_abs_u(),
+            peak_limit_use: controller.peak_limit_use(),
             switch_log,
             knee_energy,
         };
@@ -684,6 +691,7 @@ impl StrideSetup {
             failure: Some(why),
             switch_log: Vec::new(),
             peak_torque_nm: [0.0; 4],
+            peak_limit_use: [0.0; 4],
             knee_energy: None,
         }
     }
@@ -1001,6 +1009,71 @@ mod tests {
         );
     }
 
+    #[test]
+    fn an_angle_dependent_knee_drive_saturates_its_share_and_bounds_the_angle() {
+        // A knee drive behind a transmission whose torque cap falls with the
+        // angle, sized so the unlimited run needs more than it can give, and
+        // a parallel spring: the delivered command keeps the drive's share
+        // within the cap at every step end; a table that does not cover the
+        // stride's knee angles makes the stride infeasible by angle.
+        use crate::physics::{
+            ActuatorLimits, AngleEnvelope, JointLimit, LimitPolicy, LimitQuantity,
+        };
+        let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[0], TABLE_XV_HIP).unwrap();
+        let free = setup().simulate(&gains).unwrap();
+        let q3 = &free.q[2];
+        let (lo, hi) =
+            q3.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &q| (a.min(q), b.max(q)));
+        let knee_peak = free.peak_torque_nm[2];
+        let spring = 5.0;
+        let rest = 0.5 * (lo + hi);
+        let envelope = AngleEnvelope::tabulate(lo - 0.2, hi + 0.2, spring, rest, |q| {
+            // 0.9 of the peak at the low end down to 0.6 at the high end.
+            let w = (q - lo + 0.2) / (hi - lo + 0.4);
+            ((0.9 - 0.3 * w) * knee_peak, 1e3)
+        })
+        .unwrap();
+        let knee = JointLimit { envelope: Some(envelope), ..JointLimit::UNLIMITED };
+        let limits = ActuatorLimits {
+            joints: [JointLimit::UNLIMITED, JointLimit::UNLIMITED, knee, JointLimit::UNLIMITED],
+            policy: LimitPolicy::Saturate,
+        };
+        let mut limited = setup();
+        limited.physics = limited.physics.with_limits(limits);
+        let run = limited.simulate(&gains).unwrap();
+        assert!(run.failure.is_none(), "{:?}", run.failure);
+        assert!(run.peak_limit_use[2] <= 1.0 + 1e-12, "{:?}", run.peak_limit_use);
+        assert!(run.peak_limit_use[2] > 0.999, "the cap was reached: {:?}", run.peak_limit_use);
+        // The recorded samples: |u3 - spring(q3)| within the cap at q3.
+        for k in 0..run.time_s.len() {
+            let (q, u) = (run.q[2][k], run.u[2][k]);
+            let share = knee.drive_torque(u, q).abs() / knee.caps_at(q).0;
+            assert!(share <= 1.0 + 1e-9, "t {} share {share}", run.time_s[k]);
+        }
+        // Unlimited joints report no use.
+        assert!(run.peak_limit_use[0].abs() < 1e-15);
+        // A table that stops short of the stride's largest knee angle.
+        let short =
+            AngleEnvelope::tabulate(lo - 0.2, 0.5 * (lo + hi), 0.0, 0.0, |_| (1e4, 1e3)).unwrap();
+        let mut narrow = setup();
+        narrow.physics = narrow.physics.with_limits(ActuatorLimits {
+            joints: [
+                JointLimit::UNLIMITED,
+                JointLimit::UNLIMITED,
+                JointLimit { envelope: Some(short), ..JointLimit::UNLIMITED },
+                JointLimit::UNLIMITED,
+            ],
+            policy: LimitPolicy::Saturate,
+        });
+        let run = narrow.simulate(&gains).unwrap();
+        assert!(
+            matches!(run.failure, Some(StrideFailure::LimitExceeded(v)) if v.joint == 2 && v.quantity == LimitQuantity::Angle),
+            "{:?}",
+            run.failure
+        );
+        assert!(run.cost.cost.is_infinite());
+    }
+
     /// Largest `|q4 - q4_ref|` (rad) and largest q4 step between samples
     /// (rad) of a run.
     fn ankle_excursion(setup: &StrideSetup, run: &StrideRun) -> (f64, f64) {
@@ -1082,7 +1155,13 @@ mod tests {
         for anti_windup in [AntiWindup::None, AntiWindup::ConditionalIntegration] {
             let mut s = base.clone();
             s.physics = s.physics.with_limits(limits).with_anti_windup(anti_windup);
-            let run = s.simulate(&gains).unwrap();
+            let mut run = s.simulate(&gains).unwrap();
+            // The limited run reports its use of the caps (a tenth of each,
+            // at the peak); everything else equals the unlimited run.
+            for j in 0..4 {
+                assert!((run.peak_limit_use[j] - 0.1).abs() < 1e-12, "{:?}", run.peak_limit_use);
+            }
+            run.peak_limit_use = free.peak_limit_use;
             assert_eq!(run, free, "{anti_windup:?}");
             assert_eq!(run.cost.cost.to_bits(), free.cost.cost.to_bits());
         }

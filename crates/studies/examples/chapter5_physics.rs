@@ -87,11 +87,11 @@ fn knee_limit(
         "human knee speed against the angle-dependent limit G(phi) l w_max: worst {:.2} of the limit ({:.2} rad/s at phi {:.3} rad, limit there {:.2} rad/s)",
         worst_ratio, at.1, at.0, at.2
     );
-    Ok(JointLimit {
-        peak_torque: peak_axial / g_max,
-        peak_speed: g_min * d.lead_m_per_rad() * RE65_MAX_SPEED_RAD_S,
-        peak_power_w: RE65_PEAK_POWER_W,
-    })
+    Ok(JointLimit::constant(
+        peak_axial / g_max,
+        g_min * d.lead_m_per_rad() * RE65_MAX_SPEED_RAD_S,
+        RE65_PEAK_POWER_W,
+    ))
 }
 
 fn report(name: &str, setup: &StrideSetup, run: &StrideRun) {
@@ -120,6 +120,9 @@ fn report(name: &str, setup: &StrideSetup, run: &StrideRun) {
         ),
     }
     let p = run.peak_torque_nm;
+    if setup.physics.limits.is_some() {
+        println!("peak share of each drive's torque cap: {:?}", run.peak_limit_use);
+    }
     println!(
         "peak |u|: slide {:.0} N, hip {:.1} N m, knee {:.1} N m, ankle {:.1} N m",
         p[0], p[1], p[2], p[3]
@@ -208,7 +211,27 @@ fn main() -> Result<(), Box<dyn Error>> {
     let dt_id = (id.time_s[idx[idx.len() - 1]] - id.time_s[idx[0]]) / (idx.len() - 1) as f64;
     let knee = knee_limit(&phi, &m_ext, dt_id)?;
     let limits = ActuatorLimits::rig_with_knee(knee);
-    println!("limits (peak torque, speed, power): {:?}", limits.joints);
+    println!("limits, constant knee caps (peak torque, speed, power): {:?}", limits.joints);
+    // The same drive with its caps along the stroke (the study's
+    // `--physics limited`).
+    let drive = studies::chapter5::study::stride_knee_drive(&stride)?;
+    let envelope = drive.limit.envelope.ok_or("the knee drive has an envelope")?;
+    println!(
+        "knee drive envelope: peak axial force {:.0} N (rated {:.0} N), G {:.2}-{:.2} rad/m, q3 {:.3}..{:.3} rad, drive torque cap {:.1}-{:.1} N m, speed cap {:.2}-{:.2} rad/s, spring {:.2} N m/rad, human knee speed share {:.3}",
+        drive.peak_axial_force_n,
+        drive.rated_axial_force_n,
+        drive.modulus_range_rad_per_m.0,
+        drive.modulus_range_rad_per_m.1,
+        envelope.angle_min_rad,
+        envelope.angle_max_rad,
+        envelope.drive_torque_cap_nm.iter().copied().fold(f64::INFINITY, f64::min),
+        envelope.max_drive_torque_nm(),
+        envelope.speed_cap_rad_per_s.iter().copied().fold(f64::INFINITY, f64::min),
+        envelope.speed_cap_rad_per_s.iter().copied().fold(0.0, f64::max),
+        envelope.spring_stiffness_nm_per_rad,
+        drive.human_speed_share
+    );
+    let drives = studies::chapter5::drive_limits(&drive);
     // What the reference itself needs (robot inverse dynamics with the contact
     // model's force is not computed per joint here: the reference velocities).
     let ref_speed: Vec<f64> = (0..4)
@@ -262,6 +285,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             printed.with_limits(limits).with_anti_windup(AntiWindup::None),
         ),
         ("default + limits (saturate + anti-windup)", printed.with_limits(limits)),
+        ("default + drive envelope (the study's `limited`)", printed.with_limits(drives)),
         ("default + limits, knee speed unlimited", printed.with_limits(no_knee_speed)),
         ("as built + limits, knee speed unlimited", as_built.with_limits(no_knee_speed)),
         ("default + limits, no speed limits", printed.with_limits(no_speed)),
@@ -295,7 +319,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
 
     println!(
-        "\n# Baselines (as built | default | default + limits (saturate + anti-windup) | default + limits, knee speed unlimited): cost / ΔE3 (J) / peak knee, ankle (N m) / largest knee jump (N m)"
+        "\n# Baselines (as built | default | default + constant limits (saturate + anti-windup) | default + drive envelope): cost / ΔE3 (J) / peak knee, ankle (N m) / largest knee jump (N m)"
     );
     let mut baselines: Vec<(String, SwitchedGains)> = Vec::new();
     for (k, c) in TABLE_XIV_CANDIDATES.iter().enumerate() {
@@ -310,8 +334,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     for (name, g) in &baselines {
         let mut cells = Vec::new();
-        for physics in
-            [as_built, printed, printed.with_limits(limits), printed.with_limits(no_knee_speed)]
+        for physics in [as_built, printed, printed.with_limits(limits), printed.with_limits(drives)]
         {
             let mut setup = stride.setup.clone();
             setup.physics = physics;

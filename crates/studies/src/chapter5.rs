@@ -33,8 +33,10 @@
 //! # Ok::<(), studies::StudyError>(())
 //! ```
 
+pub mod knee_drive;
 pub mod study;
 
+pub use knee_drive::{KneeDrive, drive_limits, knee_drive};
 pub use study::{Config, PhysicsChoice, Report, run};
 
 use std::ops::Range;
@@ -79,6 +81,17 @@ const G: f64 = 9.806_65;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SetupError {
+    /// The Chapter III crank-slider cannot reach a knee angle the loop's
+    /// knee drive needs.
+    #[error(
+        "the Chapter III crank-slider cannot reach the knee flexion angle {knee_flexion_rad:.3} rad its drive needs (the stride's knee angles and a margin of 20 degrees): {reason}"
+    )]
+    KneeLinkage {
+        /// Knee flexion angle (rad).
+        knee_flexion_rad: f64,
+        /// Why the linkage fails there.
+        reason: actuator::Infeasibility,
+    },
     /// The trial has fewer toe-off to toe-off strides than asked for.
     #[error(
         "--stride {stride}: the trial has {available} toe-off to toe-off stride(s) ({toe_offs} toe off(s) at {level} N)"
@@ -202,6 +215,12 @@ pub struct TrialStride {
     pub belt_surface_velocity_m_per_s: f64,
     /// Reference knee power from inverse dynamics over the stride (W).
     pub knee_power_w: Vec<f64>,
+    /// The subject's knee flexion angle over the stride (rad, flexion
+    /// positive; the robot's `q3` is its negative, see [`knee_drive`]).
+    pub knee_flexion_rad: Vec<f64>,
+    /// The subject's internal knee moment over the stride (N m, extensor
+    /// positive: `M_k` of Chapter III).
+    pub knee_moment_nm: Vec<f64>,
     /// Overground trial (still ground).
     pub overground: bool,
     /// Which stride (1-based).
@@ -480,6 +499,9 @@ pub fn stride_from_trial(
     let knee_power_w: Vec<f64> =
         id.knee.power_w_per_kg[i0..=i1].iter().map(|p| p * trial.body_mass_kg).collect();
     let reference_energy_j = reference_knee_energy_j(&time, &knee_power_w);
+    let knee_flexion_rad = id.knee.angle_rad[i0..=i1].to_vec();
+    let knee_moment_nm: Vec<f64> =
+        id.knee.moment_nm_per_kg[i0..=i1].iter().map(|m| -m * trial.body_mass_kg).collect();
     let setup = StrideSetup {
         plant: robot,
         nominal: robot,
@@ -505,6 +527,8 @@ pub fn stride_from_trial(
         link_lengths_m: [leg.thigh_length_m, leg.shank_length_m, dims.foot_length_m],
         belt_surface_velocity_m_per_s: belt,
         knee_power_w,
+        knee_flexion_rad,
+        knee_moment_nm,
         overground,
         stride: options.stride,
         diagnostics,

@@ -186,3 +186,49 @@ fn a_knee_capped_below_need_saturates_without_winding_up_on_the_real_stride() {
         assert!((c - f).abs() < 0.01, "{anti_windup:?}: {c} vs {f}");
     }
 }
+
+#[test]
+fn the_knee_drive_maps_the_chapter3_knee_onto_q3_and_carries_the_human_stride() {
+    use studies::chapter5::knee_drive::{
+        ENVELOPE_MARGIN_RAD, robot_knee_angle_rad, robot_knee_torque_nm,
+    };
+    let s = stride();
+    // The IK's q3 and the inverse dynamics' knee flexion angle are two
+    // estimates of one angle from the same markers: q3 = -phi_k.
+    let q3 = s.setup.reference.positions(2);
+    assert_eq!(q3.len(), s.knee_flexion_rad.len());
+    let off = q3
+        .iter()
+        .zip(&s.knee_flexion_rad)
+        .map(|(q, &phi)| (q - robot_knee_angle_rad(phi)).abs())
+        .fold(0.0, f64::max);
+    assert!(off < 0.03, "q3 vs -phi_k: {off} rad");
+    let drive = studies::chapter5::study::stride_knee_drive(&s).unwrap();
+    let knee = drive.limit;
+    let envelope = knee.envelope.unwrap();
+    // The ballscrew is sized to the stride's peak times the load factor:
+    // along the human knee the drive's share of the torque reaches 1 / f_w
+    // of its cap once and never exceeds it (to the table's interpolation
+    // error; G varies by 15 % over the stroke).
+    let mut worst = 0.0f64;
+    for (&phi, &m) in s.knee_flexion_rad.iter().zip(&s.knee_moment_nm) {
+        let q = robot_knee_angle_rad(phi);
+        let u3 = robot_knee_torque_nm(m);
+        let share = knee.drive_torque(u3, q).abs() / knee.caps_at(q).0;
+        worst = worst.max(share);
+    }
+    let expected = 1.0 / studies::chapter5::knee_drive::SCREW_LOAD_FACTOR;
+    assert!((worst - expected).abs() < 2e-3, "peak share of the cap along the human knee: {worst}");
+    assert!((drive.rated_axial_force_n / drive.peak_axial_force_n - 1.0 / expected).abs() < 1e-12);
+    // The human knee moves within the motor's speed cap (about 0.77 of it),
+    // and the envelope covers the stride's angles with the stated margin.
+    assert!(drive.human_speed_share > 0.5 && drive.human_speed_share < 1.0, "{drive:?}");
+    let (lo, hi) =
+        q3.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &q| (a.min(q), b.max(q)));
+    assert!(envelope.angle_min_rad < lo - 0.9 * ENVELOPE_MARGIN_RAD);
+    assert!(envelope.angle_max_rad > hi + 0.9 * ENVELOPE_MARGIN_RAD);
+    // Power in both conventions: -u3 q3' = M_k phi_k'.
+    let (phi0, phi1, m) = (0.3, 0.31, 20.0);
+    let q_dot = robot_knee_angle_rad(phi1) - robot_knee_angle_rad(phi0);
+    assert!((-robot_knee_torque_nm(m) * q_dot - m * (phi1 - phi0)).abs() < 1e-15);
+}

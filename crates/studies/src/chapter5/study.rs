@@ -115,16 +115,41 @@ pub enum PhysicsChoice {
     /// `LoopPhysics::chapter5`: T_IC as printed (knee and ankle rows),
     /// r continuous across switches, anti-windup.
     Chapter5,
+    /// `LoopPhysics::chapter5` with every drive's limits, saturating
+    /// ([`super::drive_limits`]: the hip-robot rig's slide and hip, the
+    /// Chapter III knee drive sized to the stride, the ankle drive).
+    Limited,
 }
 
 impl PhysicsChoice {
-    /// The loop physics of this choice.
-    pub fn physics(self) -> LoopPhysics {
-        match self {
+    /// The loop physics of this choice on `stride` (whose human knee sizes
+    /// the knee drive of [`PhysicsChoice::Limited`]).
+    ///
+    /// # Errors
+    /// As [`super::knee_drive`].
+    pub fn physics(self, stride: &TrialStride) -> Result<LoopPhysics, StudyError> {
+        Ok(match self {
             Self::AsBuilt => LoopPhysics::as_built(),
             Self::Chapter5 => LoopPhysics::chapter5(),
-        }
+            Self::Limited => LoopPhysics::chapter5()
+                .with_limits(super::drive_limits(&stride_knee_drive(stride)?)),
+        })
     }
+}
+
+/// The Table IV knee drive sized to `stride`'s human knee.
+///
+/// # Errors
+/// As [`super::knee_drive`].
+pub fn stride_knee_drive(stride: &TrialStride) -> Result<super::KneeDrive, StudyError> {
+    let t = stride.setup.reference.time_s();
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1).max(1) as f64;
+    super::knee_drive(
+        &actuator::params::DesignParams::table_iv(),
+        &stride.knee_flexion_rad,
+        &stride.knee_moment_nm,
+        dt,
+    )
 }
 
 impl Default for Config {
@@ -296,6 +321,13 @@ pub struct TrialOut {
     /// Peak commanded torque (force) per joint: slide (N), hip, knee, ankle (N m).
     #[serde(rename = "peak_torque_Nm")]
     pub peak_torque_nm: [f64; 4],
+    /// Per joint, the largest share of its drive's torque cap the command
+    /// used (1 = at the cap; 0 without drive limits).
+    pub peak_limit_use: [f64; 4],
+    /// Per joint, the largest torque jump at an FSM switch (the deviation
+    /// from the pre-switch command within the 5 ms after it; N, N m).
+    #[serde(rename = "largest_switch_jump_Nm")]
+    pub largest_switch_jump_nm: [f64; 4],
     /// Where the absorbed knee energy comes from, per stride and FSM state (J).
     #[serde(rename = "knee_energy_split_J")]
     pub knee_energy_split_j: Option<KneeEnergyReport>,
@@ -356,6 +388,13 @@ pub struct BaselineOut {
     /// Peak commanded torque (force) per joint: slide (N), hip, knee, ankle (N m).
     #[serde(rename = "peak_torque_Nm")]
     pub peak_torque_nm: [f64; 4],
+    /// Per joint, the largest share of its drive's torque cap the command
+    /// used (1 = at the cap; 0 without drive limits).
+    pub peak_limit_use: [f64; 4],
+    /// Per joint, the largest torque jump at an FSM switch (the deviation
+    /// from the pre-switch command within the 5 ms after it; N, N m).
+    #[serde(rename = "largest_switch_jump_Nm")]
+    pub largest_switch_jump_nm: [f64; 4],
     /// Where the absorbed knee energy comes from, per stride and FSM state (J).
     #[serde(rename = "knee_energy_split_J")]
     pub knee_energy_split_j: Option<KneeEnergyReport>,
@@ -437,6 +476,12 @@ pub struct ControllerOut {
     pub integrator: &'static str,
     /// Its settings.
     pub integration: Integration,
+    /// The loop's physics (switch rule, T_IC rows, drive limits).
+    pub physics_choice: PhysicsChoice,
+    /// Its settings.
+    pub physics: LoopPhysics,
+    /// The knee drive of [`PhysicsChoice::Limited`] (`None` otherwise).
+    pub knee_drive: Option<super::KneeDrive>,
 }
 
 /// The thesis' Table XVI ranges.
@@ -543,8 +588,21 @@ fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
         fell_back_to_ros2: run.stats.fell_back_to_ros2,
         fsm,
         peak_torque_nm: run.peak_torque_nm,
+        peak_limit_use: run.peak_limit_use,
+        largest_switch_jump_nm: largest_switch_jump(run),
         knee_energy_split_j: None,
     }
+}
+
+/// Per joint, the largest torque jump at any FSM switch of `run`.
+fn largest_switch_jump(run: &StrideRun) -> [f64; 4] {
+    run.switch_log.iter().fold([0.0; 4], |mut m, r| {
+        let jump = r.torque_jump();
+        for j in 0..4 {
+            m[j] = m[j].max(jump[j]);
+        }
+        m
+    })
 }
 
 /// A `fsm_stuck_in_swing` failure diagnostic for a run whose FSM never
@@ -628,7 +686,7 @@ pub fn run_on_stride(
     let started = Instant::now();
     config.validate()?;
     r.setup.integration = config.integration();
-    r.setup.physics = config.physics.physics();
+    r.setup.physics = config.physics.physics(&r)?;
     if let Some(scale) = config.mass_scale {
         eprintln!("chapter5: plant masses and inertias x {scale} (controller Θ0 nominal)");
         r.setup = scaled_plant(&r.setup, scale)?;
@@ -784,6 +842,8 @@ pub fn run_on_stride(
                 robustness,
                 fine_step,
                 peak_torque_nm: run.peak_torque_nm,
+                peak_limit_use: run.peak_limit_use,
+                largest_switch_jump_nm: largest_switch_jump(&run),
                 knee_energy_split_j: energy_split(setup, &gains)?,
             });
             histories.push(result.history.clone());
@@ -849,6 +909,12 @@ pub fn run_on_stride(
             hip_gains: TABLE_XV_HIP,
             integrator: "linearly implicit W-method, ROS34PW2 (3rd order, embedded 2nd-order estimate) or ROS2 (2nd order, embedded 1st-order estimate) as `integration.method` says; per-state tolerances incl. the knee work; finite-difference Jacobian reused for `jacobian_every` steps and refreshed after a rejection and at FSM switches; FSM switches located to `switch_location_s` when set",
             integration: setup.integration,
+            physics_choice: config.physics,
+            physics: setup.physics,
+            knee_drive: match config.physics {
+                PhysicsChoice::Limited => Some(stride_knee_drive(&r)?),
+                _ => None,
+            },
         },
         thesis: ThesisOut {
             q3_rms_rad: [0.003954, 0.012917],
@@ -915,6 +981,7 @@ fn checkpoint_prefix(config: &Config, integration: &Integration, path: &Path) ->
     let physics = match config.physics {
         PhysicsChoice::AsBuilt => "",
         PhysicsChoice::Chapter5 => "_physics-chapter5",
+        PhysicsChoice::Limited => "_physics-limited",
     };
     format!(
         "checkpoint_{}x{}_{}{}{physics}{trial}",

@@ -21,7 +21,7 @@ use studies::report::output_dir;
 
 use crate::chapter4::{any_side, trial_flag, trial_spec};
 
-const USAGE: &str = "usage: reproduce chapter5 [--input FILE --mass KG [--side L|R] [--markers ...] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]] [--stride K] [--overground|--treadmill] [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--knee-tolerance J] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling] [--friction-smoothing V] [--mass-scale S] [--physics as-built|chapter5]";
+const USAGE: &str = "usage: reproduce chapter5 [--input FILE --mass KG [--side L|R] [--markers ...] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]] [--stride K] [--overground|--treadmill] [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--knee-tolerance J] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling] [--friction-smoothing V] [--mass-scale S] [--physics as-built|chapter5|limited]";
 
 /// `value` parsed as the option `flag` needs.
 fn parsed<T: std::str::FromStr>(flag: &str, value: String) -> Result<T, String>
@@ -73,10 +73,12 @@ fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
                 c.physics = match value()?.as_str() {
                     "as-built" => PhysicsChoice::AsBuilt,
                     "chapter5" => PhysicsChoice::Chapter5,
+                    "limited" => PhysicsChoice::Limited,
                     other => {
-                        return Err(
-                            format!("--physics: `{other}` is not as-built or chapter5").into()
-                        );
+                        return Err(format!(
+                            "--physics: `{other}` is not as-built, chapter5 or limited"
+                        )
+                        .into());
                     }
                 }
             }
