@@ -1,6 +1,7 @@
-//! The three actuator models built as bond graphs with the `bondgraph` API
-//! (thesis Figures 13, 15 and 48; Appendices B, D, E), for cross-checking
-//! the hand-derived state equations of [`crate::model`].
+//! The three actuator models built as bond graphs by
+//! [`bondgraph::library::actuator_graph`] (thesis Figures 13, 15 and 48;
+//! Appendices B, D, E) from an [`Actuator`]'s parameters, for
+//! cross-checking the hand-derived state equations of [`crate::model`].
 //!
 //! ```text
 //! Se:M_k -1-> 1_knee -3-> MTF:G -4-> 1_nut -6-> TF:l -7-> 1_motor -9-> GY:alpha -10-> 1_i -12-> MTF:u -13-> C:C
@@ -20,7 +21,8 @@
 
 use std::sync::Arc;
 
-use bondgraph::{BondGraph, Constitutive, ElementId, Law, Model, Modulus, Source, TfConvention};
+use bondgraph::library::{ActuatorInputs, ActuatorParams, ScrewFriction, actuator_graph};
+use bondgraph::{ElementId, Model, Modulus, Source};
 
 use crate::error::ActuatorError;
 use crate::model::{Actuator, Friction};
@@ -69,72 +71,41 @@ pub fn actuator_bond_graph(
             reason: "must be > 0 for the bond graph (C element of compliance 1/K)",
         });
     }
-    let mut g = BondGraph::new();
-    let se = g.add_se("M_k", knee_moment_nm);
-    let knee = g.add_one("1_knee");
-    let spring =
-        g.add_c("C:1/K", Constitutive::Linear(1.0 / d.spring_stiffness_nm_per_rad)).map_err(bg)?;
+    let params = ActuatorParams {
+        motor_constant_nm_per_a: f.motor_constant_nm_per_a,
+        armature_resistance_ohm: f.armature_resistance_ohm,
+        motor_inertia_kg_m2: f.motor_inertia_kg_m2,
+        nut_mass_kg: f.nut_mass_kg,
+        lead_m_per_rad: actuator.lead_m_per_rad(),
+        knee_spring_nm_per_rad: d.spring_stiffness_nm_per_rad,
+        capacitance_f: d.capacitance_f,
+    };
     let geometry = *actuator.geometry();
-    let crank = g
-        .add_tf(
-            "MTF:G",
-            Modulus::modulated(move |x, _t| {
-                geometry.modulus(x.get(spring)).map_or(f64::NAN, |m| m.g_rad_per_m)
-            }),
-            TfConvention::EffortInToOut,
-        )
-        .map_err(bg)?;
-    // Created before the nut mass so that SCAP gives it integral causality.
-    let jm = g.add_i("I:J_m", Constitutive::Linear(f.motor_inertia_kg_m2)).map_err(bg)?;
-    let nut = g.add_one("1_nut");
-    let mass = g.add_i("I:m", Constitutive::Linear(f.nut_mass_kg)).map_err(bg)?;
-    let lead = Modulus::Constant(actuator.lead_m_per_rad());
-    let screw = match actuator.friction() {
-        Friction::Generalized { efficiency } => {
-            g.add_lossy_tf("TF:l", lead, TfConvention::EffortInToOut, *efficiency).map_err(bg)?
-        }
-        _ => g.add_tf("TF:l", lead, TfConvention::EffortInToOut).map_err(bg)?,
+    let inputs = ActuatorInputs {
+        knee_moment: knee_moment_nm,
+        modulus_g: Arc::new(move |phi_k| {
+            geometry.modulus(phi_k).map_or(f64::NAN, |m| m.g_rad_per_m)
+        }),
+        converter_u: Modulus::of_time(converter_u),
     };
-    let motor = g.add_one("1_motor");
-    let gy = g.add_gy("GY:alpha", Modulus::Constant(f.motor_constant_nm_per_a)).map_err(bg)?;
     let friction = match actuator.friction() {
-        Friction::Complex(_) => {
-            let act = Arc::new(actuator.clone());
-            let law = Law::new(move |w: f64| act.friction_torque_nm(w)).with_derivative(|_| 0.0);
-            Some(g.add_r("R:Phi", Constitutive::Nonlinear(law)).map_err(bg)?)
+        Friction::None => ScrewFriction::None,
+        // Actuator::friction_torque_nm: theta_m' > 0 is the screw's compression.
+        Friction::Complex(_) => ScrewFriction::Coulomb {
+            positive_speed_torque_nm: actuator.friction_torque_nm(1.0),
+            negative_speed_torque_nm: -actuator.friction_torque_nm(-1.0),
+        },
+        Friction::Generalized { efficiency } => {
+            ScrewFriction::Efficiency { efficiency: *efficiency }
         }
-        _ => None,
     };
-    let current = g.add_one("1_i");
-    let ra = g.add_r("R:R_a", Constitutive::Linear(f.armature_resistance_ohm)).map_err(bg)?;
-    let conv = g
-        .add_tf("MTF:u", Modulus::of_time(converter_u), TfConvention::EffortOutToIn)
-        .map_err(bg)?;
-    let cap = g.add_c("C:C", Constitutive::Linear(d.capacitance_f)).map_err(bg)?;
-    let mut pairs = vec![
-        (se, knee),
-        (knee, spring),
-        (knee, crank),
-        (crank, nut),
-        (nut, mass),
-        (nut, screw),
-        (screw, motor),
-        (motor, jm),
-        (motor, gy),
-    ];
-    if let Some(r) = friction {
-        pairs.push((motor, r));
-    }
-    pairs.extend([(gy, current), (current, ra), (current, conv), (conv, cap)]);
-    for (a, b) in pairs {
-        g.bond(a, b).map_err(bg)?;
-    }
-    let model = g.compile().map_err(bg)?;
+    let act = actuator_graph(&params, inputs, friction).map_err(bg)?;
+    let model = act.graph.compile().map_err(bg)?;
     Ok(ActuatorBondGraph {
         model,
-        knee_spring: spring,
-        motor_inertia: jm,
-        capacitor: cap,
-        nut_mass: mass,
+        knee_spring: act.knee_spring,
+        motor_inertia: act.motor_inertia,
+        capacitor: act.capacitor,
+        nut_mass: act.nut_mass,
     })
 }

@@ -3,6 +3,9 @@
 //! generalized-friction variant versus (3.20)-(3.22). Both sides call the
 //! same `G(φ_k)`, `M_k(t)` and `u(t)` functions.
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use std::f64::consts::PI;
 use std::hint::black_box;
 use std::sync::Arc;
@@ -70,7 +73,7 @@ fn inputs() -> ActuatorInputs {
 }
 
 fn bench(c: &mut Criterion) {
-    let params = ActuatorParams::thesis_table_iv();
+    let params = common::actuator_params();
     let x = [0.4, params.motor_inertia_kg_m2 * 120.0, 6726.0];
     let t = 0.37;
     for (name, friction, eff) in [

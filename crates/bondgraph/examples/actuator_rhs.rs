@@ -5,6 +5,9 @@
 //!
 //! `cargo run --release -p bondgraph --example actuator_rhs -- graph 100000`
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use std::env;
 use std::error::Error;
 use std::f64::consts::PI;
@@ -54,7 +57,7 @@ fn run() -> Result<(), Box<dyn Error>> {
     let args: Vec<String> = env::args().collect();
     let mode = args.get(1).map(String::as_str).unwrap_or("graph");
     let n: usize = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(100_000);
-    let params = ActuatorParams::thesis_table_iv();
+    let params = common::actuator_params();
     let inputs = ActuatorInputs {
         knee_moment: Source::function(knee_moment),
         modulus_g: Arc::new(modulus_g),

@@ -3,10 +3,13 @@
 //! friction on the motor shaft) and Appendix E (generalized friction, a
 //! lossy screw transformer).
 //!
-//! The `actuator` crate builds its models with [`actuator_graph`]; the
-//! crate's test `tests/actuator.rs` checks the derivatives against the
-//! hand-derived (3.7)-(3.9), (3.12)-(3.14) and (3.20)-(3.22) at random
-//! states to 1e-12.
+//! The graph takes its parameters ([`ActuatorParams`]) from the caller: the
+//! thesis' Table I and Table IV are defined once, in the `actuator` crate,
+//! whose `bond_graph` module builds its bond-graph models with
+//! [`actuator_graph`] and whose test `tests/bond_graph.rs` checks them
+//! against its hand-derived state equations. This crate's test
+//! `tests/actuator.rs` checks the derivatives against the hand-derived
+//! (3.7)-(3.9), (3.12)-(3.14) and (3.20)-(3.22) at random states to 1e-12.
 //!
 //! # Graph (bonds numbered as the thesis, from 1)
 //! ```text
@@ -49,35 +52,21 @@ pub struct ActuatorParams {
     pub capacitance_f: f64,
 }
 
-impl ActuatorParams {
-    /// Table I (Maxon RE 65 motor, 2.1 kg nut) with the Table IV example
-    /// optimum: C = 221.54 F, K = 47.64 N m/rad, l = 5.08 mm/rev.
-    pub fn thesis_table_iv() -> Self {
-        Self {
-            motor_constant_nm_per_a: 0.054,
-            armature_resistance_ohm: 0.0821,
-            motor_inertia_kg_m2: 1.29e-4,
-            nut_mass_kg: 2.1,
-            lead_m_per_rad: 5.08e-3 / (2.0 * std::f64::consts::PI),
-            knee_spring_nm_per_rad: 47.64,
-            capacitance_f: 221.54,
-        }
-    }
-}
-
 /// Ballscrew friction model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ScrewFriction {
     /// Frictionless screw (Figure 13, (3.7)-(3.9)).
     None,
     /// Coulomb friction torque on the motor shaft, `Φ(θ_m') = τ sign(θ_m')`
-    /// (Thesis (3.10)), with the magnitudes of (3.11) for extension
-    /// (`θ_m' > 0`, so `b' = l θ_m' > 0`) and compression; `Φ(0) = 0`.
+    /// (Thesis (3.10)), with one magnitude of (3.11) per sign of the motor
+    /// speed; `Φ(0) = 0`. Which sign is the screw's extension depends on
+    /// the linkage's geometry, so the caller chooses (the `actuator` crate's
+    /// reading: `θ_m' > 0` is compression).
     Coulomb {
-        /// |τ_fric| during extension (N m).
-        extension_torque_nm: f64,
-        /// |τ_fric| during compression (N m).
-        compression_torque_nm: f64,
+        /// |τ_fric| while `θ_m' > 0` (N m).
+        positive_speed_torque_nm: f64,
+        /// |τ_fric| while `θ_m' < 0` (N m).
+        negative_speed_torque_nm: f64,
     },
     /// Generalized friction: the screw transformer carries the efficiency
     /// (Thesis (3.15)-(3.19)): `e7 = η l e6` with `η = efficiency` when
@@ -144,7 +133,16 @@ pub struct ActuatorGraph {
 ///     modulus_g: Arc::new(|_phi_k| 20.0),
 ///     converter_u: Modulus::Constant(0.5),
 /// };
-/// let act = actuator_graph(&ActuatorParams::thesis_table_iv(), inputs, ScrewFriction::None)?;
+/// let params = ActuatorParams {
+///     motor_constant_nm_per_a: 0.05,
+///     armature_resistance_ohm: 0.1,
+///     motor_inertia_kg_m2: 1e-4,
+///     nut_mass_kg: 2.0,
+///     lead_m_per_rad: 1e-3,
+///     knee_spring_nm_per_rad: 50.0,
+///     capacitance_f: 200.0,
+/// };
+/// let act = actuator_graph(&params, inputs, ScrewFriction::None)?;
 /// let model = act.graph.compile()?;
 /// assert_eq!(model.dim(), 3);
 /// assert!(model.causality().is_derivative(act.nut_mass));
@@ -202,13 +200,13 @@ pub fn actuator_graph(
     let motor = g.add_one("motor");
     let gy = g.add_gy("alpha", Modulus::Constant(p.motor_constant_nm_per_a))?;
     let fric = match friction {
-        ScrewFriction::Coulomb { extension_torque_nm, compression_torque_nm } => {
-            let (ext, comp) = (extension_torque_nm, compression_torque_nm);
+        ScrewFriction::Coulomb { positive_speed_torque_nm, negative_speed_torque_nm } => {
+            let (tau_positive, tau_negative) = (positive_speed_torque_nm, negative_speed_torque_nm);
             let law = Law::new(move |w: f64| {
                 if w > 0.0 {
-                    ext
+                    tau_positive
                 } else if w < 0.0 {
-                    -comp
+                    -tau_negative
                 } else {
                     0.0
                 }

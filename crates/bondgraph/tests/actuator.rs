@@ -10,6 +10,8 @@
 //! junction changes a term at order one; applying η to the kinematic
 //! relation instead of the kinetic one changes `m l² η` into `m l² / η`.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::ops::ControlFlow;
 use std::sync::Arc;
@@ -93,12 +95,12 @@ fn hand(p: &ActuatorParams, friction: ScrewFriction, t: f64, x: [f64; 3]) -> ([f
                 terms.iter().map(|v| v.abs()).sum::<f64>(),
             )
         }
-        ScrewFriction::Coulomb { extension_torque_nm, compression_torque_nm } => {
+        ScrewFriction::Coulomb { positive_speed_torque_nm, negative_speed_torque_nm } => {
             // (3.13), Φ_fric(θ_m') = |τ| sign(θ_m') (3.10).
             let fric = if theta_m_dot > 0.0 {
-                extension_torque_nm
+                positive_speed_torque_nm
             } else if theta_m_dot < 0.0 {
-                -compression_torque_nm
+                -negative_speed_torque_nm
             } else {
                 0.0
             };
@@ -130,7 +132,7 @@ fn hand(p: &ActuatorParams, friction: ScrewFriction, t: f64, x: [f64; 3]) -> ([f
 
 #[track_caller]
 fn check_against_hand(friction: ScrewFriction) {
-    let params = ActuatorParams::thesis_table_iv();
+    let params = common::actuator_params();
     let act = actuator_graph(&params, inputs(), friction).unwrap();
     let model = act.graph.compile().unwrap();
     assert_eq!(model.state_elements(), &[act.knee_spring, act.motor_inertia, act.capacitor]);
@@ -180,8 +182,8 @@ fn basic_actuator_matches_eqs_3_7_to_3_9() {
 #[test]
 fn coulomb_friction_actuator_matches_eqs_3_12_to_3_14() {
     check_against_hand(ScrewFriction::Coulomb {
-        extension_torque_nm: 0.012,
-        compression_torque_nm: 0.009,
+        positive_speed_torque_nm: 0.012,
+        negative_speed_torque_nm: 0.009,
     });
 }
 
@@ -192,8 +194,7 @@ fn generalized_friction_actuator_matches_eqs_3_20_to_3_22() {
 
 #[test]
 fn actuator_causality_is_the_thesis_one() {
-    let act =
-        actuator_graph(&ActuatorParams::thesis_table_iv(), inputs(), ScrewFriction::None).unwrap();
+    let act = actuator_graph(&common::actuator_params(), inputs(), ScrewFriction::None).unwrap();
     let report = act.graph.causality().unwrap();
     assert_eq!(report.derivative_storage, vec![act.nut_mass]);
     assert!(report.arbitrary_resistors.is_empty());
@@ -205,8 +206,9 @@ fn actuator_causality_is_the_thesis_one() {
     assert!(dot.contains("I: m\", fontcolor=red"));
     // Figure 15: the Coulomb friction R changes neither the states nor adds
     // an algebraic loop (§3.1.2).
-    let coulomb = ScrewFriction::Coulomb { extension_torque_nm: 0.01, compression_torque_nm: 0.01 };
-    let act_f = actuator_graph(&ActuatorParams::thesis_table_iv(), inputs(), coulomb).unwrap();
+    let coulomb =
+        ScrewFriction::Coulomb { positive_speed_torque_nm: 0.01, negative_speed_torque_nm: 0.01 };
+    let act_f = actuator_graph(&common::actuator_params(), inputs(), coulomb).unwrap();
     let report_f = act_f.graph.causality().unwrap();
     assert_eq!(
         report_f.integral_storage,
@@ -222,10 +224,10 @@ fn actuator_causality_is_the_thesis_one() {
 /// friction and screw losses) closes to 1e-9 relative.
 #[test]
 fn actuator_energy_balance_closes() {
-    let params = ActuatorParams::thesis_table_iv();
+    let params = common::actuator_params();
     for friction in [
         ScrewFriction::None,
-        ScrewFriction::Coulomb { extension_torque_nm: 0.012, compression_torque_nm: 0.009 },
+        ScrewFriction::Coulomb { positive_speed_torque_nm: 0.012, negative_speed_torque_nm: 0.009 },
         ScrewFriction::Efficiency { efficiency: 0.9 },
     ] {
         let act = actuator_graph(&params, inputs(), friction).unwrap();

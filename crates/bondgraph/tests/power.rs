@@ -4,10 +4,12 @@
 //! elements charge at `e·f`. A derivative-causality chain through a
 //! nonlinear integral storage element is checked against its hand solution.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-use bondgraph::library::{ActuatorInputs, ActuatorParams, ScrewFriction, actuator_graph};
+use bondgraph::library::{ActuatorInputs, ScrewFriction, actuator_graph};
 use bondgraph::{BondGraph, Constitutive, ElementKind, Law, Modulus, Source, TfConvention};
 
 fn inputs() -> ActuatorInputs {
@@ -20,7 +22,7 @@ fn inputs() -> ActuatorInputs {
 
 #[test]
 fn junctions_and_two_ports_conserve_power_and_the_screw_loses_ten_percent() {
-    let params = ActuatorParams::thesis_table_iv();
+    let params = common::actuator_params();
     let act =
         actuator_graph(&params, inputs(), ScrewFriction::Efficiency { efficiency: 0.9 }).unwrap();
     let model = act.graph.compile().unwrap();
