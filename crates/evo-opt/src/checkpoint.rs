@@ -50,22 +50,38 @@ pub struct Checkpoint {
     pub every_generations: usize,
 }
 
-fn err(cp: &Checkpoint, reason: impl Into<String>) -> EvoOptError {
+/// A checkpoint error naming the file.
+pub(crate) fn error(cp: &Checkpoint, reason: impl Into<String>) -> EvoOptError {
     EvoOptError::Checkpoint { path: cp.path.display().to_string(), reason: reason.into() }
 }
 
-/// Writes the run state to `cp.path` through a temporary file and a rename,
-/// so that the file on disk is always a complete checkpoint.
-pub(crate) fn save<S: Serialize>(cp: &Checkpoint, run: &RunState<S>) -> Result<(), EvoOptError> {
-    let bytes = serde_json::to_vec(run).map_err(|e| err(cp, format!("serialize: {e}")))?;
+/// Writes `state` as JSON to `cp.path` through a temporary file and a
+/// rename, so that the file on disk is always a complete checkpoint.
+pub(crate) fn save<T: Serialize>(cp: &Checkpoint, state: &T) -> Result<(), EvoOptError> {
+    let bytes = serde_json::to_vec(state).map_err(|e| error(cp, format!("serialize: {e}")))?;
     let mut tmp_name = cp.path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
     tmp_name.push(format!(".tmp{}", std::process::id()));
     let tmp = cp.path.with_file_name(tmp_name);
-    std::fs::write(&tmp, &bytes).map_err(|e| err(cp, format!("write {}: {e}", tmp.display())))?;
+    std::fs::write(&tmp, &bytes).map_err(|e| error(cp, format!("write {}: {e}", tmp.display())))?;
     std::fs::rename(&tmp, &cp.path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        err(cp, format!("rename {} to it: {e}", tmp.display()))
+        error(cp, format!("rename {} to it: {e}", tmp.display()))
     })
+}
+
+/// The checkpoint file's bytes, or `None` if it does not exist.
+pub(crate) fn read(cp: &Checkpoint) -> Result<Option<Vec<u8>>, EvoOptError> {
+    match std::fs::read(&cp.path) {
+        Ok(b) => Ok(Some(b)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(error(cp, format!("read: {e}"))),
+    }
+}
+
+/// Parses checkpoint bytes as `T`; an error names the line and column.
+pub(crate) fn parse<T: DeserializeOwned>(cp: &Checkpoint, bytes: &[u8]) -> Result<T, EvoOptError> {
+    serde_json::from_slice(bytes)
+        .map_err(|e| error(cp, format!("parse (line {}, column {}): {e}", e.line(), e.column())))
 }
 
 /// The identity of a checkpointed run, read before the algorithm state so
@@ -97,32 +113,27 @@ pub(crate) fn load<S: Serialize + DeserializeOwned>(
     cp: &Checkpoint,
     expected: &Expected<'_>,
 ) -> Result<Option<RunState<S>>, EvoOptError> {
-    let bytes = match std::fs::read(&cp.path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(err(cp, format!("read: {e}"))),
+    let Some(bytes) = read(cp)? else {
+        return Ok(None);
     };
-    let parse_err = |e: serde_json::Error| {
-        err(cp, format!("parse (line {}, column {}): {e}", e.line(), e.column()))
-    };
-    let header: Header = serde_json::from_slice(&bytes).map_err(parse_err)?;
+    let header: Header = parse(cp, &bytes)?;
     if header.algorithm != expected.algorithm {
-        return Err(err(
+        return Err(error(
             cp,
             format!("written by {}, resumed with {}", header.algorithm, expected.algorithm),
         ));
     }
     if &header.settings != expected.settings {
-        return Err(err(
+        return Err(error(
             cp,
             format!("settings differ: checkpoint {}, run {}", header.settings, expected.settings),
         ));
     }
     if &header.space != expected.space {
-        return Err(err(cp, "search space differs from the problem's"));
+        return Err(error(cp, "search space differs from the problem's"));
     }
     if header.seed != expected.seed {
-        return Err(err(
+        return Err(error(
             cp,
             format!("seed differs: checkpoint {}, run {}", header.seed, expected.seed),
         ));
@@ -134,7 +145,7 @@ pub(crate) fn load<S: Serialize + DeserializeOwned>(
             problem_tag: expected.tag.to_owned(),
         });
     }
-    serde_json::from_slice(&bytes).map(Some).map_err(parse_err)
+    parse(cp, &bytes).map(Some)
 }
 
 /// Serde helpers for `f64` values that may be infinite or NaN.

@@ -1,12 +1,13 @@
 //! The generational loop of NSGA-II and its variation operators (binary
 //! tournament, SBX crossover, polynomial mutation).
 
-use super::checkpoint::{Header, NAME, RunState, load, save};
+use super::checkpoint::{Header, NAME, RunState, load};
 use super::population::{Counts, Population, evaluate, select};
 use super::{
     FrontRecord, MultiObjectiveOptions, MultiObjectiveProblem, Nsga2Result, Nsga2Settings,
     ParetoSolution,
 };
+use crate::checkpoint::save;
 use crate::hypervolume::hypervolume;
 use crate::{EvoOptError, Rng, SearchSpace};
 
