@@ -1,4 +1,4 @@
-//! Evidence for the seed-3 question of `docs/chapter3.md` (issue 6): the
+//! Evidence for the seed-3 question of `docs/chapter3.md`: the
 //! generalized-friction BBO of `reproduce chapter3` (Table II budget, BBO
 //! step 1/480 s) re-implemented step by step, so that details of the
 //! published BBO variants can be switched one at a time and compared over

@@ -34,7 +34,7 @@
 //! every RK4 stage (plant and inversion), so every stage sees one smooth
 //! right-hand side and the order is four again. Two roots of one factor less
 //! than `h/2` apart are not bracketed (the sign test sees no change); the
-//! step then loses its order locally, as before. The plant's own branch
+//! step then is first order locally, as any step across a jump. The plant's own branch
 //! choice ([`Actuator::evaluate`]) agrees with the imposed one except within
 //! the tracking error of an instant; the records use the plant's own.
 //!

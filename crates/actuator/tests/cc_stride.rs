@@ -82,11 +82,12 @@ fn generalized_model_reproduces_table_v_trial_1() {
     within("TF efficiency", g.min_screw_efficiency, 0.9, 1e-9);
 }
 
-/// A design the BBO found before the tracking guard existed (seed 3 of the
-/// generalized trials): `theta2` near pi makes `G` and `dG/dphi` large, the
-/// open-loop plant is unstable (the knee leaves the reference at ~0.35 s
-/// whatever the step, h = 4.2 ms .. 0.26 ms) and the simulated "gain" was
-/// +51.7 C at the BBO step and -10.2 C at h/2. The cost must reject it.
+/// A design the BBO finds (seed 3 of the generalized trials) when the cost
+/// has no tracking guard: `theta2` near pi makes `G` and `dG/dphi` large,
+/// the open-loop plant is unstable (the knee leaves the reference at
+/// ~0.35 s whatever the step, h = 4.2 ms .. 0.26 ms) and the simulated
+/// "gain" is +51.7 C at the BBO step and -10.2 C at h/2. The cost must
+/// reject it.
 #[test]
 fn open_loop_unstable_design_is_rejected() {
     let Some(dir) = shared_data_dir_or_skip("open_loop_unstable_design_is_rejected") else {

@@ -29,8 +29,8 @@ use crate::{EvoOptError, SearchSpace};
 /// the run, and after the last generation (resuming a finished run returns its
 /// result without evaluating anything). On resume, the observer sees only the
 /// generations run after the checkpoint; the result's history is complete and
-/// its [`crate::OptimizationResult::elapsed_s`] adds the wall time of the
-/// sessions before (stored in the file).
+/// its [`crate::OptimizationResult::elapsed_s`] adds the wall time spent
+/// before the checkpoint (stored in the file).
 ///
 /// # Example
 /// ```
@@ -92,8 +92,8 @@ struct Header {
     settings: serde_json::Value,
     space: SearchSpace,
     seed: u64,
-    /// Absent from a checkpoint written before tags existed: read as empty,
-    /// which no problem's tag matches.
+    /// A checkpoint without a tag reads as the empty tag, which no
+    /// problem's tag matches, so it is refused.
     #[serde(default)]
     tag: String,
 }

@@ -129,8 +129,8 @@ pub struct OptimizationResult {
     pub stopped_early: bool,
     /// One record per generation, starting with generation 0.
     pub history: Vec<GenerationRecord>,
-    /// Wall time of the whole run (s), summed over the sessions of a run
-    /// resumed from a [`crate::Checkpoint`].
+    /// Wall time of the whole run (s); for a run resumed from a
+    /// [`crate::Checkpoint`], including the time spent before it.
     #[serde(default)]
     pub elapsed_s: f64,
 }
@@ -278,7 +278,7 @@ pub(crate) struct RunState<S> {
     /// The problem's [`Problem::tag`].
     #[serde(default)]
     pub(crate) tag: String,
-    /// Wall time of the run up to the last save (s), all sessions together.
+    /// Wall time of the run up to the last save (s), across resumes.
     #[serde(default)]
     pub(crate) elapsed_s: f64,
     pub(crate) inner: S,
@@ -310,7 +310,7 @@ pub(crate) fn drive<E: Engine, P: Problem>(
     problem: &P,
     mut options: RunOptions<'_>,
 ) -> Result<OptimizationResult, EvoOptError> {
-    let session = std::time::Instant::now();
+    let started = std::time::Instant::now();
     let ev = Evaluator { problem, parallel: options.parallel };
     let space = problem.space();
     let settings = engine.settings_json();
@@ -328,11 +328,11 @@ pub(crate) fn drive<E: Engine, P: Problem>(
         }
         None => None,
     };
-    // Wall time of the sessions before this one (0 for a fresh run).
-    let mut previous_s = 0.0;
+    // Wall time spent before the checkpoint (0 for a fresh run).
+    let mut before_s = 0.0;
     let mut run = match resumed {
         Some(run) => {
-            previous_s = run.elapsed_s;
+            before_s = run.elapsed_s;
             run
         }
         None => {
@@ -370,14 +370,14 @@ pub(crate) fn drive<E: Engine, P: Problem>(
             };
             let stop = notify(&mut options, &run);
             if stop {
-                run.elapsed_s = previous_s + session.elapsed().as_secs_f64();
+                run.elapsed_s = before_s + started.elapsed().as_secs_f64();
                 save_if(&options, &run)?;
                 return Ok(finish(engine, problem, run, true));
             }
             if let Some(cp) = &options.checkpoint
                 && cp.every_generations > 0
             {
-                run.elapsed_s = previous_s + session.elapsed().as_secs_f64();
+                run.elapsed_s = before_s + started.elapsed().as_secs_f64();
                 checkpoint::save(cp, &run)?;
             }
             run
@@ -394,16 +394,16 @@ pub(crate) fn drive<E: Engine, P: Problem>(
         if let Some(cp) = &options.checkpoint {
             let due = cp.every_generations > 0 && generation % cp.every_generations == 0;
             if due || stop || generation == engine.generations() {
-                run.elapsed_s = previous_s + session.elapsed().as_secs_f64();
+                run.elapsed_s = before_s + started.elapsed().as_secs_f64();
                 checkpoint::save(cp, &run)?;
             }
         }
         if stop && generation < engine.generations() {
-            run.elapsed_s = previous_s + session.elapsed().as_secs_f64();
+            run.elapsed_s = before_s + started.elapsed().as_secs_f64();
             return Ok(finish(engine, problem, run, true));
         }
     }
-    run.elapsed_s = previous_s + session.elapsed().as_secs_f64();
+    run.elapsed_s = before_s + started.elapsed().as_secs_f64();
     Ok(finish(engine, problem, run, false))
 }
 

@@ -215,7 +215,7 @@ fn checkpoint_of_another_problem_is_refused() {
     assert!(message.contains("stride a") && message.contains("stride b"), "{message}");
     assert!(message.contains("tag.json"), "{message}");
 
-    // A checkpoint without a tag field (written before tags existed).
+    // A checkpoint without a tag field.
     let mut json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
     json.as_object_mut().unwrap().remove("tag");
@@ -228,9 +228,9 @@ fn checkpoint_of_another_problem_is_refused() {
 }
 
 /// After a resume the result's history covers every generation and its wall
-/// time includes the sessions before the checkpoint. Each evaluation sleeps
-/// 2 ms (serial evaluation), so a run of `E` evaluations takes at least
-/// `2 E` ms; the resumed session alone runs fewer than half of them.
+/// time includes the time spent before the checkpoint. Each evaluation
+/// sleeps 2 ms (serial evaluation), so a run of `E` evaluations takes at
+/// least `2 E` ms; the resumed run alone evaluates fewer than half of them.
 #[test]
 fn resumed_run_keeps_history_and_total_wall_time() {
     let space = SearchSpace::uniform(2, -1.0, 1.0).unwrap();
@@ -263,18 +263,18 @@ fn resumed_run_keeps_history_and_total_wall_time() {
     assert!(first.stopped_early);
     let floor = |evaluations: usize| evaluations as f64 * 0.002;
     assert!(first.elapsed_s >= floor(first.evaluations), "{}", first.elapsed_s);
-    let session = std::time::Instant::now();
+    let resumed_start = std::time::Instant::now();
     let resumed = bbo
         .minimize(
             &slow,
             RunOptions { parallel: false, checkpoint: Some(cp), ..RunOptions::seeded(3) },
         )
         .unwrap();
-    let session_s = session.elapsed().as_secs_f64();
+    let resumed_s = resumed_start.elapsed().as_secs_f64();
     assert!(!resumed.stopped_early);
     let generations: Vec<usize> = resumed.history.iter().map(|r| r.generation).collect();
     assert_eq!(generations, (0..=10).collect::<Vec<_>>());
-    assert!(session_s < floor(resumed.evaluations), "the resumed session is the shorter part");
+    assert!(resumed_s < floor(resumed.evaluations), "the resumed run is the shorter part");
     assert!(resumed.elapsed_s >= floor(resumed.evaluations), "{}", resumed.elapsed_s);
-    assert!(resumed.elapsed_s >= first.elapsed_s + session_s * 0.5);
+    assert!(resumed.elapsed_s >= first.elapsed_s + resumed_s * 0.5);
 }

@@ -149,7 +149,7 @@ fn per_trial_checkpoints_resume() {
 
     let dir = scratch("trials");
     let files = TrialCheckpoints { dir: dir.clone(), prefix: "bbo".into(), every_generations: 4 };
-    // Seed 2's trial was stopped at generation 5 in an earlier session.
+    // Seed 2's trial is first stopped at generation 5, then resumed.
     let mut stopper = |r: &GenerationRecord| {
         if r.generation == 5 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
     };
