@@ -336,22 +336,8 @@ pub(crate) fn drive<E: Engine, P: Problem>(
             run
         }
         None => {
-            if options.initial_candidates.len() > engine.population_size() {
-                return Err(EvoOptError::InvalidStart {
-                    what: "initial_candidates".into(),
-                    reason: format!(
-                        "{} candidates for a population of {}",
-                        options.initial_candidates.len(),
-                        engine.population_size()
-                    ),
-                });
-            }
-            let seeds = options
-                .initial_candidates
-                .iter()
-                .enumerate()
-                .map(|(i, c)| space.encode(c, &format!("initial candidate {i}")))
-                .collect::<Result<Vec<_>, _>>()?;
+            let seeds = space
+                .encode_initial_candidates(&options.initial_candidates, engine.population_size())?;
             let mut rng = Rng::seed_from_u64(options.seed);
             let (inner, stats) = engine.initialize(&ev, &mut rng, seeds)?;
             let rec = record(engine, problem, &inner, 0, stats.evaluations, stats);

@@ -158,6 +158,29 @@ impl SearchSpace {
         self.variables.iter().zip(genome).map(|(v, &g)| decode_gene(v, g)).collect()
     }
 
+    /// The genomes of a run's initial candidates (values in problem units),
+    /// at most `population_size` of them, each checked by [`Self::encode`].
+    pub(crate) fn encode_initial_candidates(
+        &self,
+        candidates: &[Vec<f64>],
+        population_size: usize,
+    ) -> Result<Vec<Vec<f64>>, EvoOptError> {
+        if candidates.len() > population_size {
+            return Err(EvoOptError::InvalidStart {
+                what: "initial_candidates".into(),
+                reason: format!(
+                    "{} candidates for a population of {population_size}",
+                    candidates.len()
+                ),
+            });
+        }
+        candidates
+            .iter()
+            .enumerate()
+            .map(|(i, c)| self.encode(c, &format!("initial candidate {i}")))
+            .collect()
+    }
+
     /// Values in problem units to a genome, checking bounds and set membership.
     pub(crate) fn encode(&self, values: &[f64], what: &str) -> Result<Vec<f64>, EvoOptError> {
         if values.len() != self.dim() {

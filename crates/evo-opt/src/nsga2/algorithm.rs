@@ -116,21 +116,8 @@ impl Nsga2 {
         let mut run = match resumed {
             Some(run) => run,
             None => {
-                if options.initial_candidates.len() > n {
-                    return Err(EvoOptError::InvalidStart {
-                        what: "initial_candidates".into(),
-                        reason: format!(
-                            "{} candidates for a population of {n}",
-                            options.initial_candidates.len()
-                        ),
-                    });
-                }
-                let mut genomes = options
-                    .initial_candidates
-                    .iter()
-                    .enumerate()
-                    .map(|(i, c)| space.encode(c, &format!("initial candidate {i}")))
-                    .collect::<Result<Vec<_>, _>>()?;
+                let mut genomes =
+                    space.encode_initial_candidates(&options.initial_candidates, n)?;
                 let mut rng = Rng::seed_from_u64(options.seed);
                 while genomes.len() < n {
                     genomes.push(space.random_genome(&mut rng, true));
