@@ -233,6 +233,7 @@ mod tests {
     //! stiff for large `μ`, so a Jacobian from `t = 0` is a genuinely
     //! different `J` and tests the W-method property).
     use super::*;
+    use crate::rosenbrock::tests::{adaptive_run, prothero_robinson};
     use crate::rosenbrock::{AdaptiveRosenbrock, RosenbrockMethod, RosenbrockOptions};
 
     /// PETSc `TSROSWRA34PW2` as published (`A`, `Gamma`, `b`, `bembed`).
@@ -395,12 +396,6 @@ mod tests {
         assert!(r_of(-1e12).abs() < 1e-9, "R(-inf) = {}", r_of(-1e12));
     }
 
-    fn prothero_robinson(lambda: f64) -> impl OdeSystem {
-        crate::from_fn(1, move |t, y: &[f64], dy: &mut [f64]| {
-            dy[0] = lambda * (y[0] - t.cos()) - t.sin()
-        })
-    }
-
     fn kaps(mu: f64) -> impl OdeSystem {
         crate::from_fn(2, move |_t, y: &[f64], dy: &mut [f64]| {
             dy[0] = -(mu + 2.0) * y[0] + mu * y[1] * y[1];
@@ -486,25 +481,6 @@ mod tests {
         }
     }
 
-    /// Adaptive run to `t_end`; (max error vs exact, accepted, rejected).
-    fn adaptive(
-        sys: &impl OdeSystem,
-        y0: &[f64],
-        t_end: f64,
-        opts: RosenbrockOptions,
-        exact: impl Fn(f64) -> Vec<f64>,
-    ) -> (f64, usize, usize) {
-        let mut ros =
-            AdaptiveRosenbrock::new(sys, 0.0, y0, RosenbrockMethod::Ros34pw2, opts).unwrap();
-        while ros.t() < t_end {
-            ros.step(sys, t_end).unwrap();
-        }
-        assert_eq!(ros.t().to_bits(), t_end.to_bits(), "lands exactly on t_end");
-        let e = exact(t_end);
-        let err = ros.y().iter().zip(&e).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        (err, ros.accepted_steps(), ros.rejected_steps())
-    }
-
     #[test]
     fn adaptive_error_and_steps_follow_the_tolerance() {
         // Non-stiff rotation: the global error must shrink with the
@@ -518,7 +494,8 @@ mod tests {
         let mut last = (f64::INFINITY, 0usize);
         for tol in [1e-4, 1e-5, 1e-6, 1e-7, 1e-8] {
             let opts = RosenbrockOptions::with_tolerances(tol, tol);
-            let (err, steps, _) = adaptive(&sys, &[1.0, 0.0], 5.0, opts, exact);
+            let (err, steps, _) =
+                adaptive_run(RosenbrockMethod::Ros34pw2, &sys, &[1.0, 0.0], 5.0, opts, exact);
             assert!(err < 100.0 * tol, "tol {tol}: error {err}");
             assert!(err < last.0, "tol {tol}: error {err} not below {}", last.0);
             if last.1 > 0 {
@@ -533,7 +510,8 @@ mod tests {
     fn adaptive_takes_large_steps_on_stiff_problems() {
         // λ = -1e6 (explicit methods: ~1e6 steps over 2 s) and Kaps with
         // μ = 1e6: few steps, accurate.
-        let (err, steps, rejected) = adaptive(
+        let (err, steps, rejected) = adaptive_run(
+            RosenbrockMethod::Ros34pw2,
             &prothero_robinson(-1e6),
             &[1.0],
             2.0,
@@ -542,7 +520,8 @@ mod tests {
         );
         assert!(err < 1e-5, "error {err}");
         assert!(steps < 500, "{steps} steps, {rejected} rejected");
-        let (err, steps, rejected) = adaptive(
+        let (err, steps, rejected) = adaptive_run(
+            RosenbrockMethod::Ros34pw2,
             &kaps(1e6),
             &[1.0, 1.0],
             1.0,

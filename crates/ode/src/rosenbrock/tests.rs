@@ -4,7 +4,7 @@
 //! second order on a mildly stiff linear system.
 use super::*;
 
-fn prothero_robinson(lambda: f64) -> impl OdeSystem {
+pub(super) fn prothero_robinson(lambda: f64) -> impl OdeSystem {
     crate::from_fn(1, move |t, y: &[f64], dy: &mut [f64]| {
         dy[0] = lambda * (y[0] - t.cos()) - t.sin()
     })
@@ -75,15 +75,17 @@ fn rejects_a_bad_step() {
     assert!(matches!(st.step(&sys, 0.0, &mut y, -1.0), Err(OdeError::InvalidStepSize { .. })));
 }
 
-/// Adaptive run to `t_end`; returns (error vs exact, accepted steps).
-fn adaptive(
+/// Adaptive run of `method` to `t_end`; (max error vs exact, accepted
+/// steps, rejected steps).
+pub(super) fn adaptive_run(
+    method: RosenbrockMethod,
     sys: &impl OdeSystem,
     y0: &[f64],
     t_end: f64,
     opts: RosenbrockOptions,
     exact: impl Fn(f64) -> Vec<f64>,
 ) -> (f64, usize, usize) {
-    let mut ros = AdaptiveRosenbrock::new(sys, 0.0, y0, RosenbrockMethod::Ros2, opts).unwrap();
+    let mut ros = AdaptiveRosenbrock::new(sys, 0.0, y0, method, opts).unwrap();
     while ros.t() < t_end {
         ros.step(sys, t_end).unwrap();
     }
@@ -105,8 +107,14 @@ fn adaptive_error_follows_the_tolerance() {
     let exact = |t: f64| vec![t.cos(), -t.sin()];
     let mut last = (f64::INFINITY, 0usize);
     for tol in [1e-4, 1e-5, 1e-6, 1e-7] {
-        let (err, steps, _) =
-            adaptive(&sys, &[1.0, 0.0], 5.0, RosenbrockOptions::with_tolerances(tol, tol), exact);
+        let (err, steps, _) = adaptive_run(
+            RosenbrockMethod::Ros2,
+            &sys,
+            &[1.0, 0.0],
+            5.0,
+            RosenbrockOptions::with_tolerances(tol, tol),
+            exact,
+        );
         assert!(err < 200.0 * tol, "tol {tol}: error {err}");
         assert!(err < last.0, "tol {tol}: error {err} not below {}", last.0);
         if last.1 > 0 {
@@ -124,8 +132,14 @@ fn adaptive_takes_large_steps_on_a_stiff_problem() {
     // smooth solution's own accuracy sets them) and is accurate.
     let sys = prothero_robinson(-1e6);
     let exact = |t: f64| vec![t.cos()];
-    let (err, steps, rejected) =
-        adaptive(&sys, &[1.0], 2.0, RosenbrockOptions::with_tolerances(1e-6, 1e-8), exact);
+    let (err, steps, rejected) = adaptive_run(
+        RosenbrockMethod::Ros2,
+        &sys,
+        &[1.0],
+        2.0,
+        RosenbrockOptions::with_tolerances(1e-6, 1e-8),
+        exact,
+    );
     assert!(err < 1e-5, "error {err}");
     assert!(steps < 3_000, "{steps} steps, {rejected} rejected");
 }
@@ -166,8 +180,8 @@ fn jacobian_reuse_does_not_change_accuracy_much() {
         jacobian_every: k,
         ..RosenbrockOptions::with_tolerances(1e-7, 1e-9)
     };
-    let (e1, s1, _) = adaptive(&sys, &[1.0], 2.0, every(1), exact);
-    let (e20, s20, _) = adaptive(&sys, &[1.0], 2.0, every(20), exact);
+    let (e1, s1, _) = adaptive_run(RosenbrockMethod::Ros2, &sys, &[1.0], 2.0, every(1), exact);
+    let (e20, s20, _) = adaptive_run(RosenbrockMethod::Ros2, &sys, &[1.0], 2.0, every(20), exact);
     assert!(e1 < 1e-5 && e20 < 1e-5, "errors {e1}, {e20}");
     assert!(s20 < 2 * s1, "steps {s1} vs {s20}");
 }
