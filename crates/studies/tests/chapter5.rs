@@ -4,7 +4,9 @@
 
 use std::path::PathBuf;
 
-use studies::chapter5::{Config, StrideOptions, bundled_stride, run, stride_from_trial};
+use studies::chapter5::{
+    Config, PhysicsChoice, StrideOptions, bundled_stride, run, stride_from_trial,
+};
 use studies::trial::{TrialSpec, load};
 
 fn test_data(file: &str) -> PathBuf {
@@ -43,9 +45,12 @@ fn the_bundled_trial_as_a_file_gives_the_bundled_stride() {
 /// like walking.
 #[test]
 fn a_closed_loop_stuck_in_swing_is_a_failure() {
+    // The as-built loop has no drive limits, so every failure here is the
+    // contact's, not a drive's.
     let config = Config {
         evaluate_only: true,
         stride: StrideOptions { heel_leveling: false, ..StrideOptions::default() },
+        physics: PhysicsChoice::AsBuilt,
         ..Config::default()
     };
     let summary = run(&config).unwrap().summary.expect("a summary");
@@ -57,7 +62,9 @@ fn a_closed_loop_stuck_in_swing_is_a_failure() {
         assert!(b.failure.as_deref().is_some_and(|f| f.contains("never left swing")), "{}", b.name);
     }
     // With the heel leveled (the default) the same baselines walk.
-    let leveled = run(&Config { evaluate_only: true, ..Config::default() }).unwrap();
+    let leveled =
+        run(&Config { evaluate_only: true, physics: PhysicsChoice::AsBuilt, ..Config::default() })
+            .unwrap();
     let summary = leveled.summary.expect("a summary");
     assert!(summary.diagnostics.is_empty(), "{:?}", summary.diagnostics);
     assert!(summary.baselines.iter().all(|b| b.failure.is_none() && !b.fsm.stuck_in_swing()));
@@ -113,13 +120,16 @@ fn a_ros34pw2_failure_falls_back_to_ros2() {
         .expect("a summary");
         summary.baselines.into_iter().find(|b| b.name.starts_with("gains from")).expect("reported")
     };
-    let default = evaluate(Config::default());
+    // The underflow belongs to the as-built loop (on the default loop these
+    // gains give another trajectory, which ROS34PW2 passes).
+    let as_built = Config { physics: PhysicsChoice::AsBuilt, ..Config::default() };
+    let default = evaluate(as_built.clone());
     assert!(default.failure.is_none(), "{default:?}");
     assert!(default.fell_back_to_ros2, "{default:?}");
     let ros2 = evaluate(Config {
         method: controllers::hip::Method::Ros2,
         tolerance_scale: 0.1,
-        ..Config::default()
+        ..as_built
     });
     assert!(!ros2.fell_back_to_ros2, "{ros2:?}");
     let (a, b) = (default.terms.cost, ros2.terms.cost);

@@ -232,3 +232,73 @@ fn the_knee_drive_maps_the_chapter3_knee_onto_q3_and_carries_the_human_stride() 
     let q_dot = robot_knee_angle_rad(phi1) - robot_knee_angle_rad(phi0);
     assert!((-robot_knee_torque_nm(m) * q_dot - m * (phi1 - phi0)).abs() < 1e-15);
 }
+
+/// The controllers the BBO optimized on the default loop
+/// (`tests/data/chapter5_limited_seed*_gains.json`, `reproduce chapter5`
+/// with `--physics limited`): on that loop each one walks the stride once
+/// around the FSM ring, keeps every drive within its torque cap at every
+/// accepted step (the saturated command; speed caps make a run infeasible),
+/// jumps less than 100 N m at the knee and ankle at every switch, and its
+/// knee energy split closes.
+#[test]
+fn optimized_controllers_keep_to_the_drive_limits_and_switch_bumplessly() {
+    use studies::chapter5::PhysicsChoice;
+    let s = stride();
+    let physics = PhysicsChoice::Limited.physics(&s).unwrap();
+    let limits = physics.limits.expect("the default loop has drive limits");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let mut checked = 0;
+    for seed in 1..=5 {
+        let path = dir.join(format!("chapter5_limited_seed{seed}_gains.json"));
+        if !path.exists() {
+            continue;
+        }
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let gains: Vec<f64> = serde_json::from_value(json["gains"].clone()).unwrap();
+        let gains = SwitchedGains::from_vector(&gains, TABLE_XV_HIP).unwrap();
+        let mut setup = s.setup.clone();
+        setup.physics = physics.with_knee_energy_split();
+        let run = setup.simulate(&gains).unwrap();
+        assert!(run.failure.is_none(), "seed {seed}: {:?}", run.failure);
+        let states: Vec<usize> = run.switches.iter().map(|(_, st)| st.index()).collect();
+        for state in 0..5 {
+            assert!(
+                states.contains(&state),
+                "seed {seed}: state {state} never entered: {states:?}"
+            );
+        }
+        for j in 0..4 {
+            assert!(
+                run.peak_limit_use[j] <= 1.0 + 1e-9,
+                "seed {seed}: joint {j} uses {} of its cap",
+                run.peak_limit_use[j]
+            );
+        }
+        // The recorded (delivered) commands, sample by sample.
+        for k in 0..run.time_s.len() {
+            for j in 0..4 {
+                let l = &limits.joints[j];
+                let (q, u) = (run.q[j][k], run.u[j][k]);
+                let share = l.drive_torque(u, q).abs() / l.caps_at(q).0;
+                assert!(
+                    share <= 1.0 + 1e-9,
+                    "seed {seed}: joint {j} at {} s: {share}",
+                    run.time_s[k]
+                );
+            }
+        }
+        for r in &run.switch_log {
+            let jump = r.torque_jump();
+            assert!(
+                jump[2] < 100.0 && jump[3] < 100.0,
+                "seed {seed}: switch at {} s: {jump:?}",
+                r.t_s
+            );
+        }
+        let e = run.knee_energy.as_ref().unwrap();
+        assert!(e.stride.residual_j.abs() < 1e-6, "seed {seed}: {:?}", e.stride);
+        checked += 1;
+    }
+    assert!(checked >= 1, "no optimized gains in {}", dir.display());
+}

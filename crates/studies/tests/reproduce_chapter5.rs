@@ -5,9 +5,10 @@
 //! chattering ("FSM visits every state in order, once per stride,
 //! without chattering (test on the optimized run)").
 //!
-//! The gains (`tests/data/chapter5_seed1_gains.json`) are the best of the
-//! seed-1 BBO trial of `reproduce chapter5` (50 x 200, error-controlled
-//! integration); they are the input here, not an expected result. What is
+//! The gains (`tests/data/chapter5_limited_seed1_gains.json`) are the best
+//! of the seed-1 BBO trial of `reproduce chapter5` on its default loop
+//! (`--physics limited`, 50 x 200, error-controlled integration); they are
+//! the input here, not an expected result. What is
 //! asserted are properties the thesis states (§5.6: "No bouncing between
 //! states is observed. Each of the states are dwelt upon for a period of
 //! time"; Figure 43) and that the optimum beats both of its Table XIV seed
@@ -48,7 +49,7 @@ fn evaluate_only(tag: &str, gains_file: &str, extra: &[&str]) -> (Vec<Value>, Va
 
 #[test]
 fn optimized_gains_cycle_the_state_machine_once_in_order() {
-    let (baselines, optimized) = evaluate_only("fsm", "chapter5_seed1_gains.json", &[]);
+    let (baselines, optimized) = evaluate_only("fsm", "chapter5_limited_seed1_gains.json", &[]);
     let fsm = &optimized["fsm"];
     assert_eq!(fsm["once_in_order"].as_bool(), Some(true), "{optimized}");
     assert_eq!(fsm["no_chattering"].as_bool(), Some(true), "{optimized}");

@@ -97,9 +97,9 @@ pub struct Config {
     /// A `summary.json` of an earlier run whose trials' gains the
     /// integration check also simulates.
     pub previous_summary: Option<PathBuf>,
-    /// The closed loop's physics: the loop of the BBO runs of
-    /// `docs/chapter5.md` (default) or the thesis' T_IC with bumpless
-    /// switching (`controllers::physics::LoopPhysics::chapter5`).
+    /// The closed loop's physics: the thesis' T_IC with bumpless switching
+    /// and every drive's limits (default), the same without limits, or the
+    /// as-built loop (see [`PhysicsChoice`]).
     pub physics: PhysicsChoice,
 }
 
@@ -108,16 +108,17 @@ pub struct Config {
 #[serde(rename_all = "kebab-case")]
 pub enum PhysicsChoice {
     /// `LoopPhysics::as_built`: the ground force fed forward on all four
-    /// joints, the compensator state carried across switches (the loop the
-    /// documented BBO trials were optimized on).
-    #[default]
+    /// joints, the compensator state carried across switches, no limits
+    /// (the loop of `docs/chapter5.md`'s as-built BBO trials).
     AsBuilt,
     /// `LoopPhysics::chapter5`: T_IC as printed (knee and ankle rows),
     /// r continuous across switches, anti-windup.
     Chapter5,
     /// `LoopPhysics::chapter5` with every drive's limits, saturating
     /// ([`super::drive_limits`]: the hip-robot rig's slide and hip, the
-    /// Chapter III knee drive sized to the stride, the ankle drive).
+    /// Chapter III knee drive sized to the stride, the ankle drive): the
+    /// default, a loop a prosthesis on a hip-robot rig could run.
+    #[default]
     Limited,
 }
 
@@ -174,7 +175,7 @@ impl Default for Config {
             mass_scale: None,
             checkpoint_dir: None,
             previous_summary: None,
-            physics: PhysicsChoice::AsBuilt,
+            physics: PhysicsChoice::Limited,
         }
     }
 }
