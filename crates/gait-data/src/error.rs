@@ -38,6 +38,69 @@ pub enum GaitDataError {
         source: std::io::Error,
     },
 
+    /// The file is not UTF-8 text.
+    #[error("{}:{line}: byte {byte_offset} (from 0): not UTF-8 text: {reason}", path.display())]
+    Encoding {
+        /// File.
+        path: PathBuf,
+        /// Offset of the first invalid byte from the start of the file.
+        byte_offset: usize,
+        /// Line holding it (1-based).
+        line: usize,
+        /// What the byte is and what to do.
+        reason: String,
+    },
+
+    /// The file's format is not one this reader (or route) takes.
+    #[error("{}: unsupported format {format}: {reason}", path.display())]
+    UnsupportedFormat {
+        /// File.
+        path: PathBuf,
+        /// The format it has (by extension or content).
+        format: String,
+        /// Why it is not read here, and what to give instead.
+        reason: String,
+    },
+
+    /// The file ends inside its last data row (no line end, fewer fields
+    /// than the header): a copy cut short, not a row to pad.
+    #[error("{}:{line}: the file ends inside this row ({found} of {expected} fields, no line end): truncated file", path.display())]
+    TruncatedRow {
+        /// File.
+        path: PathBuf,
+        /// Line of the cut row (1-based).
+        line: usize,
+        /// Fields the header declares.
+        expected: usize,
+        /// Fields present.
+        found: usize,
+    },
+
+    /// A value is outside the range a human gait recording can have in
+    /// the units the file declares (a length in mm in a metre column, time
+    /// in ms, a stray huge number).
+    #[error("{}:{line}: column `{column}`: {what} = {value} {unit} is outside {lo}..{hi} {unit}{}", path.display(), if hint.is_empty() { String::new() } else { format!(": {hint}") })]
+    Implausible {
+        /// File.
+        path: PathBuf,
+        /// Line of the offending value (1-based; 0 when it is a statistic of the whole column).
+        line: usize,
+        /// Column (or columns) the value comes from.
+        column: String,
+        /// What the value is (`coordinate`, `sampling rate`, `thigh length`).
+        what: String,
+        /// The value.
+        value: f64,
+        /// Its unit.
+        unit: &'static str,
+        /// Lower end of the accepted range.
+        lo: f64,
+        /// Upper end of the accepted range.
+        hi: f64,
+        /// The likely cause.
+        hint: String,
+    },
+
     /// A column that the caller needs is not in the header.
     #[error("{}:{line}: missing column `{column}`", path.display())]
     MissingColumn {

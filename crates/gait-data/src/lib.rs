@@ -13,6 +13,8 @@
 //!    Plug-in Gait, JSON user maps) and, for overground trials with one or two
 //!    plates, per-foot GRF with a mask of where it is known
 //!    ([`c3d::overground::read_leg`]).
+//!    [`plausibility`] checks a trial's values against human gait ranges
+//!    (sampling rate, coordinates, segment lengths, marker speed, forces).
 //! 2. **Fill gaps** ([`gaps`]): NaN or exact-zero marker runs, spline- or
 //!    linearly filled up to a limit, with a report.
 //! 3. **Events and strides** ([`events`]): heel strike and toe off from the
@@ -55,6 +57,7 @@ pub mod events;
 pub mod filter;
 pub mod gaps;
 pub mod inverse_dynamics;
+pub mod plausibility;
 pub mod readers;
 pub mod table;
 

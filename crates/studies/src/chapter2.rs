@@ -59,6 +59,19 @@ use crate::{Diagnostic, Severity, StudyError};
 /// Low-pass cutoff of the inverse dynamics (Hz), as the CSU lab's test uses.
 pub const ID_CUTOFF_HZ: f64 = 6.0;
 
+/// Fewest samples of a stride (or of a segment without force plate) after
+/// the §2.2.4 decimation: fewer make the spline reference a near-straight
+/// line through a few points.
+pub const MIN_DECIMATED_SAMPLES_PER_STRIDE: usize = 10;
+
+/// IK residual above which a frame is flagged (m, RMS over the five
+/// markers): a good marker trial fits within a few millimetres.
+pub const IK_FRAME_RESIDUAL_LIMIT_M: f64 = 0.015;
+
+/// Knee flexion a human knee reaches in walking (deg): hyperextension
+/// beyond -15 deg or flexion beyond 120 deg is flagged.
+pub const KNEE_FLEXION_RANGE_DEG: (f64, f64) = (-15.0, 120.0);
+
 /// Shortest complete segment of a trial without force plate that is
 /// processed (frames): shorter ones are too short for the splines.
 pub const MIN_SEGMENT_FRAMES: usize = 30;
@@ -147,9 +160,13 @@ pub struct Summary {
     pub dimensions: SubjectDimensions,
     /// Knee flexion range (deg).
     pub knee_angle_range_deg: [f64; 2],
-    /// Peak knee extensor moment (N m/kg).
+    /// Peak knee extensor moment (N m/kg); `"not computed: ..."` in
+    /// `summary.json` without inverse dynamics.
+    #[serde(serialize_with = "crate::report::none_without_kinetics")]
     pub knee_peak_extensor_moment_n_m_per_kg: Option<f64>,
-    /// RMS of IK (−q3) minus `leg2d` knee angle (deg).
+    /// RMS of IK (−q3) minus `leg2d` knee angle (deg); `"not computed:
+    /// ..."` in `summary.json` without inverse dynamics.
+    #[serde(serialize_with = "crate::report::none_without_kinetics")]
     pub knee_angle_rms_difference_ik_vs_leg2d_deg: Option<f64>,
     /// Knee net work of each processed stride, over its closed window (J/kg).
     pub knee_net_work_per_stride_j_per_kg: Vec<f64>,
@@ -373,7 +390,8 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     eprintln!("chapter2: reading {}", spec.resolved_path().display());
     let loaded = load(spec)?;
     eprint!("chapter2: {}", loaded.gaps);
-    let Plan { ranges, events, used, diagnostics } = plan(&loaded)?;
+    let Plan { ranges, events, used, mut diagnostics } = plan(&loaded)?;
+    check_decimation(config.decimation, &ranges, &used)?;
     crate::diagnostic::print_all("chapter2", &diagnostics);
     let input = loaded.path.canonicalize().unwrap_or_else(|_| loaded.path.clone());
     let whole = ranges.len() == 1 && ranges[0] == (0..loaded.trial.len());
@@ -423,6 +441,8 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         &IkMethod::precise_nelder_mead(),
         Some(&ik),
     )?;
+
+    ik_residual_diagnostics(&loaded, &ik, &mut diagnostics);
 
     // §2.2.3 alignment, §2.2.4 resampling, and the inverse dynamics, per segment.
     let leg = RobotLeg::from_dimensions(&dims)?;
@@ -681,6 +701,19 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     };
 
     let knee_deg: Vec<f64> = position(2).iter().map(|v| -v.to_degrees()).collect();
+    knee_range_diagnostic(&loaded, &t, &knee_deg, &mut diagnostics);
+    for d in diagnostics
+        .iter()
+        .filter(|d| matches!(d.code, "ik_residual_high" | "knee_angle_implausible"))
+    {
+        eprintln!("chapter2: {d}");
+    }
+    if !(lm_run.rms_residual_m.is_finite() && knee_deg.iter().all(|v| v.is_finite())) {
+        return Err(StudyError::Trial {
+            path: loaded.path.clone(),
+            reason: "the IK gives no finite solution (a marker value the checks did not catch): nothing is written".into(),
+        });
+    }
     let summary = Summary {
         input: input.display().to_string(),
         body_mass_kg: loaded.trial.body_mass_kg,
@@ -728,6 +761,105 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
             cc,
         },
     })
+}
+
+/// `--decimation N` must leave [`MIN_DECIMATED_SAMPLES_PER_STRIDE`]
+/// samples in every stride used (in every range processed without strides).
+fn check_decimation(
+    decimation: usize,
+    ranges: &[Range<usize>],
+    used: &[Stride],
+) -> Result<(), StudyError> {
+    if decimation == 0 {
+        return Err(StudyError::Option {
+            option: "--decimation",
+            reason: "must be at least 1".into(),
+        });
+    }
+    let shortest = if used.is_empty() {
+        ranges.iter().map(ExactSizeIterator::len).min().unwrap_or(0)
+    } else {
+        used.iter().map(|s| s.samples().len()).min().unwrap_or(0)
+    };
+    let left = shortest.div_ceil(decimation);
+    if left < MIN_DECIMATED_SAMPLES_PER_STRIDE {
+        let what = if used.is_empty() { "segment" } else { "stride" };
+        return Err(StudyError::Option {
+            option: "--decimation",
+            reason: format!(
+                "{decimation} leaves {left} samples of the shortest {what} ({shortest} frames); at least {MIN_DECIMATED_SAMPLES_PER_STRIDE} are needed (use at most {})",
+                (shortest / MIN_DECIMATED_SAMPLES_PER_STRIDE).max(1)
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// The times of the samples `idx`, the first five and a count of the rest.
+fn frame_list(time_s: &[f64], idx: &[usize]) -> String {
+    let shown: Vec<String> = idx.iter().take(5).map(|&k| format!("{:.3} s", time_s[k])).collect();
+    let more = if idx.len() > 5 { format!(" and {} more", idx.len() - 5) } else { String::new() };
+    format!("{}{more}", shown.join(", "))
+}
+
+/// An `ik_residual_high` warning naming the frames whose IK residual (RMS
+/// over the five markers) exceeds [`IK_FRAME_RESIDUAL_LIMIT_M`].
+fn ik_residual_diagnostics(
+    loaded: &LoadedTrial,
+    ik: &[IkSolution],
+    diagnostics: &mut Vec<Diagnostic>,
+) {
+    let time_s: Vec<f64> = ik.iter().flat_map(|s| s.time_s.iter().copied()).collect();
+    let frames: Vec<&gait_data::ik::FrameSolution> = ik.iter().flat_map(|s| &s.frames).collect();
+    let rms = |f: &gait_data::ik::FrameSolution| {
+        (f.marker_residuals_m.iter().map(|r| r * r).sum::<f64>() / 5.0).sqrt()
+    };
+    let bad: Vec<usize> =
+        (0..frames.len()).filter(|&k| !(rms(frames[k]) <= IK_FRAME_RESIDUAL_LIMIT_M)).collect();
+    if bad.is_empty() {
+        return;
+    }
+    let worst = bad.iter().map(|&k| rms(frames[k])).fold(0.0, f64::max);
+    diagnostics.push(Diagnostic::new(
+        Severity::Warning,
+        "ik_residual_high",
+        format!(
+            "{}: IK residual above {IK_FRAME_RESIDUAL_LIMIT_M} m on {} of {} frames (worst {worst:.4} m), at t = {}: the markers do not move as one rigid leg there (a frozen, swapped or misplaced marker); the joint angles there are not measured",
+            loaded.path.display(),
+            bad.len(),
+            frames.len(),
+            frame_list(&time_s, &bad)
+        ),
+    ));
+}
+
+/// A `knee_angle_implausible` warning naming the reference samples whose
+/// knee flexion is outside [`KNEE_FLEXION_RANGE_DEG`].
+fn knee_range_diagnostic(
+    loaded: &LoadedTrial,
+    time_s: &[f64],
+    knee_deg: &[f64],
+    diagnostics: &mut Vec<Diagnostic>,
+) {
+    let (lo, hi) = KNEE_FLEXION_RANGE_DEG;
+    let bad: Vec<usize> =
+        (0..knee_deg.len()).filter(|&k| !(lo..=hi).contains(&knee_deg[k])).collect();
+    if bad.is_empty() {
+        return;
+    }
+    let (min, max) =
+        knee_deg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    diagnostics.push(Diagnostic::new(
+        Severity::Warning,
+        "knee_angle_implausible",
+        format!(
+            "{}: knee flexion {min:.1}..{max:.1} deg leaves the human walking range {lo}..{hi} deg on {} of {} reference samples, at t = {}: check the knee and ankle markers",
+            loaded.path.display(),
+            bad.len(),
+            knee_deg.len(),
+            frame_list(time_s, &bad)
+        ),
+    ));
 }
 
 /// Thesis §2.1: spline the CC knee angle, derive velocity and acceleration by
@@ -802,8 +934,11 @@ impl Report {
             csv.write(&dir.join("cc_knee_reference.csv"))?;
             figure.write(&dir.join("figure3_cc_spline.svg"))?;
         }
-        write_json(&dir.join("summary.json"), &self.summary)?;
-        crate::report::write_atomic(&dir.join("table.txt"), self.table(dir).as_bytes())?;
+        crate::report::write_summary_json(&dir.join("summary.json"), &self.summary)?;
+        crate::report::write_atomic(
+            &dir.join("table.txt"),
+            self.table(&crate::report::final_dir(dir)).as_bytes(),
+        )?;
         Ok(crate::report::write_index_html(dir, "Chapter II: reference trajectories and kinetics")?)
     }
 

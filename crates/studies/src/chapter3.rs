@@ -53,7 +53,7 @@ use gait_data::readers::orthotrak::read_cc_knee_stride;
 use serde::{Deserialize, Serialize};
 
 use crate::knee_stride::{KneeStride, knee_stride_from_trial, read_user_csv};
-use crate::report::{CsvTable, Figure, LinePlot, write_json};
+use crate::report::{CsvTable, Figure, LinePlot};
 use crate::trial::{TrialSpec, load};
 use crate::{Diagnostic, Severity, StudyError};
 
@@ -254,17 +254,22 @@ pub struct BboSettingsSummary {
 pub struct BasicTableIv {
     /// Charge gain (C); `None` when infeasible.
     #[serde(rename = "charge_gain_C")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub charge_gain_c: Option<f64>,
     /// Capacitor energy gain (J).
     #[serde(rename = "energy_gain_J")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub energy_gain_j: Option<f64>,
     /// Net human input (J).
     #[serde(rename = "human_energy_J")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub human_energy_j: Option<f64>,
     /// Peak axial force (3.25) (N).
     #[serde(rename = "peak_axial_force_N")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub peak_axial_force_n: Option<f64>,
     /// Tracking RMS (3.24) (rad).
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub tracking_rms_rad: Option<f64>,
     /// Preload of the complex model, 10 % of the peak axial force (N).
     #[serde(rename = "preload_N")]
@@ -278,17 +283,22 @@ pub struct BasicTableIv {
 pub struct ComplexTableIv {
     /// Charge gain (C).
     #[serde(rename = "charge_gain_C")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub charge_gain_c: Option<f64>,
     /// Capacitor energy gain (J).
     #[serde(rename = "energy_gain_J")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub energy_gain_j: Option<f64>,
     /// Lowest cumulative screw efficiency.
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub min_screw_efficiency: Option<f64>,
     /// Friction loss (J).
     #[serde(rename = "friction_loss_J")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub friction_loss_j: Option<f64>,
     /// Armature loss (J).
     #[serde(rename = "armature_loss_J")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub armature_loss_j: Option<f64>,
     /// Preload (N).
     #[serde(rename = "preload_N")]
@@ -302,14 +312,18 @@ pub struct ComplexTableIv {
 pub struct GeneralizedTableV1 {
     /// Charge gain (C).
     #[serde(rename = "charge_gain_C")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub charge_gain_c: Option<f64>,
     /// Capacitor energy gain (J).
     #[serde(rename = "energy_gain_J")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub energy_gain_j: Option<f64>,
     /// Friction loss (J).
     #[serde(rename = "friction_loss_J")]
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub friction_loss_j: Option<f64>,
     /// Tracking RMS (3.24) (rad).
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub tracking_rms_rad: Option<f64>,
     /// The stride totals.
     pub summary: SimulationOutcome,
@@ -1367,8 +1381,11 @@ impl Report {
             complex_convergence = complex_convergence.series(&format!("seed {}", t.seed), &g, &c);
         }
         complex_convergence.write(&dir.join("bbo_complex_convergence.svg"))?;
-        write_json(&dir.join("summary.json"), &self.summary)?;
-        crate::report::write_atomic(&dir.join("table.txt"), self.table(dir).as_bytes())?;
+        crate::report::write_summary_json(&dir.join("summary.json"), &self.summary)?;
+        crate::report::write_atomic(
+            &dir.join("table.txt"),
+            self.table(&crate::report::final_dir(dir)).as_bytes(),
+        )?;
         Ok(crate::report::write_index_html(dir, "Chapter III: the regenerative knee actuator")?)
     }
 

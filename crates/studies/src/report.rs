@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 #[non_exhaustive]
 pub enum ReportError {
     /// A file could not be written or renamed.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {}: {source}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -34,12 +34,20 @@ pub enum ReportError {
         source: std::io::Error,
     },
     /// A value could not be serialized to JSON.
-    #[error("cannot serialize {path} as JSON: {source}")]
+    #[error("cannot serialize {} as JSON: {source}", path.display())]
     Json {
         /// The file.
         path: PathBuf,
         /// The underlying error.
         source: serde_json::Error,
+    },
+    /// A summary value is `null` (a NaN, an infinity or a missing value).
+    #[error("{}: `{pointer}` is not a number (NaN, infinite or missing): the run computed no value for it", path.display())]
+    NotComputed {
+        /// The file.
+        path: PathBuf,
+        /// JSON pointer of the value.
+        pointer: String,
     },
     /// A CSV column whose length differs from the first column's.
     #[error("CSV column `{column}` has {found} rows, the table has {expected}")]
@@ -87,6 +95,239 @@ pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Resul
         .map_err(|source| ReportError::Json { path: path.to_owned(), source })?;
     text.push('\n');
     write_atomic(path, text.as_bytes())
+}
+
+/// Writes a run's `summary.json` like [`write_json`], after checking that
+/// no value in it is `null`: serde writes a NaN or infinite number as
+/// `null`, so a summary holding one would pass a value that was not
+/// computed for a result. A value a study cannot compute is written as a
+/// string `"not computed: <reason>"` ([`not_computed`]).
+///
+/// # Errors
+/// [`ReportError::NotComputed`] naming the JSON path of the first `null`;
+/// [`ReportError::Json`] or [`ReportError::Io`].
+pub fn write_summary_json<T: serde::Serialize + ?Sized>(
+    path: &Path,
+    value: &T,
+) -> Result<(), ReportError> {
+    let v = serde_json::to_value(value)
+        .map_err(|source| ReportError::Json { path: path.to_owned(), source })?;
+    if let Some(pointer) = first_null(&v, String::new()) {
+        return Err(ReportError::NotComputed { path: path.to_owned(), pointer });
+    }
+    write_json(path, &v)
+}
+
+/// JSON pointer of the first `null` in `v`.
+fn first_null(v: &serde_json::Value, at: String) -> Option<String> {
+    match v {
+        serde_json::Value::Null => Some(if at.is_empty() { "/".into() } else { at }),
+        serde_json::Value::Array(a) => {
+            a.iter().enumerate().find_map(|(k, x)| first_null(x, format!("{at}/{k}")))
+        }
+        serde_json::Value::Object(o) => {
+            o.iter().find_map(|(k, x)| first_null(x, format!("{at}/{k}")))
+        }
+        _ => None,
+    }
+}
+
+/// `x` for a message: plain for ordinary magnitudes, in exponent form for
+/// very large or very small ones (`1e300`, not three hundred digits).
+pub fn short_number(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// The text a summary writes for a value that was not computed.
+pub fn not_computed(reason: &str) -> String {
+    format!("not computed: {reason}")
+}
+
+/// `serialize_with` for an optional number of a summary that is `None`
+/// when the study had no force plate or trunk marker for the kinetics.
+///
+/// # Errors
+/// The serializer's.
+pub fn none_without_kinetics<S: serde::Serializer>(
+    v: &Option<f64>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    match v {
+        Some(x) => s.serialize_f64(*x),
+        None => s.serialize_str(&not_computed(
+            "no inverse dynamics (no force plate with the GRF known at every frame, or no trunk marker)",
+        )),
+    }
+}
+
+/// `serialize_with` for an optional number of a summary that is `None`
+/// when the design it belongs to is infeasible.
+///
+/// # Errors
+/// The serializer's.
+pub fn none_if_infeasible<S: serde::Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+    match v {
+        Some(x) => s.serialize_f64(*x),
+        None => s.serialize_str(&not_computed("the design is infeasible on this stride")),
+    }
+}
+
+/// Prefix and infix of a staging folder's name: `<parent>/.<name>.staging-<pid>`
+/// is where a run into `<parent>/<name>` writes before it is renamed into place.
+const STAGING_INFIX: &str = ".staging-";
+
+/// The folder a run's outputs end up in: `dir` itself, or for a staging
+/// folder of [`StagedOutput`] (`.<name>.staging-<pid>`) its target
+/// `<name>` beside it. Tables that name where the outputs are use it.
+pub fn final_dir(dir: &Path) -> PathBuf {
+    let name = dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    match name.strip_prefix('.').and_then(|n| n.rsplit_once(STAGING_INFIX)) {
+        Some((target, pid)) if !target.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()) => {
+            dir.with_file_name(target)
+        }
+        _ => dir.to_owned(),
+    }
+}
+
+/// A run's output folder that cannot go stale: the run writes into a fresh
+/// staging folder beside the target, and only [`StagedOutput::commit`]
+/// (after success) puts it in place of the target, whole. A failed run
+/// ([`StagedOutput::fail`]) leaves the target's earlier outputs but marks
+/// them: `status.json` says `failed` with the error, and the earlier
+/// `summary.json` is renamed `previous-summary.json`, so no summary in the
+/// folder looks like the result of the failed run.
+#[derive(Debug)]
+pub struct StagedOutput {
+    target: PathBuf,
+    staging: PathBuf,
+}
+
+impl StagedOutput {
+    /// Creates an empty staging folder for `target` (its parent is created).
+    ///
+    /// # Errors
+    /// [`ReportError::Io`] naming the folder.
+    pub fn begin(target: &Path) -> Result<Self, ReportError> {
+        let io = |path: &Path| {
+            let path = path.to_owned();
+            move |source| ReportError::Io { path, source }
+        };
+        let parent = target.parent().unwrap_or(Path::new("."));
+        std::fs::create_dir_all(parent).map_err(io(parent))?;
+        let parent = parent.canonicalize().map_err(io(parent))?;
+        let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("out").to_owned();
+        let target = parent.join(&name);
+        let staging = parent.join(format!(".{name}{STAGING_INFIX}{}", std::process::id()));
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
+        }
+        std::fs::create_dir_all(&staging).map_err(io(&staging))?;
+        Ok(Self { target, staging })
+    }
+
+    /// Where the run writes now.
+    pub fn dir(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Where the outputs end up.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Writes `status` (with `"status": "ok"`) as `status.json` into the
+    /// staging folder and puts the folder in place of the target (the
+    /// target's earlier contents are removed).
+    ///
+    /// # Errors
+    /// [`ReportError::Io`].
+    pub fn commit(self, mut status: serde_json::Value) -> Result<PathBuf, ReportError> {
+        status["status"] = "ok".into();
+        write_json(&self.staging.join("status.json"), &status)?;
+        let io = |path: &Path| {
+            let path = path.to_owned();
+            move |source| ReportError::Io { path, source }
+        };
+        let old = self.staging.with_file_name(format!(
+            ".{}.old-{}",
+            self.target.file_name().and_then(|n| n.to_str()).unwrap_or("out"),
+            std::process::id()
+        ));
+        if self.target.exists() {
+            std::fs::rename(&self.target, &old).map_err(io(&self.target))?;
+        }
+        std::fs::rename(&self.staging, &self.target).map_err(io(&self.target))?;
+        if old.exists() {
+            std::fs::remove_dir_all(&old).map_err(io(&old))?;
+        }
+        Ok(self.target.clone())
+    }
+
+    /// After a failed run: removes the staging folder and, when the target
+    /// holds an earlier run, writes `status` (with `"status": "failed"`)
+    /// there as `status.json` and renames its `summary.json` to
+    /// `previous-summary.json`.
+    ///
+    /// # Errors
+    /// [`ReportError::Io`].
+    pub fn fail(self, mut status: serde_json::Value) -> Result<(), ReportError> {
+        let _ = std::fs::remove_dir_all(&self.staging);
+        if !self.target.is_dir() {
+            return Ok(());
+        }
+        status["status"] = "failed".into();
+        let summary = self.target.join("summary.json");
+        if summary.exists() {
+            std::fs::rename(&summary, self.target.join("previous-summary.json"))
+                .map_err(|source| ReportError::Io { path: summary.clone(), source })?;
+            status["previous_summary"] =
+                "previous-summary.json: from an earlier run, not this one".into();
+        }
+        write_json(&self.target.join("status.json"), &status)
+    }
+}
+
+/// Adds `"run": run` as the last key of the `summary.json` in `dir`
+/// (inserted into the text, so the rest of the file stays byte for byte).
+///
+/// # Errors
+/// [`ReportError::Io`]; [`ReportError::Json`] when the file is not a JSON
+/// object.
+pub fn stamp_summary(dir: &Path, run: &serde_json::Value) -> Result<(), ReportError> {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path)
+        .map_err(|source| ReportError::Io { path: path.clone(), source })?;
+    let body = text.trim_end();
+    let Some(head) = body.strip_suffix('}') else {
+        return Err(ReportError::Io {
+            path,
+            source: std::io::Error::new(std::io::ErrorKind::InvalidData, "not a JSON object"),
+        });
+    };
+    let head = head.trim_end();
+    let run_text = serde_json::to_string_pretty(run)
+        .map_err(|source| ReportError::Json { path: path.clone(), source })?
+        .replace('\n', "\n  ");
+    let sep = if head.ends_with('{') { "" } else { "," };
+    let out = format!("{head}{sep}\n  \"run\": {run_text}\n}}\n");
+    write_atomic(&path, out.as_bytes())
+}
+
+/// FNV-1a (64 bit) of a file's bytes, as 16 hex digits, with its length:
+/// the content hash a summary names its inputs by.
+///
+/// # Errors
+/// [`ReportError::Io`].
+pub fn file_hash(path: &Path) -> Result<(String, u64), ReportError> {
+    let bytes =
+        std::fs::read(path).map_err(|source| ReportError::Io { path: path.to_owned(), source })?;
+    let mut h = evo_opt::problem::TagHasher::new();
+    h.write_bytes(&bytes);
+    Ok((h.finish_hex(), bytes.len() as u64))
 }
 
 /// Environment variable that moves the reproduction outputs: when set,

@@ -187,7 +187,10 @@ impl TrialSpec {
         if !(self.body_mass_kg.is_finite() && (lo..=hi).contains(&self.body_mass_kg)) {
             return Err(StudyError::Option {
                 option: "--mass",
-                reason: format!("{} kg is not a human body mass ({lo}-{hi} kg)", self.body_mass_kg),
+                reason: format!(
+                    "{} kg is not a human body mass ({lo}-{hi} kg)",
+                    crate::report::short_number(self.body_mass_kg)
+                ),
             });
         }
         if let Some(side) = &self.side
@@ -339,7 +342,52 @@ pub fn load(spec: &TrialSpec) -> Result<LoadedTrial, StudyError> {
     let policy =
         GapPolicy { max_gap_samples: spec.max_gap_frames, ..GapPolicy::default_for_markers() };
     let gaps = fill_short_gaps(&mut trial, &fill, &policy)?;
+    let mut diagnostics = diagnostics;
+    check_plausible(&trial, &leg_markers, &fill, &mut diagnostics)?;
     Ok(LoadedTrial { trial, path, side_label, leg_markers, trunk_marker, gaps, c3d, diagnostics })
+}
+
+/// Shortest run of frames a marker may keep exactly one position before it
+/// is flagged as frozen (s).
+pub const FROZEN_MARKER_MIN_S: f64 = 0.2;
+
+/// The plausibility checks of [`gait_data::plausibility`] on the loaded
+/// trial: sampling rate, coordinates and marker speed of the used markers,
+/// thigh and shank lengths, force-plate values (errors), and a
+/// `marker_frozen` warning for each used marker that keeps one position for
+/// [`FROZEN_MARKER_MIN_S`] or longer.
+fn check_plausible(
+    trial: &Trial2d,
+    leg: &[String; 5],
+    used: &[&str],
+    diagnostics: &mut Vec<Diagnostic>,
+) -> Result<(), StudyError> {
+    use gait_data::plausibility as p;
+    let rate = p::check_sampling_rate(trial)?;
+    p::check_marker_values(trial, used)?;
+    p::check_segment_length(trial, &leg[0], &leg[1], "thigh (hip-knee marker)")?;
+    p::check_segment_length(trial, &leg[1], &leg[2], "shank (knee-ankle marker)")?;
+    p::check_force_plate(trial)?;
+    let min_frames = ((FROZEN_MARKER_MIN_S * rate).ceil() as usize).max(5);
+    for name in used {
+        for run in p::frozen_runs(trial, name, min_frames) {
+            let (a, b) = (run.start, run.end - 1);
+            diagnostics.push(Diagnostic::new(
+                Severity::Warning,
+                "marker_frozen",
+                format!(
+                    "{}: marker {name} keeps exactly one position for {} frames ({a}..={b}, {:.3}-{:.3} s, file lines {}-{}): a marker lost by the tracker and held, or a copied value; its joint angles there are not measured",
+                    trial.source.display(),
+                    run.len(),
+                    trial.time_s[a],
+                    trial.time_s[b],
+                    trial.row_lines.get(a).copied().unwrap_or(0),
+                    trial.row_lines.get(b).copied().unwrap_or(0),
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Whether `path` names a C3D file (extension `.c3d`, any case).

@@ -64,6 +64,22 @@ pub fn read_csu_table(path: &Path) -> Result<TimeSeriesTable> {
     };
     let header_text = header_text.trim_start().strip_prefix('%').unwrap_or(header_text);
     let header = split_header(header_text, Delimiter::Tab);
+    if header.len() == 1 {
+        let one = &header[0];
+        let sep = [(',', "commas"), (';', "semicolons"), (' ', "spaces")]
+            .into_iter()
+            .find(|(c, _)| one.contains(*c));
+        if let Some((_, name)) = sep {
+            return Err(GaitDataError::Malformed {
+                path: path.to_owned(),
+                line: header_line,
+                format: "CSU",
+                reason: format!(
+                    "the header's fields are separated by {name}, not tabs: a CSU / D-Flow export is tab-separated (`TimeStamp<TAB>RLEK.PosX<TAB>...`)"
+                ),
+            });
+        }
+    }
     let time_index = header.iter().position(|h| h == CSU_TIME_COLUMN).ok_or_else(|| {
         GaitDataError::MissingColumn {
             path: path.to_owned(),

@@ -12,7 +12,11 @@
 //! | any of the above, by extension | [`read_trial2d`] | [`Trial2d`] |
 //!
 //! Common rules, shared by every reader:
-//! * lines are counted from 1; errors name file, line and column;
+//! * the file must be UTF-8 (an invalid byte is
+//!   [`GaitDataError::Encoding`], with its byte offset and line); a UTF-8
+//!   byte-order mark is dropped;
+//! * lines end with LF, CRLF or a lone CR (old Mac exports); lines are
+//!   counted from 1; errors name file, line and column;
 //! * a cell reading `NaN` (any case) is a missing sample, kept as NaN for
 //!   [`crate::gaps`]; any other non-number (including `inf`) is
 //!   [`GaitDataError::NonNumericCell`];
@@ -38,12 +42,21 @@ pub mod winter;
 /// `.trc` → [`trc::read_trc`] + [`trc::trc_to_trial2d`] (no force plate);
 /// `.c3d` → [`crate::c3d::read_c3d_trial2d`] (3-D markers projected on the
 /// sagittal plane, all plates summed);
+/// `.mot`, `.sto` (OpenSim forces or coordinates, no markers) →
+/// [`GaitDataError::UnsupportedFormat`];
 /// anything else → the CSU tab-separated reader.
 ///
 /// # Errors
-/// Those of the chosen reader.
+/// Those of the chosen reader; [`GaitDataError::UnsupportedFormat`].
 pub fn read_trial2d(path: &Path, body_mass_kg: f64) -> Result<crate::table::Trial2d> {
     match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("mot") || e.eq_ignore_ascii_case("sto") => {
+            Err(GaitDataError::UnsupportedFormat {
+                path: path.to_owned(),
+                format: format!(".{e} (OpenSim motion/storage)"),
+                reason: "it holds forces or joint coordinates, not marker positions; give the trial's markers as .trc, .c3d or a CSU tab-separated .txt".into(),
+            })
+        }
         Some(e) if e.eq_ignore_ascii_case("trc") => {
             trc::trc_to_trial2d(&trc::read_trc(path)?, body_mass_kg)
         }
@@ -55,13 +68,46 @@ pub fn read_trial2d(path: &Path, body_mass_kg: f64) -> Result<crate::table::Tria
 }
 
 /// Read a whole text file, stripping a UTF-8 byte-order mark.
+///
+/// # Errors
+/// [`GaitDataError::Io`]; [`GaitDataError::Encoding`] at the first byte
+/// that is not UTF-8 (offset from the start of the file, and its line).
 pub(crate) fn read_text(path: &Path) -> Result<String> {
-    let text = std::fs::read_to_string(path)
+    let bytes = std::fs::read(path)
         .map_err(|source| GaitDataError::Io { path: path.to_owned(), source })?;
+    let text = decode_utf8(path, bytes)?;
     Ok(match text.strip_prefix('\u{feff}') {
         Some(rest) => rest.to_owned(),
         None => text,
     })
+}
+
+/// `bytes` as UTF-8 text, or [`GaitDataError::Encoding`] naming the byte
+/// offset and 1-based line of the first invalid byte (a UTF-16 file, with
+/// its `FF FE` or `FE FF` mark, is named as such).
+pub(crate) fn decode_utf8(path: &Path, bytes: Vec<u8>) -> Result<String> {
+    String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = 1 + line_breaks(&bytes[..offset]);
+        let hint = if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
+            "the file is UTF-16; save it as UTF-8".to_owned()
+        } else {
+            format!("byte 0x{:02X} is not UTF-8; save the file as UTF-8", bytes[offset])
+        };
+        GaitDataError::Encoding { path: path.to_owned(), byte_offset: offset, line, reason: hint }
+    })
+}
+
+/// Line ends in `bytes` (LF, CRLF and a lone CR each count once).
+fn line_breaks(bytes: &[u8]) -> usize {
+    let mut n = 0;
+    for (k, &b) in bytes.iter().enumerate() {
+        if b == b'\n' || (b == b'\r' && bytes.get(k + 1) != Some(&b'\n')) {
+            n += 1;
+        }
+    }
+    n
 }
 
 /// Where a cell sits, for error messages.
@@ -92,9 +138,46 @@ pub(crate) fn parse_cell(text: &str, at: CellAt<'_>) -> Result<f64> {
     }
 }
 
-/// Non-blank lines of `text` with their 1-based line numbers, `\r` removed.
+/// The lines of `text` with their 1-based line numbers; a line ends with
+/// LF, CRLF or a lone CR, and the line end is removed.
 pub(crate) fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    text.lines().enumerate().map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
+    split_lines(text).into_iter().enumerate().map(|(i, l)| (i + 1, l))
+}
+
+/// `text` split at LF, CRLF and lone CR; no empty last line for a final
+/// line end.
+fn split_lines(text: &str) -> Vec<&str> {
+    let bytes = text.as_bytes();
+    let mut out = Vec::new();
+    let mut start = 0;
+    let mut k = 0;
+    while k < bytes.len() {
+        match bytes[k] {
+            b'\n' => {
+                out.push(&text[start..k]);
+                start = k + 1;
+            }
+            b'\r' => {
+                out.push(&text[start..k]);
+                if bytes.get(k + 1) == Some(&b'\n') {
+                    k += 1;
+                }
+                start = k + 1;
+            }
+            _ => {}
+        }
+        k += 1;
+    }
+    if start < bytes.len() {
+        out.push(&text[start..]);
+    }
+    out
+}
+
+/// Whether `text` ends with a line end (a file cut inside its last row
+/// does not).
+pub(crate) fn ends_with_line_end(text: &str) -> bool {
+    text.ends_with('\n') || text.ends_with('\r')
 }
 
 /// How the fields of a line are separated.
@@ -179,6 +262,24 @@ pub(crate) fn split_header(line: &str, delimiter: Delimiter) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn line_ends_lf_crlf_and_lone_cr() {
+        let lines: Vec<(usize, &str)> = numbered_lines("a\r\nb\rc\nd").collect();
+        assert_eq!(lines, vec![(1, "a"), (2, "b"), (3, "c"), (4, "d")]);
+        let lines: Vec<(usize, &str)> = numbered_lines("a\r\r\nb\n").collect();
+        assert_eq!(lines, vec![(1, "a"), (2, ""), (3, "b")]);
+        assert!(ends_with_line_end("x\r") && !ends_with_line_end("x"));
+    }
+
+    #[test]
+    fn invalid_utf8_names_offset_and_line() {
+        let e = decode_utf8(Path::new("f.txt"), b"ab\ncd\r\xE9x".to_vec()).unwrap_err();
+        assert!(matches!(e, GaitDataError::Encoding { byte_offset: 6, line: 3, .. }), "{e}");
+        assert!(e.to_string().contains("byte 6"), "{e}");
+        let e = decode_utf8(Path::new("f.txt"), vec![0xFF, 0xFE, b'a', 0]).unwrap_err();
+        assert!(e.to_string().contains("UTF-16"), "{e}");
+    }
 
     #[test]
     fn cells() {

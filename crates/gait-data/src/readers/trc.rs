@@ -15,7 +15,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::{CellAt, numbered_lines, parse_cell, read_text};
+use super::{CellAt, ends_with_line_end, numbered_lines, parse_cell, read_text};
 use crate::error::{GaitDataError, Result};
 use crate::readers::csu::check_mass;
 use crate::table::{Column, Marker2d, TimeSeriesTable, Trial2d, Unit};
@@ -47,6 +47,7 @@ fn malformed(path: &Path, line: usize, reason: String) -> GaitDataError {
 /// or keys, `NumFrames`/`NumMarkers` inconsistent with the data);
 /// [`GaitDataError::UnitMismatch`] (`Units` not mm/cm/m);
 /// [`GaitDataError::NonNumericCell`]; [`GaitDataError::RaggedRow`];
+/// [`GaitDataError::TruncatedRow`] (the file ends inside a short last row);
 /// [`GaitDataError::NonIncreasingTime`].
 pub fn read_trc(path: &Path) -> Result<TrcData> {
     let text = read_text(path)?;
@@ -122,6 +123,8 @@ pub fn read_trc(path: &Path) -> Result<TrcData> {
     let mut time_s = Vec::new();
     let mut row_lines = Vec::new();
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); column_names.len()];
+    let last_line = lines.last().map_or(0, |l| l.0);
+    let cut = !ends_with_line_end(&text);
     for &(n, line) in &lines[5..] {
         if line.trim().is_empty() {
             continue;
@@ -130,7 +133,18 @@ pub fn read_trc(path: &Path) -> Result<TrcData> {
         while f.len() > n_fields && f.last().is_some_and(|s| s.trim().is_empty()) {
             f.pop();
         }
-        // Trailing missing markers may be cut short by some exporters: pad with empties.
+        // A file that ends inside its last row was cut short: its last
+        // cell may be a number cut in the middle, so the row is refused.
+        if cut && n == last_line && f.len() < n_fields {
+            return Err(GaitDataError::TruncatedRow {
+                path: path.to_owned(),
+                line: n,
+                expected: n_fields,
+                found: f.len(),
+            });
+        }
+        // Trailing missing markers may be cut short by some exporters (the
+        // row still ends with its line end): pad with empties.
         if f.len() < n_fields && f.len() >= 2 {
             f.resize(n_fields, "");
         }

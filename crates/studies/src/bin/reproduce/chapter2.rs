@@ -32,7 +32,7 @@ fn parse_args(args: &[String]) -> Result<Config, Box<dyn Error>> {
                 config.decimation =
                     v.parse().map_err(|_| format!("--decimation: `{v}` is not a whole number"))?;
             }
-            "-h" | "--help" => return Err(USAGE.into()),
+            "-h" | "--help" => return Err(Box::new(crate::Help(USAGE))),
             other => return Err(format!("chapter2: unknown argument `{other}`; {USAGE}").into()),
         }
     }
@@ -40,12 +40,12 @@ fn parse_args(args: &[String]) -> Result<Config, Box<dyn Error>> {
     Ok(config)
 }
 
-#[expect(clippy::print_stdout, reason = "the reproduction prints its summary table")]
 pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
-    let config = parse_args(args)?;
-    let out = crate::output_folder("chapter2")?;
-    let report = run_study(&config)?;
-    report.write(&out)?;
-    print!("{}", report.table(&out));
-    Ok(())
+    let config = parse_args(args).map_err(crate::usage)?;
+    let inputs = crate::input_files(args, Some(config.trial.resolved_path()));
+    crate::staged_run("chapter2", args, &inputs, |dir, shown| {
+        let report = run_study(&config)?;
+        report.write(dir)?;
+        Ok(report.table(shown))
+    })
 }

@@ -45,7 +45,7 @@ fn parse_args(args: &[String]) -> Result<Config, Box<dyn Error>> {
                 config.seed =
                     v.parse().map_err(|_| format!("--seed: `{v}` is not a whole number"))?;
             }
-            "-h" | "--help" => return Err(USAGE.into()),
+            "-h" | "--help" => return Err(Box::new(crate::Help(USAGE))),
             other => return Err(format!("chapter3: unknown argument `{other}`; {USAGE}").into()),
         }
     }
@@ -65,12 +65,16 @@ fn parse_args(args: &[String]) -> Result<Config, Box<dyn Error>> {
     Ok(config)
 }
 
-#[expect(clippy::print_stdout, reason = "the reproduction prints its table")]
 pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
-    let config = parse_args(args)?;
-    let dir = crate::output_folder("chapter3")?;
-    let report = run_study(&config)?;
-    report.write(&dir)?;
-    print!("{}", report.table(&dir));
-    Ok(())
+    let config = parse_args(args).map_err(crate::usage)?;
+    let default = match &config.stride {
+        StrideSource::Trial { trial, .. } => Some(trial.resolved_path()),
+        _ => None,
+    };
+    let inputs = crate::input_files(args, default);
+    crate::staged_run("chapter3", args, &inputs, |dir, shown| {
+        let report = run_study(&config)?;
+        report.write(dir)?;
+        Ok(report.table(shown))
+    })
 }

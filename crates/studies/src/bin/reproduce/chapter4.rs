@@ -12,7 +12,6 @@ use std::error::Error;
 use std::path::PathBuf;
 
 use studies::chapter4::Config;
-use studies::report::output_dir;
 use studies::trial::TrialSpec;
 
 const USAGE: &str = "usage: reproduce chapter4 [--input FILE --mass KG [--side L|R] [--markers A,B,C,D,E[,F]] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]] [--seeds N] [--table-viii-threshold]";
@@ -82,7 +81,7 @@ pub(crate) fn trial_spec(
     }
 }
 
-pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
+fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
     let mut config = Config::default();
     let mut input = (None, None, any_side());
     let mut it = args.iter();
@@ -94,26 +93,38 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
         match flag.as_str() {
             "--seeds" => config.seeds = value()?.parse().map_err(|e| format!("--seeds: {e}"))?,
             "--table-viii-threshold" => config.printed_threshold_range = true,
+            "-h" | "--help" => return Err(Box::new(crate::Help(USAGE))),
             other => return Err(format!("unknown argument `{other}`; {USAGE}").into()),
         }
     }
     config.trial = trial_spec(input)?;
-    let report = studies::chapter4::run(&config)?;
-    let out_dir = output_dir("chapter4");
-    report.write(&out_dir)?;
-    println!(
-        "Chapter 4: contact model fits (Table IX shape; z up, stiffness signs per Table VIII)"
-    );
-    print!("{}", report.table_ix().0);
-    println!(
-        "Event timing, model - measured ({} N level on the total vertical force):",
-        studies::events::EVENT_LEVEL_N
-    );
-    for line in report.event_lines() {
-        println!("  {line}");
-    }
-    studies::diagnostic::print_all("chapter4", &report.summary.diagnostics);
-    let shown = out_dir.canonicalize().unwrap_or(out_dir);
-    println!("wrote {} ({:.2} s)", shown.display(), report.summary.wall_time_s);
-    Ok(())
+    Ok(config)
+}
+
+pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
+    use std::fmt::Write as _;
+    let config = parse(args).map_err(crate::usage)?;
+    let bundled = config.trial.is_none().then(gait_data::data_dirs::bundled_csu_trial);
+    let inputs = crate::input_files(args, bundled);
+    crate::staged_run("chapter4", args, &inputs, |out_dir, shown| {
+        let report = studies::chapter4::run(&config)?;
+        report.write(out_dir)?;
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "Chapter 4: contact model fits (Table IX shape; z up, stiffness signs per Table VIII)"
+        );
+        o.push_str(&report.table_ix().0);
+        let _ = writeln!(
+            o,
+            "Event timing, model - measured ({} N level on the total vertical force):",
+            studies::events::EVENT_LEVEL_N
+        );
+        for line in report.event_lines() {
+            let _ = writeln!(o, "  {line}");
+        }
+        studies::diagnostic::print_all("chapter4", &report.summary.diagnostics);
+        let _ = writeln!(o, "wrote {} ({:.2} s)", shown.display(), report.summary.wall_time_s);
+        Ok(o)
+    })
 }

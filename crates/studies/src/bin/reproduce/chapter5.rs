@@ -80,6 +80,7 @@ fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
                     }
                 }
             }
+            "-h" | "--help" => return Err(Box::new(crate::Help(USAGE))),
             other => return Err(format!("unknown argument `{other}`; {USAGE}").into()),
         }
     }
@@ -90,7 +91,7 @@ fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
 }
 
 pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
-    let mut config = parse(args)?;
+    let mut config = parse(args).map_err(crate::usage)?;
     let out_dir = output_dir("chapter5");
     std::fs::create_dir_all(&out_dir)?;
     config.checkpoint_dir = Some(out_dir.clone());

@@ -14,14 +14,157 @@ mod chapter4;
 mod chapter5;
 mod studies_extra;
 
+/// The top-level usage, printed by `reproduce --help`.
+const USAGE: &str = "usage: reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness> [ARGS...]
+       reproduce <chapter> --help   (the chapter's options)
+exit codes: 0 success, 1 the run failed (bad data, a study error), 2 a usage error (unknown or malformed option, option out of range)";
+
+/// `--help` was asked for: the usage text is printed on stdout and the
+/// program exits with 0.
+#[derive(Debug)]
+pub(crate) struct Help(pub(crate) &'static str);
+
+impl std::fmt::Display for Help {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.0)
+    }
+}
+
+impl Error for Help {}
+
+/// A command-line mistake (exit code 2).
+#[derive(Debug)]
+pub(crate) struct Usage(pub(crate) String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl Error for Usage {}
+
+/// Marks an argument-parsing error as a usage error (`--help` passes through).
+pub(crate) fn usage(e: Box<dyn Error>) -> Box<dyn Error> {
+    if e.is::<Help>() || e.is::<Usage>() { e } else { Box::new(Usage(e.to_string())) }
+}
+
+/// Exit code of an error: 2 for usage errors (and options out of range),
+/// 1 for everything else.
+fn exit_code(e: &(dyn Error + 'static)) -> u8 {
+    if e.is::<Usage>()
+        || matches!(
+            e.downcast_ref::<studies::StudyError>(),
+            Some(studies::StudyError::Option { .. })
+        )
+    {
+        2
+    } else {
+        1
+    }
+}
+
+#[expect(clippy::print_stdout, reason = "--help prints the usage")]
 fn main() -> ExitCode {
     match try_main() {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
+            if let Some(Help(text)) = err.downcast_ref::<Help>() {
+                println!("{text}");
+                return ExitCode::SUCCESS;
+            }
             eprintln!("error: {err}");
-            ExitCode::FAILURE
+            ExitCode::from(exit_code(err.as_ref()))
         }
     }
+}
+
+/// Runs `run` into the chapter's output folder without leaving stale
+/// results ([`studies::report::StagedOutput`]): the run writes into a
+/// staging folder beside it; on success `summary.json` gets a `"run"` key
+/// (program version, the command's arguments, each input file with its
+/// FNV-1a hash and size) and the folder is renamed into place; on failure
+/// the folder's earlier `summary.json` becomes `previous-summary.json` and
+/// `status.json` says `failed` with the error. `run` returns the shown
+/// folder's table text to print.
+#[expect(clippy::print_stdout, reason = "the reproduction prints its table")]
+pub(crate) fn staged_run(
+    chapter: &str,
+    args: &[String],
+    inputs: &[std::path::PathBuf],
+    run: impl FnOnce(&std::path::Path, &std::path::Path) -> Result<String, Box<dyn Error>>,
+) -> Result<(), Box<dyn Error>> {
+    let stage = studies::report::StagedOutput::begin(&studies::report::output_dir(chapter))?;
+    let provenance = provenance(chapter, args, inputs);
+    let target = stage.target().to_owned();
+    let result = run(stage.dir(), &target).and_then(|table| {
+        studies::report::stamp_summary(stage.dir(), &provenance)?;
+        Ok(table)
+    });
+    match result {
+        Ok(table) => {
+            stage.commit(serde_json::json!({ "run": provenance }))?;
+            print!("{table}");
+            Ok(())
+        }
+        Err(e) => {
+            let status = serde_json::json!({ "run": provenance, "error": e.to_string() });
+            if let Err(write_err) = stage.fail(status) {
+                eprintln!("error: {write_err}");
+            }
+            Err(e)
+        }
+    }
+}
+
+/// The `"run"` record of a summary: program, version, chapter, arguments
+/// and each input file's path, FNV-1a hash and size.
+fn provenance(chapter: &str, args: &[String], inputs: &[std::path::PathBuf]) -> serde_json::Value {
+    let files: Vec<serde_json::Value> = inputs
+        .iter()
+        .map(|p| {
+            let shown = p.canonicalize().unwrap_or_else(|_| p.clone());
+            match studies::report::file_hash(p) {
+                Ok((hash, bytes)) => serde_json::json!({
+                    "path": shown.display().to_string(),
+                    "fnv1a64": hash,
+                    "bytes": bytes,
+                }),
+                Err(e) => serde_json::json!({
+                    "path": shown.display().to_string(),
+                    "fnv1a64": studies::report::not_computed(&e.to_string()),
+                }),
+            }
+        })
+        .collect();
+    serde_json::json!({
+        "program": "reproduce",
+        "version": env!("CARGO_PKG_VERSION"),
+        "chapter": chapter,
+        "arguments": args,
+        "inputs": files,
+    })
+}
+
+/// The files named by the input options in `args` (`--input`, `--csv`,
+/// `--marker-map`, `--gains`), or `default` when none is.
+pub(crate) fn input_files(
+    args: &[String],
+    default: Option<std::path::PathBuf>,
+) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if matches!(a.as_str(), "--input" | "--csv" | "--marker-map" | "--gains")
+            && let Some(v) = it.next()
+        {
+            out.push(std::path::PathBuf::from(v));
+        }
+    }
+    if out.is_empty() {
+        out.extend(default);
+    }
+    out
 }
 
 /// The trial options every chapter shares: `--input FILE --mass KG`
@@ -133,16 +276,17 @@ fn output_folder(chapter: &str) -> Result<std::path::PathBuf, Box<dyn Error>> {
 fn try_main() -> Result<(), Box<dyn Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let Some(chapter) = args.first() else {
-        return Err("usage: reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness> [ARGS...]".into());
+        return Err(Box::new(Usage(USAGE.into())));
     };
     let rest = &args[1..];
     match chapter.as_str() {
+        "-h" | "--help" | "help" => Err(Box::new(Help(USAGE))),
         "chapter2" => chapter2::run(rest),
         "chapter3" => chapter3::run(rest),
         "chapter4" => chapter4::run(rest),
         "chapter5" => chapter5::run(rest),
         "sensitivity" => studies_extra::run_sensitivity(rest),
         "robustness" => studies_extra::run_robustness(rest),
-        other => Err(format!("unknown chapter `{other}`").into()),
+        other => Err(Box::new(Usage(format!("unknown chapter `{other}`; {USAGE}")))),
     }
 }

@@ -10,7 +10,12 @@ use studies::{cross_strides, sensitivity};
 /// without `REGEN_LEG_DATA_DIR`, the thesis' CC stride with it).
 pub(crate) fn run_sensitivity(args: &[String]) -> Result<(), Box<dyn Error>> {
     if let Some(a) = args.first() {
-        return Err(format!("unknown argument `{a}`; usage: reproduce sensitivity").into());
+        if matches!(a.as_str(), "-h" | "--help") {
+            return Err(Box::new(crate::Help("usage: reproduce sensitivity")));
+        }
+        return Err(Box::new(crate::Usage(format!(
+            "unknown argument `{a}`; usage: reproduce sensitivity"
+        ))));
     }
     let report = sensitivity::run(&sensitivity::Config::default())?;
     let out = crate::output_folder("sensitivity")?;
@@ -22,7 +27,12 @@ pub(crate) fn run_sensitivity(args: &[String]) -> Result<(), Box<dyn Error>> {
 /// `reproduce robustness`: needs the nine strides of `REGEN_LEG_DATA_DIR`.
 pub(crate) fn run_robustness(args: &[String]) -> Result<(), Box<dyn Error>> {
     if let Some(a) = args.first() {
-        return Err(format!("unknown argument `{a}`; usage: reproduce robustness").into());
+        if matches!(a.as_str(), "-h" | "--help") {
+            return Err(Box::new(crate::Help("usage: reproduce robustness")));
+        }
+        return Err(Box::new(crate::Usage(format!(
+            "unknown argument `{a}`; usage: reproduce robustness"
+        ))));
     }
     let dir = gait_data::data_dirs::shared_data_dir_checked()?.ok_or(
         "reproduce robustness needs the nine Cleveland Clinic strides of REGEN_LEG_DATA_DIR",
