@@ -11,6 +11,15 @@
 
 use std::path::PathBuf;
 
+/// `x` for a message: exponent form when very large or very small.
+fn short_number(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// Result alias used throughout the crate.
 pub type Result<T, E = GaitDataError> = std::result::Result<T, E>;
 
@@ -79,7 +88,7 @@ pub enum GaitDataError {
     /// A value is outside the range a human gait recording can have in
     /// the units the file declares (a length in mm in a metre column, time
     /// in ms, a stray huge number).
-    #[error("{}:{line}: column `{column}`: {what} = {value} {unit} is outside {lo}..{hi} {unit}{}", path.display(), if hint.is_empty() { String::new() } else { format!(": {hint}") })]
+    #[error("{}:{line}: column `{column}`: {what} = {} {unit} is outside {lo}..{hi} {unit}{}", path.display(), short_number(*value), if hint.is_empty() { String::new() } else { format!(": {hint}") })]
     Implausible {
         /// File.
         path: PathBuf,

@@ -298,6 +298,19 @@ fn plan(loaded: &LoadedTrial) -> Result<Plan, StudyError> {
             ));
         }
     }
+    if let (Some(ev), Some(fp)) = (&events, &loaded.trial.force_plate)
+        && strides(ev, StrideBoundary::HeelStrike).is_empty()
+    {
+        let peak = fp.fy_n.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+        diagnostics.push(Diagnostic::new(
+            Severity::Warning,
+            "no_stride_found",
+            format!(
+                "{}: the force plate gives no heel-strike stride (vertical force peaks at {peak:.1} N, the event level is 50 N): no per-stride result; is the force in kN, or the plate not the one under this leg?",
+                loaded.path.display()
+            ),
+        ));
+    }
     if loaded.is_complete() {
         return Ok(Plan { ranges: std::iter::once(0..n).collect(), events, used, diagnostics });
     }
@@ -391,7 +404,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     let loaded = load(spec)?;
     eprint!("chapter2: {}", loaded.gaps);
     let Plan { ranges, events, used, mut diagnostics } = plan(&loaded)?;
-    check_decimation(config.decimation, &ranges, &used)?;
+    check_decimation(&loaded.path, config.decimation, &ranges, &used)?;
     crate::diagnostic::print_all("chapter2", &diagnostics);
     let input = loaded.path.canonicalize().unwrap_or_else(|_| loaded.path.clone());
     let whole = ranges.len() == 1 && ranges[0] == (0..loaded.trial.len());
@@ -766,6 +779,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
 /// `--decimation N` must leave [`MIN_DECIMATED_SAMPLES_PER_STRIDE`]
 /// samples in every stride used (in every range processed without strides).
 fn check_decimation(
+    path: &Path,
     decimation: usize,
     ranges: &[Range<usize>],
     used: &[Stride],
@@ -781,6 +795,14 @@ fn check_decimation(
     } else {
         used.iter().map(|s| s.samples().len()).min().unwrap_or(0)
     };
+    if used.is_empty() && shortest < MIN_SEGMENT_FRAMES {
+        return Err(StudyError::Trial {
+            path: path.to_owned(),
+            reason: format!(
+                "the record has {shortest} frames and no complete stride: at least {MIN_SEGMENT_FRAMES} frames are needed"
+            ),
+        });
+    }
     let left = shortest.div_ceil(decimation);
     if left < MIN_DECIMATED_SAMPLES_PER_STRIDE {
         let what = if used.is_empty() { "segment" } else { "stride" };

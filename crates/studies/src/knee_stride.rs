@@ -82,6 +82,21 @@ pub enum KneeStrideError {
         /// The underlying error.
         source: std::io::Error,
     },
+    /// The file's text cannot be read (not UTF-8, with the byte offset).
+    #[error(transparent)]
+    Text(#[from] gait_data::error::GaitDataError),
+    /// A row has more fields than the header.
+    #[error("{}:{line}: {found} fields, but the header has {expected} (a field too many, or a decimal comma?)", path.display())]
+    ExtraFields {
+        /// The file.
+        path: PathBuf,
+        /// Line (1-based).
+        line: usize,
+        /// Fields of the header.
+        expected: usize,
+        /// Fields of the row.
+        found: usize,
+    },
     /// No header line.
     #[error("{}: empty file (need a header `time_s,knee_angle_rad,knee_moment_nm`)", path.display())]
     Empty {
@@ -251,8 +266,10 @@ impl KneeStride {
 /// Reads a user's knee stride: a comma-separated file whose header names
 /// the columns `time_s`, `knee_angle_rad` (flexion positive) and
 /// `knee_moment_nm` (internal, extensor positive), in any order among
-/// others; one sample per line, uniformly sampled. A UTF-8 byte-order mark,
-/// CRLF line ends and blank lines are accepted.
+/// others; one sample per line, uniformly sampled. The text is read as
+/// every `gait-data` reader reads it ([`gait_data::readers::read_text`]):
+/// UTF-8 (an invalid byte is an error with its offset), a byte-order mark
+/// dropped, LF, CRLF or lone-CR line ends; blank lines are skipped.
 ///
 /// # Errors
 /// [`KneeStrideError`] naming the file, line and column: unreadable,
@@ -272,11 +289,8 @@ impl KneeStride {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn read_user_csv(path: &Path) -> Result<KneeStride, KneeStrideError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| KneeStrideError::Io { path: path.to_owned(), source })?;
-    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
-    let mut lines =
-        text.lines().enumerate().map(|(i, l)| (i + 1, l)).filter(|(_, l)| !l.trim().is_empty());
+    let text = gait_data::readers::read_text(path)?;
+    let mut lines = gait_data::readers::numbered_lines(&text).filter(|(_, l)| !l.trim().is_empty());
     let (header_line, header) =
         lines.next().ok_or_else(|| KneeStrideError::Empty { path: path.to_owned() })?;
     let names: Vec<&str> = header.split(',').map(|h| h.trim().trim_matches('"')).collect();
@@ -292,7 +306,18 @@ pub fn read_user_csv(path: &Path) -> Result<KneeStride, KneeStrideError> {
     let mut values: [Vec<f64>; 3] = Default::default();
     let mut lines_of_rows = Vec::new();
     for (line, row) in lines {
-        let fields: Vec<&str> = row.split(',').map(str::trim).collect();
+        let mut fields: Vec<&str> = row.split(',').map(str::trim).collect();
+        if fields.len() == names.len() + 1 && fields.last().is_some_and(|f| f.is_empty()) {
+            fields.pop();
+        }
+        if fields.len() > names.len() {
+            return Err(KneeStrideError::ExtraFields {
+                path: path.to_owned(),
+                line,
+                expected: names.len(),
+                found: fields.len(),
+            });
+        }
         for ((&i, name), out) in index.iter().zip(COLUMNS).zip(values.iter_mut()) {
             let column = i + 1;
             let raw = fields.get(i).ok_or(KneeStrideError::MissingField {

@@ -67,12 +67,13 @@ pub fn read_trial2d(path: &Path, body_mass_kg: f64) -> Result<crate::table::Tria
     }
 }
 
-/// Read a whole text file, stripping a UTF-8 byte-order mark.
+/// Read a whole text file, stripping a UTF-8 byte-order mark: the first
+/// step of every reader here, for readers of other formats to share.
 ///
 /// # Errors
 /// [`GaitDataError::Io`]; [`GaitDataError::Encoding`] at the first byte
 /// that is not UTF-8 (offset from the start of the file, and its line).
-pub(crate) fn read_text(path: &Path) -> Result<String> {
+pub fn read_text(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path)
         .map_err(|source| GaitDataError::Io { path: path.to_owned(), source })?;
     let text = decode_utf8(path, bytes)?;
@@ -140,7 +141,7 @@ pub(crate) fn parse_cell(text: &str, at: CellAt<'_>) -> Result<f64> {
 
 /// The lines of `text` with their 1-based line numbers; a line ends with
 /// LF, CRLF or a lone CR, and the line end is removed.
-pub(crate) fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+pub fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
     split_lines(text).into_iter().enumerate().map(|(i, l)| (i + 1, l))
 }
 
