@@ -80,12 +80,13 @@ pub fn check_sampling_rate(trial: &Trial2d) -> Result<f64> {
 }
 
 /// Every present (non-NaN) coordinate of `markers` within
-/// ±[`COORDINATE_LIMIT_M`], and no jump between frames faster than
-/// [`MARKER_SPEED_LIMIT_M_PER_S`]. Markers not in the trial are skipped.
+/// ±[`COORDINATE_LIMIT_M`]. Markers not in the trial are skipped. Run it
+/// on the values as read, before gaps are filled, so that the line named
+/// is the one holding the value.
 ///
 /// # Errors
 /// [`GaitDataError::Implausible`] at the first offending sample.
-pub fn check_marker_values(trial: &Trial2d, markers: &[&str]) -> Result<()> {
+pub fn check_marker_coordinates(trial: &Trial2d, markers: &[&str]) -> Result<()> {
     for name in markers {
         let Some(m) = trial.markers.get(*name) else { continue };
         for (axis, v) in [("PosX", &m.x_m), ("PosY", &m.y_m)] {
@@ -105,6 +106,20 @@ pub fn check_marker_values(trial: &Trial2d, markers: &[&str]) -> Result<()> {
                 }
             }
         }
+    }
+    Ok(())
+}
+
+/// No jump of a marker of `markers` between two frames faster than
+/// [`MARKER_SPEED_LIMIT_M_PER_S`] (frames with a missing sample are
+/// skipped). Run it after gaps are filled: a gap of exact zeros is not a
+/// jump.
+///
+/// # Errors
+/// [`GaitDataError::Implausible`] at the frame ending the jump.
+pub fn check_marker_speed(trial: &Trial2d, markers: &[&str]) -> Result<()> {
+    for name in markers {
+        let Some(m) = trial.markers.get(*name) else { continue };
         for k in 1..trial.len() {
             let dt = trial.time_s[k] - trial.time_s[k - 1];
             let d = (m.x_m[k] - m.x_m[k - 1]).hypot(m.y_m[k] - m.y_m[k - 1]);
@@ -261,14 +276,15 @@ mod tests {
     #[test]
     fn millimetres_and_jumps_are_refused() {
         let ok = trial(0.01, (0..10).map(|k| 0.01 * k as f64).collect());
-        check_marker_values(&ok, &["HIP", "KNEE"]).unwrap();
+        check_marker_coordinates(&ok, &["HIP", "KNEE"]).unwrap();
+        check_marker_speed(&ok, &["HIP", "KNEE"]).unwrap();
         check_segment_length(&ok, "HIP", "KNEE", "thigh").unwrap();
         let mm = trial(0.01, vec![400.0; 10]);
-        let e = check_marker_values(&mm, &["KNEE"]).unwrap_err();
+        let e = check_marker_coordinates(&mm, &["KNEE"]).unwrap_err();
         assert!(matches!(e, GaitDataError::Implausible { line: 2, .. }), "{e}");
         let mut jump = ok.clone();
         jump.markers.get_mut("KNEE").unwrap().x_m[5] = 0.5;
-        let e = check_marker_values(&jump, &["KNEE"]).unwrap_err();
+        let e = check_marker_speed(&jump, &["KNEE"]).unwrap_err();
         assert!(matches!(e, GaitDataError::Implausible { line: 7, .. }), "{e}");
         let cm = trial(0.01, vec![40.0; 10]);
         let e = check_segment_length(&cm, "HIP", "KNEE", "thigh").unwrap_err();

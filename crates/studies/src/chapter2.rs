@@ -59,6 +59,9 @@ use crate::{Diagnostic, Severity, StudyError};
 /// Low-pass cutoff of the inverse dynamics (Hz), as the CSU lab's test uses.
 pub const ID_CUTOFF_HZ: f64 = 6.0;
 
+/// The vertical force of the gait events (N), [`gait_data::events::EventConfig::default_50n`].
+const STANCE_LEVEL_N: f64 = 50.0;
+
 /// Fewest samples of a stride (or of a segment without force plate) after
 /// the §2.2.4 decimation: fewer make the spline reference a near-straight
 /// line through a few points.
@@ -298,18 +301,18 @@ fn plan(loaded: &LoadedTrial) -> Result<Plan, StudyError> {
             ));
         }
     }
-    if let (Some(ev), Some(fp)) = (&events, &loaded.trial.force_plate)
-        && strides(ev, StrideBoundary::HeelStrike).is_empty()
-    {
+    if let (Some(ev), Some(fp)) = (&events, &loaded.trial.force_plate) {
         let peak = fp.fy_n.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
-        diagnostics.push(Diagnostic::new(
-            Severity::Warning,
-            "no_stride_found",
-            format!(
-                "{}: the force plate gives no heel-strike stride (vertical force peaks at {peak:.1} N, the event level is 50 N): no per-stride result; is the force in kN, or the plate not the one under this leg?",
-                loaded.path.display()
-            ),
-        ));
+        if ev.events.is_empty() && peak < STANCE_LEVEL_N {
+            diagnostics.push(Diagnostic::new(
+                Severity::Warning,
+                "no_stride_found",
+                format!(
+                    "{}: the force plate's vertical force peaks at {peak:.1} N, below the {STANCE_LEVEL_N} N event level: no gait event, no per-stride result; is the force in kN, or the plate not the one under this leg?",
+                    loaded.path.display()
+                ),
+            ));
+        }
     }
     if loaded.is_complete() {
         return Ok(Plan { ranges: std::iter::once(0..n).collect(), events, used, diagnostics });

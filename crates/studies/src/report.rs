@@ -802,4 +802,52 @@ mod tests {
         let first_path = svg.split("<path d=\"").nth(1).expect("a path");
         assert_eq!(first_path.split('"').next().expect("d").matches('M').count(), 2);
     }
+
+    #[test]
+    fn summary_with_nan_or_null_is_refused() {
+        let dir = std::env::temp_dir().join(format!("report-null-{}", std::process::id()));
+        let path = dir.join("summary.json");
+        let e = write_summary_json(&path, &serde_json::json!({"a": [1.0, f64::NAN]})).unwrap_err();
+        assert!(matches!(&e, ReportError::NotComputed { pointer, .. } if pointer == "/a/1"), "{e}");
+        assert!(!path.exists());
+        write_summary_json(&path, &serde_json::json!({"a": not_computed("no plate")})).expect("ok");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn staging_folder_maps_to_its_target() {
+        let d = Path::new("/x/out/.chapter2.staging-123");
+        assert_eq!(final_dir(d), Path::new("/x/out/chapter2"));
+        assert_eq!(final_dir(Path::new("/x/out/chapter2")), Path::new("/x/out/chapter2"));
+        assert_eq!(final_dir(Path::new("/x/.a.staging-1b")), Path::new("/x/.a.staging-1b"));
+    }
+
+    #[test]
+    fn commit_replaces_and_fail_marks_the_target() {
+        let root = std::env::temp_dir().join(format!("report-stage-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let target = root.join("chapterX");
+        std::fs::create_dir_all(&target).expect("dir");
+        std::fs::write(target.join("stale.csv"), "old").expect("write");
+        let stage = StagedOutput::begin(&target).expect("begin");
+        write_json(&stage.dir().join("summary.json"), &serde_json::json!({"x": 1})).expect("w");
+        stamp_summary(stage.dir(), &serde_json::json!({"version": "v"})).expect("stamp");
+        stage.commit(serde_json::json!({})).expect("commit");
+        assert!(!target.join("stale.csv").exists(), "the earlier run's file stayed");
+        let text = std::fs::read_to_string(target.join("summary.json")).expect("summary");
+        assert_eq!(text, "{\n  \"x\": 1,\n  \"run\": {\n    \"version\": \"v\"\n  }\n}\n");
+        let stage = StagedOutput::begin(&target).expect("begin");
+        stage.fail(serde_json::json!({"error": "bad"})).expect("fail");
+        assert!(!target.join("summary.json").exists());
+        assert!(target.join("previous-summary.json").exists());
+        let status = std::fs::read_to_string(target.join("status.json")).expect("status");
+        assert!(status.contains("\"failed\"") && status.contains("bad"), "{status}");
+        let names: Vec<String> = std::fs::read_dir(&root)
+            .expect("list")
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, vec!["chapterX".to_owned()]);
+        let _ = std::fs::remove_dir_all(&root);
+    }
 }

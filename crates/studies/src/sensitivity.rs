@@ -197,14 +197,15 @@ pub struct Config {
 }
 
 impl Default for Config {
-    /// The shared data folder of `REGEN_LEG_DATA_DIR` if set
-    /// ([`gait_data::data_dirs::shared_data_dir`]); both models; Table II
+    /// The shared data folder of `REGEN_LEG_DATA_DIR` if set and a folder
+    /// ([`gait_data::data_dirs::shared_data_dir_checked`]; `reproduce
+    /// sensitivity` refuses a variable naming no folder); both models; Table II
     /// BBO, seeds 1-3; Sobol `N = 4096`, 500
     /// bootstrap resamples, 95 %; Morris `r = 100`, `p = 4`; `w = 0.05`;
     /// freeze below 1 % of the largest `mu*`.
     fn default() -> Self {
         Self {
-            data_dir: gait_data::data_dirs::shared_data_dir(),
+            data_dir: gait_data::data_dirs::shared_data_dir_checked().ok().flatten(),
             substeps: 8,
             models: vec![Model::Basic, Model::Generalized],
             bbo: BboSettings::thesis_actuator(),

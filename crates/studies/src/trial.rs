@@ -341,6 +341,8 @@ pub fn load(spec: &TrialSpec) -> Result<LoadedTrial, StudyError> {
     }
     let policy =
         GapPolicy { max_gap_samples: spec.max_gap_frames, ..GapPolicy::default_for_markers() };
+    gait_data::plausibility::check_marker_coordinates(&trial, &fill)?;
+    gait_data::plausibility::check_force_plate(&trial)?;
     let gaps = fill_short_gaps(&mut trial, &fill, &policy)?;
     let mut diagnostics = diagnostics;
     check_plausible(&trial, &leg_markers, &fill, &mut diagnostics)?;
@@ -351,9 +353,10 @@ pub fn load(spec: &TrialSpec) -> Result<LoadedTrial, StudyError> {
 /// is flagged as frozen (s).
 pub const FROZEN_MARKER_MIN_S: f64 = 0.2;
 
-/// The plausibility checks of [`gait_data::plausibility`] on the loaded
-/// trial: sampling rate, coordinates and marker speed of the used markers,
-/// thigh and shank lengths, force-plate values (errors), and a
+/// The plausibility checks of [`gait_data::plausibility`] on the
+/// gap-filled trial (coordinates and plate values are checked before the
+/// filling, on the values as read): sampling rate, marker speed of the used
+/// markers, thigh and shank lengths (errors), and a
 /// `marker_frozen` warning for each used marker that keeps one position for
 /// [`FROZEN_MARKER_MIN_S`] or longer.
 fn check_plausible(
@@ -364,10 +367,9 @@ fn check_plausible(
 ) -> Result<(), StudyError> {
     use gait_data::plausibility as p;
     let rate = p::check_sampling_rate(trial)?;
-    p::check_marker_values(trial, used)?;
+    p::check_marker_speed(trial, used)?;
     p::check_segment_length(trial, &leg[0], &leg[1], "thigh (hip-knee marker)")?;
     p::check_segment_length(trial, &leg[1], &leg[2], "shank (knee-ankle marker)")?;
-    p::check_force_plate(trial)?;
     let min_frames = ((FROZEN_MARKER_MIN_S * rate).ceil() as usize).max(5);
     for name in used {
         for run in p::frozen_runs(trial, name, min_frames) {

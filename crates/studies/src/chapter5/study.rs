@@ -1231,7 +1231,7 @@ fn read_gains(path: &Path) -> Result<SwitchedGains, StudyError> {
         option: "--gains",
         reason: format!("{}: {reason}", path.display()),
     };
-    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let text = gait_data::readers::read_text(path).map_err(|e| bad(e.to_string()))?;
     let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
     let array = value.get("gains").unwrap_or(&value);
     let gains: Vec<f64> = array

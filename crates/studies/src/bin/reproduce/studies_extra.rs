@@ -17,6 +17,8 @@ pub(crate) fn run_sensitivity(args: &[String]) -> Result<(), Box<dyn Error>> {
             "unknown argument `{a}`; usage: reproduce sensitivity"
         ))));
     }
+    // A variable naming no folder is an error here, not a silent fallback.
+    gait_data::data_dirs::shared_data_dir_checked()?;
     let report = sensitivity::run(&sensitivity::Config::default())?;
     let out = crate::output_folder("sensitivity")?;
     report.write(&out)?;
