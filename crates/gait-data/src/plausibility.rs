@@ -47,10 +47,11 @@ fn line_of(trial: &Trial2d, k: usize) -> usize {
 pub fn check_sampling_rate(trial: &Trial2d) -> Result<f64> {
     let t = &trial.time_s;
     if t.len() < 2 {
-        return Err(GaitDataError::TooFewSamples {
-            what: format!("{}: time", trial.source.display()),
-            required: 2,
-            found: t.len(),
+        return Err(GaitDataError::Malformed {
+            path: trial.source.clone(),
+            line: line_of(trial, 0),
+            format: "trial",
+            reason: format!("{} data row(s); a trial needs at least 2", t.len()),
         });
     }
     let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();

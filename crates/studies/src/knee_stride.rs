@@ -154,7 +154,7 @@ pub enum KneeStrideError {
         value: f64,
     },
     /// Time does not increase by a uniform step.
-    #[error("{}:{line}: time step {step_s} s differs from the median step {median_step_s} s by more than {:.0} % (the stride must be uniformly sampled)", path.display(), 100.0 * SAMPLING_TOLERANCE)]
+    #[error("{}:{line}: time step {} s differs from the median step {median_step_s} s by more than {:.0} % (the stride must be uniformly sampled)", path.display(), crate::report::short_number(*step_s), 100.0 * SAMPLING_TOLERANCE)]
     NonUniform {
         /// The file (or the stride's source).
         path: PathBuf,

@@ -192,7 +192,11 @@ fn corpus(dir: &Path) -> Vec<Case> {
         trial(&file("header.txt", joined(&lines[..1], "\n"))),
         Error(1, "no data rows"),
     );
-    add("one_row", trial(&file("one_row.txt", joined(&lines[..2], "\n"))), Error(1, "samples"));
+    add(
+        "one_row",
+        trial(&file("one_row.txt", joined(&lines[..2], "\n"))),
+        Error(1, "a trial needs at least 2"),
+    );
     add("two_rows", trial(&file("two_rows.txt", joined(&lines[..3], "\n"))), Error(1, "stride"));
     add("ten_rows", trial(&file("ten_rows.txt", joined(&lines[..11], "\n"))), Error(1, "stride"));
     let spaces: Vec<String> = lines.iter().map(|l| l.replace('\t', " ")).collect();
