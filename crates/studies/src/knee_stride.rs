@@ -289,7 +289,12 @@ impl KneeStride {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn read_user_csv(path: &Path) -> Result<KneeStride, KneeStrideError> {
-    let text = gait_data::readers::read_text(path)?;
+    let text = gait_data::readers::read_text(path).map_err(|e| match e {
+        gait_data::error::GaitDataError::Io { path, source } => {
+            KneeStrideError::Io { path, source }
+        }
+        other => KneeStrideError::Text(other),
+    })?;
     let mut lines = gait_data::readers::numbered_lines(&text).filter(|(_, l)| !l.trim().is_empty());
     let (header_line, header) =
         lines.next().ok_or_else(|| KneeStrideError::Empty { path: path.to_owned() })?;
