@@ -11,15 +11,6 @@
 
 use std::path::PathBuf;
 
-/// `x` for a message: exponent form when very large or very small.
-fn short_number(x: f64) -> String {
-    if x != 0.0 && x.is_finite() && !(1e-3..1e6).contains(&x.abs()) {
-        format!("{x:e}")
-    } else {
-        format!("{x}")
-    }
-}
-
 /// Result alias used throughout the crate.
 pub type Result<T, E = GaitDataError> = std::result::Result<T, E>;
 
@@ -87,8 +78,8 @@ pub enum GaitDataError {
 
     /// A value is outside the range a human gait recording can have in
     /// the units the file declares (a length in mm in a metre column, time
-    /// in ms, a stray huge number).
-    #[error("{}:{line}: column `{column}`: {what} = {} {unit} is outside {lo}..{hi} {unit}{}", path.display(), short_number(*value), if hint.is_empty() { String::new() } else { format!(": {hint}") })]
+    /// in ms, a stray huge number); built by [`crate::plausibility`].
+    #[error("{}:{line}: column `{column}`: {detail}", path.display())]
     Implausible {
         /// File.
         path: PathBuf,
@@ -96,18 +87,10 @@ pub enum GaitDataError {
         line: usize,
         /// Column (or columns) the value comes from.
         column: String,
-        /// What the value is (`coordinate`, `sampling rate`, `thigh length`).
-        what: String,
-        /// The value.
+        /// The value (in the unit the message names).
         value: f64,
-        /// Its unit.
-        unit: &'static str,
-        /// Lower end of the accepted range.
-        lo: f64,
-        /// Upper end of the accepted range.
-        hi: f64,
-        /// The likely cause.
-        hint: String,
+        /// What the value is, the accepted range and the likely cause.
+        detail: String,
     },
 
     /// A column that the caller needs is not in the header.

@@ -35,6 +35,47 @@ pub const FORCE_LIMIT_N: f64 = 20_000.0;
 /// Largest |moment| of a plate about its axis or the lab origin (N m).
 pub const MOMENT_LIMIT_NM: f64 = 50_000.0;
 
+/// What a failed check found, for [`implausible`].
+struct Check {
+    path: std::path::PathBuf,
+    line: usize,
+    column: String,
+    what: String,
+    value: f64,
+    unit: &'static str,
+    lo: f64,
+    hi: f64,
+    hint: String,
+}
+
+/// `x` for a message: exponent form when very large or very small.
+fn short_number(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// The [`GaitDataError::Implausible`] of a failed check.
+fn implausible(c: Check) -> GaitDataError {
+    let hint = if c.hint.is_empty() { String::new() } else { format!(": {}", c.hint) };
+    GaitDataError::Implausible {
+        path: c.path,
+        line: c.line,
+        column: c.column,
+        value: c.value,
+        detail: format!(
+            "{} = {} {unit} is outside {}..{} {unit}{hint}",
+            c.what,
+            short_number(c.value),
+            c.lo,
+            c.hi,
+            unit = c.unit
+        ),
+    }
+}
+
 fn line_of(trial: &Trial2d, k: usize) -> usize {
     trial.row_lines.get(k).copied().unwrap_or(0)
 }
@@ -65,7 +106,7 @@ pub fn check_sampling_rate(trial: &Trial2d) -> Result<f64> {
         } else {
             "is the time column in minutes or hours instead of seconds?"
         };
-        return Err(GaitDataError::Implausible {
+        return Err(implausible(Check {
             path: trial.source.clone(),
             line: line_of(trial, 1),
             column: "time".into(),
@@ -75,7 +116,7 @@ pub fn check_sampling_rate(trial: &Trial2d) -> Result<f64> {
             lo,
             hi,
             hint: hint.into(),
-        });
+        }));
     }
     Ok(rate)
 }
@@ -93,7 +134,7 @@ pub fn check_marker_coordinates(trial: &Trial2d, markers: &[&str]) -> Result<()>
         for (axis, v) in [("PosX", &m.x_m), ("PosY", &m.y_m)] {
             for (k, &x) in v.iter().enumerate() {
                 if x.abs() > COORDINATE_LIMIT_M {
-                    return Err(GaitDataError::Implausible {
+                    return Err(implausible(Check {
                         path: trial.source.clone(),
                         line: line_of(trial, k),
                         column: format!("{name}.{axis}"),
@@ -103,7 +144,7 @@ pub fn check_marker_coordinates(trial: &Trial2d, markers: &[&str]) -> Result<()>
                         lo: -COORDINATE_LIMIT_M,
                         hi: COORDINATE_LIMIT_M,
                         hint: "lengths in millimetres in a metre column, or a stray value".into(),
-                    });
+                    }));
                 }
             }
         }
@@ -126,7 +167,7 @@ pub fn check_marker_speed(trial: &Trial2d, markers: &[&str]) -> Result<()> {
             let d = (m.x_m[k] - m.x_m[k - 1]).hypot(m.y_m[k] - m.y_m[k - 1]);
             let speed = d / dt;
             if speed.is_finite() && speed > MARKER_SPEED_LIMIT_M_PER_S {
-                return Err(GaitDataError::Implausible {
+                return Err(implausible(Check {
                     path: trial.source.clone(),
                     line: line_of(trial, k),
                     column: format!("{name}.PosX/{name}.PosY"),
@@ -137,7 +178,7 @@ pub fn check_marker_speed(trial: &Trial2d, markers: &[&str]) -> Result<()> {
                     hi: MARKER_SPEED_LIMIT_M_PER_S,
                     hint: "a jump of the marker: a decimal slip, a swapped label or a cut value"
                         .into(),
-                });
+                }));
             }
         }
     }
@@ -170,7 +211,7 @@ pub fn check_segment_length(trial: &Trial2d, a: &str, b: &str, what: &str) -> Re
         } else {
             "two labels for one marker, or coordinates in a unit larger than the metre?"
         };
-        return Err(GaitDataError::Implausible {
+        return Err(implausible(Check {
             path: trial.source.clone(),
             line: 0,
             column: format!("{a}, {b}"),
@@ -180,7 +221,7 @@ pub fn check_segment_length(trial: &Trial2d, a: &str, b: &str, what: &str) -> Re
             lo,
             hi,
             hint: hint.into(),
-        });
+        }));
     }
     Ok(())
 }
@@ -198,7 +239,7 @@ pub fn check_force_plate(trial: &Trial2d) -> Result<()> {
         ("force plate Mz", &p.mz_nm, MOMENT_LIMIT_NM, "N m"),
     ] {
         if let Some(k) = v.iter().position(|x| x.abs() > limit) {
-            return Err(GaitDataError::Implausible {
+            return Err(implausible(Check {
                 path: trial.source.clone(),
                 line: line_of(trial, k),
                 column: column.into(),
@@ -208,7 +249,7 @@ pub fn check_force_plate(trial: &Trial2d) -> Result<()> {
                 lo: -limit,
                 hi: limit,
                 hint: "a stray value, or a unit other than N and N m".into(),
-            });
+            }));
         }
     }
     Ok(())

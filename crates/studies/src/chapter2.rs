@@ -839,8 +839,9 @@ fn ik_residual_diagnostics(
     let rms = |f: &gait_data::ik::FrameSolution| {
         (f.marker_residuals_m.iter().map(|r| r * r).sum::<f64>() / 5.0).sqrt()
     };
-    let bad: Vec<usize> =
-        (0..frames.len()).filter(|&k| !(rms(frames[k]) <= IK_FRAME_RESIDUAL_LIMIT_M)).collect();
+    let bad: Vec<usize> = (0..frames.len())
+        .filter(|&k| rms(frames[k]).is_nan() || rms(frames[k]) > IK_FRAME_RESIDUAL_LIMIT_M)
+        .collect();
     if bad.is_empty() {
         return;
     }

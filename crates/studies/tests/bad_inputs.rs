@@ -93,7 +93,7 @@ fn trc_text(lines: &[String], truncate_last: bool) -> String {
         s.push_str(&format!("\t{m}\t\t"));
     }
     s.push('\n');
-    s.push_str("\t");
+    s.push('\t');
     for k in 0..markers.len() {
         s.push_str(&format!("\tX{0}\tY{0}\tZ{0}", k + 1));
     }
