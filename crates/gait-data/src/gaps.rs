@@ -149,6 +149,10 @@ impl GapReport {
     }
 }
 
+/// Filled gaps the report's text lists one per line (a long trial fills
+/// thousands; the rest are counted). Unfilled gaps are all listed.
+pub const REPORT_LISTED_GAPS: usize = 20;
+
 impl fmt::Display for GapReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
@@ -159,12 +163,15 @@ impl fmt::Display for GapReport {
             self.filled_samples(),
             self.longest_gap()
         )?;
-        for g in &self.filled {
+        for g in self.filled.iter().take(REPORT_LISTED_GAPS) {
             writeln!(
                 f,
                 "  {}: {} frames from t = {:.3} s (line {}, {:?})",
                 g.column, g.len, g.start_time_s, g.line, g.kind
             )?;
+        }
+        if self.filled.len() > REPORT_LISTED_GAPS {
+            writeln!(f, "  ... and {} more filled gaps", self.filled.len() - REPORT_LISTED_GAPS)?;
         }
         for u in &self.unfilled {
             let g = &u.gap;

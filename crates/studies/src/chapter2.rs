@@ -86,6 +86,15 @@ pub struct Config {
     pub trial: TrialSpec,
     /// Decimation factor of the §2.2.4 resampling.
     pub decimation: usize,
+    /// Heel-strike strides to process (from 1, `--strides`); `None`
+    /// processes the whole record. With a selection, IK, splines and
+    /// inverse dynamics run only on the selected strides' windows (adjacent
+    /// strides as one segment), so a long trial costs what its selected
+    /// strides cost; the inverse dynamics' filter then starts at each
+    /// segment's edge, so a stride's kinetics differ slightly from those of
+    /// the whole-record run.
+    #[serde(default)]
+    pub strides: Option<Vec<usize>>,
 }
 
 impl Default for Config {
@@ -98,7 +107,7 @@ impl Default for Config {
 impl Config {
     /// The bundled CSU trial (67.2 kg, right leg), decimation 3.
     pub fn bundled() -> Self {
-        Self { trial: TrialSpec::bundled(), decimation: THESIS_DECIMATION_FACTOR }
+        Self { trial: TrialSpec::bundled(), decimation: THESIS_DECIMATION_FACTOR, strides: None }
     }
 }
 
@@ -406,7 +415,10 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     eprintln!("chapter2: reading {}", spec.resolved_path().display());
     let loaded = load(spec)?;
     eprint!("chapter2: {}", loaded.gaps);
-    let Plan { ranges, events, used, mut diagnostics } = plan(&loaded)?;
+    let Plan { mut ranges, events, mut used, mut diagnostics } = plan(&loaded)?;
+    if let Some(selection) = &config.strides {
+        (ranges, used) = select_strides(events.as_ref(), &used, selection, &diagnostics)?;
+    }
     check_decimation(&loaded.path, config.decimation, &ranges, &used)?;
     crate::diagnostic::print_all("chapter2", &diagnostics);
     let input = loaded.path.canonicalize().unwrap_or_else(|_| loaded.path.clone());
@@ -569,7 +581,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
             "strides_heel_strike": hs,
             "strides_toe_off": to,
         });
-        if !loaded.is_complete() {
+        if !loaded.is_complete() || config.strides.is_some() {
             events_json["strides_heel_strike_used"] = serde_json::json!(used);
         }
     }
@@ -777,6 +789,58 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
             cc,
         },
     })
+}
+
+/// The frame ranges and strides of a `--strides` selection: each selected
+/// heel-strike stride's closed window, adjacent windows merged.
+///
+/// # Errors
+/// [`StudyError::Option`] for an empty selection, a stride number the
+/// trial does not have, a stride left out for a gap (with the reason), or
+/// a trial without force plate.
+fn select_strides(
+    events: Option<&gait_data::events::GaitEvents>,
+    used: &[Stride],
+    selection: &[usize],
+    diagnostics: &[Diagnostic],
+) -> Result<(Vec<Range<usize>>, Vec<Stride>), StudyError> {
+    let bad = |reason: String| StudyError::Option { option: "--strides", reason };
+    let Some(ev) = events else {
+        return Err(bad("the trial has no force plate, so no strides to select".into()));
+    };
+    if selection.is_empty() {
+        return Err(bad("names no stride".into()));
+    }
+    let all = strides(ev, StrideBoundary::HeelStrike);
+    let mut numbers = selection.to_vec();
+    numbers.sort_unstable();
+    numbers.dedup();
+    let mut chosen = Vec::with_capacity(numbers.len());
+    for &k in &numbers {
+        let Some(s) = k.checked_sub(1).and_then(|i| all.get(i)) else {
+            return Err(bad(format!(
+                "stride {k}: the trial has {} heel-strike strides (counted from 1)",
+                all.len()
+            )));
+        };
+        if !used.contains(s) {
+            let why = diagnostics
+                .iter()
+                .find(|d| d.message.contains(&format!("stride {k} (")))
+                .map_or_else(|| "left out for a marker gap".to_owned(), |d| d.message.clone());
+            return Err(bad(format!("stride {k}: {why}")));
+        }
+        chosen.push(*s);
+    }
+    let mut ranges: Vec<Range<usize>> = Vec::new();
+    for s in &chosen {
+        let w = s.samples();
+        match ranges.last_mut() {
+            Some(last) if w.start < last.end => last.end = last.end.max(w.end),
+            _ => ranges.push(w),
+        }
+    }
+    Ok((ranges, chosen))
 }
 
 /// `--decimation N` must leave [`MIN_DECIMATED_SAMPLES_PER_STRIDE`]

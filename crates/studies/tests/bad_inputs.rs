@@ -549,7 +549,13 @@ fn corpus(dir: &Path) -> Vec<Case> {
         add(name, mass(m), expect);
     }
     for (name, extra, expect) in [
-        ("decimation_0", &["--decimation", "0"][..], Error(2, "--decimation")),
+        ("strides_2", &["--strides", "2"][..], Success),
+        ("strides_1_to_2", &["--strides", "1-2"], Success),
+        ("strides_3", &["--strides", "3"], Error(2, "the trial has 2 heel-strike strides")),
+        ("strides_0", &["--strides", "0"], Error(2, "--strides")),
+        ("strides_text", &["--strides", "two"], Error(2, "--strides")),
+        ("strides_reversed_range", &["--strides", "2-1"], Error(2, "--strides")),
+        ("decimation_0", &["--decimation", "0"], Error(2, "--decimation")),
         ("decimation_1000", &["--decimation", "1000"], Error(2, "--decimation")),
         ("decimation_20", &["--decimation", "20"], Error(2, "leaves")),
         ("decimation_12", &["--decimation", "12"], Success),

@@ -9,6 +9,7 @@ fn configs_round_trip_through_json() {
     let ch2 = studies::chapter2::Config {
         trial: TrialSpec { max_gap_frames: 23, ..TrialSpec::file("trial.trc", 71.5) },
         decimation: 2,
+        strides: Some(vec![2, 3]),
     };
     let text = serde_json::to_string(&ch2).unwrap();
     assert_eq!(serde_json::from_str::<studies::chapter2::Config>(&text).unwrap(), ch2);

@@ -2,7 +2,7 @@
 //! -> write -> table (the study is `studies::chapter2`).
 //!
 //! ```text
-//! reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]
+//! reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N] [--strides LIST] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]
 //! ```
 //!
 //! Without `--input` it runs on the bundled CSU trial (67.2 kg). Outputs
@@ -16,7 +16,7 @@ use std::error::Error;
 
 use studies::chapter2::{Config, run as run_study};
 
-const USAGE: &str = "usage: reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]";
+const USAGE: &str = "usage: reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N] [--strides LIST] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]";
 
 fn parse_args(args: &[String]) -> Result<Config, Box<dyn Error>> {
     let mut trial = crate::TrialArgs::default();
@@ -32,12 +32,37 @@ fn parse_args(args: &[String]) -> Result<Config, Box<dyn Error>> {
                 config.decimation =
                     v.parse().map_err(|_| format!("--decimation: `{v}` is not a whole number"))?;
             }
+            "--strides" => {
+                let v = it.next().ok_or("`--strides` needs a value")?;
+                config.strides = Some(parse_stride_list(v).ok_or_else(|| {
+                    format!("--strides: `{v}` is not a list of stride numbers like 1-3,7")
+                })?);
+            }
             "-h" | "--help" => return Err(Box::new(crate::Help(USAGE))),
             other => return Err(format!("chapter2: unknown argument `{other}`; {USAGE}").into()),
         }
     }
     config.trial = trial.spec()?;
     Ok(config)
+}
+
+/// `1-3,7` as `[1, 2, 3, 7]`: numbers and inclusive ranges, comma-separated.
+fn parse_stride_list(text: &str) -> Option<Vec<usize>> {
+    let mut out = Vec::new();
+    for part in text.split(',') {
+        let part = part.trim();
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b): (usize, usize) = (a.trim().parse().ok()?, b.trim().parse().ok()?);
+                if a > b || b - a > 10_000_000 {
+                    return None;
+                }
+                out.extend(a..=b);
+            }
+            None => out.push(part.parse().ok()?),
+        }
+    }
+    Some(out)
 }
 
 pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
