@@ -47,7 +47,7 @@ use gait_data::table::Trial2d;
 use serde::{Deserialize, Serialize};
 
 use crate::events::{EVENT_LEVEL_N, grf_events, labelled_events};
-use crate::report::{CsvTable, Figure, LinePlot, write_atomic, write_index_html, write_json};
+use crate::report::{CsvTable, Figure, LinePlot, write_atomic, write_index_html};
 use crate::trial::TrialSpec;
 use crate::{Diagnostic, Severity, StudyError};
 
@@ -120,6 +120,31 @@ impl From<&NovelParams> for ParamsOut {
     }
 }
 
+/// `serialize_with` of an event's modelled values: `None` when no modelled
+/// event lies within [`EVENT_MATCH_S`] of the measured one.
+fn none_if_unmatched<S: serde::Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+    match v {
+        Some(x) => s.serialize_f64(*x),
+        None => s.serialize_str(&crate::report::not_computed(
+            "no modelled event within the match window of the measured one",
+        )),
+    }
+}
+
+/// `serialize_with` of the heel-peak ratio: `None` when the initial
+/// model's peak heel force is below 1 N.
+fn none_if_no_initial_heel_force<S: serde::Serializer>(
+    v: &Option<f64>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    match v {
+        Some(x) => s.serialize_f64(*x),
+        None => s.serialize_str(&crate::report::not_computed(
+            "the initial model's peak heel force is below 1 N",
+        )),
+    }
+}
+
 /// A measured event and the modelled one matched to it.
 #[derive(Debug, Clone, Serialize)]
 pub struct EventOut {
@@ -127,11 +152,15 @@ pub struct EventOut {
     pub kind: &'static str,
     /// Measured time (s).
     pub measured_s: f64,
-    /// Modelled time (s), if one lies within [`EVENT_MATCH_S`].
+    /// Modelled time (s), if one lies within [`EVENT_MATCH_S`]
+    /// (`"not computed: ..."` in `summary.json` otherwise).
+    #[serde(serialize_with = "none_if_unmatched")]
     pub model_s: Option<f64>,
     /// Model - measured (ms).
+    #[serde(serialize_with = "none_if_unmatched")]
     pub offset_ms: Option<f64>,
     /// Model - measured (samples).
+    #[serde(serialize_with = "none_if_unmatched")]
     pub offset_samples: Option<f64>,
 }
 
@@ -218,7 +247,9 @@ pub struct FitOut {
     pub threshold_range_m: [f64; 2],
     /// The initial model's fit.
     pub initial_model: VariantOut,
-    /// Peak heel force, novel over initial model.
+    /// Peak heel force, novel over initial model (`"not computed: ..."` in
+    /// `summary.json` when the initial model's peak is below 1 N).
+    #[serde(serialize_with = "none_if_no_initial_heel_force")]
     pub heel_peak_ratio_novel_over_initial: Option<f64>,
     /// RMS of the horizontal GRF error of the PSO fit (N).
     #[serde(rename = "horizontal_rms_N")]
@@ -470,7 +501,7 @@ impl Report {
         let (table, csv) = self.table_ix();
         write_atomic(&dir.join("table_ix.csv"), csv.as_bytes())?;
         write_atomic(&dir.join("table_ix.md"), table.as_bytes())?;
-        write_json(&dir.join("summary.json"), &self.summary)?;
+        crate::report::write_summary_json(&dir.join("summary.json"), &self.summary)?;
         write_index_html(&fits_dir, "Chapter IV: contact model fits, per stride")?;
         write_index_html(dir, "Chapter IV: contact model fits (Table IX)")?;
         Ok(())
