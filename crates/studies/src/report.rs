@@ -321,10 +321,9 @@ pub fn stamp_summary(dir: &Path, run: &serde_json::Value) -> Result<(), ReportEr
 /// the content hash a summary names its inputs by.
 ///
 /// # Errors
-/// [`ReportError::Io`].
-pub fn file_hash(path: &Path) -> Result<(String, u64), ReportError> {
-    let bytes =
-        std::fs::read(path).map_err(|source| ReportError::Io { path: path.to_owned(), source })?;
+/// The [`std::io::Error`] of reading the file.
+pub fn file_hash(path: &Path) -> std::io::Result<(String, u64)> {
+    let bytes = std::fs::read(path)?;
     let mut h = evo_opt::problem::TagHasher::new();
     h.write_bytes(&bytes);
     Ok((h.finish_hex(), bytes.len() as u64))

@@ -132,7 +132,7 @@ fn provenance(chapter: &str, args: &[String], inputs: &[std::path::PathBuf]) -> 
                 }),
                 Err(e) => serde_json::json!({
                     "path": shown.display().to_string(),
-                    "fnv1a64": studies::report::not_computed(&e.to_string()),
+                    "fnv1a64": studies::report::not_computed(&format!("cannot read the file: {e}")),
                 }),
             }
         })
@@ -264,13 +264,6 @@ impl TrialArgs {
         spec.validate()?;
         Ok(spec)
     }
-}
-
-/// Creates the chapter's output folder and returns it (canonical).
-fn output_folder(chapter: &str) -> Result<std::path::PathBuf, Box<dyn Error>> {
-    let out = studies::report::output_dir(chapter);
-    std::fs::create_dir_all(&out)?;
-    Ok(out.canonicalize().unwrap_or(out))
 }
 
 fn try_main() -> Result<(), Box<dyn Error>> {

@@ -19,11 +19,12 @@ pub(crate) fn run_sensitivity(args: &[String]) -> Result<(), Box<dyn Error>> {
     }
     // A variable naming no folder is an error here, not a silent fallback.
     gait_data::data_dirs::shared_data_dir_checked()?;
-    let report = sensitivity::run(&sensitivity::Config::default())?;
-    let out = crate::output_folder("sensitivity")?;
-    report.write(&out)?;
-    eprintln!("sensitivity: {} -> {}", report.stride_source, out.display());
-    Ok(())
+    crate::staged_run("sensitivity", args, &[], |dir, shown| {
+        let report = sensitivity::run(&sensitivity::Config::default())?;
+        report.write(dir)?;
+        eprintln!("sensitivity: {} -> {}", report.stride_source, shown.display());
+        Ok(String::new())
+    })
 }
 
 /// `reproduce robustness`: needs the nine strides of `REGEN_LEG_DATA_DIR`.
@@ -39,9 +40,10 @@ pub(crate) fn run_robustness(args: &[String]) -> Result<(), Box<dyn Error>> {
     let dir = gait_data::data_dirs::shared_data_dir_checked()?.ok_or(
         "reproduce robustness needs the nine Cleveland Clinic strides of REGEN_LEG_DATA_DIR",
     )?;
-    let report = cross_strides::run(&cross_strides::Config::new(dir))?;
-    let out = crate::output_folder("robustness")?;
-    report.write(&out)?;
-    eprintln!("robustness: -> {}", out.display());
-    Ok(())
+    crate::staged_run("robustness", args, &[], |out, shown| {
+        let report = cross_strides::run(&cross_strides::Config::new(dir))?;
+        report.write(out)?;
+        eprintln!("robustness: -> {}", shown.display());
+        Ok(String::new())
+    })
 }
