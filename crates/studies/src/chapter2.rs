@@ -59,6 +59,22 @@ use crate::{Diagnostic, Severity, StudyError};
 /// Low-pass cutoff of the inverse dynamics (Hz), as the CSU lab's test uses.
 pub const ID_CUTOFF_HZ: f64 = 6.0;
 
+/// The vertical force of the gait events (N), [`gait_data::events::EventConfig::default_50n`].
+const STANCE_LEVEL_N: f64 = 50.0;
+
+/// Fewest samples of a stride (or of a segment without force plate) after
+/// the §2.2.4 decimation: fewer make the spline reference a near-straight
+/// line through a few points.
+pub const MIN_DECIMATED_SAMPLES_PER_STRIDE: usize = 10;
+
+/// IK residual above which a frame is flagged (m, RMS over the five
+/// markers): a good marker trial fits within a few millimetres.
+pub const IK_FRAME_RESIDUAL_LIMIT_M: f64 = 0.015;
+
+/// Knee flexion a human knee reaches in walking (deg): hyperextension
+/// beyond -15 deg or flexion beyond 120 deg is flagged.
+pub const KNEE_FLEXION_RANGE_DEG: (f64, f64) = (-15.0, 120.0);
+
 /// Shortest complete segment of a trial without force plate that is
 /// processed (frames): shorter ones are too short for the splines.
 pub const MIN_SEGMENT_FRAMES: usize = 30;
@@ -70,6 +86,15 @@ pub struct Config {
     pub trial: TrialSpec,
     /// Decimation factor of the §2.2.4 resampling.
     pub decimation: usize,
+    /// Heel-strike strides to process (from 1, `--strides`); `None`
+    /// processes the whole record. With a selection, IK, splines and
+    /// inverse dynamics run only on the selected strides' windows (adjacent
+    /// strides as one segment), so a long trial costs what its selected
+    /// strides cost; the inverse dynamics' filter then starts at each
+    /// segment's edge, so a stride's kinetics differ slightly from those of
+    /// the whole-record run.
+    #[serde(default)]
+    pub strides: Option<Vec<usize>>,
 }
 
 impl Default for Config {
@@ -82,7 +107,7 @@ impl Default for Config {
 impl Config {
     /// The bundled CSU trial (67.2 kg, right leg), decimation 3.
     pub fn bundled() -> Self {
-        Self { trial: TrialSpec::bundled(), decimation: THESIS_DECIMATION_FACTOR }
+        Self { trial: TrialSpec::bundled(), decimation: THESIS_DECIMATION_FACTOR, strides: None }
     }
 }
 
@@ -147,9 +172,13 @@ pub struct Summary {
     pub dimensions: SubjectDimensions,
     /// Knee flexion range (deg).
     pub knee_angle_range_deg: [f64; 2],
-    /// Peak knee extensor moment (N m/kg).
+    /// Peak knee extensor moment (N m/kg); `"not computed: ..."` in
+    /// `summary.json` without inverse dynamics.
+    #[serde(serialize_with = "crate::report::none_without_kinetics")]
     pub knee_peak_extensor_moment_n_m_per_kg: Option<f64>,
-    /// RMS of IK (−q3) minus `leg2d` knee angle (deg).
+    /// RMS of IK (−q3) minus `leg2d` knee angle (deg); `"not computed:
+    /// ..."` in `summary.json` without inverse dynamics.
+    #[serde(serialize_with = "crate::report::none_without_kinetics")]
     pub knee_angle_rms_difference_ik_vs_leg2d_deg: Option<f64>,
     /// Knee net work of each processed stride, over its closed window (J/kg).
     pub knee_net_work_per_stride_j_per_kg: Vec<f64>,
@@ -281,6 +310,19 @@ fn plan(loaded: &LoadedTrial) -> Result<Plan, StudyError> {
             ));
         }
     }
+    if let (Some(ev), Some(fp)) = (&events, &loaded.trial.force_plate) {
+        let peak = fp.fy_n.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+        if ev.events.is_empty() && peak < STANCE_LEVEL_N {
+            diagnostics.push(Diagnostic::new(
+                Severity::Warning,
+                "no_stride_found",
+                format!(
+                    "{}: the force plate's vertical force peaks at {peak:.1} N, below the {STANCE_LEVEL_N} N event level: no gait event, no per-stride result; is the force in kN, or the plate not the one under this leg?",
+                    loaded.path.display()
+                ),
+            ));
+        }
+    }
     if loaded.is_complete() {
         return Ok(Plan { ranges: std::iter::once(0..n).collect(), events, used, diagnostics });
     }
@@ -373,7 +415,11 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     eprintln!("chapter2: reading {}", spec.resolved_path().display());
     let loaded = load(spec)?;
     eprint!("chapter2: {}", loaded.gaps);
-    let Plan { ranges, events, used, diagnostics } = plan(&loaded)?;
+    let Plan { mut ranges, events, mut used, mut diagnostics } = plan(&loaded)?;
+    if let Some(selection) = &config.strides {
+        (ranges, used) = select_strides(events.as_ref(), &used, selection, &diagnostics)?;
+    }
+    check_decimation(&loaded.path, config.decimation, &ranges, &used)?;
     crate::diagnostic::print_all("chapter2", &diagnostics);
     let input = loaded.path.canonicalize().unwrap_or_else(|_| loaded.path.clone());
     let whole = ranges.len() == 1 && ranges[0] == (0..loaded.trial.len());
@@ -423,6 +469,8 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         &IkMethod::precise_nelder_mead(),
         Some(&ik),
     )?;
+
+    ik_residual_diagnostics(&loaded, &ik, &mut diagnostics);
 
     // §2.2.3 alignment, §2.2.4 resampling, and the inverse dynamics, per segment.
     let leg = RobotLeg::from_dimensions(&dims)?;
@@ -533,7 +581,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
             "strides_heel_strike": hs,
             "strides_toe_off": to,
         });
-        if !loaded.is_complete() {
+        if !loaded.is_complete() || config.strides.is_some() {
             events_json["strides_heel_strike_used"] = serde_json::json!(used);
         }
     }
@@ -681,6 +729,19 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     };
 
     let knee_deg: Vec<f64> = position(2).iter().map(|v| -v.to_degrees()).collect();
+    knee_range_diagnostic(&loaded, &t, &knee_deg, &mut diagnostics);
+    for d in diagnostics
+        .iter()
+        .filter(|d| matches!(d.code, "ik_residual_high" | "knee_angle_implausible"))
+    {
+        eprintln!("chapter2: {d}");
+    }
+    if !(lm_run.rms_residual_m.is_finite() && knee_deg.iter().all(|v| v.is_finite())) {
+        return Err(StudyError::Trial {
+            path: loaded.path.clone(),
+            reason: "the IK gives no finite solution (a marker value the checks did not catch): nothing is written".into(),
+        });
+    }
     let summary = Summary {
         input: input.display().to_string(),
         body_mass_kg: loaded.trial.body_mass_kg,
@@ -728,6 +789,167 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
             cc,
         },
     })
+}
+
+/// The frame ranges and strides of a `--strides` selection: each selected
+/// heel-strike stride's closed window, adjacent windows merged.
+///
+/// # Errors
+/// [`StudyError::Option`] for an empty selection, a stride number the
+/// trial does not have, a stride left out for a gap (with the reason), or
+/// a trial without force plate.
+fn select_strides(
+    events: Option<&gait_data::events::GaitEvents>,
+    used: &[Stride],
+    selection: &[usize],
+    diagnostics: &[Diagnostic],
+) -> Result<(Vec<Range<usize>>, Vec<Stride>), StudyError> {
+    let bad = |reason: String| StudyError::Option { option: "--strides", reason };
+    let Some(ev) = events else {
+        return Err(bad("the trial has no force plate, so no strides to select".into()));
+    };
+    if selection.is_empty() {
+        return Err(bad("names no stride".into()));
+    }
+    let all = strides(ev, StrideBoundary::HeelStrike);
+    let mut numbers = selection.to_vec();
+    numbers.sort_unstable();
+    numbers.dedup();
+    let mut chosen = Vec::with_capacity(numbers.len());
+    for &k in &numbers {
+        let Some(s) = k.checked_sub(1).and_then(|i| all.get(i)) else {
+            return Err(bad(format!(
+                "stride {k}: the trial has {} heel-strike strides (counted from 1)",
+                all.len()
+            )));
+        };
+        if !used.contains(s) {
+            let why = diagnostics
+                .iter()
+                .find(|d| d.message.contains(&format!("stride {k} (")))
+                .map_or_else(|| "left out for a marker gap".to_owned(), |d| d.message.clone());
+            return Err(bad(format!("stride {k}: {why}")));
+        }
+        chosen.push(*s);
+    }
+    let mut ranges: Vec<Range<usize>> = Vec::new();
+    for s in &chosen {
+        let w = s.samples();
+        match ranges.last_mut() {
+            Some(last) if w.start < last.end => last.end = last.end.max(w.end),
+            _ => ranges.push(w),
+        }
+    }
+    Ok((ranges, chosen))
+}
+
+/// `--decimation N` must leave [`MIN_DECIMATED_SAMPLES_PER_STRIDE`]
+/// samples in every stride used (in every range processed without strides).
+fn check_decimation(
+    path: &Path,
+    decimation: usize,
+    ranges: &[Range<usize>],
+    used: &[Stride],
+) -> Result<(), StudyError> {
+    if decimation == 0 {
+        return Err(StudyError::Option {
+            option: "--decimation",
+            reason: "must be at least 1".into(),
+        });
+    }
+    let shortest = if used.is_empty() {
+        ranges.iter().map(ExactSizeIterator::len).min().unwrap_or(0)
+    } else {
+        used.iter().map(|s| s.samples().len()).min().unwrap_or(0)
+    };
+    if used.is_empty() && shortest < MIN_SEGMENT_FRAMES {
+        return Err(StudyError::Trial {
+            path: path.to_owned(),
+            reason: format!(
+                "the record has {shortest} frames and no complete stride: at least {MIN_SEGMENT_FRAMES} frames are needed"
+            ),
+        });
+    }
+    let left = shortest.div_ceil(decimation);
+    if left < MIN_DECIMATED_SAMPLES_PER_STRIDE {
+        let what = if used.is_empty() { "segment" } else { "stride" };
+        return Err(StudyError::Option {
+            option: "--decimation",
+            reason: format!(
+                "{decimation} leaves {left} samples of the shortest {what} ({shortest} frames); at least {MIN_DECIMATED_SAMPLES_PER_STRIDE} are needed (use at most {})",
+                (shortest / MIN_DECIMATED_SAMPLES_PER_STRIDE).max(1)
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// The times of the samples `idx`, the first five and a count of the rest.
+fn frame_list(time_s: &[f64], idx: &[usize]) -> String {
+    let shown: Vec<String> = idx.iter().take(5).map(|&k| format!("{:.3} s", time_s[k])).collect();
+    let more = if idx.len() > 5 { format!(" and {} more", idx.len() - 5) } else { String::new() };
+    format!("{}{more}", shown.join(", "))
+}
+
+/// An `ik_residual_high` warning naming the frames whose IK residual (RMS
+/// over the five markers) exceeds [`IK_FRAME_RESIDUAL_LIMIT_M`].
+fn ik_residual_diagnostics(
+    loaded: &LoadedTrial,
+    ik: &[IkSolution],
+    diagnostics: &mut Vec<Diagnostic>,
+) {
+    let time_s: Vec<f64> = ik.iter().flat_map(|s| s.time_s.iter().copied()).collect();
+    let frames: Vec<&gait_data::ik::FrameSolution> = ik.iter().flat_map(|s| &s.frames).collect();
+    let rms = |f: &gait_data::ik::FrameSolution| {
+        (f.marker_residuals_m.iter().map(|r| r * r).sum::<f64>() / 5.0).sqrt()
+    };
+    let bad: Vec<usize> = (0..frames.len())
+        .filter(|&k| rms(frames[k]).is_nan() || rms(frames[k]) > IK_FRAME_RESIDUAL_LIMIT_M)
+        .collect();
+    if bad.is_empty() {
+        return;
+    }
+    let worst = bad.iter().map(|&k| rms(frames[k])).fold(0.0, f64::max);
+    diagnostics.push(Diagnostic::new(
+        Severity::Warning,
+        "ik_residual_high",
+        format!(
+            "{}: IK residual above {IK_FRAME_RESIDUAL_LIMIT_M} m on {} of {} frames (worst {worst:.4} m), at t = {}: the markers do not move as one rigid leg there (a frozen, swapped or misplaced marker); the joint angles there are not measured",
+            loaded.path.display(),
+            bad.len(),
+            frames.len(),
+            frame_list(&time_s, &bad)
+        ),
+    ));
+}
+
+/// A `knee_angle_implausible` warning naming the reference samples whose
+/// knee flexion is outside [`KNEE_FLEXION_RANGE_DEG`].
+fn knee_range_diagnostic(
+    loaded: &LoadedTrial,
+    time_s: &[f64],
+    knee_deg: &[f64],
+    diagnostics: &mut Vec<Diagnostic>,
+) {
+    let (lo, hi) = KNEE_FLEXION_RANGE_DEG;
+    let bad: Vec<usize> =
+        (0..knee_deg.len()).filter(|&k| !(lo..=hi).contains(&knee_deg[k])).collect();
+    if bad.is_empty() {
+        return;
+    }
+    let (min, max) =
+        knee_deg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    diagnostics.push(Diagnostic::new(
+        Severity::Warning,
+        "knee_angle_implausible",
+        format!(
+            "{}: knee flexion {min:.1}..{max:.1} deg leaves the human walking range {lo}..{hi} deg on {} of {} reference samples, at t = {}: check the knee and ankle markers",
+            loaded.path.display(),
+            bad.len(),
+            knee_deg.len(),
+            frame_list(time_s, &bad)
+        ),
+    ));
 }
 
 /// Thesis §2.1: spline the CC knee angle, derive velocity and acceleration by
@@ -802,8 +1024,11 @@ impl Report {
             csv.write(&dir.join("cc_knee_reference.csv"))?;
             figure.write(&dir.join("figure3_cc_spline.svg"))?;
         }
-        write_json(&dir.join("summary.json"), &self.summary)?;
-        crate::report::write_atomic(&dir.join("table.txt"), self.table(dir).as_bytes())?;
+        crate::report::write_summary_json(&dir.join("summary.json"), &self.summary)?;
+        crate::report::write_atomic(
+            &dir.join("table.txt"),
+            self.table(&crate::report::final_dir(dir)).as_bytes(),
+        )?;
         Ok(crate::report::write_index_html(dir, "Chapter II: reference trajectories and kinetics")?)
     }
 
