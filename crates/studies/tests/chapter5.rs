@@ -202,3 +202,31 @@ fn a_stride_after_a_marker_gap_is_set_up_on_its_segment() {
     let (e, e0) = (stride.setup.reference_energy_j, bundled.setup.reference_energy_j);
     assert!((e - e0).abs() < 0.01 * e0, "{e} J vs {e0} J");
 }
+
+/// A small BBO on the default loop (one trial, 3 generations of 6): the
+/// report carries each trial's drive-limit use, switch jumps and knee
+/// energy split, the summary names the knee drive, and the figures include
+/// the knee energy split per FSM state.
+#[test]
+fn a_small_bbo_on_the_default_loop_reports_limits_and_the_energy_split() {
+    let report =
+        run(&Config { trials: 1, generations: 3, population: 6, ..Config::default() }).unwrap();
+    let summary = report.summary.as_ref().expect("a summary");
+    let drive = summary.controller.knee_drive.expect("the default loop has the knee drive");
+    assert!(drive.rated_axial_force_n > drive.peak_axial_force_n);
+    let trial = &summary.trials[0];
+    assert!(trial.terms.cost.is_finite(), "{:?}", trial.terms);
+    assert!(
+        trial.peak_limit_use.iter().all(|&u| (0.0..=1.0 + 1e-9).contains(&u)),
+        "{:?}",
+        trial.peak_limit_use
+    );
+    let split = trial.knee_energy_split_j.as_ref().expect("the split of the trial");
+    assert_eq!(split.per_state.len(), 5);
+    assert!(split.stride.residual_j.abs() < 1e-6, "{:?}", split.stride);
+    let dir = std::env::temp_dir().join(format!("regen-leg-ch5-small-{}", std::process::id()));
+    report.write(&dir).unwrap();
+    let svg = std::fs::read_to_string(dir.join("fig46_knee_energy_split.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("friction"), "{}", &svg[..svg.len().min(200)]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

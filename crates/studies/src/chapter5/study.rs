@@ -557,6 +557,8 @@ struct Plot {
     run: StrideRun,
     /// Generation and the best candidate's cost terms, per generation.
     convergence: Vec<(f64, StrideCost)>,
+    /// The plotted run's knee-energy split (`None`: evaluate-only).
+    knee_energy: Option<KneeEnergyReport>,
 }
 
 /// The knee-energy decomposition of `gains` on `setup`: the same stride run
@@ -857,6 +859,7 @@ pub fn run_on_stride(
         .enumerate()
         .min_by(|a, b| a.1.terms.cost.total_cmp(&b.1.terms.cost))
         .map(|(k, _)| k);
+    let knee_energy = plot_run.and_then(|k| trials[k].knee_energy_split_j.clone());
     let (run, history) = match plot_run {
         Some(k) => (best_runs.swap_remove(k), histories.swap_remove(k)),
         // Evaluate-only: figures of the first seed candidate.
@@ -870,6 +873,7 @@ pub fn run_on_stride(
         knee_power_w: r.knee_power_w.clone(),
         convergence: convergence(setup, &history)?,
         run,
+        knee_energy,
     };
     let source = if config.is_bundled_first_stride() {
         BUNDLED_SOURCE.to_owned()
@@ -1192,7 +1196,7 @@ fn tables(
 }
 
 impl Plot {
-    /// Figures 40-45 and `best_run.csv`.
+    /// Figures 40-46 and `best_run.csv`.
     fn write(&self, out_dir: &Path) -> Result<(), StudyError> {
         let (setup, run) = (&self.setup, &self.run);
         let t = &run.time_s;
@@ -1272,6 +1276,26 @@ impl Plot {
             .series("simulated -∫u3 q3' dt", t, &run.knee_absorbed_j)
             .dashed_series("reference -∫P_knee dt", t, &e_ref)
             .write(&out_dir.join("fig45_delta_e3.svg"))?;
+        // Figure 46: where the best trial's absorbed knee energy comes from,
+        // per FSM state (thesis state numbers on the x axis).
+        if let Some(e) = &self.knee_energy {
+            let states: Vec<f64> = (0..e.per_state.len()).map(|k| k as f64).collect();
+            let part = |f: fn(&controllers::physics::KneeEnergySplit) -> f64| -> Vec<f64> {
+                e.per_state.iter().map(f).collect()
+            };
+            LinePlot::new(
+                "knee energy split per state (0 early .. 2 late stance, 3-4 swing)",
+                "FSM state",
+                "absorbed (J)",
+            )
+            .series("total", &states, &part(|p| p.total_j))
+            .series("reference tracking", &states, &part(|p| p.reference_tracking_j))
+            .series("inertia/gravity deviation", &states, &part(|p| p.inertia_gravity_deviation_j))
+            .series("vertical ground force", &states, &part(|p| p.vertical_ground_j))
+            .series("friction", &states, &part(|p| p.horizontal_friction_j))
+            .dashed_series("switching (5 ms windows)", &states, &part(|p| p.switching_transient_j))
+            .write(&out_dir.join("fig46_knee_energy_split.svg"))?;
+        }
         let mut csv = CsvTable::new()
             .column("time (s)", t)?
             .column("q1 (m)", &run.q[0])?
