@@ -1,0 +1,309 @@
+//! The closed-loop run: integration, FSM updates between steps, records.
+
+use hiprobot_dynamics::RobotModel;
+use hiprobot_dynamics::contact::GroundContact;
+use hiprobot_dynamics::simulate::ControlLaw as RobotControlLaw;
+use nalgebra::Vector4;
+
+use crate::fsm::GaitState;
+
+use super::controller::{
+    CONTROLLER_STATES, KNEE_SPLIT_START, SwitchedController, UNCONTROLLED_ATOL,
+};
+use super::integration::{Integration, Tolerances};
+
+/// One recorded instant of [`simulate_closed_loop`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoopSample {
+    /// Time (s).
+    pub t_s: f64,
+    /// q1..q4 (m, rad, rad, rad).
+    pub q: [f64; 4],
+    /// q1'..q4'.
+    pub qd: [f64; 4],
+    /// Control u1..u4 (N, N m, N m, N m).
+    pub u: [f64; 4],
+    /// Vertical ground force on the heel (N).
+    pub heel_vertical_n: f64,
+    /// Vertical ground force on the toe (N).
+    pub toe_vertical_n: f64,
+    /// Actuator work per joint since the start, `∫ u_i q_i' dt` (J).
+    pub actuator_work_j: [f64; 4],
+    /// FSM state.
+    pub state: GaitState,
+    /// The controller's knee energy split accumulators (J): robot dynamics,
+    /// vertical ground force, horizontal ground force, switching windows.
+    pub knee_split_j: [f64; 4],
+}
+
+/// Integration and recording settings of [`simulate_closed_loop`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoopSettings {
+    /// Time between recorded samples (s); the integrator lands on every one.
+    pub record_interval_s: f64,
+    /// Number of record intervals (samples recorded: this + 1).
+    pub records: usize,
+    /// Fixed ROS2 steps or an error-controlled W-method.
+    pub integration: Integration,
+    /// Stop early (returning the samples so far) when q4 moves more than
+    /// this between consecutive recorded samples: the thesis' divergence rule
+    /// (§5.5), checked during the run so a diverged candidate costs little.
+    pub stop_on_ankle_jump_rad: Option<f64>,
+}
+
+/// Integrator work of one [`simulate_closed_loop`] run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoopStats {
+    /// Accepted steps.
+    pub accepted_steps: usize,
+    /// Rejected steps (adaptive only).
+    pub rejected_steps: usize,
+    /// Right-hand-side evaluations (including Jacobian columns).
+    pub rhs_calls: usize,
+    /// Jacobian evaluations.
+    pub jacobians: usize,
+    /// Smallest accepted step (s).
+    pub min_step_s: f64,
+    /// The stride was integrated again with ROS2 after ROS34PW2 failed
+    /// ([`Tolerances::ros2_fallback`]); the other fields count that run.
+    #[serde(default)]
+    pub fell_back_to_ros2: bool,
+}
+
+/// Simulates the robot `model` on `contact` under `controller` with a
+/// linearly implicit W-method ([`ode::Ros2`], [`ode::AdaptiveRosenbrock`]) on
+/// the `hiprobot-dynamics` closed-loop system (robot, contact states, energy
+/// accumulators, compensator `z`), recording every
+/// [`LoopSettings::record_interval_s`]. The FSM is updated after every
+/// accepted step; an FSM switch refreshes the Jacobian. The Jacobian skips
+/// the energy accumulators' columns (they feed nothing back, so those
+/// columns are zero).
+///
+/// # Errors
+/// [`crate::ControlError::Simulation`] when the state becomes non-finite
+/// (divergence), the adaptive step budget runs out or the step collapses, or
+/// a setting is invalid.
+pub fn simulate_closed_loop<C: GroundContact>(
+    model: &RobotModel,
+    contact: &C,
+    controller: &mut SwitchedController<'_>,
+    t0_s: f64,
+    q0: &Vector4<f64>,
+    qd0: &Vector4<f64>,
+    settings: &LoopSettings,
+) -> Result<(Vec<LoopSample>, LoopStats), crate::ControlError> {
+    use hiprobot_dynamics::simulate::{ClosedLoopSystem, SensedState, StateLayout};
+    let sim_err = |t_s: f64, source: ode::OdeError| crate::ControlError::Simulation { t_s, source };
+    let invalid = |parameter: &str, value: f64, reason| crate::ControlError::InvalidParameter {
+        parameter: parameter.into(),
+        value,
+        reason,
+    };
+    let dt = settings.record_interval_s;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(invalid("record_interval_s", dt, "must be finite and > 0"));
+    }
+    if let Integration::Fixed { substeps, jacobian_every } = settings.integration
+        && (substeps == 0 || jacobian_every == 0)
+    {
+        return Err(invalid("substeps / jacobian_every", 0.0, "must be >= 1"));
+    }
+    if let Integration::Adaptive(Tolerances { switch_location_s: Some(tau), .. }) =
+        settings.integration
+        && !(tau.is_finite() && tau > 0.0)
+    {
+        return Err(invalid("switch_location_s", tau, "must be finite and > 0"));
+    }
+    let (mut y, layout) = {
+        let sys = ClosedLoopSystem::new(model, contact, &*controller);
+        let y = sys.initial_state(t0_s, q0, qd0).map_err(|e| {
+            crate::ControlError::InvalidReference { reason: format!("initial state: {e}") }
+        })?;
+        (y, sys.layout())
+    };
+    // The controller's knee-split accumulators feed nothing back either.
+    let split = if layout.controller_len == CONTROLLER_STATES {
+        layout.controller_start + KNEE_SPLIT_START..layout.dim()
+    } else {
+        layout.dim()..layout.dim()
+    };
+    let columns: Vec<bool> =
+        (0..layout.dim()).map(|i| layout.feeds_back(i) && !split.contains(&i)).collect();
+    let mut out = Vec::with_capacity(settings.records + 1);
+    let mut scratch = vec![0.0; layout.contact_len.max(layout.controller_len)];
+    let (ce, ke) = (layout.controller_start, layout.dim());
+    // Evaluates the controller's view at (t, y): forces, u; optionally steps the FSM.
+    let mut observe = |t: f64,
+                       y: &[f64],
+                       controller: &mut SwitchedController<'_>,
+                       step_fsm: bool,
+                       record: bool| {
+        let sensed =
+            SensedState::at(model, contact, &layout, t, y, &mut scratch[..layout.contact_len]);
+        let forces = sensed.forces;
+        let input = sensed.input(t);
+        let before = controller.fsm().state();
+        if !step_fsm && !record {
+            // A peek: would the FSM switch here?
+            return (None, controller.would_switch(&input));
+        }
+        if step_fsm {
+            let _ = controller.after_step(&input, &y[ce..ke]);
+        }
+        let sample = record.then(|| {
+            let u = controller.torque(&input, &y[ce..ke], &mut scratch[..layout.controller_len]);
+            let w = StateLayout::ACTUATOR_WORK;
+            LoopSample {
+                t_s: t,
+                q: [y[0], y[1], y[2], y[3]],
+                qd: [y[4], y[5], y[6], y[7]],
+                u: [u[0], u[1], u[2], u[3]],
+                heel_vertical_n: forces.heel.vertical_n,
+                toe_vertical_n: forces.toe.vertical_n,
+                actuator_work_j: [y[w], y[w + 1], y[w + 2], y[w + 3]],
+                state: controller.fsm().state(),
+                knee_split_j: if layout.controller_len == CONTROLLER_STATES {
+                    let a = ce + KNEE_SPLIT_START;
+                    [y[a], y[a + 1], y[a + 2], y[a + 3]]
+                } else {
+                    [0.0; 4]
+                },
+            }
+        });
+        (sample, controller.fsm().state() != before)
+    };
+    if let (Some(s), _) = observe(t0_s, &y, controller, false, true) {
+        out.push(s);
+    }
+    // Pushes a recorded sample; true when the ankle rule says stop.
+    let push = |out: &mut Vec<LoopSample>, s: LoopSample| {
+        let jumped = match (settings.stop_on_ankle_jump_rad, out.last()) {
+            (Some(max), Some(prev)) => (s.q[3] - prev.q[3]).abs() > max,
+            _ => false,
+        };
+        out.push(s);
+        jumped
+    };
+    let mut stats = LoopStats { min_step_s: f64::INFINITY, ..LoopStats::default() };
+    match settings.integration {
+        Integration::Fixed { substeps, jacobian_every } => {
+            let mut stepper = ode::Ros2::new(y.len(), jacobian_every)
+                .with_jacobian_columns(&columns)
+                .map_err(|e| sim_err(t0_s, e))?;
+            let h = dt / substeps as f64;
+            'records: for k in 0..settings.records {
+                for m in 0..substeps {
+                    let t = t0_s + (k * substeps + m) as f64 * h;
+                    {
+                        let sys = ClosedLoopSystem::new(model, contact, &*controller);
+                        stepper.step(&sys, t, &mut y, h).map_err(|e| sim_err(t, e))?;
+                    }
+                    let t_next = t0_s + (k * substeps + m + 1) as f64 * h;
+                    let record = m + 1 == substeps;
+                    let (sample, switched) = observe(t_next, &y, controller, true, record);
+                    if switched {
+                        stepper.invalidate();
+                    }
+                    if let Some(s) = sample
+                        && push(&mut out, s)
+                    {
+                        break 'records;
+                    }
+                    if controller.violation().is_some() {
+                        break 'records;
+                    }
+                }
+            }
+            stats.accepted_steps = out.len().saturating_sub(1) * substeps;
+            stats.rhs_calls = stepper.rhs_calls();
+            stats.jacobians = stepper.jacobian_evaluations();
+            stats.min_step_s = h;
+        }
+        Integration::Adaptive(tol) => {
+            // The integrator's RMS error norm averages over every state; the
+            // knee-split accumulators contribute zero to it (tolerance
+            // UNCONTROLLED_ATOL), so the tolerances are scaled by
+            // sqrt(controlled / all) to keep the norm over the controlled
+            // states, and the step sequence, what they give without them.
+            let controlled = layout.dim() - split.len();
+            let norm_scale = (controlled as f64 / layout.dim() as f64).sqrt();
+            let atol: Vec<f64> = tol
+                .atol(&layout)
+                .into_iter()
+                .map(|a| if a < UNCONTROLLED_ATOL { a * norm_scale } else { a })
+                .collect();
+            let options = ode::RosenbrockOptions {
+                rtol: tol.rtol * norm_scale,
+                atol,
+                initial_step_s: (dt / 10.0).min(tol.max_step_s),
+                max_step_s: tol.max_step_s,
+                max_steps: tol.max_steps,
+                jacobian_every: tol.jacobian_every,
+            };
+            let mut ros = {
+                let sys = ClosedLoopSystem::new(model, contact, &*controller);
+                ode::AdaptiveRosenbrock::new(&sys, t0_s, &y, tol.method.ode(), options)
+                    .map_err(|e| sim_err(t0_s, e))?
+                    .with_jacobian_columns(&columns)
+                    .map_err(|e| sim_err(t0_s, e))?
+            };
+            // While a switch is being located: the end of the undone step.
+            let mut locating_until: Option<f64> = None;
+            'records: for k in 1..=settings.records {
+                let t_record = t0_s + k as f64 * dt;
+                while ros.t() < t_record {
+                    let mut target = t_record;
+                    if tol.switch_location_s.is_some() {
+                        let dwell_end = controller.fsm().dwell_ends_at_s();
+                        if dwell_end > ros.t() && dwell_end < target {
+                            target = dwell_end;
+                        }
+                    }
+                    {
+                        let sys = ClosedLoopSystem::new(model, contact, &*controller);
+                        let t = ros.t();
+                        ros.step(&sys, target).map_err(|e| sim_err(t, e))?;
+                    }
+                    stats.min_step_s = stats.min_step_s.min(ros.last_step_s());
+                    // (Once locating, steps are <= tau, or up to 1.1 tau when
+                    // stretched to land on a record time: never undone again.)
+                    if let Some(tau) = tol.switch_location_s
+                        && locating_until.is_none()
+                        && ros.last_step_s() > tau
+                        && observe(ros.t(), ros.y(), controller, false, false).1
+                    {
+                        // The step crossed a switch: redo it in steps <= tau.
+                        locating_until = Some(ros.t());
+                        ros.undo_last_step();
+                        ros.set_max_step_s(tau).map_err(|e| sim_err(ros.t(), e))?;
+                        continue;
+                    }
+                    let record = ros.t() >= t_record;
+                    let (sample, switched) = observe(ros.t(), ros.y(), controller, true, record);
+                    if switched {
+                        ros.invalidate_jacobian();
+                    }
+                    if let Some(until) = locating_until
+                        && (switched || ros.t() >= until)
+                    {
+                        locating_until = None;
+                        ros.set_max_step_s(tol.max_step_s).map_err(|e| sim_err(ros.t(), e))?;
+                    }
+                    if let Some(s) = sample
+                        && push(&mut out, s)
+                    {
+                        break 'records;
+                    }
+                    if controller.violation().is_some() {
+                        break 'records;
+                    }
+                }
+            }
+            stats.accepted_steps = ros.accepted_steps();
+            stats.rejected_steps = ros.rejected_steps();
+            stats.rhs_calls = ros.rhs_calls();
+            stats.jacobians = ros.jacobian_evaluations();
+        }
+    }
+    Ok((out, stats))
+}

@@ -1,0 +1,400 @@
+//! The switched robust tracking/impedance controller on the hip robot.
+
+use std::cell::RefCell;
+use std::ops::ControlFlow;
+
+use hiprobot_dynamics::RobotModel;
+use hiprobot_dynamics::simulate::{ControlInput, ControlLaw as RobotControlLaw};
+use nalgebra::Vector4;
+
+use crate::fsm::{GaitState, GaitStateMachine, TransitionTable};
+use crate::physics::{
+    ANTI_WINDUP_RAMP, AntiWindup, LimitQuantity, LimitViolation, LoopPhysics, SwitchRecord,
+};
+use crate::reference::SampledReference;
+use crate::robust::{ControlLaw, Desired, GainSet, LawWork};
+use crate::sim::Reference;
+
+use super::HipSensing;
+
+/// Number of the controller's continuous states with the knee energy split:
+/// `z` (2) and four accumulators ([`crate::physics::KneeEnergySplit`]).
+pub const CONTROLLER_STATES: usize = 6;
+/// First knee energy split accumulator among the controller's states.
+pub const KNEE_SPLIT_START: usize = 2;
+/// Absolute tolerance that takes a state out of the error norm.
+pub(super) const UNCONTROLLED_ATOL: f64 = 1e30;
+
+/// The switched robust tracking/impedance controller of Thesis §5.4 on the
+/// hip robot: q1, q2 motion controlled, q3, q4 impedance controlled, gains
+/// per [`GaitState`].
+///
+/// Its continuous states are the compensator `z` (2) and, with
+/// [`LoopPhysics::knee_energy_split`], four accumulators of the knee energy
+/// split (robot dynamics, vertical ground force, horizontal ground force,
+/// switching window; see [`crate::physics::KneeEnergySplit`]); they feed
+/// nothing back and are outside the error norm.
+/// The switching window of the split runs from a switch to the first
+/// accepted step end at least [`LoopPhysics::transient_window_s`] later
+/// ([`SwitchRecord::window_end_s`]).
+/// At an FSM switch the compensator is carried by
+/// [`crate::physics::LoopPhysics::switching`] as an offset on `z` (the
+/// integrator's state is not touched): the law sees `z + offset`.
+#[derive(Debug)]
+pub struct SwitchedController<'a> {
+    law: ControlLaw,
+    nominal: RobotModel,
+    gain_sets: Vec<GainSet>,
+    reference: &'a SampledReference,
+    sensing: HipSensing,
+    fsm: GaitStateMachine,
+    physics: LoopPhysics,
+    z_offset: [f64; 2],
+    window_until_s: f64,
+    in_window: bool,
+    switch_log: Vec<SwitchRecord>,
+    peak_abs_u: [f64; 4],
+    peak_limit_use: [f64; 4],
+    violation: Option<LimitViolation>,
+    work: RefCell<(LawWork, [f64; 12])>,
+}
+
+impl<'a> SwitchedController<'a> {
+    /// The controller with nominal model `nominal` (its Θ is Θ0 and its
+    /// friction shape and gravity enter the regressor), one gain set per
+    /// state (index = [`GaitState::index`]), the FSM table and initial state,
+    /// with [`LoopPhysics::as_built`] (set others with
+    /// [`SwitchedController::with_physics`]).
+    ///
+    /// # Errors
+    /// [`crate::ControlError`] if the law is not for 4 joints with 2 MC
+    /// joints, or a gain set is invalid, or there are not 5 gain sets.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "each argument is one documented part of the controller"
+    )]
+    pub fn new(
+        law: ControlLaw,
+        nominal: RobotModel,
+        gain_sets: Vec<GainSet>,
+        reference: &'a SampledReference,
+        sensing: HipSensing,
+        table: TransitionTable,
+        initial: GaitState,
+        t0_s: f64,
+    ) -> Result<Self, crate::ControlError> {
+        crate::error::check_len("law joints", 4, law.dof())?;
+        crate::error::check_len("motion-controlled joints", 2, law.motion_joints())?;
+        crate::error::check_len("gain sets", crate::fsm::STATE_COUNT, gain_sets.len())?;
+        crate::error::check_len("reference joints", 4, reference.joints())?;
+        for g in &gain_sets {
+            g.validate(4, 2)?;
+        }
+        let physics = LoopPhysics { compensation: law.compensation(), ..LoopPhysics::as_built() };
+        Ok(Self {
+            law,
+            nominal,
+            gain_sets,
+            reference,
+            sensing,
+            fsm: GaitStateMachine::new(table, initial, t0_s),
+            physics,
+            z_offset: [0.0; 2],
+            window_until_s: f64::NEG_INFINITY,
+            in_window: false,
+            switch_log: Vec::new(),
+            peak_abs_u: [0.0; 4],
+            peak_limit_use: [0.0; 4],
+            violation: None,
+            work: RefCell::new((LawWork::new(4, 12), [0.0; 12])),
+        })
+    }
+
+    /// The same controller with other physics (switch rule, `T_IC` rows,
+    /// limits); the law's compensation is set from `physics.compensation`.
+    ///
+    /// # Errors
+    /// As [`LoopPhysics::validate`].
+    pub fn with_physics(mut self, physics: LoopPhysics) -> Result<Self, crate::ControlError> {
+        physics.validate()?;
+        self.law = self.law.with_compensation(physics.compensation);
+        self.physics = physics;
+        Ok(self)
+    }
+
+    /// The state machine (its switch history after a run).
+    pub fn fsm(&self) -> &GaitStateMachine {
+        &self.fsm
+    }
+
+    /// The physics options.
+    pub fn physics(&self) -> &LoopPhysics {
+        &self.physics
+    }
+
+    /// Every FSM switch of the run so far with its torque record.
+    pub fn switch_log(&self) -> &[SwitchRecord] {
+        &self.switch_log
+    }
+
+    /// `max |u_i|` over accepted step ends so far (N, N m).
+    pub fn peak_abs_u(&self) -> [f64; 4] {
+        self.peak_abs_u
+    }
+
+    /// Per joint, the largest share of its drive's torque cap the delivered
+    /// command used at an accepted step end, `max |u_drive(q)| / cap(q)`
+    /// (1 = at the cap; 0 without limits).
+    pub fn peak_limit_use(&self) -> [f64; 4] {
+        self.peak_limit_use
+    }
+
+    /// Updates the peak command and the peak share of the torque caps.
+    fn track_peaks(&mut self, u: &Vector4<f64>, q: &Vector4<f64>) {
+        for j in 0..4 {
+            self.peak_abs_u[j] = self.peak_abs_u[j].max(u[j].abs());
+        }
+        if let Some(limits) = self.physics.limits {
+            for (j, l) in limits.joints.iter().enumerate() {
+                let share = l.drive_torque(u[j], q[j]).abs() / l.caps_at(q[j]).0;
+                self.peak_limit_use[j] = self.peak_limit_use[j].max(share);
+            }
+        }
+    }
+
+    /// The first drive limit exceeded (the run stops there), if any.
+    pub fn violation(&self) -> Option<LimitViolation> {
+        self.violation
+    }
+
+    /// Whether the FSM would switch on this sample (nothing changes).
+    pub(super) fn would_switch(&self, input: &ControlInput<'_>) -> bool {
+        let s = self.sensing.signals(input.q.as_slice(), input.qd.as_slice(), input.forces);
+        self.fsm.would_switch(input.t, &s)
+    }
+
+    /// The law's command (before limits) and `z'`, with `z + offset`.
+    fn command(&self, input: &ControlInput<'_>, state: &[f64], z_dot: &mut [f64]) -> Vector4<f64> {
+        self.command_held(input, state, &[], z_dot)
+    }
+
+    /// [`Self::command`] with the compensators held by the fractions `hold`
+    /// ([`ControlLaw::evaluate_held`]).
+    fn command_held(
+        &self,
+        input: &ControlInput<'_>,
+        state: &[f64],
+        hold: &[f64],
+        z_dot: &mut [f64],
+    ) -> Vector4<f64> {
+        let mut w = self.work.borrow_mut();
+        let (work, refs) = &mut *w;
+        let (rq, rest) = refs.split_at_mut(4);
+        let (rqd, rqdd) = rest.split_at_mut(4);
+        self.reference.sample(input.t, rq, rqd, rqdd);
+        let te = input.external_torque_te();
+        let z = [state[0] + self.z_offset[0], state[1] + self.z_offset[1]];
+        let mut u = Vector4::zeros();
+        self.law.evaluate_held(
+            &self.nominal,
+            &self.gain_sets[self.fsm.state().index()],
+            input.q.as_slice(),
+            input.qd.as_slice(),
+            Desired { q: rq, qd: rqd, qdd: rqdd },
+            &z,
+            te.as_slice(),
+            hold,
+            u.as_mut_slice(),
+            z_dot,
+            work,
+        );
+        u
+    }
+
+    /// The first limit `u` (unsaturated) or `q'` exceeds, by the policy.
+    fn check_limits(
+        &self,
+        t_s: f64,
+        u: &Vector4<f64>,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+    ) -> Option<LimitViolation> {
+        let limits = self.physics.limits?;
+        for (j, l) in limits.joints.iter().enumerate() {
+            let v = |quantity, value: f64, limit| LimitViolation {
+                t_s,
+                joint: j,
+                quantity,
+                value,
+                limit,
+            };
+            if let Some(e) = &l.envelope {
+                if q[j] < e.angle_min_rad {
+                    return Some(v(LimitQuantity::Angle, q[j], e.angle_min_rad));
+                }
+                if q[j] > e.angle_max_rad {
+                    return Some(v(LimitQuantity::Angle, q[j], e.angle_max_rad));
+                }
+            }
+            let (torque_cap, speed_cap) = l.caps_at(q[j]);
+            if qd[j].abs() > speed_cap {
+                return Some(v(LimitQuantity::Speed, qd[j].abs(), speed_cap));
+            }
+            if limits.policy == crate::physics::LimitPolicy::Infeasible {
+                let drive = l.drive_torque(u[j], q[j]);
+                if drive.abs() > torque_cap {
+                    return Some(v(LimitQuantity::Torque, drive.abs(), torque_cap));
+                }
+                if (drive * qd[j]).abs() > l.peak_power_w {
+                    return Some(v(LimitQuantity::Power, (drive * qd[j]).abs(), l.peak_power_w));
+                }
+            }
+        }
+        None
+    }
+}
+
+impl RobotControlLaw for SwitchedController<'_> {
+    fn state_dim(&self) -> usize {
+        if self.physics.knee_energy_split { CONTROLLER_STATES } else { KNEE_SPLIT_START }
+    }
+
+    /// `z` on the impedance manifold `r = 0` for the initial error; the
+    /// energy accumulators at zero.
+    fn initial_state(&self, input: &ControlInput<'_>, state: &mut [f64]) {
+        let (mut q, mut qd, mut qdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        self.reference.sample(input.t, &mut q, &mut qd, &mut qdd);
+        let gains = &self.gain_sets[self.fsm.state().index()];
+        for j in 0..2 {
+            let i = 2 + j;
+            state[j] = self.law.z_on_manifold(gains, j, input.q[i] - q[i], input.qd[i] - qd[i])
+                - self.z_offset[j];
+        }
+        state[KNEE_SPLIT_START..].fill(0.0);
+    }
+
+    fn torque(
+        &self,
+        input: &ControlInput<'_>,
+        state: &[f64],
+        state_dot: &mut [f64],
+    ) -> Vector4<f64> {
+        let mut u = self.command(input, state, &mut state_dot[..2]);
+        if let Some(limits) = self.physics.limits
+            && limits.policy == crate::physics::LimitPolicy::Saturate
+        {
+            if self.physics.anti_windup == AntiWindup::ConditionalIntegration {
+                // Hold z_j while u_j is saturated and z_j' drives it further in.
+                let mut hold = [0.0; 2];
+                for (j, h) in hold.iter_mut().enumerate() {
+                    let i = 2 + j;
+                    let limit = &limits.joints[i];
+                    let excess = u[i] - limit.saturate(u[i], input.q[i], input.qd[i]);
+                    if excess * state_dot[j] < 0.0 {
+                        let cap = limit.caps_at(input.q[i]).0;
+                        *h = (excess.abs() / (ANTI_WINDUP_RAMP * cap)).min(1.0);
+                    }
+                }
+                if hold.iter().any(|&h| h != 0.0) {
+                    u = self.command_held(input, state, &hold, &mut state_dot[..2]);
+                }
+            }
+            for j in 0..4 {
+                u[j] = limits.joints[j].saturate(u[j], input.q[j], input.qd[j]);
+            }
+        }
+        if !self.physics.knee_energy_split {
+            return u;
+        }
+        // Knee energy split: u3 = (M q'' + C q' + G + R)_3 + Te_3, Te = -J^T F.
+        let qd3 = input.qd[2];
+        let (jac, f) = (input.jacobians, input.forces);
+        let te3 = -(jac.heel[(0, 2)] * f.heel.horizontal_n
+            + jac.heel[(1, 2)] * f.heel.vertical_n
+            + jac.toe[(0, 2)] * f.toe.horizontal_n
+            + jac.toe[(1, 2)] * f.toe.vertical_n);
+        let te3_vertical =
+            -(jac.heel[(1, 2)] * f.heel.vertical_n + jac.toe[(1, 2)] * f.toe.vertical_n);
+        let acc = &mut state_dot[KNEE_SPLIT_START..CONTROLLER_STATES];
+        if self.in_window {
+            acc[..3].fill(0.0);
+            acc[3] = -u[2] * qd3;
+        } else {
+            acc[0] = -(u[2] - te3) * qd3;
+            acc[1] = -te3_vertical * qd3;
+            acc[2] = -(te3 - te3_vertical) * qd3;
+            acc[3] = 0.0;
+        }
+        u
+    }
+
+    /// Steps the FSM; at a switch carries `z` by the switch rule and records
+    /// the command before and after; tracks the peak command and the limits.
+    fn after_step(&mut self, input: &ControlInput<'_>, state: &[f64]) -> ControlFlow<()> {
+        let mut scratch = [0.0; CONTROLLER_STATES];
+        let s = self.sensing.signals(input.q.as_slice(), input.qd.as_slice(), input.forces);
+        let t = input.t;
+        if self.fsm.would_switch(t, &s) {
+            let from = self.fsm.state();
+            let u_before = self.torque(input, state, &mut scratch);
+            let (mut rq, mut rqd, mut rqdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            self.reference.sample(t, &mut rq, &mut rqd, &mut rqdd);
+            let old = self.gain_sets[from.index()].clone();
+            self.fsm.update(t, &s);
+            let to = self.fsm.state();
+            let new = &self.gain_sets[to.index()];
+            for j in 0..2 {
+                let i = 2 + j;
+                let z_before = state[j] + self.z_offset[j];
+                let z_after = self.physics.switching.carry(
+                    z_before,
+                    old.impedance[j].inertia,
+                    new.impedance[j].inertia,
+                    old.lambda[i],
+                    new.lambda[i],
+                    input.q[i] - rq[i],
+                );
+                self.z_offset[j] = z_after - state[j];
+            }
+            let u_after = self.torque(input, state, &mut scratch);
+            self.window_until_s = t + self.physics.transient_window_s;
+            self.in_window = self.physics.transient_window_s > 0.0;
+            let mut acc = [0.0; 4];
+            if state.len() == CONTROLLER_STATES {
+                acc.copy_from_slice(&state[KNEE_SPLIT_START..CONTROLLER_STATES]);
+            }
+            self.switch_log.push(SwitchRecord {
+                t_s: t,
+                from,
+                to,
+                u_before: [u_before[0], u_before[1], u_before[2], u_before[3]],
+                u_after: [u_after[0], u_after[1], u_after[2], u_after[3]],
+                max_deviation_in_window: [0.0; 4],
+                knee_accumulators_j: acc,
+                window_end_s: t,
+            });
+            self.track_peaks(&u_after, input.q);
+        } else {
+            self.fsm.update(t, &s);
+            let u = self.torque(input, state, &mut scratch);
+            self.track_peaks(&u, input.q);
+            if self.in_window
+                && let Some(rec) = self.switch_log.last_mut()
+            {
+                for j in 0..4 {
+                    let d = (u[j] - rec.u_before[j]).abs();
+                    rec.max_deviation_in_window[j] = rec.max_deviation_in_window[j].max(d);
+                }
+                rec.window_end_s = t;
+                // The window closes at the first step end past its length,
+                // so no step straddles it (the step sequence is untouched).
+                self.in_window = t < self.window_until_s;
+            }
+        }
+        if self.violation.is_none() && self.physics.limits.is_some() {
+            let u = self.command(input, state, &mut scratch[..2]);
+            self.violation = self.check_limits(t, &u, input.q, input.qd);
+        }
+        if self.violation.is_some() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    }
+}
