@@ -1,0 +1,368 @@
+//! The stride set-up and its closed-loop run.
+
+use hiprobot_dynamics::RobotModel;
+use hiprobot_dynamics::contact::GroundContact;
+use hiprobot_dynamics::kinematics::foot_kinematics;
+use nalgebra::Vector4;
+
+use super::{StrideFailure, StrideRun};
+use crate::cost::{StrideCost, StrideSamples, StrideTargets, stride_cost};
+use crate::error::ControlError;
+use crate::fsm::{GaitState, TransitionTable};
+use crate::hip::{
+    HipSensing, Integration, LoopSettings, LoopStats, SwitchedController, TreadmillContact,
+    simulate_closed_loop,
+};
+use crate::physics::LoopPhysics;
+use crate::reference::SampledReference;
+use crate::robust::{ControlLaw, RobustTerm};
+use crate::sim::Reference;
+use crate::switched::{HipGains, SwitchedGains};
+
+/// Everything of a Chapter V stride simulation except the 50 gains.
+///
+/// A set-up from a gait trial comes from `studies::chapter5::stride_from_trial`
+/// (reference, fitted contact, GRF, reference knee energy); [`demo_setup`](super::demo_setup)
+/// is a closed-form one for tests. The same gains on the same set-up give
+/// the same stride to the bit, and [`StrideSetup::cost`] is the cost (5.21)
+/// of [`StrideSetup::simulate`]'s run:
+/// ```
+/// use controllers::stride::demo_setup;
+/// use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+/// let setup = demo_setup(None)?;
+/// let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP)?;
+/// let run = setup.simulate(&gains)?;
+/// assert!(run.failure.is_none(), "{:?}", run.failure);
+/// assert_eq!(setup.cost(&gains)?.cost.to_bits(), run.cost.cost.to_bits());
+/// # Ok::<(), controllers::ControlError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct StrideSetup {
+    /// The simulated robot (true plant).
+    pub plant: RobotModel,
+    /// The controller's model: its Θ is Θ0 of (5.18).
+    pub nominal: RobotModel,
+    /// Ground contact (novel model of Ch. IV).
+    pub contact: TreadmillContact,
+    /// Reference q1..q4 over one stride, uniformly sampled.
+    pub reference: SampledReference,
+    /// Measured vertical GRF at the reference samples (N).
+    pub grf_reference_n: Vec<f64>,
+    /// Reference energy absorbed at the knee, `-∫ P_knee dt` (J).
+    pub reference_energy_j: f64,
+    /// FSM transitions.
+    pub table: TransitionTable,
+    /// Robot coordinates -> FSM signals.
+    pub sensing: HipSensing,
+    /// ρ, ε of (5.19).
+    pub robust: RobustTerm,
+    /// Fixed hip gains (Table XV).
+    pub hip: HipGains,
+    /// How the closed loop is integrated (default
+    /// [`Integration::chapter5`]: error-controlled ROS34PW2).
+    pub integration: Integration,
+    /// FSM state at the first sample; `None` classifies the first sample.
+    pub initial_state: Option<GaitState>,
+    /// Switching rule, `T_IC` rows and drive limits (default
+    /// [`LoopPhysics::chapter5`]; [`LoopPhysics::as_built`] is the loop of
+    /// the first Chapter V runs).
+    pub physics: LoopPhysics,
+}
+
+/// What the knee energy term of (5.21) is compared with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum E3Target {
+    /// The human's knee energy from gait-lab inverse dynamics (what the
+    /// thesis' (5.21) means; the default).
+    #[default]
+    HumanInverseDynamics,
+    /// The robot's own inverse dynamics along the reference, no ground force.
+    RobotWithoutGround,
+    /// The robot's inverse dynamics along the reference with the contact
+    /// model's force along the reference kinematics.
+    RobotWithContactModel,
+}
+
+impl StrideSetup {
+    /// Checks the setup: uniform reference sampling, GRF length, substeps.
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidReference`] or [`ControlError::InvalidParameter`].
+    pub fn validate(&self) -> Result<f64, ControlError> {
+        let t = self.reference.time_s();
+        crate::error::check_len("grf_reference_n", t.len(), self.grf_reference_n.len())?;
+        let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+        if let Some(k) = t.windows(2).position(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt) {
+            return Err(ControlError::InvalidReference {
+                reason: format!(
+                    "reference samples are not uniform at sample {} (dt = {dt} s)",
+                    k + 1
+                ),
+            });
+        }
+        if let Integration::Fixed { substeps: 0, .. }
+        | Integration::Fixed { jacobian_every: 0, .. } = self.integration
+        {
+            return Err(ControlError::InvalidParameter {
+                parameter: "substeps / jacobian_every".into(),
+                value: 0.0,
+                reason: "must be >= 1",
+            });
+        }
+        if let Integration::Adaptive(crate::hip::Tolerances {
+            switch_location_s: Some(tau), ..
+        }) = self.integration
+            && !(tau.is_finite() && tau > 0.0)
+        {
+            return Err(ControlError::InvalidParameter {
+                parameter: "switch_location_s".into(),
+                value: tau,
+                reason: "must be finite and > 0",
+            });
+        }
+        if !self.reference_energy_j.is_finite() {
+            return Err(ControlError::InvalidReference {
+                reason: "reference energy is not finite".into(),
+            });
+        }
+        Ok(dt)
+    }
+
+    /// Reference knee and ankle angles at the samples.
+    pub fn q_reference(&self, joint: usize) -> &[f64] {
+        self.reference.positions(joint)
+    }
+
+    /// The FSM state matching the first reference sample (ground forces from
+    /// the contact model at the reference posture and velocity).
+    pub fn classify_first_sample(&self) -> GaitState {
+        let t0 = self.reference.time_s()[0];
+        let (mut q, mut qd, mut qdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        self.reference.sample(t0, &mut q, &mut qd, &mut qdd);
+        let foot = foot_kinematics(self.plant.params(), &Vector4::from(q), &Vector4::from(qd));
+        let mut s = [0.0; 2];
+        self.contact.initial_state(&foot, &mut s);
+        let mut sd = [0.0; 2];
+        let forces = self.contact.forces(t0, &foot, &s, &mut sd);
+        self.table.classify(&self.sensing.signals(&q, &qd, &forces))
+    }
+
+    /// Simulates one stride with `gains`. A diverging simulation is not an
+    /// error: it returns a run with `cost = +inf` and `failure` set. A run
+    /// whose ROS34PW2 step underflows is integrated again with
+    /// [`crate::hip::Tolerances::ros2_fallback`] (`stats.fell_back_to_ros2`); the fallback
+    /// lives here, not in [`crate::hip::simulate_closed_loop`], because only
+    /// here is the controller built afresh for a second run.
+    ///
+    /// # Errors
+    /// Only for an invalid setup (see [`StrideSetup::validate`]).
+    pub fn simulate(&self, gains: &SwitchedGains) -> Result<StrideRun, ControlError> {
+        let (first, failure) = self.simulate_with(gains, self.integration)?;
+        let fallback = match (failure, self.integration) {
+            (Some(ode::OdeError::StepSizeTooSmall { .. }), Integration::Adaptive(tol)) => {
+                tol.ros2_fallback()
+            }
+            _ => None,
+        };
+        match fallback {
+            Some(tol) => {
+                let (mut run, _) = self.simulate_with(gains, Integration::Adaptive(tol))?;
+                run.stats.fell_back_to_ros2 = true;
+                Ok(run)
+            }
+            None => Ok(first),
+        }
+    }
+
+    /// [`Self::simulate`] with `integration`, without the ROS2 fallback;
+    /// also the integrator's error if that is why the run failed.
+    fn simulate_with(
+        &self,
+        gains: &SwitchedGains,
+        integration: Integration,
+    ) -> Result<(StrideRun, Option<ode::OdeError>), ControlError> {
+        let dt = self.validate()?;
+        let t = self.reference.time_s();
+        let n = t.len();
+        let t0 = t[0];
+        let initial = self.initial_state.unwrap_or_else(|| self.classify_first_sample());
+        let law = ControlLaw::new(4, 2, self.nominal.theta().0.to_vec(), self.robust.clone())?;
+        let mut controller = SwitchedController::new(
+            law,
+            self.nominal,
+            gains.gain_sets(),
+            &self.reference,
+            self.sensing,
+            self.table.clone(),
+            initial,
+            t0,
+        )?
+        .with_physics(self.physics)?;
+        let (mut q0, mut qd0, mut qdd0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        self.reference.sample(t0, &mut q0, &mut qd0, &mut qdd0);
+        let settings = LoopSettings {
+            record_interval_s: dt,
+            records: n - 1,
+            integration,
+            stop_on_ankle_jump_rad: Some(crate::cost::MAX_ANKLE_JUMP_RAD),
+        };
+        let result = simulate_closed_loop(
+            &self.plant,
+            &self.contact,
+            &mut controller,
+            t0,
+            &Vector4::from(q0),
+            &Vector4::from(qd0),
+            &settings,
+        );
+        let switches = controller.fsm().switches().to_vec();
+        let (record, stats) = match result {
+            Ok((r, stats)) if r.len() == n => (r, stats),
+            Ok((r, stats)) if r.len() < n => {
+                let t_s = r.last().map_or(t0, |s| s.t_s);
+                let why = match controller.violation() {
+                    Some(v) => StrideFailure::LimitExceeded(v),
+                    None => StrideFailure::AnkleJump { t_s },
+                };
+                let mut run = self.failed_run(stats, switches, why);
+                run.switch_log = controller.switch_log().to_vec();
+                run.peak_torque_nm = controller.peak_abs_u();
+                run.peak_limit_use = controller.peak_limit_use();
+                return Ok((run, None));
+            }
+            Ok((r, _)) => {
+                return Err(ControlError::InvalidReference {
+                    reason: format!("recorded {} samples for {n} reference samples", r.len()),
+                });
+            }
+            Err(ControlError::Simulation { t_s, source }) => {
+                let why = StrideFailure::from_ode(&source, t_s);
+                return Ok((self.failed_run(LoopStats::default(), switches, why), Some(source)));
+            }
+            Err(e) => return Err(e),
+        };
+        let mut q: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
+        let mut u: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
+        let mut heel = Vec::with_capacity(n);
+        let mut toe = Vec::with_capacity(n);
+        let mut grf = Vec::with_capacity(n);
+        let mut absorbed = Vec::with_capacity(n);
+        let mut state = Vec::with_capacity(n);
+        for s in &record {
+            for j in 0..4 {
+                q[j].push(s.q[j]);
+                u[j].push(s.u[j]);
+            }
+            heel.push(s.heel_vertical_n);
+            toe.push(s.toe_vertical_n);
+            grf.push(s.heel_vertical_n + s.toe_vertical_n);
+            absorbed.push(-s.actuator_work_j[2]);
+            state.push(s.state.index());
+        }
+        let delta_e3 = absorbed[n - 1] - absorbed[0];
+        let cost = stride_cost(
+            &StrideSamples {
+                q3_rad: &q[2],
+                q4_rad: &q[3],
+                grf_vertical_n: &grf,
+                delta_e3_j: delta_e3,
+            },
+            &StrideTargets {
+                q3_rad: self.reference.positions(2),
+                q4_rad: self.reference.positions(3),
+                grf_vertical_n: &self.grf_reference_n,
+                reference_energy_j: self.reference_energy_j,
+            },
+        )?;
+        let never_left_swing =
+            self.grf_reference_n.iter().any(|&g| g > crate::fsm::HEEL_LOAD_THRESHOLD_N)
+                && switches
+                    .iter()
+                    .all(|(_, s)| matches!(s, GaitState::SwingFlexion | GaitState::SwingExtension));
+        let failure = if cost.diverged {
+            let jump =
+                q[3].windows(2).position(|w| (w[1] - w[0]).abs() > crate::cost::MAX_ANKLE_JUMP_RAD);
+            Some(match jump {
+                Some(k) => StrideFailure::AnkleJump { t_s: t[k + 1] },
+                None => StrideFailure::NonFiniteSample,
+            })
+        } else if never_left_swing {
+            Some(StrideFailure::NeverLeftSwing)
+        } else {
+            None
+        };
+        let cost = if failure.is_some() { StrideCost::diverged() } else { cost };
+        let switch_log = controller.switch_log().to_vec();
+        let knee_energy = (failure.is_none() && self.physics.knee_energy_split).then(|| {
+            let last = &record[n - 1];
+            let total = -(last.actuator_work_j[2] - record[0].actuator_work_j[2]);
+            self.knee_energy_report(initial, &switch_log, last.knee_split_j, total, t0, t[n - 1])
+        });
+        let run = StrideRun {
+            time_s: t.to_vec(),
+            q,
+            u,
+            heel_vertical_n: heel,
+            toe_vertical_n: toe,
+            grf_vertical_n: grf,
+            knee_absorbed_j: absorbed,
+            state,
+            switches,
+            stats,
+            failure,
+            cost,
+            peak_torque_nm: controller.peak_abs_u(),
+            peak_limit_use: controller.peak_limit_use(),
+            switch_log,
+            knee_energy,
+        };
+        Ok((run, None))
+    }
+
+    /// The same setup with the E3 target of (5.21) set to `target`;
+    /// `human_reference_energy_j` is the human inverse dynamics' value
+    /// (the bundled stride's `reference_energy_j`, which (5.21) means: the
+    /// thesis' `∫ P3,ref dt` is the reference subject's knee power).
+    pub fn with_e3_target(mut self, target: E3Target, human_reference_energy_j: f64) -> Self {
+        self.reference_energy_j = match target {
+            E3Target::HumanInverseDynamics => human_reference_energy_j,
+            E3Target::RobotWithoutGround => self.reference_energy_robot().without_ground_j,
+            E3Target::RobotWithContactModel => self.reference_energy_robot().with_contact_model_j,
+        };
+        self
+    }
+
+    fn failed_run(
+        &self,
+        stats: LoopStats,
+        switches: Vec<(f64, GaitState)>,
+        why: StrideFailure,
+    ) -> StrideRun {
+        StrideRun {
+            time_s: self.reference.time_s().to_vec(),
+            q: vec![Vec::new(); 4],
+            u: vec![Vec::new(); 4],
+            heel_vertical_n: Vec::new(),
+            toe_vertical_n: Vec::new(),
+            grf_vertical_n: Vec::new(),
+            knee_absorbed_j: Vec::new(),
+            state: Vec::new(),
+            switches,
+            stats,
+            cost: StrideCost::diverged(),
+            failure: Some(why),
+            switch_log: Vec::new(),
+            peak_torque_nm: [0.0; 4],
+            peak_limit_use: [0.0; 4],
+            knee_energy: None,
+        }
+    }
+
+    /// The cost terms of one stride (`+inf` when diverged).
+    ///
+    /// # Errors
+    /// As [`StrideSetup::simulate`].
+    pub fn cost(&self, gains: &SwitchedGains) -> Result<StrideCost, ControlError> {
+        Ok(self.simulate(gains)?.cost)
+    }
+}
