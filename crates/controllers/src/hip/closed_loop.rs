@@ -1,8 +1,12 @@
 //! The closed-loop run: integration, FSM updates between steps, records.
 
+use std::ops::Range;
+
 use hiprobot_dynamics::RobotModel;
 use hiprobot_dynamics::contact::GroundContact;
-use hiprobot_dynamics::simulate::ControlLaw as RobotControlLaw;
+use hiprobot_dynamics::simulate::{
+    ClosedLoopSystem, ControlLaw as RobotControlLaw, SensedState, StateLayout,
+};
 use nalgebra::Vector4;
 
 use crate::fsm::GaitState;
@@ -92,28 +96,7 @@ pub fn simulate_closed_loop<C: GroundContact>(
     qd0: &Vector4<f64>,
     settings: &LoopSettings,
 ) -> Result<(Vec<LoopSample>, LoopStats), crate::ControlError> {
-    use hiprobot_dynamics::simulate::{ClosedLoopSystem, SensedState, StateLayout};
-    let sim_err = |t_s: f64, source: ode::OdeError| crate::ControlError::Simulation { t_s, source };
-    let invalid = |parameter: &str, value: f64, reason| crate::ControlError::InvalidParameter {
-        parameter: parameter.into(),
-        value,
-        reason,
-    };
-    let dt = settings.record_interval_s;
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(invalid("record_interval_s", dt, "must be finite and > 0"));
-    }
-    if let Integration::Fixed { substeps, jacobian_every } = settings.integration
-        && (substeps == 0 || jacobian_every == 0)
-    {
-        return Err(invalid("substeps / jacobian_every", 0.0, "must be >= 1"));
-    }
-    if let Integration::Adaptive(Tolerances { switch_location_s: Some(tau), .. }) =
-        settings.integration
-        && !(tau.is_finite() && tau > 0.0)
-    {
-        return Err(invalid("switch_location_s", tau, "must be finite and > 0"));
-    }
+    validate_settings(settings)?;
     let (mut y, layout) = {
         let sys = ClosedLoopSystem::new(model, contact, &*controller);
         let y = sys.initial_state(t0_s, q0, qd0).map_err(|e| {
@@ -121,37 +104,126 @@ pub fn simulate_closed_loop<C: GroundContact>(
         })?;
         (y, sys.layout())
     };
-    // The controller's knee-split accumulators feed nothing back either.
-    let split = if layout.controller_len == CONTROLLER_STATES {
-        layout.controller_start + KNEE_SPLIT_START..layout.dim()
-    } else {
-        layout.dim()..layout.dim()
+    let mut run = LoopRun::new(model, contact, layout, settings);
+    if let (Some(s), _) = run.observe(t0_s, &y, controller, false, true) {
+        run.out.push(s);
+    }
+    let stats = match settings.integration {
+        Integration::Fixed { substeps, jacobian_every } => {
+            run.fixed(controller, t0_s, &mut y, substeps, jacobian_every)?
+        }
+        Integration::Adaptive(tol) => run.adaptive(controller, t0_s, &y, tol)?,
     };
-    let columns: Vec<bool> =
-        (0..layout.dim()).map(|i| layout.feeds_back(i) && !split.contains(&i)).collect();
-    let mut out = Vec::with_capacity(settings.records + 1);
-    let mut scratch = vec![0.0; layout.contact_len.max(layout.controller_len)];
-    let (ce, ke) = (layout.controller_start, layout.dim());
-    // Evaluates the controller's view at (t, y): forces, u; optionally steps the FSM.
-    let mut observe = |t: f64,
-                       y: &[f64],
-                       controller: &mut SwitchedController<'_>,
-                       step_fsm: bool,
-                       record: bool| {
-        let sensed =
-            SensedState::at(model, contact, &layout, t, y, &mut scratch[..layout.contact_len]);
+    Ok((run.out, stats))
+}
+
+/// The typed error for an invalid [`LoopSettings`] field.
+fn invalid_setting(parameter: &str, value: f64, reason: &'static str) -> crate::ControlError {
+    crate::ControlError::InvalidParameter { parameter: parameter.into(), value, reason }
+}
+
+/// The integrator's error at `t_s` as the loop's error.
+fn sim_err(t_s: f64, source: ode::OdeError) -> crate::ControlError {
+    crate::ControlError::Simulation { t_s, source }
+}
+
+/// Checks the record interval, the fixed-step counts and the switch location.
+fn validate_settings(settings: &LoopSettings) -> Result<(), crate::ControlError> {
+    let dt = settings.record_interval_s;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(invalid_setting("record_interval_s", dt, "must be finite and > 0"));
+    }
+    if let Integration::Fixed { substeps, jacobian_every } = settings.integration
+        && (substeps == 0 || jacobian_every == 0)
+    {
+        return Err(invalid_setting("substeps / jacobian_every", 0.0, "must be >= 1"));
+    }
+    if let Integration::Adaptive(Tolerances { switch_location_s: Some(tau), .. }) =
+        settings.integration
+        && !(tau.is_finite() && tau > 0.0)
+    {
+        return Err(invalid_setting("switch_location_s", tau, "must be finite and > 0"));
+    }
+    Ok(())
+}
+
+/// One closed-loop run in progress: the plant, the state layout, the
+/// Jacobian columns that feed back, the recorded samples and scratch space
+/// for the controller's view between steps.
+struct LoopRun<'a, C: GroundContact> {
+    model: &'a RobotModel,
+    contact: &'a C,
+    settings: &'a LoopSettings,
+    layout: StateLayout,
+    /// The controller's knee-split accumulators (empty without the split).
+    split: Range<usize>,
+    /// Jacobian columns evaluated: states that feed back.
+    columns: Vec<bool>,
+    scratch: Vec<f64>,
+    out: Vec<LoopSample>,
+}
+
+impl<'a, C: GroundContact> LoopRun<'a, C> {
+    fn new(
+        model: &'a RobotModel,
+        contact: &'a C,
+        layout: StateLayout,
+        settings: &'a LoopSettings,
+    ) -> Self {
+        // The controller's knee-split accumulators feed nothing back either.
+        let split = if layout.controller_len == CONTROLLER_STATES {
+            layout.controller_start + KNEE_SPLIT_START..layout.dim()
+        } else {
+            layout.dim()..layout.dim()
+        };
+        let columns: Vec<bool> =
+            (0..layout.dim()).map(|i| layout.feeds_back(i) && !split.contains(&i)).collect();
+        Self {
+            model,
+            contact,
+            settings,
+            layout,
+            split,
+            columns,
+            scratch: vec![0.0; layout.contact_len.max(layout.controller_len)],
+            out: Vec::with_capacity(settings.records + 1),
+        }
+    }
+
+    /// Evaluates the controller's view at `(t, y)`: forces, `u`; with
+    /// `step_fsm` steps the FSM, with `record` returns the sample. Neither:
+    /// a peek, whether the FSM would switch here. Also returns whether the
+    /// FSM state changed.
+    fn observe(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        controller: &mut SwitchedController<'_>,
+        step_fsm: bool,
+        record: bool,
+    ) -> (Option<LoopSample>, bool) {
+        let layout = &self.layout;
+        let (ce, ke) = (layout.controller_start, layout.dim());
+        let sensed = SensedState::at(
+            self.model,
+            self.contact,
+            layout,
+            t,
+            y,
+            &mut self.scratch[..layout.contact_len],
+        );
         let forces = sensed.forces;
         let input = sensed.input(t);
         let before = controller.fsm().state();
         if !step_fsm && !record {
-            // A peek: would the FSM switch here?
             return (None, controller.would_switch(&input));
         }
         if step_fsm {
             let _ = controller.after_step(&input, &y[ce..ke]);
         }
         let sample = record.then(|| {
-            let u = controller.torque(&input, &y[ce..ke], &mut scratch[..layout.controller_len]);
+            let u =
+                controller.torque(&input, &y[ce..ke], &mut self.scratch[..layout.controller_len]);
             let w = StateLayout::ACTUATOR_WORK;
             LoopSample {
                 t_s: t,
@@ -171,139 +243,168 @@ pub fn simulate_closed_loop<C: GroundContact>(
             }
         });
         (sample, controller.fsm().state() != before)
-    };
-    if let (Some(s), _) = observe(t0_s, &y, controller, false, true) {
-        out.push(s);
     }
-    // Pushes a recorded sample; true when the ankle rule says stop.
-    let push = |out: &mut Vec<LoopSample>, s: LoopSample| {
-        let jumped = match (settings.stop_on_ankle_jump_rad, out.last()) {
+
+    /// Pushes a recorded sample; true when the ankle rule says stop.
+    fn push(&mut self, s: LoopSample) -> bool {
+        let jumped = match (self.settings.stop_on_ankle_jump_rad, self.out.last()) {
             (Some(max), Some(prev)) => (s.q[3] - prev.q[3]).abs() > max,
             _ => false,
         };
-        out.push(s);
+        self.out.push(s);
         jumped
-    };
-    let mut stats = LoopStats { min_step_s: f64::INFINITY, ..LoopStats::default() };
-    match settings.integration {
-        Integration::Fixed { substeps, jacobian_every } => {
-            let mut stepper = ode::Ros2::new(y.len(), jacobian_every)
-                .with_jacobian_columns(&columns)
-                .map_err(|e| sim_err(t0_s, e))?;
-            let h = dt / substeps as f64;
-            'records: for k in 0..settings.records {
-                for m in 0..substeps {
-                    let t = t0_s + (k * substeps + m) as f64 * h;
-                    {
-                        let sys = ClosedLoopSystem::new(model, contact, &*controller);
-                        stepper.step(&sys, t, &mut y, h).map_err(|e| sim_err(t, e))?;
-                    }
-                    let t_next = t0_s + (k * substeps + m + 1) as f64 * h;
-                    let record = m + 1 == substeps;
-                    let (sample, switched) = observe(t_next, &y, controller, true, record);
-                    if switched {
-                        stepper.invalidate();
-                    }
-                    if let Some(s) = sample
-                        && push(&mut out, s)
-                    {
-                        break 'records;
-                    }
-                    if controller.violation().is_some() {
-                        break 'records;
-                    }
+    }
+
+    /// [`Integration::Fixed`]: `substeps` equal ROS2 steps per record
+    /// interval, the FSM stepped after each.
+    fn fixed(
+        &mut self,
+        controller: &mut SwitchedController<'_>,
+        t0_s: f64,
+        y: &mut [f64],
+        substeps: usize,
+        jacobian_every: usize,
+    ) -> Result<LoopStats, crate::ControlError> {
+        let (model, contact) = (self.model, self.contact);
+        let mut stepper = ode::Ros2::new(y.len(), jacobian_every)
+            .with_jacobian_columns(&self.columns)
+            .map_err(|e| sim_err(t0_s, e))?;
+        let h = self.settings.record_interval_s / substeps as f64;
+        'records: for k in 0..self.settings.records {
+            for m in 0..substeps {
+                let t = t0_s + (k * substeps + m) as f64 * h;
+                {
+                    let sys = ClosedLoopSystem::new(model, contact, &*controller);
+                    stepper.step(&sys, t, y, h).map_err(|e| sim_err(t, e))?;
+                }
+                let t_next = t0_s + (k * substeps + m + 1) as f64 * h;
+                let record = m + 1 == substeps;
+                let (sample, switched) = self.observe(t_next, y, controller, true, record);
+                if switched {
+                    stepper.invalidate();
+                }
+                if let Some(s) = sample
+                    && self.push(s)
+                {
+                    break 'records;
+                }
+                if controller.violation().is_some() {
+                    break 'records;
                 }
             }
-            stats.accepted_steps = out.len().saturating_sub(1) * substeps;
-            stats.rhs_calls = stepper.rhs_calls();
-            stats.jacobians = stepper.jacobian_evaluations();
-            stats.min_step_s = h;
         }
-        Integration::Adaptive(tol) => {
-            // The integrator's RMS error norm averages over every state; the
-            // knee-split accumulators contribute zero to it (tolerance
-            // UNCONTROLLED_ATOL), so the tolerances are scaled by
-            // sqrt(controlled / all) to keep the norm over the controlled
-            // states, and the step sequence, what they give without them.
-            let controlled = layout.dim() - split.len();
-            let norm_scale = (controlled as f64 / layout.dim() as f64).sqrt();
-            let atol: Vec<f64> = tol
-                .atol(&layout)
-                .into_iter()
-                .map(|a| if a < UNCONTROLLED_ATOL { a * norm_scale } else { a })
-                .collect();
-            let options = ode::RosenbrockOptions {
-                rtol: tol.rtol * norm_scale,
-                atol,
-                initial_step_s: (dt / 10.0).min(tol.max_step_s),
-                max_step_s: tol.max_step_s,
-                max_steps: tol.max_steps,
-                jacobian_every: tol.jacobian_every,
-            };
-            let mut ros = {
-                let sys = ClosedLoopSystem::new(model, contact, &*controller);
-                ode::AdaptiveRosenbrock::new(&sys, t0_s, &y, tol.method.ode(), options)
-                    .map_err(|e| sim_err(t0_s, e))?
-                    .with_jacobian_columns(&columns)
-                    .map_err(|e| sim_err(t0_s, e))?
-            };
-            // While a switch is being located: the end of the undone step.
-            let mut locating_until: Option<f64> = None;
-            'records: for k in 1..=settings.records {
-                let t_record = t0_s + k as f64 * dt;
-                while ros.t() < t_record {
-                    let mut target = t_record;
-                    if tol.switch_location_s.is_some() {
-                        let dwell_end = controller.fsm().dwell_ends_at_s();
-                        if dwell_end > ros.t() && dwell_end < target {
-                            target = dwell_end;
-                        }
-                    }
-                    {
-                        let sys = ClosedLoopSystem::new(model, contact, &*controller);
-                        let t = ros.t();
-                        ros.step(&sys, target).map_err(|e| sim_err(t, e))?;
-                    }
-                    stats.min_step_s = stats.min_step_s.min(ros.last_step_s());
-                    // (Once locating, steps are <= tau, or up to 1.1 tau when
-                    // stretched to land on a record time: never undone again.)
-                    if let Some(tau) = tol.switch_location_s
-                        && locating_until.is_none()
-                        && ros.last_step_s() > tau
-                        && observe(ros.t(), ros.y(), controller, false, false).1
-                    {
-                        // The step crossed a switch: redo it in steps <= tau.
-                        locating_until = Some(ros.t());
-                        ros.undo_last_step();
-                        ros.set_max_step_s(tau).map_err(|e| sim_err(ros.t(), e))?;
-                        continue;
-                    }
-                    let record = ros.t() >= t_record;
-                    let (sample, switched) = observe(ros.t(), ros.y(), controller, true, record);
-                    if switched {
-                        ros.invalidate_jacobian();
-                    }
-                    if let Some(until) = locating_until
-                        && (switched || ros.t() >= until)
-                    {
-                        locating_until = None;
-                        ros.set_max_step_s(tol.max_step_s).map_err(|e| sim_err(ros.t(), e))?;
-                    }
-                    if let Some(s) = sample
-                        && push(&mut out, s)
-                    {
-                        break 'records;
-                    }
-                    if controller.violation().is_some() {
-                        break 'records;
-                    }
-                }
-            }
-            stats.accepted_steps = ros.accepted_steps();
-            stats.rejected_steps = ros.rejected_steps();
-            stats.rhs_calls = ros.rhs_calls();
-            stats.jacobians = ros.jacobian_evaluations();
+        Ok(LoopStats {
+            accepted_steps: self.out.len().saturating_sub(1) * substeps,
+            rhs_calls: stepper.rhs_calls(),
+            jacobians: stepper.jacobian_evaluations(),
+            min_step_s: h,
+            ..LoopStats::default()
+        })
+    }
+
+    /// The integrator options of [`Integration::Adaptive`] for this loop.
+    ///
+    /// The integrator's RMS error norm averages over every state; the
+    /// knee-split accumulators contribute zero to it (tolerance
+    /// `UNCONTROLLED_ATOL`), so the tolerances are scaled by
+    /// sqrt(controlled / all) to keep the norm over the controlled states,
+    /// and the step sequence, what they give without them.
+    fn adaptive_options(&self, tol: &Tolerances) -> ode::RosenbrockOptions {
+        let layout = &self.layout;
+        let controlled = layout.dim() - self.split.len();
+        let norm_scale = (controlled as f64 / layout.dim() as f64).sqrt();
+        let atol: Vec<f64> = tol
+            .atol(layout)
+            .into_iter()
+            .map(|a| if a < UNCONTROLLED_ATOL { a * norm_scale } else { a })
+            .collect();
+        ode::RosenbrockOptions {
+            rtol: tol.rtol * norm_scale,
+            atol,
+            initial_step_s: (self.settings.record_interval_s / 10.0).min(tol.max_step_s),
+            max_step_s: tol.max_step_s,
+            max_steps: tol.max_steps,
+            jacobian_every: tol.jacobian_every,
         }
     }
-    Ok((out, stats))
+
+    /// [`Integration::Adaptive`]: error-controlled steps landing on every
+    /// record time and, with [`Tolerances::switch_location_s`], on every
+    /// dwell end, a step that crosses a switch redone in short steps.
+    fn adaptive(
+        &mut self,
+        controller: &mut SwitchedController<'_>,
+        t0_s: f64,
+        y: &[f64],
+        tol: Tolerances,
+    ) -> Result<LoopStats, crate::ControlError> {
+        let (model, contact) = (self.model, self.contact);
+        let dt = self.settings.record_interval_s;
+        let mut stats = LoopStats { min_step_s: f64::INFINITY, ..LoopStats::default() };
+        let options = self.adaptive_options(&tol);
+        let mut ros = {
+            let sys = ClosedLoopSystem::new(model, contact, &*controller);
+            ode::AdaptiveRosenbrock::new(&sys, t0_s, y, tol.method.ode(), options)
+                .map_err(|e| sim_err(t0_s, e))?
+                .with_jacobian_columns(&self.columns)
+                .map_err(|e| sim_err(t0_s, e))?
+        };
+        // While a switch is being located: the end of the undone step.
+        let mut locating_until: Option<f64> = None;
+        'records: for k in 1..=self.settings.records {
+            let t_record = t0_s + k as f64 * dt;
+            while ros.t() < t_record {
+                let mut target = t_record;
+                if tol.switch_location_s.is_some() {
+                    let dwell_end = controller.fsm().dwell_ends_at_s();
+                    if dwell_end > ros.t() && dwell_end < target {
+                        target = dwell_end;
+                    }
+                }
+                {
+                    let sys = ClosedLoopSystem::new(model, contact, &*controller);
+                    let t = ros.t();
+                    ros.step(&sys, target).map_err(|e| sim_err(t, e))?;
+                }
+                stats.min_step_s = stats.min_step_s.min(ros.last_step_s());
+                // (Once locating, steps are <= tau, or up to 1.1 tau when
+                // stretched to land on a record time: never undone again.)
+                if let Some(tau) = tol.switch_location_s
+                    && locating_until.is_none()
+                    && ros.last_step_s() > tau
+                    && self.observe(ros.t(), ros.y(), controller, false, false).1
+                {
+                    // The step crossed a switch: redo it in steps <= tau.
+                    locating_until = Some(ros.t());
+                    ros.undo_last_step();
+                    ros.set_max_step_s(tau).map_err(|e| sim_err(ros.t(), e))?;
+                    continue;
+                }
+                let record = ros.t() >= t_record;
+                let (sample, switched) = self.observe(ros.t(), ros.y(), controller, true, record);
+                if switched {
+                    ros.invalidate_jacobian();
+                }
+                if let Some(until) = locating_until
+                    && (switched || ros.t() >= until)
+                {
+                    locating_until = None;
+                    ros.set_max_step_s(tol.max_step_s).map_err(|e| sim_err(ros.t(), e))?;
+                }
+                if let Some(s) = sample
+                    && self.push(s)
+                {
+                    break 'records;
+                }
+                if controller.violation().is_some() {
+                    break 'records;
+                }
+            }
+        }
+        stats.accepted_steps = ros.accepted_steps();
+        stats.rejected_steps = ros.rejected_steps();
+        stats.rhs_calls = ros.rhs_calls();
+        stats.jacobians = ros.jacobian_evaluations();
+        Ok(stats)
+    }
 }
