@@ -19,7 +19,7 @@ use std::ops::Range;
 use crate::error::ContactError;
 use crate::filter::DerivativeFilter;
 use crate::model::{
-    ContactForces, ContactPoint, Friction, NovelModel, NovelParams, PointKinematics,
+    BeltFriction, ContactForces, ContactPoint, NovelModel, NovelParams, PointKinematics,
     vertical_force_raw,
 };
 
@@ -342,7 +342,7 @@ impl ModelVariant {
 /// ```
 /// use contact::filter::DerivativeFilter;
 /// use contact::fit::{ContactFitProblem, ModelVariant, ParameterRanges, PreparedStride, StrideInput};
-/// use contact::model::{Friction, NovelModel, NovelParams};
+/// use contact::model::{BeltFriction, NovelModel, NovelParams};
 /// use evo_opt::Problem;
 /// let n = 101;
 /// let time: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
@@ -351,7 +351,7 @@ impl ModelVariant {
 /// let (belt, zeros) = (vec![-1.0; n], vec![0.0; n]);
 /// let truth = NovelParams { threshold_m: 0.055, k_heel_n_per_m: -40_000.0, k_toe_n_per_m: -60_000.0, b_heel: 100.0, b_toe: 0.0 };
 /// let filter = DerivativeFilter::thesis();
-/// let model = NovelModel::new(truth, Friction::thesis(-1.0)?, filter)?;
+/// let model = NovelModel::new(truth, BeltFriction::thesis(-1.0)?, filter)?;
 /// let probe = StrideInput {
 ///     time_s: &time, heel_height_m: &heel, toe_height_m: &toe,
 ///     heel_horizontal_velocity_m_per_s: &belt, toe_horizontal_velocity_m_per_s: &belt,
@@ -458,7 +458,7 @@ impl ContactFitProblem {
     pub fn model(
         &self,
         x: &[f64],
-        friction: Friction,
+        friction: BeltFriction,
         filter: DerivativeFilter,
     ) -> Result<NovelModel, ContactError> {
         NovelModel::new(self.decode(x)?, friction, filter)
@@ -467,7 +467,7 @@ impl ContactFitProblem {
 
 /// Result of [`ContactFitProblem::polish`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct Polished {
+pub struct PolishedFit {
     /// Decision vector after the local search.
     pub values: Vec<f64>,
     /// Its cost (4.10) (N); never above the starting cost.
@@ -497,7 +497,7 @@ impl ContactFitProblem {
     /// # Errors
     /// [`ContactError::DecisionVectorLength`] for a vector of the wrong
     /// length; [`ContactError::Optimizer`] for one outside the box.
-    pub fn polish(&self, x0: &[f64], restarts: usize) -> Result<Polished, ContactError> {
+    pub fn polish(&self, x0: &[f64], restarts: usize) -> Result<PolishedFit, ContactError> {
         let expected = self.variant.dimension();
         if x0.len() != expected {
             return Err(ContactError::DecisionVectorLength {
@@ -507,7 +507,7 @@ impl ContactFitProblem {
             });
         }
         let p = evo_opt::polish(self, x0, &Self::polish_options(restarts))?;
-        Ok(Polished { values: p.values, cost_n: p.cost, evaluations: p.evaluations })
+        Ok(PolishedFit { values: p.values, cost_n: p.cost, evaluations: p.evaluations })
     }
 
     /// The [`evo_opt::PolishOptions`] of [`ContactFitProblem::polish`] with

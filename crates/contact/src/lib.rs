@@ -35,12 +35,12 @@
 //! # Example
 //! ```
 //! use contact::filter::DerivativeFilter;
-//! use contact::model::{ContactPoint, Friction, NovelModel, NovelParams};
+//! use contact::model::{ContactPoint, BeltFriction, NovelModel, NovelParams};
 //! let params = NovelParams {
 //!     threshold_m: 0.05, k_heel_n_per_m: -30_000.0, k_toe_n_per_m: -50_000.0,
 //!     b_heel: 100.0, b_toe: 0.0,
 //! };
-//! let model = NovelModel::new(params, Friction::thesis(-1.0)?, DerivativeFilter::thesis())?;
+//! let model = NovelModel::new(params, BeltFriction::thesis(-1.0)?, DerivativeFilter::thesis())?;
 //! // Heel 1 cm below the threshold, sinking at 0.05 m/s (filtered):
 //! // 30000 N/m * 0.01 m * (1 - 100 * 0.05^2) = 225 N.
 //! let f = model.vertical_force(ContactPoint::Heel, 0.04, 0.05);
@@ -66,5 +66,5 @@ pub mod prelude {
     pub use crate::fit::{
         ContactFitProblem, ModelVariant, ParameterRanges, PreparedStride, StrideInput,
     };
-    pub use crate::model::{Friction, NovelModel, NovelParams};
+    pub use crate::model::{BeltFriction, NovelModel, NovelParams};
 }

@@ -26,7 +26,7 @@
 //!
 //! # Horizontal force
 //! (4.3) `F_h = -|mu F_v| sign(v_point - v_belt)`: Coulomb friction against the
-//! point's slip relative to the belt surface. [`Friction`] holds `mu`, the
+//! point's slip relative to the belt surface. [`BeltFriction`] holds `mu`, the
 //! belt surface velocity in the same frame as the point's horizontal velocity
 //! (on a treadmill with x forward the surface moves backward: `-speed`), and an
 //! optional smoothing velocity that replaces `sign` by `tanh(v/v_s)` for
@@ -114,24 +114,24 @@ fn check_non_negative(parameter: &'static str, value: f64) -> Result<(), Contact
 
 /// Coulomb friction against the belt, thesis eq. (4.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Friction {
+pub struct BeltFriction {
     mu: f64,
     belt_surface_velocity_m_per_s: f64,
     smoothing_velocity_m_per_s: f64,
 }
 
-impl Friction {
+impl BeltFriction {
     /// Friction coefficient `mu` (>= 0), belt surface velocity (m/s, signed, in
     /// the frame of the points' horizontal velocity) and smoothing velocity
     /// (m/s, >= 0; 0 = the thesis' exact `sign`).
     ///
     /// # Example
     /// ```
-    /// use contact::model::Friction;
+    /// use contact::model::BeltFriction;
     /// // mu = 0.2 (Table VI), treadmill at 1 m/s with x forward.
-    /// let f = Friction::new(0.2, -1.0, 0.0).unwrap();
+    /// let f = BeltFriction::new(0.2, -1.0, 0.0).unwrap();
     /// assert!((f.horizontal_force(500.0, -0.5) + 100.0).abs() < 1e-12);
-    /// assert!(Friction::new(-0.1, 0.0, 0.0).is_err());
+    /// assert!(BeltFriction::new(-0.1, 0.0, 0.0).is_err());
     /// ```
     pub fn new(
         mu: f64,
@@ -197,7 +197,7 @@ pub struct InitialModel {
     k_heel_n_per_m: f64,
     k_toe_n_per_m: f64,
     standoff_m: f64,
-    friction: Friction,
+    friction: BeltFriction,
 }
 
 impl InitialModel {
@@ -206,7 +206,7 @@ impl InitialModel {
         k_heel_n_per_m: f64,
         k_toe_n_per_m: f64,
         standoff_m: f64,
-        friction: Friction,
+        friction: BeltFriction,
     ) -> Result<Self, ContactError> {
         check_non_negative("k_heel_n_per_m", k_heel_n_per_m)?;
         check_non_negative("k_toe_n_per_m", k_toe_n_per_m)?;
@@ -226,7 +226,7 @@ impl InitialModel {
     /// assert!((f - 300.0).abs() < 1e-9);
     /// ```
     pub fn table_vi(belt_surface_velocity_m_per_s: f64) -> Result<Self, ContactError> {
-        Self::new(30_000.0, 50_000.0, 1.03, Friction::thesis(belt_surface_velocity_m_per_s)?)
+        Self::new(30_000.0, 50_000.0, 1.03, BeltFriction::thesis(belt_surface_velocity_m_per_s)?)
     }
 
     /// Standoff (m): height of the robot's world origin above the belt.
@@ -243,7 +243,7 @@ impl InitialModel {
     }
 
     /// The friction law.
-    pub fn friction(&self) -> &Friction {
+    pub fn friction(&self) -> &BeltFriction {
         &self.friction
     }
 
@@ -317,7 +317,7 @@ pub struct NovelModel {
     params: NovelParams,
     sqrt_b_heel: f64,
     sqrt_b_toe: f64,
-    friction: Friction,
+    friction: BeltFriction,
     filter: DerivativeFilter,
 }
 
@@ -338,16 +338,16 @@ impl NovelModel {
     /// # Example
     /// ```
     /// use contact::filter::DerivativeFilter;
-    /// use contact::model::{Friction, NovelModel, NovelParams};
+    /// use contact::model::{BeltFriction, NovelModel, NovelParams};
     /// let p = NovelParams::table_ix_ab01_003();
-    /// let m = NovelModel::new(p, Friction::thesis(-1.0).unwrap(), DerivativeFilter::thesis());
+    /// let m = NovelModel::new(p, BeltFriction::thesis(-1.0).unwrap(), DerivativeFilter::thesis());
     /// assert!(m.is_ok());
     /// let bad = NovelParams { k_heel_n_per_m: 6752.0, ..p };
-    /// assert!(NovelModel::new(bad, Friction::thesis(-1.0).unwrap(), DerivativeFilter::thesis()).is_err());
+    /// assert!(NovelModel::new(bad, BeltFriction::thesis(-1.0).unwrap(), DerivativeFilter::thesis()).is_err());
     /// ```
     pub fn new(
         params: NovelParams,
-        friction: Friction,
+        friction: BeltFriction,
         filter: DerivativeFilter,
     ) -> Result<Self, ContactError> {
         check_finite("threshold_m", params.threshold_m)?;
@@ -379,7 +379,7 @@ impl NovelModel {
     }
 
     /// The friction law.
-    pub fn friction(&self) -> &Friction {
+    pub fn friction(&self) -> &BeltFriction {
         &self.friction
     }
 
@@ -495,7 +495,7 @@ mod tests {
     use approx::assert_abs_diff_eq;
 
     fn novel(p: NovelParams) -> NovelModel {
-        NovelModel::new(p, Friction::thesis(-1.0).unwrap(), DerivativeFilter::thesis()).unwrap()
+        NovelModel::new(p, BeltFriction::thesis(-1.0).unwrap(), DerivativeFilter::thesis()).unwrap()
     }
 
     fn params() -> NovelParams {
@@ -562,7 +562,8 @@ mod tests {
         let p = NovelParams { b_heel: 0.0, b_toe: 0.0, ..params() };
         let novel = novel(p);
         let initial =
-            InitialModel::new(20_000.0, 40_000.0, 1.03, Friction::thesis(-1.0).unwrap()).unwrap();
+            InitialModel::new(20_000.0, 40_000.0, 1.03, BeltFriction::thesis(-1.0).unwrap())
+                .unwrap();
         for i in 0..200 {
             let z = -0.05 + 0.0007 * i as f64;
             for point in [ContactPoint::Heel, ContactPoint::Toe] {
@@ -584,22 +585,23 @@ mod tests {
             (NovelParams { b_toe: f64::NAN, ..params() }, "b_toe"),
         ];
         for (p, name) in cases {
-            let r = NovelModel::new(p, Friction::thesis(0.0).unwrap(), DerivativeFilter::thesis());
+            let r =
+                NovelModel::new(p, BeltFriction::thesis(0.0).unwrap(), DerivativeFilter::thesis());
             assert!(
                 matches!(r, Err(ContactError::InvalidParameter { parameter, .. }) if parameter == name),
                 "{name}"
             );
         }
         assert!(matches!(
-            InitialModel::new(-1.0, 1.0, 1.03, Friction::thesis(0.0).unwrap()),
+            InitialModel::new(-1.0, 1.0, 1.03, BeltFriction::thesis(0.0).unwrap()),
             Err(ContactError::InvalidParameter { parameter: "k_heel_n_per_m", .. })
         ));
         assert!(matches!(
-            Friction::new(0.2, f64::NAN, 0.0),
+            BeltFriction::new(0.2, f64::NAN, 0.0),
             Err(ContactError::InvalidParameter { parameter: "belt_surface_velocity_m_per_s", .. })
         ));
         assert!(matches!(
-            Friction::new(0.2, 0.0, -1.0),
+            BeltFriction::new(0.2, 0.0, -1.0),
             Err(ContactError::InvalidParameter { parameter: "smoothing_velocity_m_per_s", .. })
         ));
     }
@@ -642,7 +644,7 @@ mod tests {
             for smoothing in [0.0, 0.01] {
                 let m = NovelModel::new(
                     p,
-                    Friction::new(f64::MAX, -1.0, smoothing).unwrap(),
+                    BeltFriction::new(f64::MAX, -1.0, smoothing).unwrap(),
                     DerivativeFilter::thesis(),
                 )
                 .unwrap();
@@ -667,7 +669,7 @@ mod tests {
             }
         }
         let initial =
-            InitialModel::new(f64::MAX, 0.0, 1.03, Friction::new(f64::MAX, 0.0, 0.0).unwrap())
+            InitialModel::new(f64::MAX, 0.0, 1.03, BeltFriction::new(f64::MAX, 0.0, 0.0).unwrap())
                 .unwrap();
         for &z in &extremes {
             for &v in &extremes {
@@ -679,8 +681,8 @@ mod tests {
 
     #[test]
     fn smoothed_friction_tends_to_sign() {
-        let exact = Friction::new(0.2, -1.0, 0.0).unwrap();
-        let smooth = Friction::new(0.2, -1.0, 1e-3).unwrap();
+        let exact = BeltFriction::new(0.2, -1.0, 0.0).unwrap();
+        let smooth = BeltFriction::new(0.2, -1.0, 1e-3).unwrap();
         for v in [-3.0, -1.1, -0.9, 0.5] {
             assert_abs_diff_eq!(
                 exact.horizontal_force(100.0, v),

@@ -13,7 +13,7 @@ use contact::filter::DerivativeFilter;
 use contact::fit::{
     ContactFitProblem, ModelVariant, ParameterRanges, PreparedStride, StrideInput, level_crossings,
 };
-use contact::model::{Friction, NovelModel};
+use contact::model::{BeltFriction, NovelModel};
 use evo_opt::{Pso, PsoSettings, RunOptions};
 use gait_data::data_dirs::bundled_csu_trial;
 use gait_data::readers::csu::read_csu_trial;
@@ -77,7 +77,7 @@ fn bundled_csu_to_to_stride_fits_within_15_percent_body_weight() {
     assert!(cost < 0.15 * body_weight, "cost {cost} N");
 
     let model =
-        NovelModel::new(problem.decode(&x).unwrap(), Friction::thesis(-1.0).unwrap(), filter)
+        NovelModel::new(problem.decode(&x).unwrap(), BeltFriction::thesis(-1.0).unwrap(), filter)
             .unwrap();
     let total: Vec<f64> =
         stride.simulate(&model).forces.iter().map(|f| f.total_vertical_n()).collect();

@@ -12,7 +12,7 @@
 
 use contact::filter::DerivativeFilter;
 use contact::fit::{PreparedStride, StrideInput};
-use contact::model::{FilterState, Friction, NovelModel, NovelParams, PointKinematics};
+use contact::model::{BeltFriction, FilterState, NovelModel, NovelParams, PointKinematics};
 use ode::{OdeSystem, Rk4, from_fn};
 use std::f64::consts::PI;
 
@@ -40,7 +40,7 @@ fn dynamic_state_and_sampled_fit_paths_agree() {
         b_toe: 20.0,
     };
     let model =
-        NovelModel::new(params, Friction::thesis(-1.0).unwrap(), DerivativeFilter::thesis())
+        NovelModel::new(params, BeltFriction::thesis(-1.0).unwrap(), DerivativeFilter::thesis())
             .unwrap();
 
     // Path 1: continuous state, RK4.

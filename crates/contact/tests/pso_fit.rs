@@ -10,7 +10,7 @@
 
 use contact::filter::DerivativeFilter;
 use contact::fit::{ContactFitProblem, ModelVariant, ParameterRanges, PreparedStride, StrideInput};
-use contact::model::{ContactPoint, Friction, NovelModel, NovelParams};
+use contact::model::{BeltFriction, ContactPoint, NovelModel, NovelParams};
 use evo_opt::{MultiStartOptions, Pso, PsoSettings, RunOptions, multi_start};
 use std::f64::consts::PI;
 
@@ -34,7 +34,7 @@ fn table_vii_pso_recovers_synthetic_truth() {
         b_toe: 0.0,
     };
     let filter = DerivativeFilter::thesis();
-    let model = NovelModel::new(truth, Friction::thesis(-1.0).unwrap(), filter).unwrap();
+    let model = NovelModel::new(truth, BeltFriction::thesis(-1.0).unwrap(), filter).unwrap();
     // Forces from the crate's own sampled filter path at the truth.
     let zeros = vec![0.0; n];
     let probe = StrideInput {
@@ -53,7 +53,7 @@ fn table_vii_pso_recovers_synthetic_truth() {
     // The valve matters at the truth (else the comparison below is void).
     let undamped = NovelModel::new(
         NovelParams { b_heel: 0.0, ..truth },
-        Friction::thesis(-1.0).unwrap(),
+        BeltFriction::thesis(-1.0).unwrap(),
         filter,
     )
     .unwrap();

@@ -4,10 +4,10 @@
 //!
 //! - [`Plant`](crate::plant::Plant) is implemented for
 //!   [`RobotModel`](hiprobot_dynamics::RobotModel) (4 joints, 12 parameters
-//!   of Appendix I), so the generic [`crate::robust::ControlLaw`] drives it.
+//!   of Appendix I), so the generic [`crate::robust::RobustControlLaw`] drives it.
 //! - [`TreadmillContact`] adapts [`contact::model::NovelModel`] (two filter
 //!   states, eq. (4.7)) to the robot's
-//!   [`GroundContact`](hiprobot_dynamics::contact::GroundContact) plug-in.
+//!   [`GroundContact`](hiprobot_dynamics::ground::GroundContact) plug-in.
 //! - [`SwitchedController`] is the robot's
 //!   [`hiprobot_dynamics::simulate::ControlLaw`]: gains from the
 //!   [`GaitStateMachine`](crate::fsm::GaitStateMachine)'s state, the FSM

@@ -266,7 +266,7 @@ pub enum AntiWindup {
     /// ISA 2006, §3.5; Åström & Rundqwist, "Integrator windup and how to
     /// avoid it", ACC 1989): the compensator of IC joint `j` is held
     /// (`z_j' = 0`, and `a_j` without its `z'` term, see
-    /// [`crate::robust::ControlLaw::evaluate_held`]) while its command
+    /// [`crate::robust::RobustControlLaw::evaluate_held`]) while its command
     /// `u_j` is saturated and the unheld `z_j'` would drive it further into
     /// saturation, `(u_j - sat(u_j)) z_j' < 0` (`u_j` decreases with `z_j`:
     /// `∂u_j/∂z_j = -K_j / I_j` through `-K r`, `-M_jj / I_j` per unit `z_j'`

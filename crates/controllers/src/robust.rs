@@ -259,7 +259,7 @@ pub struct Desired<'a> {
 /// The non-switched part of the controller: Θ0, the robust term, `A`, the
 /// MC/IC split and the compensation mode.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ControlLaw {
+pub struct RobustControlLaw {
     n: usize,
     n_mc: usize,
     theta0: Vec<f64>,
@@ -277,7 +277,7 @@ pub struct LawDiagnostics {
     pub yt_r_norm: f64,
 }
 
-/// Work buffers for [`ControlLaw::evaluate`]; one per simulation thread.
+/// Work buffers for [`RobustControlLaw::evaluate`]; one per simulation thread.
 #[derive(Debug, Clone)]
 pub struct LawWork {
     y: DMatrix<f64>,
@@ -312,7 +312,7 @@ impl LawWork {
     }
 }
 
-impl ControlLaw {
+impl RobustControlLaw {
     /// Builds the law for a plant of `dof` joints whose first `n_mc` are
     /// motion controlled, with nominal parameters `theta0`.
     /// `A = -DEFAULT_COMPENSATOR_RATE` for every IC joint.
@@ -322,8 +322,8 @@ impl ControlLaw {
     ///
     /// # Example
     /// ```
-    /// use controllers::robust::{ControlLaw, RobustTerm};
-    /// let law = ControlLaw::new(2, 1, vec![1.0; 7], RobustTerm::off())?;
+    /// use controllers::robust::{RobustControlLaw, RobustTerm};
+    /// let law = RobustControlLaw::new(2, 1, vec![1.0; 7], RobustTerm::off())?;
     /// assert_eq!(law.impedance_joints(), 1);
     /// # Ok::<(), controllers::ControlError>(())
     /// ```
@@ -442,7 +442,7 @@ impl ControlLaw {
         self.evaluate_held(plant, gains, q, qd, desired, z, t_ext, &[], u, z_dot, work);
     }
 
-    /// [`ControlLaw::evaluate`] with the compensator of IC joint `j` held by
+    /// [`RobustControlLaw::evaluate`] with the compensator of IC joint `j` held by
     /// the fraction `hold[j]` in `[0, 1]`: `z_j' = (1 - hold_j) (A z_j + K_p q~
     /// + K_d q~' + T_IC,j)`, and `a_j` of (5.12) uses that `z_j'`, so that the
     /// virtual acceleration stays the derivative of the virtual velocity and
@@ -451,7 +451,7 @@ impl ControlLaw {
     /// integration of anti-windup ([`crate::physics::AntiWindup`]). A `hold`
     /// shorter than the IC joints (e.g. empty) holds none of the rest; where
     /// every hold is 0 the arithmetic is exactly that of
-    /// [`ControlLaw::evaluate`].
+    /// [`RobustControlLaw::evaluate`].
     #[allow(clippy::too_many_arguments, reason = "one argument per signal of (5.6)-(5.14)")]
     pub fn evaluate_held<P: Plant + ?Sized>(
         &self,
@@ -562,7 +562,7 @@ mod tests {
     /// Max |q - q_d| over t in [t_from, t_end] (both joints).
     fn max_error_after<P: Plant>(
         plant: &P,
-        law: &ControlLaw,
+        law: &RobustControlLaw,
         gains: &GainSet,
         y0: &[f64],
         t_from: f64,
@@ -591,7 +591,7 @@ mod tests {
         let theta0 = arm.parameters().to_vec();
         for robust in [RobustTerm::off(), RobustTerm::relative_to(&theta0, 0.1).unwrap()] {
             let rho = robust.rho();
-            let law = ControlLaw::new(2, 2, theta0.clone(), robust).unwrap();
+            let law = RobustControlLaw::new(2, 2, theta0.clone(), robust).unwrap();
             let y0 = [-1.0, 0.3, 0.0, 0.0];
             let err = max_error_after(&arm, &law, &motion_gains(), &y0, 3.0, 4.0);
             assert!(err < 1e-6, "rho = {rho}: error {err} rad after 3 s");
@@ -617,8 +617,8 @@ mod tests {
             assert!(robust.rho() >= mismatch);
             let gains = motion_gains();
             let y0 = [-1.2, 0.1, 0.0, 0.0];
-            let law_off = ControlLaw::new(2, 2, theta0.clone(), RobustTerm::off()).unwrap();
-            let law_on = ControlLaw::new(2, 2, theta0.clone(), robust.clone()).unwrap();
+            let law_off = RobustControlLaw::new(2, 2, theta0.clone(), RobustTerm::off()).unwrap();
+            let law_on = RobustControlLaw::new(2, 2, theta0.clone(), robust.clone()).unwrap();
             let err_off = max_error_after(&truth, &law_off, &gains, &y0, 2.0, 4.0);
             let err_on = max_error_after(&truth, &law_on, &gains, &y0, 2.0, 4.0);
             let k_min = 15.0;
@@ -645,7 +645,7 @@ mod tests {
         // e(t) = e_ss + (e0 - e_ss) exp(-ζ ω t) (cos ω_d t + ζ ω / ω_d sin ω_d t),
         // e_ss = -T0 / k.
         let arm = TwoLinkArm::new(TwoLinkParams::leg_like()).unwrap();
-        let law = ControlLaw::new(
+        let law = RobustControlLaw::new(
             2,
             1,
             arm.parameters().to_vec(),
@@ -702,7 +702,7 @@ mod tests {
         // constant load is -T0/k only because K_f = 1; check the steady state
         // from a generic start (r != 0) for two loads, with the robust term on.
         let arm = TwoLinkArm::new(TwoLinkParams::leg_like()).unwrap();
-        let law = ControlLaw::new(
+        let law = RobustControlLaw::new(
             2,
             1,
             arm.parameters().to_vec(),

@@ -1,4 +1,4 @@
-//! Closed-loop simulation of a [`Plant`] under the [`ControlLaw`] with fixed
+//! Closed-loop simulation of a [`Plant`] under the [`RobustControlLaw`] with fixed
 //! gains, an external load and a reference given as closures.
 //!
 //! The state is `y = [q (n), q' (n), z (n - n_mc)]`. The controller sees the
@@ -9,7 +9,7 @@
 use std::cell::RefCell;
 
 use crate::plant::{DynamicsWork, Plant, forward_dynamics};
-use crate::robust::{ControlLaw, Desired, GainSet, LawWork};
+use crate::robust::{Desired, GainSet, LawWork, RobustControlLaw};
 
 /// A reference trajectory: writes `q_d, q_d', q_d''` at time `t`.
 pub trait Reference {
@@ -35,7 +35,7 @@ struct Buffers {
 /// The closed loop `plant + law` as an [`ode::OdeSystem`].
 pub struct FixedGainLoop<'a, P: Plant, R: Reference, E: Fn(f64, &[f64], &[f64], &mut [f64])> {
     plant: &'a P,
-    law: &'a ControlLaw,
+    law: &'a RobustControlLaw,
     gains: &'a GainSet,
     reference: R,
     external: E,
@@ -50,7 +50,7 @@ impl<'a, P: Plant, R: Reference, E: Fn(f64, &[f64], &[f64], &mut [f64])>
     /// Thesis eq. (5.3), left-hand side).
     pub fn new(
         plant: &'a P,
-        law: &'a ControlLaw,
+        law: &'a RobustControlLaw,
         gains: &'a GainSet,
         reference: R,
         external: E,

@@ -8,8 +8,8 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use hiprobot_dynamics::contact::PenaltyGround;
 use hiprobot_dynamics::dynamics::DynamicTerms;
+use hiprobot_dynamics::ground::PenaltyGround;
 use hiprobot_dynamics::kinematics::{heel_position, toe_position};
 use hiprobot_dynamics::simulate::{
     ClosedLoopSystem, ControlFn, ControlInput, Simulation, SimulationConfig,

@@ -11,7 +11,7 @@
 use std::error::Error;
 use std::time::Instant;
 
-use hiprobot_dynamics::contact::PenaltyGround;
+use hiprobot_dynamics::ground::PenaltyGround;
 use hiprobot_dynamics::kinematics::{heel_position, toe_position};
 use hiprobot_dynamics::simulate::{ControlFn, ControlInput, Simulation, SimulationConfig};
 use hiprobot_dynamics::{HipRobotParams, RobotModel, SlideFriction};

@@ -7,7 +7,7 @@
 //! ```text
 //! M(q) q'' + C(q, q') q' + G(q) + R(q') = u + Q_ext,      Q_ext = J_h^T F_h + J_t^T F_t
 //! ```
-//! (thesis (5.3) with `T_e = -Q_ext`; see [`crate::contact`] for the sign).
+//! (thesis (5.3) with `T_e = -Q_ext`; see [`crate::ground`] for the sign).
 //!
 //! # Derivation (Lagrangian)
 //! Coordinates `q = (q1, q2, q3, q4)`: slide height (m), thigh absolute

@@ -17,9 +17,9 @@
 //!   the slide friction models ([`SlideFriction`]: smoothed or stick–slip).
 //! - [`appendix_i`]: Appendix I as printed, and the list of printed entries
 //!   that differ from the derivation (M(3,3), C(1,3), C(2,4)).
-//! - [`contact`]: ground forces at heel and toe through `J^T` (5.1)-(5.2),
+//! - [`ground`]: ground forces at heel and toe through `J^T` (5.1)-(5.2),
 //!   the sign convention (the ground pushes the foot up; `T_e = -J^T F`), and
-//!   the [`contact::GroundContact`] plug-in trait for contact laws.
+//!   the [`ground::GroundContact`] plug-in trait for contact laws.
 //! - [`simulate`]: the closed-loop system on the `ode` crate's RK4, a control
 //!   callback ([`simulate::ControlLaw`]), and recorded outputs (q, q', u,
 //!   contact forces and states, energy per joint).
@@ -44,9 +44,9 @@
 //!   M(3,3), C(1,3), the sign of `T_e`, `sign()` at zero velocity).
 
 pub mod appendix_i;
-pub mod contact;
 pub mod dynamics;
 mod error;
+pub mod ground;
 pub mod kinematics;
 pub mod params;
 pub mod simulate;
@@ -57,7 +57,7 @@ pub use params::{FootGeometry, HipRobotParams, LinkLengths, Theta};
 
 /// What a typical simulation program uses.
 pub mod prelude {
-    pub use crate::contact::{ContactForce, FootForces, GroundContact};
+    pub use crate::ground::{ContactForce, FootForces, GroundContact};
     pub use crate::simulate::{ControlInput, ControlLaw, Simulation, SimulationConfig};
     pub use crate::{DynamicsError, FootGeometry, HipRobotParams, LinkLengths, RobotModel};
     pub use crate::{SlideFriction, Theta};

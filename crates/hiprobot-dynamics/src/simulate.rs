@@ -36,10 +36,10 @@ use std::ops::ControlFlow;
 use nalgebra::Vector4;
 
 use crate::DynamicsError;
-use crate::contact::{FootForces, GroundContact, contact_power_w, generalized_contact_force};
 use crate::dynamics::{
     Acceleration, DynamicTerms, RobotModel, forward_dynamics_from_terms, potential_energy_from_trig,
 };
+use crate::ground::{FootForces, GroundContact, contact_power_w, generalized_contact_force};
 use crate::kinematics::{FootJacobians, FootKinematics, LegTrig, foot_kinematics_from_trig};
 
 /// What a control law sees at one instant.
@@ -278,7 +278,7 @@ impl StateLayout {
 
 /// Everything computed at one state (one right-hand side evaluation).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Evaluation {
+pub struct StateEvaluation {
     /// Heel and toe kinematics.
     pub foot: FootKinematics,
     /// Ground forces (N).
@@ -358,7 +358,7 @@ impl<'a, C: GroundContact + ?Sized, K: ControlLaw + ?Sized> ClosedLoopSystem<'a,
     /// writing the contact and controller state derivatives into
     /// `aux_dot` (length `contact_len + controller_len`).
     #[inline]
-    fn evaluate_into(&self, t: f64, y: &[f64], aux_dot: &mut [f64]) -> Evaluation {
+    fn evaluate_into(&self, t: f64, y: &[f64], aux_dot: &mut [f64]) -> StateEvaluation {
         let params = self.model.params();
         let l = &self.layout;
         let (contact_dot, controller_dot) = aux_dot.split_at_mut(l.contact_len);
@@ -385,7 +385,7 @@ impl<'a, C: GroundContact + ?Sized, K: ControlLaw + ?Sized> ClosedLoopSystem<'a,
             slide_friction_n: f64::NAN,
             stuck: false,
         });
-        Evaluation {
+        StateEvaluation {
             foot,
             forces,
             q_ext,
@@ -402,7 +402,7 @@ impl<'a, C: GroundContact + ?Sized, K: ControlLaw + ?Sized> ClosedLoopSystem<'a,
     }
 
     /// Evaluates everything at `(t, y)` without keeping state derivatives.
-    pub fn evaluate(&self, t: f64, y: &[f64]) -> Evaluation {
+    pub fn evaluate(&self, t: f64, y: &[f64]) -> StateEvaluation {
         let mut aux = vec![0.0; self.layout.contact_len + self.layout.controller_len];
         self.evaluate_into(t, y, &mut aux)
     }
@@ -604,7 +604,7 @@ impl<C: GroundContact, K: ControlLaw> Simulation<C, K> {
     /// # Example
     /// ```
     /// use hiprobot_dynamics::{HipRobotParams, RobotModel, SlideFriction};
-    /// use hiprobot_dynamics::contact::NoContact;
+    /// use hiprobot_dynamics::ground::NoContact;
     /// use hiprobot_dynamics::simulate::{Simulation, SimulationConfig, ZeroTorque};
     /// use nalgebra::Vector4;
     /// let model = RobotModel::new(HipRobotParams::table_x_example(), SlideFriction::smoothed_default())?;

@@ -24,7 +24,7 @@ use gait_data::readers::csu::read_csu_trial;
 use gait_data::resample::THESIS_DECIMATION_FACTOR;
 use gait_data::spline::{PiecewisePolynomial, spline};
 use gait_data::subject::{LegMarkers, SubjectDimensions};
-use hiprobot_dynamics::contact::NoContact;
+use hiprobot_dynamics::ground::NoContact;
 use hiprobot_dynamics::simulate::{ControlFn, ControlInput, Simulation, SimulationConfig};
 use hiprobot_dynamics::{FootGeometry, HipRobotParams, LinkLengths, RobotModel, SlideFriction};
 use nalgebra::Vector4;

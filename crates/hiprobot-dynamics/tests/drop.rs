@@ -15,7 +15,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use hiprobot_dynamics::contact::PenaltyGround;
+use hiprobot_dynamics::ground::PenaltyGround;
 use hiprobot_dynamics::kinematics::{ankle_position, heel_position, toe_position};
 use hiprobot_dynamics::simulate::{ControlFn, ControlInput, Simulation, SimulationConfig};
 use hiprobot_dynamics::{HipRobotParams, RobotModel, SlideFriction};

@@ -15,7 +15,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use hiprobot_dynamics::contact::{NoContact, PenaltyGround};
+use hiprobot_dynamics::ground::{NoContact, PenaltyGround};
 use hiprobot_dynamics::simulate::{
     ControlFn, ControlInput, Simulation, SimulationConfig, ZeroTorque,
 };

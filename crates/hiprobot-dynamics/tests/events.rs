@@ -12,7 +12,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use hiprobot_dynamics::contact::PenaltyGround;
+use hiprobot_dynamics::ground::PenaltyGround;
 use hiprobot_dynamics::kinematics::heel_position;
 use hiprobot_dynamics::simulate::{ClosedLoopSystem, ControlFn, ControlInput};
 use hiprobot_dynamics::{HipRobotParams, RobotModel, SlideFriction};

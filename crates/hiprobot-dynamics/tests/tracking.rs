@@ -17,7 +17,7 @@
 //! - Closed loop computed torque (`u = M(q)(q_d'' + K_d e' + K_p e) + C q' +
 //!   G + R`): the error stays below 1e-8 over five strides.
 
-use hiprobot_dynamics::contact::NoContact;
+use hiprobot_dynamics::ground::NoContact;
 use hiprobot_dynamics::simulate::{ControlFn, ControlInput, Simulation, SimulationConfig};
 use hiprobot_dynamics::{HipRobotParams, RobotModel, SlideFriction};
 use nalgebra::Vector4;

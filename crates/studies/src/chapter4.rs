@@ -38,9 +38,9 @@ use std::time::Instant;
 
 use contact::filter::DerivativeFilter;
 use contact::fit::{
-    ContactFitProblem, ModelVariant, ParameterRanges, Polished, PreparedStride, StrideInput,
+    ContactFitProblem, ModelVariant, ParameterRanges, PolishedFit, PreparedStride, StrideInput,
 };
-use contact::model::{Friction, NovelModel, NovelParams};
+use contact::model::{BeltFriction, NovelModel, NovelParams};
 use evo_opt::{MultiStartOptions, OptimizationResult, Pso, PsoSettings};
 use gait_data::events::{GaitEvent, GaitEventKind, GaitEvents};
 use gait_data::table::Trial2d;
@@ -725,7 +725,7 @@ fn fit_stride(
     let initial_problem = ContactFitProblem::new(prepared.clone(), ModelVariant::Initial, ranges)?;
     let novel = best_of_seeds(&novel_problem, config.seeds)?;
     let initial = best_of_seeds(&initial_problem, config.seeds)?;
-    let friction = Friction::thesis(ds.belt_surface_velocity_m_per_s)?;
+    let friction = BeltFriction::thesis(ds.belt_surface_velocity_m_per_s)?;
     let novel_params = novel_problem.decode(&novel.best.best_values)?;
     let polished_params = novel_problem.decode(&novel.polished.values)?;
     let initial_params = initial_problem.decode(&initial.best.best_values)?;
@@ -1010,7 +1010,7 @@ struct SeededBest {
     best: OptimizationResult,
     best_seed: u64,
     seed_costs: Vec<f64>,
-    polished: Polished,
+    polished: PolishedFit,
     polished_seed_costs: Vec<f64>,
 }
 
@@ -1030,7 +1030,7 @@ fn best_of_seeds(problem: &ContactFitProblem, seeds: u64) -> Result<SeededBest, 
     };
     let runs = evo_opt::multi_start(&pso, problem, &options)?;
     let polished_of = |t: &evo_opt::Trial| {
-        t.polished.as_ref().map(|p| Polished {
+        t.polished.as_ref().map(|p| PolishedFit {
             values: p.values.clone(),
             cost_n: p.cost,
             evaluations: p.evaluations,

@@ -43,7 +43,7 @@ use std::ops::Range;
 
 use contact::filter::DerivativeFilter;
 use contact::fit::{ContactFitProblem, ModelVariant, ParameterRanges, PreparedStride, StrideInput};
-use contact::model::{Friction, NovelModel, NovelParams};
+use contact::model::{BeltFriction, NovelModel, NovelParams};
 use controllers::fsm::TransitionTable;
 use controllers::hip::{HipSensing, Integration, TreadmillContact};
 use controllers::reference::SampledReference;
@@ -487,8 +487,11 @@ pub fn stride_from_trial(
     if let Some(d) = never_touches(&series, window.clone(), contact_params, belt, contact_cost_n)? {
         diagnostics.push(d);
     }
-    let friction =
-        Friction::new(Friction::thesis(belt)?.mu(), belt, options.friction_smoothing_m_per_s)?;
+    let friction = BeltFriction::new(
+        BeltFriction::thesis(belt)?.mu(),
+        belt,
+        options.friction_smoothing_m_per_s,
+    )?;
     let contact = NovelModel::new(contact_params, friction, DerivativeFilter::thesis())?;
     // Reference trajectories over the stride.
     let slice = |v: &[f64]| v[i0..=i1].to_vec();
@@ -596,7 +599,7 @@ fn never_touches(
     };
     let filter = DerivativeFilter::thesis();
     let prepared = PreparedStride::new(&input, filter)?;
-    let model = NovelModel::new(params, Friction::thesis(belt)?, filter)?;
+    let model = NovelModel::new(params, BeltFriction::thesis(belt)?, filter)?;
     let peak = prepared
         .simulate(&model)
         .forces

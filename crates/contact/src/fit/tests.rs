@@ -41,8 +41,9 @@ fn cost_matches_independent_evaluation_and_vanishes_at_truth() {
         b_heel: 300.0,
         b_toe: 3.0,
     };
-    let model = NovelModel::new(truth, Friction::thesis(-1.0).unwrap(), DerivativeFilter::thesis())
-        .unwrap();
+    let model =
+        NovelModel::new(truth, BeltFriction::thesis(-1.0).unwrap(), DerivativeFilter::thesis())
+            .unwrap();
     // Independent forward pass: filter each point with the per-point API.
     let f = DerivativeFilter::thesis();
     let mut yh = (heel[0] - heel[1]) / 0.01;
@@ -67,7 +68,8 @@ fn cost_matches_independent_evaluation_and_vanishes_at_truth() {
     // A perturbed parameter set: fast cost equals the RMS over the window
     // computed from `simulate`.
     let other = NovelParams { threshold_m: 0.045, b_heel: 10.0, ..truth };
-    let sim = stride.simulate(&NovelModel::new(other, Friction::thesis(-1.0).unwrap(), f).unwrap());
+    let sim =
+        stride.simulate(&NovelModel::new(other, BeltFriction::thesis(-1.0).unwrap(), f).unwrap());
     let w = stride.window();
     let rms =
         (w.clone().map(|i| (measured[i] - sim.forces[i].total_vertical_n()).powi(2)).sum::<f64>()

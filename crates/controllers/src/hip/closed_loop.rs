@@ -3,10 +3,8 @@
 use std::ops::Range;
 
 use hiprobot_dynamics::RobotModel;
-use hiprobot_dynamics::contact::GroundContact;
-use hiprobot_dynamics::simulate::{
-    ClosedLoopSystem, ControlLaw as RobotControlLaw, SensedState, StateLayout,
-};
+use hiprobot_dynamics::ground::GroundContact;
+use hiprobot_dynamics::simulate::{ClosedLoopSystem, ControlLaw, SensedState, StateLayout};
 use nalgebra::Vector4;
 
 use crate::fsm::GaitState;

@@ -4,7 +4,7 @@ use std::cell::RefCell;
 use std::ops::ControlFlow;
 
 use hiprobot_dynamics::RobotModel;
-use hiprobot_dynamics::simulate::{ControlInput, ControlLaw as RobotControlLaw};
+use hiprobot_dynamics::simulate::{ControlInput, ControlLaw};
 use nalgebra::Vector4;
 
 use crate::fsm::{GaitState, GaitStateMachine, TransitionTable};
@@ -12,7 +12,7 @@ use crate::physics::{
     ANTI_WINDUP_RAMP, AntiWindup, LimitQuantity, LimitViolation, LoopPhysics, SwitchRecord,
 };
 use crate::reference::SampledReference;
-use crate::robust::{ControlLaw, Desired, GainSet, LawWork};
+use crate::robust::{Desired, GainSet, LawWork, RobustControlLaw};
 use crate::sim::Reference;
 
 use super::HipSensing;
@@ -42,7 +42,7 @@ pub(super) const UNCONTROLLED_ATOL: f64 = 1e30;
 /// integrator's state is not touched): the law sees `z + offset`.
 #[derive(Debug)]
 pub struct SwitchedController<'a> {
-    law: ControlLaw,
+    law: RobustControlLaw,
     nominal: RobotModel,
     gain_sets: Vec<GainSet>,
     reference: &'a SampledReference,
@@ -74,7 +74,7 @@ impl<'a> SwitchedController<'a> {
         reason = "each argument is one documented part of the controller"
     )]
     pub fn new(
-        law: ControlLaw,
+        law: RobustControlLaw,
         nominal: RobotModel,
         gain_sets: Vec<GainSet>,
         reference: &'a SampledReference,
@@ -179,7 +179,7 @@ impl<'a> SwitchedController<'a> {
     }
 
     /// [`Self::command`] with the compensators held by the fractions `hold`
-    /// ([`ControlLaw::evaluate_held`]).
+    /// ([`RobustControlLaw::evaluate_held`]).
     fn command_held(
         &self,
         input: &ControlInput<'_>,
@@ -254,7 +254,7 @@ impl<'a> SwitchedController<'a> {
     }
 }
 
-impl RobotControlLaw for SwitchedController<'_> {
+impl ControlLaw for SwitchedController<'_> {
     fn state_dim(&self) -> usize {
         if self.physics.knee_energy_split { CONTROLLER_STATES } else { KNEE_SPLIT_START }
     }

@@ -1,6 +1,6 @@
 //! The robot's coordinates as the FSM's signals.
 
-use hiprobot_dynamics::contact::FootForces;
+use hiprobot_dynamics::ground::FootForces;
 
 use crate::fsm::GaitSignals;
 

@@ -2,7 +2,7 @@
 //! with exact parameters the closed loop must follow a smooth reference to
 //! integration accuracy (passivity: r -> 0 and T_IC = 0), with ±10 %
 //! masses and inertias it must stay close (robust term).
-use hiprobot_dynamics::contact::NoContact;
+use hiprobot_dynamics::ground::NoContact;
 use hiprobot_dynamics::simulate::{Simulation, SimulationConfig};
 use hiprobot_dynamics::{HipRobotParams, SlideFriction};
 
@@ -11,14 +11,14 @@ use crate::robust::RobustTerm;
 use crate::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
 use contact::model::NovelModel;
 use hiprobot_dynamics::RobotModel;
-use hiprobot_dynamics::contact::GroundContact;
+use hiprobot_dynamics::ground::GroundContact;
 use hiprobot_dynamics::kinematics::FootKinematics;
 use nalgebra::{DMatrix, Vector4};
 
 use crate::fsm::{GaitState, TransitionTable};
 use crate::plant::Plant;
 use crate::reference::SampledReference;
-use crate::robust::ControlLaw;
+use crate::robust::RobustControlLaw;
 
 use crate::stride::demo_trajectory as analytic;
 
@@ -35,7 +35,7 @@ fn model(scale: f64) -> RobotModel {
 /// Max |q_j - q_d,j| over the run, per joint (ROS2 at `step_s`).
 fn run(truth: RobotModel, nominal: RobotModel, robust: RobustTerm, step_s: f64) -> [f64; 4] {
     let r = reference();
-    let law = ControlLaw::new(4, 2, nominal.theta().0.to_vec(), robust).unwrap();
+    let law = RobustControlLaw::new(4, 2, nominal.theta().0.to_vec(), robust).unwrap();
     let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP).unwrap();
     let mut c = SwitchedController::new(
         law,
@@ -82,7 +82,7 @@ fn rk4_diverges_where_ros2_is_stable() {
     // the hiprobot-dynamics RK4 loop blows up at h = 1 ms.
     let r = reference();
     let nominal = model(1.0);
-    let law = ControlLaw::new(4, 2, nominal.theta().0.to_vec(), RobustTerm::off()).unwrap();
+    let law = RobustControlLaw::new(4, 2, nominal.theta().0.to_vec(), RobustTerm::off()).unwrap();
     let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP).unwrap();
     let c = SwitchedController::new(
         law,
@@ -205,10 +205,10 @@ fn heel_offset_is_a_constant_shift_of_the_heel_height_only() {
     // and filter derivatives of the plain contact at z - offset, with the
     // toe untouched; a non-finite offset is a typed error.
     use contact::filter::DerivativeFilter;
-    use contact::model::{Friction, NovelParams};
+    use contact::model::{BeltFriction, NovelParams};
     let params = NovelParams { threshold_m: 0.05, ..NovelParams::table_ix_ab01_003() };
     let model =
-        NovelModel::new(params, Friction::thesis(-1.0).unwrap(), DerivativeFilter::thesis())
+        NovelModel::new(params, BeltFriction::thesis(-1.0).unwrap(), DerivativeFilter::thesis())
             .unwrap();
     let plain = TreadmillContact::new(model);
     let offset = 0.0324;

@@ -1,7 +1,7 @@
 //! The novel treadmill contact model as the robot's ground contact.
 
 use contact::model::{FilterState, NovelModel, PointKinematics as ContactPointKinematics};
-use hiprobot_dynamics::contact::{ContactForce, FootForces, GroundContact};
+use hiprobot_dynamics::ground::{ContactForce, FootForces, GroundContact};
 use hiprobot_dynamics::kinematics::FootKinematics;
 
 /// The novel contact model (4.4)-(4.7) as the robot's ground: two internal

@@ -52,7 +52,7 @@ pub fn demo_trajectory(t_s: f64) -> [[f64; 4]; 3] {
 /// ```
 pub fn demo_setup(threshold_m: Option<f64>) -> Result<StrideSetup, ControlError> {
     use contact::filter::DerivativeFilter;
-    use contact::model::{Friction, NovelModel, NovelParams};
+    use contact::model::{BeltFriction, NovelModel, NovelParams};
     use hiprobot_dynamics::{HipRobotParams, SlideFriction};
     let bad = |e: &dyn std::fmt::Display| ControlError::InvalidReference { reason: e.to_string() };
     let model =
@@ -81,7 +81,7 @@ pub fn demo_setup(threshold_m: Option<f64>) -> Result<StrideSetup, ControlError>
         threshold_m: threshold_m.unwrap_or(-5.0),
         ..NovelParams::table_ix_ab01_003()
     };
-    let friction = Friction::thesis(-1.0).map_err(|e| bad(&e))?;
+    let friction = BeltFriction::thesis(-1.0).map_err(|e| bad(&e))?;
     let contact =
         NovelModel::new(params, friction, DerivativeFilter::thesis()).map_err(|e| bad(&e))?;
     Ok(StrideSetup {

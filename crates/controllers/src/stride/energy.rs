@@ -1,6 +1,6 @@
 //! Knee energy along the reference and the split of a run's knee energy.
 
-use hiprobot_dynamics::contact::GroundContact;
+use hiprobot_dynamics::ground::GroundContact;
 use nalgebra::Vector4;
 
 use super::StrideSetup;
@@ -102,9 +102,9 @@ impl StrideSetup {
     /// state; calls `f(k, panels, t, q_ext, forces)` at every grid point.
     fn walk_reference_contact(
         &self,
-        mut f: impl FnMut(usize, usize, f64, &Vector4<f64>, &hiprobot_dynamics::contact::FootForces),
+        mut f: impl FnMut(usize, usize, f64, &Vector4<f64>, &hiprobot_dynamics::ground::FootForces),
     ) {
-        use hiprobot_dynamics::contact::generalized_contact_force;
+        use hiprobot_dynamics::ground::generalized_contact_force;
         let t = self.reference.time_s();
         let (a, b) = (t[0], t[t.len() - 1]);
         let m = (((b - a) / 1e-4).ceil() as usize).max(1) * 2;

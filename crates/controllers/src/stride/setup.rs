@@ -1,7 +1,7 @@
 //! The stride set-up and its closed-loop run.
 
 use hiprobot_dynamics::RobotModel;
-use hiprobot_dynamics::contact::GroundContact;
+use hiprobot_dynamics::ground::GroundContact;
 use hiprobot_dynamics::kinematics::foot_kinematics;
 use nalgebra::Vector4;
 
@@ -15,7 +15,7 @@ use crate::hip::{
 };
 use crate::physics::LoopPhysics;
 use crate::reference::SampledReference;
-use crate::robust::{ControlLaw, RobustTerm};
+use crate::robust::{RobustControlLaw, RobustTerm};
 use crate::sim::Reference;
 use crate::switched::{HipGains, SwitchedGains};
 
@@ -186,7 +186,8 @@ impl StrideSetup {
         let n = t.len();
         let t0 = t[0];
         let initial = self.initial_state.unwrap_or_else(|| self.classify_first_sample());
-        let law = ControlLaw::new(4, 2, self.nominal.theta().0.to_vec(), self.robust.clone())?;
+        let law =
+            RobustControlLaw::new(4, 2, self.nominal.theta().0.to_vec(), self.robust.clone())?;
         let mut controller = SwitchedController::new(
             law,
             self.nominal,

@@ -248,13 +248,13 @@ fn without_saturation_anti_windup_is_bit_identical() {
 #[test]
 fn the_tag_changes_with_everything_the_cost_reads() {
     use contact::filter::DerivativeFilter;
-    use contact::model::{Friction, NovelModel, NovelParams};
+    use contact::model::{BeltFriction, NovelModel, NovelParams};
     let base = demo_setup(Some(0.16)).unwrap();
     let tag = |s: &StrideSetup| GainProblem::new(s).unwrap().tag();
     let t0 = tag(&base);
     assert!(t0.starts_with("chapter5-gains "), "{t0}");
     assert_eq!(tag(&base.clone()), t0, "deterministic");
-    let contact_with = |params: NovelParams, friction: Friction, tau: f64| {
+    let contact_with = |params: NovelParams, friction: BeltFriction, tau: f64| {
         TreadmillContact::new(
             NovelModel::new(params, friction, DerivativeFilter::new(tau).unwrap()).unwrap(),
         )
@@ -291,12 +291,15 @@ fn the_tag_changes_with_everything_the_cost_reads() {
     });
     push("heel offset", &|s| s.contact = s.contact.with_heel_offset(0.03).unwrap());
     push("friction smoothing", &|s| {
-        let smooth = Friction::new(f.mu(), f.belt_surface_velocity_m_per_s(), 0.01).unwrap();
+        let smooth = BeltFriction::new(f.mu(), f.belt_surface_velocity_m_per_s(), 0.01).unwrap();
         s.contact = contact_with(p, smooth, tau);
     });
     push("friction coefficient", &|s| {
-        let g =
-            Friction::new(0.25, f.belt_surface_velocity_m_per_s(), f.smoothing_velocity_m_per_s());
+        let g = BeltFriction::new(
+            0.25,
+            f.belt_surface_velocity_m_per_s(),
+            f.smoothing_velocity_m_per_s(),
+        );
         s.contact = contact_with(p, g.unwrap(), tau);
     });
     push("derivative filter", &|s| s.contact = contact_with(p, f, 0.02));

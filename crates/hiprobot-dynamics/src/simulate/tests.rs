@@ -1,6 +1,6 @@
 //! Tests of `simulate`.
 use super::*;
-use crate::contact::NoContact;
+use crate::ground::NoContact;
 use crate::{HipRobotParams, SlideFriction};
 
 fn model() -> RobotModel {
@@ -17,7 +17,7 @@ fn energy_accumulators_do_not_feed_back() {
     let m = model();
     let ctl = ControlFn(|i: &ControlInput<'_>| -i.qd * 3.0);
     let q0 = Vector4::new(1.0, -1.2, -0.4, 1.7);
-    let floor = crate::contact::PenaltyGround::stiff_floor(
+    let floor = crate::ground::PenaltyGround::stiff_floor(
         crate::kinematics::toe_position(m.params(), &q0).y + 0.01,
     );
     let sys = ClosedLoopSystem::new(&m, &floor, &ctl);
