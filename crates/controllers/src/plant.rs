@@ -73,6 +73,13 @@ impl DynamicsWork {
 ///
 /// `tau` is the net applied generalized force `u - Te`.
 ///
+/// Generic over any [`Plant`] of `n` coordinates: the fixed-gain loop of
+/// [`crate::sim`] and the two-link arm of [`crate::toy`] use it. The hip
+/// robot's closed loop ([`crate::hip`]) integrates the robot's own
+/// [`hiprobot_dynamics::dynamics::forward_dynamics`] instead, because that
+/// one also has the stick branch of the Karnopp slide friction, a force set
+/// by the other forces that no `R(q')` of the [`Plant`] trait can express.
+///
 /// # Errors
 /// [`ControlError::SingularMassMatrix`] when `M(q)` is not positive definite.
 pub fn forward_dynamics<P: Plant + ?Sized>(
