@@ -2,7 +2,7 @@
 //! contact, switched controller) on the demonstration setup, in the air and
 //! with heel/toe contact for part of the cycle: error-controlled at the
 //! Chapter V default (`Tolerances::chapter5`: ROS34PW2, switches located),
-//! with the earlier ROS2 setting (`Tolerances::ros2`) and with ROS34PW2 at
+//! with the ROS2 setting (`Tolerances::ros2`) and with ROS34PW2 at
 //! that setting's tolerances, and fixed ROS2 steps of 1 ms and 0.25 ms.
 
 use std::hint::black_box;

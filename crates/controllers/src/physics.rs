@@ -49,7 +49,7 @@ pub use envelope::{AngleEnvelope, ENVELOPE_POINTS};
 /// the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum SwitchRule {
-    /// `z` unchanged (the implementation of the first Chapter V runs).
+    /// `z` unchanged (the as-built loop, [`LoopPhysics::as_built`]).
     AsBuilt,
     /// `z / I` continuous across the switch.
     ZOverInertia,
@@ -341,9 +341,10 @@ impl LoopPhysics {
         }
     }
 
-    /// The loop of the first Chapter V runs: `z` unchanged at switches, the
-    /// whole ground load fed forward on all four joints, no limits (the
-    /// anti-windup, which only acts under saturation, is the default's).
+    /// The as-built loop, the one the as-built BBO runs of
+    /// `docs/chapter5.md` use: `z` unchanged at switches, the whole ground
+    /// load fed forward on all four joints, no limits (the anti-windup,
+    /// which only acts under saturation, is the default's).
     pub fn as_built() -> Self {
         Self {
             switching: SwitchRule::AsBuilt,

@@ -76,16 +76,15 @@ pub struct Tolerances {
     pub max_steps: usize,
     /// Accepted steps a Jacobian is reused for.
     pub jacobian_every: usize,
-    /// The W-method (absent from settings serialized before it existed:
-    /// ROS2, what they were run with).
+    /// The W-method; settings without this field read as ROS2.
     #[serde(default)]
     pub method: Method,
     /// Locates FSM switches to within this time (s): a step after which
     /// the FSM would switch is undone and redone in steps of at most this
     /// size, and a step ends where the minimum dwell expires. `None` (the
-    /// default, and for settings serialized before it existed): a switch
-    /// is taken at the end of the step that crosses it, up to one step
-    /// (`max_step_s`) late.
+    /// default, also for settings without this field): a switch is taken at
+    /// the end of the step that crosses it, up to one step (`max_step_s`)
+    /// late.
     #[serde(default)]
     pub switch_location_s: Option<f64>,
 }
@@ -97,13 +96,13 @@ impl Tolerances {
     /// 2 accepted steps, FSM switches located to 10 µs, steps up to 1 ms,
     /// at most 1 000 000 steps per stride.
     ///
-    /// Chosen by the convergence study of `docs/chapter5.md` (`reproduce
-    /// chapter5 --check-integration`), on the nine Table XIV/XVII baselines
-    /// and the seed-1 optimum of the ROS2 run: knee energy within 0.0034 J
-    /// of the converged value, where [`Tolerances::ros2`] leaves 0.032 J
-    /// (and BBO-optimized gains up to 0.13 J, because BBO exploits what the
-    /// tolerance leaves), in half its time (seed-1 optimum 7798 steps, 51 ms
-    /// against 42 984 and 120 ms). ROS34PW2's error estimate is less
+    /// Why these values: the convergence study of `docs/chapter5.md`
+    /// (`reproduce chapter5 --check-integration`) on the nine Table XIV/XVII
+    /// baselines and a BBO optimum puts the knee energy within 0.0034 J of
+    /// the converged value, where [`Tolerances::ros2`] leaves 0.032 J (and
+    /// up to 0.13 J on BBO-optimized gains, because BBO exploits what the
+    /// tolerance leaves), with fewer steps (the study's step counts and
+    /// times are in the docs). ROS34PW2's error estimate is less
     /// pessimistic than ROS2's, so it needs tighter tolerances for the same
     /// accuracy; with a Jacobian reused for 8 steps an impact can hide in a
     /// stale `W` (`stride::integration_tests`); and its steps reach the
@@ -116,13 +115,13 @@ impl Tolerances {
         }
     }
 
-    /// The ROS2 setting of the previous Chapter V runs: q 1e-6 (m, rad), q'
+    /// The ROS2 setting, the base [`Tolerances::chapter5`] and
+    /// [`Tolerances::ros2_fallback`] are scaled from: q 1e-6 (m, rad), q'
     /// 1e-4, knee work 1e-4 J, other energies 1e-3 J, auxiliary states 1e-4,
     /// rtol 1e-6, steps up to 1 ms, at most 1 000 000 steps per stride, a
     /// Jacobian reused for up to 8 accepted steps, switches taken at step
-    /// ends. Ten times looser, BBO-optimized gains had a knee energy
-    /// 0.04-0.49 J away from the converged one; at these, the optimized
-    /// gains of the ROS2 run were 0.005-0.13 J off (`docs/chapter5.md`).
+    /// ends. Its knee energy error on BBO-optimized gains is 0.005-0.13 J,
+    /// and 0.04-0.49 J at ten times these tolerances (`docs/chapter5.md`).
     pub fn ros2() -> Self {
         Self {
             rtol: 1e-6,

@@ -118,13 +118,13 @@ fn ros2_fallback_is_ros2_at_ten_times_the_tolerances() {
 }
 
 #[test]
-fn tolerances_serialized_before_the_method_field_read_as_ros2() {
+fn tolerances_without_the_method_field_read_as_ros2() {
     let t = Tolerances::ros2().with_method(Method::Ros34pw2);
     let json = serde_json::to_value(t).unwrap();
     assert_eq!(serde_json::from_value::<Tolerances>(json.clone()).unwrap(), t);
-    let mut old = json;
-    old.as_object_mut().unwrap().remove("method");
-    let read: Tolerances = serde_json::from_value(old).unwrap();
+    let mut without = json;
+    without.as_object_mut().unwrap().remove("method");
+    let read: Tolerances = serde_json::from_value(without).unwrap();
     assert_eq!(read, Tolerances::ros2());
     assert_eq!(read.method, Method::Ros2);
 }

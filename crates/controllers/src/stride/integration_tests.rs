@@ -10,8 +10,8 @@ use crate::physics::LoopPhysics;
 use crate::switched::SwitchedGains;
 use crate::switched::{TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
 
-/// The integrator studies were made on the as-built loop (all-joint
-/// feedforward, `z` carried unchanged), whose hard impacts they need.
+/// The integrator tests run the as-built loop (all-joint feedforward, `z`
+/// carried unchanged): they need its hard impacts.
 fn run(integration: Integration) -> StrideRun {
     let mut setup = demo_setup(Some(0.16)).unwrap();
     setup.integration = integration;
@@ -23,10 +23,9 @@ fn run(integration: Integration) -> StrideRun {
 #[test]
 fn error_control_matches_a_very_fine_fixed_step_at_a_fraction_of_the_steps() {
     // Reference: fixed ROS2 at 1/64 ms (64 000 steps; 1/16 ms differs by
-    // 0.011 J, so this one is within ~1e-3 J). Measured when written:
-    // ΔE3 -75.634 J there; adaptive at 10x the Chapter V tolerances
-    // -75.650 J in about 1700 steps; fixed 0.25 ms -75.704 J in 4000
-    // steps.
+    // 0.011 J, so this one is within ~1e-3 J); ΔE3 there is about
+    // -75.6 J. Adaptive at 10x the ROS2 tolerances lands closer to it than
+    // fixed 0.25 ms steps, in fewer steps.
     let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
     let coarse_fixed = run(Integration::Fixed { substeps: 40, jacobian_every: 1 });
     let loose = run(Integration::Adaptive(Tolerances::ros2().scaled(10.0)));
@@ -98,9 +97,9 @@ fn third_order_error_control_matches_the_fine_fixed_step_too() {
 fn third_order_with_a_jacobian_every_second_step_converges_on_hard_impacts() {
     // ROS34PW2's embedded estimate can miss the error of a step whose
     // W holds a Jacobian from before an impact: with one reused for 8
-    // steps, ΔE3 was 0.03-0.27 J off the 1/64 ms run at 1/20-1/500 of the
-    // Chapter V tolerances on this stride (measured when written), with
-    // one every 2 steps within 1e-3 J at every level from x1 to x0.01.
+    // steps, ΔE3 is 0.03-0.27 J off the 1/64 ms run at 1/20-1/500 of the
+    // Chapter V tolerances on this stride; with one every 2 steps it is
+    // within 1e-3 J at every level from x1 to x0.01.
     use crate::hip::Method;
     let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
     for scale in [1.0, 0.1, 0.02] {
@@ -114,10 +113,8 @@ fn third_order_with_a_jacobian_every_second_step_converges_on_hard_impacts() {
     }
     // The Chapter V default (ROS34PW2 at x0.01, Jacobian every 2 steps,
     // switches located) is as close. On this stride's kilonewton impacts
-    // it is not cheap (measured when written: 41 778 accepted and 19 302
-    // rejected steps, against 26 246 / 13 209 for ROS2 at x0.1); on the
-    // Chapter V strides it takes 5.5x fewer steps than ROS2 at x1
-    // (`docs/chapter5.md`).
+    // it takes more steps than ROS2 at x0.1; on the Chapter V strides it
+    // takes fewer than ROS2 at x1 (`docs/chapter5.md`).
     let default = run(Integration::chapter5());
     let error = default.cost.delta_e3_j - fine.cost.delta_e3_j;
     assert!(error.abs() < 2e-3, "default: ΔE3 {error:+.4} J off ({:?})", default.stats);
@@ -129,8 +126,8 @@ fn located_switches_match_the_fine_fixed_step_switch_times() {
     // Without location a switch is taken at the end of the step that
     // crosses it (ROS34PW2 at 10x looser tolerances takes steps of up
     // to 1 ms); located to 1e-5 s, every switch is within 1e-5 s plus
-    // the 1/64 ms reference step of the fine fixed-step run's (measured
-    // when written: 0.98 ms plain, 4.4 µs located).
+    // the 1/64 ms reference step of the fine fixed-step run's (about
+    // 1 ms off unlocated, a few µs located).
     use crate::hip::Method;
     let fine = run(Integration::Fixed { substeps: 640, jacobian_every: 1 });
     let loose = Tolerances::ros2().scaled(10.0).with_method(Method::Ros34pw2);

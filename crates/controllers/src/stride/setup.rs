@@ -64,8 +64,8 @@ pub struct StrideSetup {
     /// FSM state at the first sample; `None` classifies the first sample.
     pub initial_state: Option<GaitState>,
     /// Switching rule, `T_IC` rows and drive limits (default
-    /// [`LoopPhysics::chapter5`]; [`LoopPhysics::as_built`] is the loop of
-    /// the first Chapter V runs).
+    /// [`LoopPhysics::chapter5`]; [`LoopPhysics::as_built`] is the as-built
+    /// loop).
     pub physics: LoopPhysics,
 }
 
