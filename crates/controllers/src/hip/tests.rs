@@ -32,22 +32,32 @@ fn model(scale: f64) -> RobotModel {
     RobotModel::new(p, SlideFriction::smoothed_default()).unwrap()
 }
 
-/// Max |q_j - q_d,j| over the run, per joint (ROS2 at `step_s`).
-fn run(truth: RobotModel, nominal: RobotModel, robust: RobustTerm, step_s: f64) -> [f64; 4] {
-    let r = reference();
+/// The switched controller with Table XIV candidate 2's gains in every
+/// state, from swing flexion at t = 0.
+fn controller(
+    nominal: RobotModel,
+    robust: RobustTerm,
+    r: &SampledReference,
+) -> SwitchedController<'_> {
     let law = RobustControlLaw::new(4, 2, nominal.theta().0.to_vec(), robust).unwrap();
     let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP).unwrap();
-    let mut c = SwitchedController::new(
+    SwitchedController::new(
         law,
         nominal,
         gains.gain_sets(),
-        &r,
+        r,
         HipSensing::robot_frame(),
         TransitionTable::table_xi(),
         GaitState::SwingFlexion,
         0.0,
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// Max |q_j - q_d,j| over the run, per joint (ROS2 at `step_s`).
+fn run(truth: RobotModel, nominal: RobotModel, robust: RobustTerm, step_s: f64) -> [f64; 4] {
+    let r = reference();
+    let mut c = controller(nominal, robust, &r);
     let a0 = analytic(0.0);
     let steps = (1.0 / step_s).round() as usize;
     let settings = LoopSettings {
@@ -82,19 +92,7 @@ fn rk4_diverges_where_ros2_is_stable() {
     // the hiprobot-dynamics RK4 loop blows up at h = 1 ms.
     let r = reference();
     let nominal = model(1.0);
-    let law = RobustControlLaw::new(4, 2, nominal.theta().0.to_vec(), RobustTerm::off()).unwrap();
-    let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[1], TABLE_XV_HIP).unwrap();
-    let c = SwitchedController::new(
-        law,
-        nominal,
-        gains.gain_sets(),
-        &r,
-        HipSensing::robot_frame(),
-        TransitionTable::table_xi(),
-        GaitState::SwingFlexion,
-        0.0,
-    )
-    .unwrap();
+    let c = controller(nominal, RobustTerm::off(), &r);
     let a0 = analytic(0.0);
     let mut sim = Simulation::new(nominal, NoContact, c);
     let cfg = SimulationConfig { step_s: 1e-3, duration_s: 0.2, record_every: 1 };

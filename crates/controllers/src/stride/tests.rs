@@ -23,6 +23,15 @@ fn setup() -> StrideSetup {
     demo_setup(None).unwrap()
 }
 
+/// Saturating limits on the knee alone.
+fn knee_only(knee: crate::physics::JointLimit) -> crate::physics::ActuatorLimits {
+    use crate::physics::{ActuatorLimits, JointLimit, LimitPolicy};
+    ActuatorLimits {
+        joints: [JointLimit::UNLIMITED, JointLimit::UNLIMITED, knee, JointLimit::UNLIMITED],
+        policy: LimitPolicy::Saturate,
+    }
+}
+
 #[test]
 fn exact_loop_in_the_air_reproduces_reference_energy_and_zero_grf() {
     let setup = setup();
@@ -59,10 +68,7 @@ fn drive_limits_saturate_torque_and_reject_speed() {
     assert!(knee_peak > 1.0, "{:?}", free.peak_torque_nm);
     let cap = 0.95 * knee_peak;
     let knee = JointLimit { peak_torque: cap, ..JointLimit::UNLIMITED };
-    let limits = ActuatorLimits {
-        joints: [JointLimit::UNLIMITED, JointLimit::UNLIMITED, knee, JointLimit::UNLIMITED],
-        policy: LimitPolicy::Saturate,
-    };
+    let limits = knee_only(knee);
     let mut limited = setup();
     limited.physics = limited.physics.with_limits(limits);
     let run = limited.simulate(&gains).unwrap();
@@ -85,10 +91,7 @@ fn drive_limits_saturate_torque_and_reject_speed() {
     let knee_speed = limited.reference.velocities(2).iter().fold(0.0, |m: f64, v| m.max(v.abs()));
     let slow = JointLimit { peak_speed: 0.5 * knee_speed, ..JointLimit::UNLIMITED };
     let mut slow_setup = setup();
-    slow_setup.physics = slow_setup.physics.with_limits(ActuatorLimits {
-        joints: [JointLimit::UNLIMITED, JointLimit::UNLIMITED, slow, JointLimit::UNLIMITED],
-        policy: LimitPolicy::Saturate,
-    });
+    slow_setup.physics = slow_setup.physics.with_limits(knee_only(slow));
     let run = slow_setup.simulate(&gains).unwrap();
     assert!(
         matches!(run.failure, Some(StrideFailure::LimitExceeded(v)) if v.quantity == LimitQuantity::Speed),
@@ -104,7 +107,7 @@ fn an_angle_dependent_knee_drive_saturates_its_share_and_bounds_the_angle() {
     // a parallel spring: the delivered command keeps the drive's share
     // within the cap at every step end; a table that does not cover the
     // stride's knee angles makes the stride infeasible by angle.
-    use crate::physics::{ActuatorLimits, AngleEnvelope, JointLimit, LimitPolicy, LimitQuantity};
+    use crate::physics::{AngleEnvelope, JointLimit, LimitQuantity};
     let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[0], TABLE_XV_HIP).unwrap();
     let free = setup().simulate(&gains).unwrap();
     let q3 = &free.q[2];
@@ -120,10 +123,7 @@ fn an_angle_dependent_knee_drive_saturates_its_share_and_bounds_the_angle() {
     })
     .unwrap();
     let knee = JointLimit { envelope: Some(envelope), ..JointLimit::UNLIMITED };
-    let limits = ActuatorLimits {
-        joints: [JointLimit::UNLIMITED, JointLimit::UNLIMITED, knee, JointLimit::UNLIMITED],
-        policy: LimitPolicy::Saturate,
-    };
+    let limits = knee_only(knee);
     let mut limited = setup();
     limited.physics = limited.physics.with_limits(limits);
     let run = limited.simulate(&gains).unwrap();
@@ -142,15 +142,9 @@ fn an_angle_dependent_knee_drive_saturates_its_share_and_bounds_the_angle() {
     let short =
         AngleEnvelope::tabulate(lo - 0.2, 0.5 * (lo + hi), 0.0, 0.0, |_| (1e4, 1e3)).unwrap();
     let mut narrow = setup();
-    narrow.physics = narrow.physics.with_limits(ActuatorLimits {
-        joints: [
-            JointLimit::UNLIMITED,
-            JointLimit::UNLIMITED,
-            JointLimit { envelope: Some(short), ..JointLimit::UNLIMITED },
-            JointLimit::UNLIMITED,
-        ],
-        policy: LimitPolicy::Saturate,
-    });
+    narrow.physics = narrow
+        .physics
+        .with_limits(knee_only(JointLimit { envelope: Some(short), ..JointLimit::UNLIMITED }));
     let run = narrow.simulate(&gains).unwrap();
     assert!(
         matches!(run.failure, Some(StrideFailure::LimitExceeded(v)) if v.joint == 2 && v.quantity == LimitQuantity::Angle),
@@ -171,7 +165,7 @@ fn ankle_excursion(setup: &StrideSetup, run: &StrideRun) -> (f64, f64) {
 
 #[test]
 fn anti_windup_keeps_the_ankle_when_the_knee_is_capped_below_need() {
-    use crate::physics::{ActuatorLimits, AntiWindup, JointLimit, LimitPolicy};
+    use crate::physics::{AntiWindup, JointLimit};
     let gains = SwitchedGains::repeated(TABLE_XIV_CANDIDATES[0], TABLE_XV_HIP).unwrap();
     let free = setup().simulate(&gains).unwrap();
     let (free_err, free_step) = ankle_excursion(&setup(), &free);
@@ -179,13 +173,7 @@ fn anti_windup_keeps_the_ankle_when_the_knee_is_capped_below_need() {
     let capped = |fraction: f64, anti_windup: AntiWindup| {
         let knee = JointLimit { peak_torque: fraction * knee_peak, ..JointLimit::UNLIMITED };
         let mut s = setup();
-        s.physics = s
-            .physics
-            .with_limits(ActuatorLimits {
-                joints: [JointLimit::UNLIMITED, JointLimit::UNLIMITED, knee, JointLimit::UNLIMITED],
-                policy: LimitPolicy::Saturate,
-            })
-            .with_anti_windup(anti_windup);
+        s.physics = s.physics.with_limits(knee_only(knee)).with_anti_windup(anti_windup);
         let run = s.simulate(&gains).unwrap();
         let excursion =
             if run.failure.is_none() { ankle_excursion(&s, &run) } else { (f64::NAN, f64::NAN) };
