@@ -49,7 +49,7 @@ pub use envelope::{AngleEnvelope, ENVELOPE_POINTS};
 /// the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum SwitchRule {
-    /// `z` unchanged (the implementation of the first Chapter V runs).
+    /// `z` unchanged (the as-built loop, [`LoopPhysics::as_built`]).
     AsBuilt,
     /// `z / I` continuous across the switch.
     ZOverInertia,
@@ -266,7 +266,7 @@ pub enum AntiWindup {
     /// ISA 2006, §3.5; Åström & Rundqwist, "Integrator windup and how to
     /// avoid it", ACC 1989): the compensator of IC joint `j` is held
     /// (`z_j' = 0`, and `a_j` without its `z'` term, see
-    /// [`crate::robust::ControlLaw::evaluate_held`]) while its command
+    /// [`crate::robust::RobustControlLaw::evaluate_held`]) while its command
     /// `u_j` is saturated and the unheld `z_j'` would drive it further into
     /// saturation, `(u_j - sat(u_j)) z_j' < 0` (`u_j` decreases with `z_j`:
     /// `∂u_j/∂z_j = -K_j / I_j` through `-K r`, `-M_jj / I_j` per unit `z_j'`
@@ -341,9 +341,10 @@ impl LoopPhysics {
         }
     }
 
-    /// The loop of the first Chapter V runs: `z` unchanged at switches, the
-    /// whole ground load fed forward on all four joints, no limits (the
-    /// anti-windup, which only acts under saturation, is the default's).
+    /// The as-built loop, the one the as-built BBO runs of
+    /// `docs/chapter5.md` use: `z` unchanged at switches, the whole ground
+    /// load fed forward on all four joints, no limits (the anti-windup,
+    /// which only acts under saturation, is the default's).
     pub fn as_built() -> Self {
         Self {
             switching: SwitchRule::AsBuilt,
