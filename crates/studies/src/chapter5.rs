@@ -216,7 +216,7 @@ pub struct TrialStride {
     /// Reference knee power from inverse dynamics over the stride (W).
     pub knee_power_w: Vec<f64>,
     /// The subject's knee flexion angle over the stride (rad, flexion
-    /// positive; the robot's `q3` is its negative, see [`knee_drive`]).
+    /// positive; the robot's `q3` is its negative, see [`knee_drive()`]).
     pub knee_flexion_rad: Vec<f64>,
     /// The subject's internal knee moment over the stride (N m, extensor
     /// positive: `M_k` of Chapter III).

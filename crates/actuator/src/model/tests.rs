@@ -1,3 +1,5 @@
+//! Unit tests of the actuator model's fast paths: the anchored, Taylor and fast modulus and the grid reference terms against the direct computations.
+
 use super::*;
 use crate::reference::KneeSample;
 

@@ -1,3 +1,5 @@
+//! Unit tests of the stride simulation: the thesis' delayed efficiency and its tracking error.
+
 use std::cell::Cell;
 
 use ode::{OdeSystem, Rk4};

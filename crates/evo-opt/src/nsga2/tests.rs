@@ -1,3 +1,5 @@
+//! Unit tests of NSGA-II's building blocks: constraint violation, constrained domination, crowding selection, operators and settings.
+
 use super::population::{Individual, constrained_dominates, select};
 use super::*;
 use crate::{EvoOptError, Rng, Variable};

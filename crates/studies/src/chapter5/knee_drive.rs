@@ -163,7 +163,7 @@ pub fn knee_drive(
 }
 
 /// The hip-robot rig's slide and hip, the Chapter III knee drive of
-/// [`knee_drive`] and the ankle drive: every drive of the loop, saturating.
+/// [`knee_drive()`] and the ankle drive: every drive of the loop, saturating.
 pub fn drive_limits(knee: &KneeDrive) -> ActuatorLimits {
     ActuatorLimits::rig_with_knee(knee.limit)
 }

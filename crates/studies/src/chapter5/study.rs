@@ -127,7 +127,7 @@ impl PhysicsChoice {
     /// the knee drive of [`PhysicsChoice::Limited`]).
     ///
     /// # Errors
-    /// As [`super::knee_drive`].
+    /// As [`super::knee_drive()`].
     pub fn physics(self, stride: &TrialStride) -> Result<LoopPhysics, StudyError> {
         Ok(match self {
             Self::AsBuilt => LoopPhysics::as_built(),
@@ -141,7 +141,7 @@ impl PhysicsChoice {
 /// The Table IV knee drive sized to `stride`'s human knee.
 ///
 /// # Errors
-/// As [`super::knee_drive`].
+/// As [`super::knee_drive()`].
 pub fn stride_knee_drive(stride: &TrialStride) -> Result<super::KneeDrive, StudyError> {
     let t = stride.setup.reference.time_s();
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1).max(1) as f64;
