@@ -2,19 +2,16 @@
 //! ([`Report::table`]) and the Cleveland Clinic stride's spline (thesis
 //! §2.1, Figure 3).
 
-use super::Report;
-use crate::StudyError;
-use crate::report::CsvTable;
-use crate::report::Figure;
-use crate::report::LinePlot;
-use crate::report::write_json;
+use std::path::{Path, PathBuf};
+
 use gait_data::readers::orthotrak::read_cc_knee_stride;
 use gait_data::resample::resample_signal;
 use gait_data::spline::SplineDerivatives;
-use gait_data::subject::DIMENSION_NAMES;
-use gait_data::subject::MARKER_NAMES;
-use std::path::Path;
-use std::path::PathBuf;
+use gait_data::subject::{DIMENSION_NAMES, MARKER_NAMES};
+
+use super::Report;
+use crate::StudyError;
+use crate::report::{CsvTable, Figure, LinePlot, write_json};
 
 /// Thesis §2.1: spline the CC knee angle, derive velocity and acceleration by
 /// the coefficient-matrix product, spline the moment; evaluate on a 1 ms grid.

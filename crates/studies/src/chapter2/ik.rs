@@ -3,20 +3,15 @@
 //! segments, and the diagnostics of frames with a large residual or a knee
 //! angle outside its range.
 
-use super::IK_FRAME_RESIDUAL_LIMIT_M;
-use super::KNEE_FLEXION_RANGE_DEG;
-use super::summary::SolverRun;
-use crate::Diagnostic;
-use crate::Severity;
-use crate::StudyError;
-use crate::trial::LoadedTrial;
-use gait_data::ik::IkMethod;
-use gait_data::ik::IkSolution;
-use gait_data::ik::InitialGuess;
-use gait_data::ik::MarkerModel;
-use gait_data::ik::solve_trial;
-use gait_data::subject::LegMarkers;
 use std::time::Instant;
+
+use gait_data::ik::{IkMethod, IkSolution, InitialGuess, MarkerModel, solve_trial};
+use gait_data::subject::LegMarkers;
+
+use super::summary::SolverRun;
+use super::{IK_FRAME_RESIDUAL_LIMIT_M, KNEE_FLEXION_RANGE_DEG};
+use crate::trial::LoadedTrial;
+use crate::{Diagnostic, Severity, StudyError};
 
 fn angle_difference(k: usize, a: f64, b: f64) -> f64 {
     let d = a - b;

@@ -2,21 +2,14 @@
 //! heel-strike strides of the trial ([`plan`]), a `--strides` selection, and
 //! the check that `--decimation` leaves enough samples per stride.
 
-use super::MIN_DECIMATED_SAMPLES_PER_STRIDE;
-use super::MIN_SEGMENT_FRAMES;
-use super::STANCE_LEVEL_N;
-use crate::Diagnostic;
-use crate::Severity;
-use crate::StudyError;
-use crate::trial::LoadedTrial;
-use crate::trial::complete_segments;
-use crate::trial::gait_events;
-use crate::trial::usable_strides;
-use gait_data::events::Stride;
-use gait_data::events::StrideBoundary;
-use gait_data::events::strides;
 use std::ops::Range;
 use std::path::Path;
+
+use gait_data::events::{Stride, StrideBoundary, strides};
+
+use super::{MIN_DECIMATED_SAMPLES_PER_STRIDE, MIN_SEGMENT_FRAMES, STANCE_LEVEL_N};
+use crate::trial::{LoadedTrial, complete_segments, gait_events, usable_strides};
+use crate::{Diagnostic, Severity, StudyError};
 
 /// What [`plan`] decides: the frame ranges processed, the events, the
 /// heel-strike strides used and the diagnostics.

@@ -1,10 +1,11 @@
 //! The typed `summary.json` of a Chapter II run, and the solver
 //! comparison of `ik.json`.
 
-use crate::Diagnostic;
 use gait_data::ik::WalkingDirection;
 use gait_data::subject::SubjectDimensions;
 use serde::Serialize;
+
+use crate::Diagnostic;
 
 /// One solver's run over the whole trial, for the comparison in `ik.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -2,24 +2,19 @@
 //! Appendix A and OpenSim subject01 from the shared data, or a user's trial,
 //! reduced to heel and toe heights, GRF and events, and cut into strides.
 
-use super::CSU_BODY_MASS_KG;
-use super::Config;
-use super::EVENT_MATCH_S;
-use super::FILTER_LEAD_IN_S;
-use super::G;
-use super::MIN_SEGMENT_FRAMES;
-use super::OPENSIM_BODY_MASS_KG;
-use super::fit::index_at;
-use crate::Diagnostic;
-use crate::Severity;
-use crate::StudyError;
-use crate::events::EVENT_LEVEL_N;
-use crate::events::labelled_events;
-use crate::trial::TrialSpec;
-use gait_data::events::GaitEvent;
-use gait_data::events::GaitEvents;
-use gait_data::table::Trial2d;
 use std::path::Path;
+
+use gait_data::events::{GaitEvent, GaitEvents};
+use gait_data::table::Trial2d;
+
+use super::fit::index_at;
+use super::{
+    CSU_BODY_MASS_KG, Config, EVENT_MATCH_S, FILTER_LEAD_IN_S, G, MIN_SEGMENT_FRAMES,
+    OPENSIM_BODY_MASS_KG,
+};
+use crate::events::{EVENT_LEVEL_N, labelled_events};
+use crate::trial::TrialSpec;
+use crate::{Diagnostic, Severity, StudyError};
 
 /// One trial reduced to what the contact fit needs.
 #[derive(Debug, Clone)]

@@ -2,43 +2,22 @@
 //! Nelder-Mead polish to one stride's vertical GRF (thesis §4.2-§4.3), its
 //! event offsets and diagnostics, and the time series behind its files.
 
-use super::Config;
-use super::EVENT_MATCH_S;
-use super::FLAG_FRACTION_OF_BODY_WEIGHT;
-use super::G;
-use super::datasets::Dataset;
-use super::datasets::StrideSpec;
-use super::datasets::stride_ranges;
-use super::summary::EventOut;
-use super::summary::FitOut;
-use super::summary::PolishedOut;
-use super::summary::PsoOut;
-use super::summary::SpuriousOut;
-use super::summary::VariantOut;
-use crate::Diagnostic;
-use crate::Severity;
-use crate::StudyError;
-use crate::events::EVENT_LEVEL_N;
-use crate::events::grf_events;
-use crate::report::CsvTable;
-use crate::report::Figure;
-use crate::report::LinePlot;
-use contact::filter::DerivativeFilter;
-use contact::fit::ContactFitProblem;
-use contact::fit::ModelVariant;
-use contact::fit::ParameterRanges;
-use contact::fit::PolishedFit;
-use contact::fit::PreparedStride;
-use contact::fit::StrideInput;
-use contact::model::BeltFriction;
-use contact::model::NovelModel;
-use contact::model::NovelParams;
-use evo_opt::MultiStartOptions;
-use evo_opt::OptimizationResult;
-use evo_opt::Pso;
-use evo_opt::PsoSettings;
-use gait_data::events::GaitEventKind;
 use std::path::Path;
+
+use contact::filter::DerivativeFilter;
+use contact::fit::{
+    ContactFitProblem, ModelVariant, ParameterRanges, PolishedFit, PreparedStride, StrideInput,
+};
+use contact::model::{BeltFriction, NovelModel, NovelParams};
+use evo_opt::{MultiStartOptions, OptimizationResult, Pso, PsoSettings};
+use gait_data::events::GaitEventKind;
+
+use super::datasets::{Dataset, StrideSpec, stride_ranges};
+use super::summary::{EventOut, FitOut, PolishedOut, PsoOut, SpuriousOut, VariantOut};
+use super::{Config, EVENT_MATCH_S, FLAG_FRACTION_OF_BODY_WEIGHT, G};
+use crate::events::{EVENT_LEVEL_N, grf_events};
+use crate::report::{CsvTable, Figure, LinePlot};
+use crate::{Diagnostic, Severity, StudyError};
 
 /// Time series of one fit, for its CSV and figures.
 #[derive(Debug, Clone)]

@@ -2,9 +2,10 @@
 //! events, polish and variants (thesis Table IX), per dataset what was
 //! fitted, and the PSO settings.
 
-use crate::Diagnostic;
 use contact::model::NovelParams;
 use serde::Serialize;
+
+use crate::Diagnostic;
 
 /// The novel model's parameters as `summary.json` names them.
 #[derive(Debug, Clone, Copy, Serialize)]

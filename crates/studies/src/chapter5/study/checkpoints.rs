@@ -2,15 +2,13 @@
 //! of a configuration (its stride, integration setting and leveling), and
 //! gain vectors from JSON (`--gains`).
 
-use super::Config;
-use super::PhysicsChoice;
-use crate::StudyError;
-use controllers::hip::Integration;
-use controllers::hip::Method;
-use controllers::hip::Tolerances;
-use controllers::switched::SwitchedGains;
-use controllers::switched::TABLE_XV_HIP;
 use std::path::Path;
+
+use controllers::hip::{Integration, Method, Tolerances};
+use controllers::switched::{SwitchedGains, TABLE_XV_HIP};
+
+use super::{Config, PhysicsChoice};
+use crate::StudyError;
 
 /// The checkpoint file prefix of the BBO trials (`evo_opt` appends
 /// `_seed<N>.json`): size, integration and heel leveling, and, for any other trial or stride than the bundled first

@@ -2,12 +2,11 @@
 //! state jump at a switch, and whether the FSM went through its states once
 //! (or stayed in swing).
 
-use super::summary::BaselineOut;
-use super::summary::FsmCheck;
-use crate::Diagnostic;
-use crate::Severity;
 use controllers::fsm::DEFAULT_MIN_DWELL_S;
 use controllers::stride::StrideRun;
+
+use super::summary::{BaselineOut, FsmCheck};
+use crate::{Diagnostic, Severity};
 
 pub(super) fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
     let c = run.cost;

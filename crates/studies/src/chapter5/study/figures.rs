@@ -1,17 +1,16 @@
 //! The figures of a Chapter V study (thesis Figures 41-46): the plotted run,
 //! its knee-energy split and the BBO convergence, written by `Plot::write`.
 
-use crate::StudyError;
-use crate::report::CsvTable;
-use crate::report::Figure;
-use crate::report::LinePlot;
+use std::path::Path;
+
 use controllers::cost::StrideCost;
 use controllers::physics::KneeEnergyReport;
-use controllers::stride::StrideRun;
-use controllers::stride::StrideSetup;
+use controllers::stride::{StrideRun, StrideSetup};
 use controllers::switched::SwitchedGains;
 use evo_opt::GenerationRecord;
-use std::path::Path;
+
+use crate::StudyError;
+use crate::report::{CsvTable, Figure, LinePlot};
 
 /// What the figures show: the best run (or the first seed candidate's).
 #[derive(Debug, Clone)]

@@ -4,19 +4,16 @@
 //! `integration_check.md` / `.json`.
 
 use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+use controllers::hip::{Integration, Tolerances};
+use controllers::stride::StrideSetup;
+use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII};
 
 use super::FIXED_SUBSTEPS;
 use super::summary::IntegrationRow;
 use crate::StudyError;
-use controllers::hip::Integration;
-use controllers::hip::Tolerances;
-use controllers::stride::StrideSetup;
-use controllers::switched::SwitchedGains;
-use controllers::switched::TABLE_XIV_CANDIDATES;
-use controllers::switched::TABLE_XV_HIP;
-use controllers::switched::TABLE_XVII;
-use std::path::Path;
-use std::time::Instant;
 
 /// The same setup integrated more finely: adaptive tolerances / 10, or a
 /// fixed step / 4.

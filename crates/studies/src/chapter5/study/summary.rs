@@ -2,15 +2,14 @@
 //! and cost terms, the baselines, the FSM and robustness checks, the data
 //! and controller set-up, the thesis' values and the integration rows.
 
-use super::PhysicsChoice;
-use crate::Diagnostic;
 use controllers::cost::StrideCost;
 use controllers::hip::Integration;
-use controllers::physics::KneeEnergyReport;
-use controllers::physics::LoopPhysics;
-use controllers::physics::RobotReferenceEnergy;
+use controllers::physics::{KneeEnergyReport, LoopPhysics, RobotReferenceEnergy};
 use evo_opt::BboSettings;
 use serde::Serialize;
+
+use super::PhysicsChoice;
+use crate::Diagnostic;
 
 /// The (5.21) terms of one simulated stride as `summary.json` names them;
 /// one definition for the trials, baselines, robustness and fine-step rows.

@@ -3,12 +3,12 @@
 
 use std::fmt::Write as _;
 
-use super::summary::BaselineOut;
-use super::summary::TrialOut;
-use crate::StudyError;
-use crate::report::CsvTable;
 use controllers::stride::StrideSetup;
 use controllers::switched::STATE_GAIN_NAMES;
+
+use super::summary::{BaselineOut, TrialOut};
+use crate::StudyError;
+use crate::report::CsvTable;
 
 /// `tables.md` (baselines, Table XVI and XVII shapes, robustness,
 /// integration and FSM checks) and, when BBO ran, the Table XVI and XVII
