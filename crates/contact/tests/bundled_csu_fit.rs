@@ -15,14 +15,12 @@ use contact::fit::{
 };
 use contact::model::{BeltFriction, NovelModel};
 use evo_opt::{Pso, PsoSettings, RunOptions};
-use gait_data::data_dirs::bundled_csu_trial;
+use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
 use gait_data::readers::csu::read_csu_trial;
-
-const BODY_MASS_KG: f64 = 67.2;
 
 #[test]
 fn bundled_csu_to_to_stride_fits_within_15_percent_body_weight() {
-    let trial = read_csu_trial(&bundled_csu_trial(), BODY_MASS_KG).unwrap();
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let heel = trial.marker("RHEE").unwrap();
     let toe = trial.marker("RMT5").unwrap();
     let fp = trial.force_plate().unwrap();
@@ -72,7 +70,7 @@ fn bundled_csu_to_to_stride_fits_within_15_percent_body_weight() {
         }
     }
     let (cost, x) = best.unwrap();
-    let body_weight = BODY_MASS_KG * 9.806_65;
+    let body_weight = BUNDLED_CSU_BODY_MASS_KG * 9.806_65;
     eprintln!("bundled CSU TO-TO: cost {cost:.2} N = {:.1} % BW", 100.0 * cost / body_weight);
     assert!(cost < 0.15 * body_weight, "cost {cost} N");
 

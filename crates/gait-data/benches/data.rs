@@ -9,7 +9,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gait_data::data_dirs::bundled_csu_trial;
+use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
 use gait_data::events::{EventConfig, detect_events};
 use gait_data::gaps::{GapPolicy, fill_trial_gaps};
 use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
@@ -24,10 +24,10 @@ fn config() -> Criterion {
 
 fn benches(c: &mut Criterion) {
     let path = bundled_csu_trial();
-    let trial = read_csu_trial(&path, 67.2).expect("bundled trial");
+    let trial = read_csu_trial(&path, BUNDLED_CSU_BODY_MASS_KG).expect("bundled trial");
     let mut group = c.benchmark_group("csu_trial");
     group.bench_function("read_csu_trial", |b| {
-        b.iter(|| read_csu_trial(black_box(&path), 67.2).expect("read"))
+        b.iter(|| read_csu_trial(black_box(&path), BUNDLED_CSU_BODY_MASS_KG).expect("read"))
     });
     let policy = GapPolicy::default_for_markers();
     group.bench_function("fill_gaps_spline", |b| {

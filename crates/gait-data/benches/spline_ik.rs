@@ -9,7 +9,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use gait_data::data_dirs::bundled_csu_trial;
+use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
 use gait_data::gaps::{GapPolicy, fill_trial_gaps};
 use gait_data::ik::{
     IkMethod, InitialGuess, MarkerModel, WalkingDirection, solve_frame, solve_trial,
@@ -51,7 +51,7 @@ fn splines(c: &mut Criterion) {
 }
 
 fn ik(c: &mut Criterion) {
-    let mut trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let mut trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     fill_trial_gaps(&mut trial, &[], &GapPolicy::default_for_markers()).unwrap();
     let markers = LegMarkers::from_trial(&trial, "R").unwrap();
     let dims = SubjectDimensions::from_walking(&markers).unwrap().dimensions;

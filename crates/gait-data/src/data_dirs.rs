@@ -26,6 +26,11 @@ pub fn bundled_csu_trial() -> PathBuf {
     fixtures_dir().join("csu-walking").join("rawdata.txt")
 }
 
+/// Body mass of the subject of the bundled CSU trial ([`bundled_csu_trial`])
+/// in kg, from the lab's test script: the file itself holds no mass, so
+/// every reader of it is given this one.
+pub const BUNDLED_CSU_BODY_MASS_KG: f64 = 67.2;
+
 /// The shared data folder, if [`SHARED_DATA_ENV`] is set.
 ///
 /// Returns `None` when the variable is unset or empty.

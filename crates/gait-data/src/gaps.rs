@@ -253,8 +253,9 @@ pub fn find_trial_gaps(trial: &Trial2d, zeros_are_missing: bool) -> Vec<Gap> {
 ///
 /// # Example
 /// ```
-/// use gait_data::{data_dirs::bundled_csu_trial, gaps, readers::csu::read_csu_trial};
-/// let mut trial = read_csu_trial(&bundled_csu_trial(), 67.2)?;
+/// use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
+/// use gait_data::{gaps, readers::csu::read_csu_trial};
+/// let mut trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG)?;
 /// let report = gaps::fill_trial_gaps(&mut trial, &[], &gaps::GapPolicy::default_for_markers())?;
 /// assert_eq!(report.filled_samples(), 11); // RSHO 1, RGTRO 2, RLEK 3, RLM 5
 /// trial.require_complete(&[])?;
@@ -286,8 +287,9 @@ pub fn fill_trial_gaps(
 ///
 /// # Example
 /// ```
-/// use gait_data::{data_dirs::bundled_csu_trial, gaps, readers::csu::read_csu_trial};
-/// let mut trial = read_csu_trial(&bundled_csu_trial(), 67.2)?;
+/// use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
+/// use gait_data::{gaps, readers::csu::read_csu_trial};
+/// let mut trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG)?;
 /// let hip = trial.markers.get_mut("RGTRO").expect("a right hip marker");
 /// for k in 100..123 {
 ///     hip.x_m[k] = f64::NAN; // 23 frames (0.23 s at 100 Hz) lost

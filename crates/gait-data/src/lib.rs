@@ -40,7 +40,7 @@
 //! use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
 //! use gait_data::{data_dirs, readers};
 //! let path = data_dirs::bundled_csu_trial();
-//! let trial = readers::csu::read_csu_trial(&path, 67.2)?;
+//! let trial = readers::csu::read_csu_trial(&path, data_dirs::BUNDLED_CSU_BODY_MASS_KG)?;
 //! let plate = trial.force_plate()?;
 //! let events = detect_events(&path, &trial.time_s, &plate.fy_n, &EventConfig::default_50n())?;
 //! // Heel strikes at 7.22, 8.42 and 9.61 s: two complete strides.

@@ -14,7 +14,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use gait_data::alignment::{
     AlignmentOptions, ReferenceTrajectories, align, align_frame, markers_in_robot_frame,
 };
-use gait_data::data_dirs::bundled_csu_trial;
+use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
 use gait_data::error::GaitDataError;
 use gait_data::foot::RobotLeg;
 use gait_data::ik::{
@@ -114,7 +114,7 @@ fn appendix_h_jacobians_match_central_differences() {
 }
 
 fn csu() -> (LegMarkers, SubjectDimensions) {
-    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let (markers, _) = LegMarkers::from_trial_complete_frames(&trial, "R").unwrap();
     let d = SubjectDimensions::from_walking(&markers).unwrap().dimensions;
     (markers, d)

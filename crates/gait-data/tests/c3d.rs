@@ -349,11 +349,12 @@ fn user_marker_map_from_json() {
 /// must come back to 1e-9, and the originals to single-precision rounding.
 #[test]
 fn csu_trial_round_trips_through_c3d() {
-    let original = read_trial2d(&data_dirs::bundled_csu_trial(), 67.2).unwrap();
+    let original =
+        read_trial2d(&data_dirs::bundled_csu_trial(), data_dirs::BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let dir = temp_dir("roundtrip");
     let path = dir.join("csu.c3d");
     c3d::write_trial2d_c3d(&original, &path).unwrap();
-    let back = read_trial2d(&path, 67.2).unwrap();
+    let back = read_trial2d(&path, data_dirs::BUNDLED_CSU_BODY_MASS_KG).unwrap();
     assert_eq!(back.len(), original.len());
     for (t, u) in original.time_s.iter().zip(&back.time_s) {
         assert!((t - u).abs() <= 1e-9, "time {u} vs {t}");
@@ -385,8 +386,14 @@ fn csu_trial_round_trips_through_c3d() {
     // (HS 7.22, 8.42, 9.61 s; TO 7.97, 9.16 s).
     let trial = c3d::read_c3d(&path).unwrap();
     assert_eq!(MarkerSet::detect(&trial), Some(MarkerSet::csu()));
-    let leg =
-        read_leg(&trial, 67.2, Side::Right, &MarkerSet::csu(), &LegOptions::default()).unwrap();
+    let leg = read_leg(
+        &trial,
+        data_dirs::BUNDLED_CSU_BODY_MASS_KG,
+        Side::Right,
+        &MarkerSet::csu(),
+        &LegOptions::default(),
+    )
+    .unwrap();
     for (k, role) in ["RGTRO", "RLEK", "RLM", "RHEE", "RMT5"].into_iter().enumerate() {
         assert!(matches!(&leg.sources[k], RoleSource::Marker(n) if n == role));
         let (a, b) = (&back.markers[role], &leg.trial.markers[role]);

@@ -5,14 +5,14 @@
 //! complete HS→HS strides (1.20 s, 1.19 s, stance ≈ 62 %);
 //! `example_vertical_grf.csv` has 46 heel strikes, stride ≈ 1.21 s.
 
-use gait_data::data_dirs::{bundled_csu_trial, shared_data_dir_or_skip};
+use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial, shared_data_dir_or_skip};
 use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
 use gait_data::readers::csu::read_csu_trial;
 use gait_data::readers::csv::{CsvOptions, read_csv_table};
 
 #[test]
 fn csu_trial_events_match_readme() {
-    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let fy = &trial.force_plate().unwrap().fy_n;
     let ev = detect_events(&trial.source, &trial.time_s, fy, &EventConfig::default_50n()).unwrap();
     let hs: Vec<f64> = ev.heel_strikes().iter().map(|e| e.time_s).collect();

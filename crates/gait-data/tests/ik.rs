@@ -14,7 +14,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use gait_data::data_dirs::bundled_csu_trial;
+use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
 use gait_data::error::GaitDataError;
 use gait_data::ik::{
     IkCoordinates, IkMethod, InitialGuess, MarkerModel, SimplexPlacement, WalkingDirection,
@@ -166,7 +166,7 @@ fn round_trip_nelder_mead_recovers_q() {
 }
 
 fn csu_markers() -> LegMarkers {
-    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let (markers, dropped) = LegMarkers::from_trial_complete_frames(&trial, "R").unwrap();
     assert!(dropped.len() < 15, "CSU trial has short gaps only: {dropped:?}");
     markers
@@ -328,7 +328,7 @@ fn bad_input_is_a_typed_error() {
         SubjectDimensions::from_walking(&empty),
         Err(GaitDataError::TooFewSamples { .. })
     ));
-    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     assert!(matches!(
         LegMarkers::from_trial(&trial, "L"),
         Err(GaitDataError::MissingColumn { .. })

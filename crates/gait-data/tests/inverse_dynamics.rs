@@ -10,7 +10,7 @@
 //!    the foot differently, so only a bound on the RMS difference is asserted;
 //!    the numbers are printed (`cargo test -- --nocapture`).
 
-use gait_data::data_dirs::{bundled_csu_trial, shared_data_dir_or_skip};
+use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial, shared_data_dir_or_skip};
 use gait_data::error::GaitDataError;
 use gait_data::inverse_dynamics::{InverseDynamics, InverseDynamicsConfig, inverse_dynamics_2d};
 use gait_data::readers::csu::read_csu_trial;
@@ -63,7 +63,8 @@ fn columns(id: &InverseDynamics) -> Vec<(&'static str, &[f64])> {
 #[test]
 fn matches_leg2d_port_reference() {
     let Some(dir) = shared_data_dir_or_skip("matches_leg2d_port_reference") else { return };
-    let trial = read_csu_trial(&dir.join("csu-leg2d/rawdata.txt"), 67.2).unwrap();
+    let trial =
+        read_csu_trial(&dir.join("csu-leg2d/rawdata.txt"), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
     let reference = read_csv_table(
         &dir.join("csu-leg2d/leg2d_port_reference_6Hz.csv"),
@@ -85,7 +86,7 @@ fn bundled_trial_gives_readme_knee_checks() {
     // README §2.3 checks of the 6 Hz leg2d output: knee flexion 4.6°–65.2°,
     // knee moment −0.62 … +0.26 N m/kg, net knee work per stride −0.133 and
     // −0.156 J/kg (HS 7.22→8.42 s and 8.42→9.61 s).
-    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
     let knee_deg: Vec<f64> = id.knee.angle_rad.iter().map(|a| a.to_degrees()).collect();
     let (lo, hi) =
@@ -114,7 +115,7 @@ fn bundled_trial_gives_readme_knee_checks() {
 
 #[test]
 fn errors_are_typed() {
-    let mut trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let mut trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let config = InverseDynamicsConfig::leg2d_csu_right(6.0);
     let strict = InverseDynamicsConfig { max_gap_samples: 2, ..config.clone() };
     assert!(matches!(inverse_dynamics_2d(&trial, &strict), Err(GaitDataError::GapTooLong { .. })));
@@ -304,18 +305,21 @@ fn static_hanging_leg_matches_hand_statics() {
 #[test]
 fn csu_knee_strides_in_cc_convention() {
     use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
-    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
     let fy = &trial.force_plate().unwrap().fy_n;
     let ev = detect_events(&trial.source, &trial.time_s, fy, &EventConfig::default_50n()).unwrap();
     let s = strides(&ev, StrideBoundary::HeelStrike);
     assert_eq!(s.len(), 2);
     for stride in &s {
-        let k = id.knee_stride(stride.samples(), 67.2, &trial.source).unwrap();
+        let k = id.knee_stride(stride.samples(), BUNDLED_CSU_BODY_MASS_KG, &trial.source).unwrap();
         assert!(k.time_s[0].abs() < 1e-15);
         // README: knee extensor peak 0.62 N m/kg = 41.7 N m at 67.2 kg.
         let peak = k.knee_moment_nm.iter().fold(0.0f64, |a, &m| a.max(m));
-        assert!(peak > 0.5 * 67.2 && peak < 0.65 * 67.2, "{peak}");
+        assert!(
+            peak > 0.5 * BUNDLED_CSU_BODY_MASS_KG && peak < 0.65 * BUNDLED_CSU_BODY_MASS_KG,
+            "{peak}"
+        );
         for (i, f) in stride.samples().enumerate() {
             let p = -k.knee_moment_nm[i] * id.knee.velocity_rad_per_s[f];
             assert!((p - k.knee_power_w[i]).abs() < 1e-9);
@@ -325,7 +329,7 @@ fn csu_knee_strides_in_cc_convention() {
         assert_eq!(sub.line_of_frame(0), trial.line_of_frame(stride.start.index));
     }
     assert!(matches!(
-        id.knee_stride(0..1000, 67.2, &trial.source),
+        id.knee_stride(0..1000, BUNDLED_CSU_BODY_MASS_KG, &trial.source),
         Err(GaitDataError::InvalidParameter { .. })
     ));
     assert!(matches!(trial.slice_frames(5..5), Err(GaitDataError::InvalidParameter { .. })));
@@ -342,7 +346,7 @@ fn csu_knee_strides_in_cc_convention() {
 /// so they need not be consistent: up to 0.09 rad/s at the RLEK gap).
 #[test]
 fn velocities_match_central_differences_of_angles() {
-    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
     let t = &id.time_s;
     let near_gap =
@@ -376,7 +380,8 @@ fn matches_legacy_refresults_with_4hz_and_old_inertia_bug() {
     else {
         return;
     };
-    let trial = read_csu_trial(&dir.join("csu-leg2d/rawdata.txt"), 67.2).unwrap();
+    let trial =
+        read_csu_trial(&dir.join("csu-leg2d/rawdata.txt"), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let mut config = InverseDynamicsConfig::leg2d_csu_right(4.0);
     for seg in [&mut config.thigh, &mut config.shank] {
         seg.parameters.mass_fraction = WINTER_FOOT.mass_fraction;

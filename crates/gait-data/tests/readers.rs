@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use gait_data::data_dirs::{bundled_csu_trial, shared_data_dir_or_skip};
+use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial, shared_data_dir_or_skip};
 use gait_data::error::GaitDataError;
 use gait_data::readers::csu::{CSU_RIGHT_LEG_MARKERS, read_csu_table, read_csu_trial};
 
@@ -27,7 +27,7 @@ fn write(dir: &Path, name: &str, content: &str) -> PathBuf {
 
 #[test]
 fn csu_bundled_trial_shape_and_values() {
-    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     assert_eq!(trial.len(), 301);
     assert!((trial.time_s[0] - 7.00).abs() < 1e-12);
     assert!((trial.time_s[300] - 10.00).abs() < 1e-12);

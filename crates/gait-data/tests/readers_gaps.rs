@@ -3,14 +3,14 @@
 //! The README of the shared data gives the gaps: RSHO 1 frame, RGTRO 2,
 //! RLEK 3 and RLM 5 (single frames or short runs); RHEE and RMT5 complete.
 
-use gait_data::data_dirs::bundled_csu_trial;
+use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
 use gait_data::error::GaitDataError;
 use gait_data::gaps::{FillMethod, GapPolicy, fill_trial_gaps, find_trial_gaps};
 use gait_data::readers::csu::read_csu_trial;
 
 #[test]
 fn bundled_trial_gaps_found_filled_and_reported() {
-    let raw = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let raw = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let gaps = find_trial_gaps(&raw, true);
     let total = |m: &str| gaps.iter().filter(|g| g.column == m).map(|g| g.len).sum::<usize>();
     assert_eq!([total("RSHO"), total("RGTRO"), total("RLEK"), total("RLM")], [1, 2, 3, 5]);

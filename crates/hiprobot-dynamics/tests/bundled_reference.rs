@@ -17,7 +17,7 @@
 //! 1e-8.
 
 use gait_data::alignment::{AlignmentOptions, ReferenceTrajectories, align};
-use gait_data::data_dirs::bundled_csu_trial;
+use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
 use gait_data::foot::RobotLeg;
 use gait_data::ik::{IkMethod, InitialGuess, MarkerModel, WalkingDirection, solve_trial};
 use gait_data::readers::csu::read_csu_trial;
@@ -47,7 +47,8 @@ impl Reference {
 }
 
 fn bundled() -> (HipRobotParams, Reference) {
-    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap_or_else(|e| panic!("{e}"));
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG)
+        .unwrap_or_else(|e| panic!("{e}"));
     let (markers, _) =
         LegMarkers::from_trial_complete_frames(&trial, "R").unwrap_or_else(|e| panic!("{e}"));
     let dims =

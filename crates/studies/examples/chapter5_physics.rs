@@ -17,7 +17,8 @@ use actuator::params::DesignParams;
 use controllers::physics::{ActuatorLimits, AntiWindup, JointLimit, LoopPhysics, SwitchRule};
 use controllers::stride::{StrideRun, StrideSetup};
 use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII};
-use studies::chapter5::{CSU_BODY_MASS_KG, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
+use gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG;
+use studies::chapter5::{FRICTION_SMOOTHING_M_PER_S, bundled_stride};
 
 /// Maxon RE 65 (thesis Table I, the Chapter III knee motor): speed limit
 /// taken as 5000 rpm and peak power as twice its 250 W rating (catalogue
@@ -193,7 +194,8 @@ fn main() -> Result<(), Box<dyn Error>> {
     let id = {
         use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
         let bundled = gait_data::data_dirs::bundled_csu_trial();
-        let mut trial = gait_data::readers::csu::read_csu_trial(&bundled, CSU_BODY_MASS_KG)?;
+        let mut trial =
+            gait_data::readers::csu::read_csu_trial(&bundled, BUNDLED_CSU_BODY_MASS_KG)?;
         gait_data::gaps::fill_trial_gaps(
             &mut trial,
             &[],
@@ -207,7 +209,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         .collect();
     let phi: Vec<f64> = idx.iter().map(|&k| id.knee.angle_rad[k]).collect();
     let m_ext: Vec<f64> =
-        idx.iter().map(|&k| -id.knee.moment_nm_per_kg[k] * CSU_BODY_MASS_KG).collect();
+        idx.iter().map(|&k| -id.knee.moment_nm_per_kg[k] * BUNDLED_CSU_BODY_MASS_KG).collect();
     let dt_id = (id.time_s[idx[idx.len() - 1]] - id.time_s[idx[0]]) / (idx.len() - 1) as f64;
     let knee = knee_limit(&phi, &m_ext, dt_id)?;
     let limits = ActuatorLimits::rig_with_knee(knee);

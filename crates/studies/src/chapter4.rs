@@ -70,8 +70,6 @@ const MIN_SEGMENT_FRAMES: usize = 100;
 pub const DEFAULT_SEEDS: u64 = 10;
 /// Standard gravity (m/s^2) for body weight.
 const G: f64 = 9.806_65;
-/// Body mass of the CSU subject (kg), from the lab's test script.
-const CSU_BODY_MASS_KG: f64 = crate::trial::BUNDLED_BODY_MASS_KG;
 /// Body mass of OpenSim subject01 (kg), from its scale setup.
 const OPENSIM_BODY_MASS_KG: f64 = 72.6;
 

@@ -60,8 +60,6 @@ use crate::events::{EVENT_LEVEL_N, grf_events, labelled_events};
 use crate::trial::{LoadedTrial, TrialSpec};
 use crate::{Diagnostic, StudyError};
 
-/// Body mass of the bundled CSU subject (kg), as in Chapters III and IV.
-pub const CSU_BODY_MASS_KG: f64 = crate::trial::BUNDLED_BODY_MASS_KG;
 /// Filter warm-up before the stride for the contact fit (s), as Chapter IV.
 pub const FILTER_LEAD_IN_S: f64 = 0.3;
 /// Inverse-dynamics low-pass cutoff (Hz), as Chapter III.
@@ -617,7 +615,8 @@ fn never_touches(
     }))
 }
 
-/// [`stride_from_trial`] on the bundled CSU trial (right leg, 67.2 kg), its
+/// [`stride_from_trial`] on the bundled CSU trial (right leg,
+/// [`gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG`]), its
 /// first stride, with `heel_leveling` and `friction_smoothing_m_per_s`.
 ///
 /// # Errors

@@ -12,7 +12,7 @@
 //! # Example
 //! ```
 //! use studies::pipeline::robot_reference;
-//! let trial = gait_data::readers::csu::read_csu_trial(&gait_data::data_dirs::bundled_csu_trial(), 67.2)?;
+//! let trial = gait_data::readers::csu::read_csu_trial(&gait_data::data_dirs::bundled_csu_trial(), gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)?;
 //! let mut trial = trial;
 //! gait_data::gaps::fill_trial_gaps(&mut trial, &[], &gait_data::gaps::GapPolicy::default_for_markers())?;
 //! let robot = robot_reference(&trial, "R")?;

@@ -43,14 +43,13 @@ use evo_opt::{
     Bbo, BboSettings, FnProblem, MorrisResult, MorrisSettings, MultiStartOptions, Problem,
     SearchSpace, SobolResult, SobolSettings, Variable, morris, multi_start, sobol,
 };
+use gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG;
 use serde::Serialize;
 
 use crate::StudyError;
 use crate::report::{CsvTable, write_index_html, write_json};
 use crate::report_heatmap::{Bar, BarChart};
 
-/// Body mass of the bundled CSU trial's subject (kg).
-const BUNDLED_MASS_KG: f64 = 67.2;
 /// Inverse-dynamics cutoff for the bundled trial (Hz).
 const ID_CUTOFF_HZ: f64 = 6.0;
 
@@ -113,7 +112,7 @@ impl KneeStrideData {
         use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
         use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
         let path = gait_data::data_dirs::bundled_csu_trial();
-        let trial = gait_data::readers::read_trial2d(&path, BUNDLED_MASS_KG)?;
+        let trial = gait_data::readers::read_trial2d(&path, BUNDLED_CSU_BODY_MASS_KG)?;
         let id =
             inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(ID_CUTOFF_HZ))?;
         let bad = |reason: &str| StudyError::Trial { path: path.clone(), reason: reason.into() };
@@ -126,7 +125,7 @@ impl KneeStrideData {
         let t0 = id.time_s[range.start];
         Ok(Self {
             source: format!(
-                "bundled CSU trial {} (first heel-strike stride; knee moment from 2-D inverse dynamics at {ID_CUTOFF_HZ} Hz, {BUNDLED_MASS_KG} kg); not the thesis' stride",
+                "bundled CSU trial {} (first heel-strike stride; knee moment from 2-D inverse dynamics at {ID_CUTOFF_HZ} Hz, {BUNDLED_CSU_BODY_MASS_KG} kg); not the thesis' stride",
                 path.display()
             ),
             time_s: id.time_s[range.clone()].iter().map(|t| t - t0).collect(),
@@ -134,7 +133,7 @@ impl KneeStrideData {
             // Flexion positive in inverse_dynamics_2d: the extensor moment is negative.
             knee_moment_nm: id.knee.moment_nm_per_kg[range]
                 .iter()
-                .map(|m| -m * BUNDLED_MASS_KG)
+                .map(|m| -m * BUNDLED_CSU_BODY_MASS_KG)
                 .collect(),
         })
     }

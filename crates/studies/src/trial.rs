@@ -37,9 +37,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Diagnostic, Severity, StudyError};
 
-/// Body mass of the bundled CSU trial's subject (kg), from its test script.
-pub const BUNDLED_BODY_MASS_KG: f64 = 67.2;
-
 /// Body masses a study accepts (kg): a human subject.
 pub const BODY_MASS_RANGE_KG: (f64, f64) = (20.0, 300.0);
 
@@ -157,7 +154,7 @@ impl TrialSpec {
     pub fn bundled() -> Self {
         Self {
             path: None,
-            body_mass_kg: BUNDLED_BODY_MASS_KG,
+            body_mass_kg: gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG,
             side: Some("R".into()),
             markers: None,
             max_gap_frames: GapPolicy::default_for_markers().max_gap_samples,

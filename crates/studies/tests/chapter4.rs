@@ -33,7 +33,7 @@ fn every_stride_of_the_trial_is_fitted_and_the_model_touches_the_ground() {
     assert!(s.diagnostics.iter().all(|d| d.code != "contact_never_touches"), "{:?}", s.diagnostics);
     for f in &s.fits {
         assert!(
-            f.cost_n < 0.2 * 67.2 * 9.806_65,
+            f.cost_n < 0.2 * gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG * 9.806_65,
             "{} {} {}: {} N",
             f.dataset,
             f.window,
@@ -98,7 +98,10 @@ fn a_23_frame_hip_gap_leaves_out_only_its_stride() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("rawdata.txt");
     std::fs::write(&path, out).unwrap();
-    let trial = TrialSpec { side: Some("R".into()), ..TrialSpec::file(&path, 67.2) };
+    let trial = TrialSpec {
+        side: Some("R".into()),
+        ..TrialSpec::file(&path, gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)
+    };
     let report = run(&Config { trial: Some(trial), seeds: 1, printed_threshold_range: false })
         .expect("a gap in one stride does not stop the trial");
     std::fs::remove_dir_all(&dir).unwrap();

@@ -20,7 +20,10 @@ fn the_bundled_trial_as_a_file_gives_the_bundled_stride() {
     let bundled = bundled_stride(true, studies::chapter5::FRICTION_SMOOTHING_M_PER_S).unwrap();
     let spec = TrialSpec {
         side: Some("R".into()),
-        ..TrialSpec::file(gait_data::data_dirs::bundled_csu_trial(), 67.2)
+        ..TrialSpec::file(
+            gait_data::data_dirs::bundled_csu_trial(),
+            gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG,
+        )
     };
     let stride = stride_from_trial(&load(&spec).unwrap(), &StrideOptions::default()).unwrap();
     assert_eq!(
@@ -147,12 +150,17 @@ fn a_ros34pw2_failure_falls_back_to_ros2() {
 /// (`CARGO_TARGET_TMPDIR/bundled_csu.c3d`) for runs by hand.
 #[test]
 fn chapter5_sets_up_a_stride_of_a_c3d_trial() {
-    let csu =
-        gait_data::readers::csu::read_csu_trial(&gait_data::data_dirs::bundled_csu_trial(), 67.2)
-            .unwrap();
+    let csu = gait_data::readers::csu::read_csu_trial(
+        &gait_data::data_dirs::bundled_csu_trial(),
+        gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG,
+    )
+    .unwrap();
     let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bundled_csu.c3d");
     gait_data::c3d::write_trial2d_c3d(&csu, &path).unwrap();
-    let spec = TrialSpec { side: Some("R".into()), ..TrialSpec::file(&path, 67.2) };
+    let spec = TrialSpec {
+        side: Some("R".into()),
+        ..TrialSpec::file(&path, gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)
+    };
     // A C3D file is taken for an overground trial unless told otherwise.
     let options = StrideOptions { overground: Some(false), ..StrideOptions::default() };
     let stride = stride_from_trial(&load(&spec).unwrap(), &options).unwrap();
@@ -192,7 +200,10 @@ fn a_stride_after_a_marker_gap_is_set_up_on_its_segment() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("rawdata.txt");
     std::fs::write(&path, out).unwrap();
-    let spec = TrialSpec { side: Some("R".into()), ..TrialSpec::file(&path, 67.2) };
+    let spec = TrialSpec {
+        side: Some("R".into()),
+        ..TrialSpec::file(&path, gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)
+    };
     let loaded = load(&spec).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
     assert!(!loaded.is_complete());

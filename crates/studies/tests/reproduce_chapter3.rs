@@ -163,7 +163,11 @@ fn bundled_stride_charge_is_one_number_library_and_binary() {
 
     // By hand from gait-data, as the gait-data docs describe it.
     let path = gait_data::data_dirs::bundled_csu_trial();
-    let mut trial = gait_data::readers::csu::read_csu_trial(&path, 67.2).unwrap();
+    let mut trial = gait_data::readers::csu::read_csu_trial(
+        &path,
+        gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG,
+    )
+    .unwrap();
     let names = ["RSHO", "RGTRO", "RLEK", "RLM", "RHEE", "RMT5"];
     fill_trial_gaps(&mut trial, &names, &GapPolicy::default_for_markers()).unwrap();
     let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
@@ -172,7 +176,12 @@ fn bundled_stride_charge_is_one_number_library_and_binary() {
         detect_events(&trial.source, &trial.time_s, fy, &EventConfig::default_50n()).unwrap();
     let stride = strides(&events, StrideBoundary::HeelStrike)[0];
     let by_hand = KneeStride::from_gait_data(
-        id.knee_stride(stride.samples(), 67.2, &trial.source).unwrap(),
+        id.knee_stride(
+            stride.samples(),
+            gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG,
+            &trial.source,
+        )
+        .unwrap(),
         "by hand",
         false,
     );

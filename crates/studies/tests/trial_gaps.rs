@@ -43,7 +43,10 @@ fn trial_with_hip_gap(tag: &str, gaps: &[(usize, usize)]) -> PathBuf {
 }
 
 fn spec(path: &PathBuf) -> TrialSpec {
-    TrialSpec { side: Some("R".into()), ..TrialSpec::file(path, 67.2) }
+    TrialSpec {
+        side: Some("R".into()),
+        ..TrialSpec::file(path, gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)
+    }
 }
 
 #[test]

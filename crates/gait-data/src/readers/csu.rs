@@ -110,8 +110,8 @@ pub fn read_csu_table(path: &Path) -> Result<TimeSeriesTable> {
 /// pair becomes marker `NAME`, and the single force plate with
 /// `ForX`/`ForY`/`MomZ` columns becomes [`Trial2d::force_plate`].
 ///
-/// `body_mass_kg` is not in the file and must be supplied (67.2 kg for the
-/// bundled trial).
+/// `body_mass_kg` is not in the file and must be supplied
+/// ([`crate::data_dirs::BUNDLED_CSU_BODY_MASS_KG`] for the bundled trial).
 ///
 /// # Errors
 /// Those of [`read_csu_table`], plus [`GaitDataError::InvalidParameter`] for a
@@ -120,8 +120,9 @@ pub fn read_csu_table(path: &Path) -> Result<TimeSeriesTable> {
 ///
 /// # Example
 /// ```
-/// use gait_data::{data_dirs::bundled_csu_trial, readers::csu::read_csu_trial};
-/// let trial = read_csu_trial(&bundled_csu_trial(), 67.2)?;
+/// use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
+/// use gait_data::readers::csu::read_csu_trial;
+/// let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG)?;
 /// assert!(trial.markers.contains_key("RLEK"));
 /// assert!(trial.force_plate.is_some());
 /// # Ok::<(), gait_data::error::GaitDataError>(())

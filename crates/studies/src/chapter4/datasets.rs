@@ -4,14 +4,12 @@
 
 use std::path::Path;
 
+use gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG;
 use gait_data::events::{GaitEvent, GaitEvents};
 use gait_data::table::Trial2d;
 
 use super::fit::index_at;
-use super::{
-    CSU_BODY_MASS_KG, Config, EVENT_MATCH_S, FILTER_LEAD_IN_S, G, MIN_SEGMENT_FRAMES,
-    OPENSIM_BODY_MASS_KG,
-};
+use super::{Config, EVENT_MATCH_S, FILTER_LEAD_IN_S, G, MIN_SEGMENT_FRAMES, OPENSIM_BODY_MASS_KG};
 use crate::events::{EVENT_LEVEL_N, labelled_events};
 use crate::trial::TrialSpec;
 use crate::{Diagnostic, Severity, StudyError};
@@ -194,7 +192,7 @@ pub(super) fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String
     }
     let spec = TrialSpec::bundled();
     let bundled = spec.resolved_path();
-    let csu_raw = gait_data::readers::csu::read_csu_trial(&bundled, CSU_BODY_MASS_KG)?;
+    let csu_raw = gait_data::readers::csu::read_csu_trial(&bundled, BUNDLED_CSU_BODY_MASS_KG)?;
     let csu_markers = dataset_from_trial("csu-bundled-markers", &csu_raw, true, ("RHEE", "RMT5"))?;
     let mut csu = csu_raw;
     gait_data::gaps::fill_trial_gaps(
@@ -220,7 +218,8 @@ pub(super) fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String
                 skipped
                     .push(format!("{}: byte-identical to the bundled trial", shared_csu.display()));
             } else {
-                let t = gait_data::readers::csu::read_csu_trial(&shared_csu, CSU_BODY_MASS_KG)?;
+                let t =
+                    gait_data::readers::csu::read_csu_trial(&shared_csu, BUNDLED_CSU_BODY_MASS_KG)?;
                 datasets.push(dataset_from_trial(
                     "csu-shared-markers",
                     &t,
