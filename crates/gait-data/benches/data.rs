@@ -12,7 +12,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
 use gait_data::events::{EventConfig, detect_events};
 use gait_data::gaps::{GapPolicy, fill_trial_gaps};
-use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
+use gait_data::inverse_dynamics::{InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d};
 use gait_data::readers::csu::read_csu_trial;
 
 fn config() -> Criterion {
@@ -41,7 +41,7 @@ fn benches(c: &mut Criterion) {
     group.bench_function("detect_events", |b| {
         b.iter(|| detect_events(&path, &trial.time_s, black_box(fy), &events).expect("events"))
     });
-    let id = InverseDynamicsConfig::leg2d_csu_right(6.0);
+    let id = InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ);
     group.bench_function("inverse_dynamics_leg2d_6hz", |b| {
         b.iter(|| inverse_dynamics_2d(black_box(&trial), &id).expect("id"))
     });

@@ -12,7 +12,9 @@
 
 use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial, shared_data_dir_or_skip};
 use gait_data::error::GaitDataError;
-use gait_data::inverse_dynamics::{InverseDynamics, InverseDynamicsConfig, inverse_dynamics_2d};
+use gait_data::inverse_dynamics::{
+    InverseDynamics, InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
+};
 use gait_data::readers::csu::read_csu_trial;
 use gait_data::readers::csv::{CsvOptions, read_csv_table};
 use gait_data::table::TimeSeriesTable;
@@ -65,7 +67,8 @@ fn matches_leg2d_port_reference() {
     let Some(dir) = shared_data_dir_or_skip("matches_leg2d_port_reference") else { return };
     let trial =
         read_csu_trial(&dir.join("csu-leg2d/rawdata.txt"), BUNDLED_CSU_BODY_MASS_KG).unwrap();
-    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
+    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ))
+        .unwrap();
     let reference = read_csv_table(
         &dir.join("csu-leg2d/leg2d_port_reference_6Hz.csv"),
         &CsvOptions::with_header("time_s"),
@@ -87,7 +90,8 @@ fn bundled_trial_gives_readme_knee_checks() {
     // knee moment −0.62 … +0.26 N m/kg, net knee work per stride −0.133 and
     // −0.156 J/kg (HS 7.22→8.42 s and 8.42→9.61 s).
     let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
-    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
+    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ))
+        .unwrap();
     let knee_deg: Vec<f64> = id.knee.angle_rad.iter().map(|a| a.to_degrees()).collect();
     let (lo, hi) =
         knee_deg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
@@ -116,7 +120,7 @@ fn bundled_trial_gives_readme_knee_checks() {
 #[test]
 fn errors_are_typed() {
     let mut trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
-    let config = InverseDynamicsConfig::leg2d_csu_right(6.0);
+    let config = InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ);
     let strict = InverseDynamicsConfig { max_gap_samples: 2, ..config.clone() };
     assert!(matches!(inverse_dynamics_2d(&trial, &strict), Err(GaitDataError::GapTooLong { .. })));
     let bad_cut = InverseDynamicsConfig { cutoff_hz: -1.0, ..config.clone() };
@@ -124,8 +128,10 @@ fn errors_are_typed() {
         inverse_dynamics_2d(&trial, &bad_cut),
         Err(GaitDataError::InvalidParameter { .. })
     ));
-    let renamed =
-        InverseDynamicsConfig::leg2d(6.0, ["LSHO", "LGTRO", "LLEK", "LLM", "LHEE", "LMT5"]);
+    let renamed = InverseDynamicsConfig::leg2d(
+        LEG2D_CUTOFF_HZ,
+        ["LSHO", "LGTRO", "LLEK", "LLM", "LHEE", "LMT5"],
+    );
     assert!(matches!(
         inverse_dynamics_2d(&trial, &renamed),
         Err(GaitDataError::MissingColumn { .. })
@@ -272,7 +278,8 @@ fn static_hanging_leg_matches_hand_statics() {
         }),
         body_mass_kg: 70.0,
     };
-    let config = InverseDynamicsConfig::leg2d(6.0, ["SHO", "GTRO", "LEK", "LM", "HEE", "MT5"]);
+    let config =
+        InverseDynamicsConfig::leg2d(LEG2D_CUTOFF_HZ, ["SHO", "GTRO", "LEK", "LM", "HEE", "MT5"]);
     let id = inverse_dynamics_2d(&trial, &config).unwrap();
     let g = 9.81;
     let (mt, ms, mf) =
@@ -306,7 +313,8 @@ fn static_hanging_leg_matches_hand_statics() {
 fn csu_knee_strides_in_cc_convention() {
     use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
     let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
-    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
+    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ))
+        .unwrap();
     let fy = &trial.force_plate().unwrap().fy_n;
     let ev = detect_events(&trial.source, &trial.time_s, fy, &EventConfig::default_50n()).unwrap();
     let s = strides(&ev, StrideBoundary::HeelStrike);
@@ -347,7 +355,8 @@ fn csu_knee_strides_in_cc_convention() {
 #[test]
 fn velocities_match_central_differences_of_angles() {
     let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
-    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
+    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ))
+        .unwrap();
     let t = &id.time_s;
     let near_gap =
         |i: usize| trial.markers.values().any(|m| (i - 2..=i + 2).any(|k| m.x_m[k].is_nan()));

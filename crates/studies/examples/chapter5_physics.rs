@@ -192,7 +192,9 @@ fn main() -> Result<(), Box<dyn Error>> {
 
     // The knee drive from the Chapter III actuator, on this stride's human knee.
     let id = {
-        use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
+        use gait_data::inverse_dynamics::{
+            InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
+        };
         let bundled = gait_data::data_dirs::bundled_csu_trial();
         let mut trial =
             gait_data::readers::csu::read_csu_trial(&bundled, BUNDLED_CSU_BODY_MASS_KG)?;
@@ -201,7 +203,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             &[],
             &gait_data::gaps::GapPolicy::default_for_markers(),
         )?;
-        inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0))?
+        inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ))?
     };
     let (t0, t1) = stride.stride_s;
     let idx: Vec<usize> = (0..id.time_s.len())

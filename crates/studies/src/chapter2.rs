@@ -38,7 +38,9 @@ use gait_data::data_dirs::shared_data_dir_checked;
 use gait_data::events::{Stride, StrideBoundary, strides};
 use gait_data::foot::RobotLeg;
 use gait_data::ik::{IkMethod, MarkerModel, WalkingDirection};
-use gait_data::inverse_dynamics::{InverseDynamics, InverseDynamicsConfig, inverse_dynamics_2d};
+use gait_data::inverse_dynamics::{
+    InverseDynamics, InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
+};
 use gait_data::resample::THESIS_DECIMATION_FACTOR;
 use gait_data::subject::{DIMENSION_NAMES, DimensionSpread, LegMarkers, MARKER_NAMES};
 use gait_data::table::Trial2d;
@@ -58,9 +60,6 @@ use ik::{ik_residual_diagnostics, knee_range_diagnostic, run_solver};
 use selection::{Plan, check_decimation, plan, select_strides};
 
 pub use summary::{SolverRun, Summary};
-
-/// Low-pass cutoff of the inverse dynamics (Hz), as the CSU lab's test uses.
-pub const ID_CUTOFF_HZ: f64 = 6.0;
 
 /// The vertical force of the gait events (N), [`gait_data::events::EventConfig::default_50n`].
 const STANCE_LEVEL_N: f64 = 50.0;
@@ -252,7 +251,8 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         let id = match (&trial.force_plate, &trunk) {
             (Some(_), Some(sho)) if grf_known => {
                 let [gtro, lek, lm, hee, mt5] = names;
-                let c = InverseDynamicsConfig::leg2d(ID_CUTOFF_HZ, [sho, gtro, lek, lm, hee, mt5]);
+                let c =
+                    InverseDynamicsConfig::leg2d(LEG2D_CUTOFF_HZ, [sho, gtro, lek, lm, hee, mt5]);
                 Some(inverse_dynamics_2d(&trial, &c)?)
             }
             _ => None,

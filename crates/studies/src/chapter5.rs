@@ -52,7 +52,9 @@ use controllers::stride::StrideSetup;
 use controllers::switched::TABLE_XV_HIP;
 use evo_opt::{Pso, PsoSettings};
 use gait_data::events::{GaitEventKind, GaitEvents};
-use gait_data::inverse_dynamics::{InverseDynamics, InverseDynamicsConfig, inverse_dynamics_2d};
+use gait_data::inverse_dynamics::{
+    InverseDynamics, InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
+};
 use hiprobot_dynamics::{RobotModel, SlideFriction};
 use serde::{Deserialize, Serialize};
 
@@ -62,8 +64,6 @@ use crate::{Diagnostic, StudyError};
 
 /// Filter warm-up before the stride for the contact fit (s), as Chapter IV.
 pub const FILTER_LEAD_IN_S: f64 = 0.3;
-/// Inverse-dynamics low-pass cutoff (Hz), as Chapter III.
-pub const ID_CUTOFF_HZ: f64 = 6.0;
 /// Smoothing velocity of the Coulomb friction's sign in the closed loop
 /// (m/s); see `docs/chapter5.md`.
 pub const FRICTION_SMOOTHING_M_PER_S: f64 = 0.01;
@@ -233,7 +233,7 @@ pub type BundledStride = TrialStride;
 
 /// Step 2: 2-D inverse dynamics of the trial with its own leg and trunk
 /// markers (`leg2d.m`'s model, thesis §3.1's knee power), low-passed at
-/// [`ID_CUTOFF_HZ`].
+/// [`LEG2D_CUTOFF_HZ`].
 ///
 /// # Errors
 /// [`SetupError::NoTrunkMarker`]; the inverse dynamics' errors.
@@ -241,7 +241,7 @@ pub fn reference_knee_power(loaded: &LoadedTrial) -> Result<InverseDynamics, Stu
     let trunk = loaded.trunk_marker.as_deref().ok_or(SetupError::NoTrunkMarker)?;
     let m = &loaded.leg_markers;
     let config = InverseDynamicsConfig::leg2d(
-        ID_CUTOFF_HZ,
+        LEG2D_CUTOFF_HZ,
         [trunk, m[0].as_str(), m[1].as_str(), m[2].as_str(), m[3].as_str(), m[4].as_str()],
     );
     Ok(inverse_dynamics_2d(&loaded.trial, &config)?)

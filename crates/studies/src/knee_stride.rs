@@ -33,7 +33,7 @@
 use std::path::{Path, PathBuf};
 
 use actuator::reference::{KneeSample, StrideReference};
-use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
+use gait_data::inverse_dynamics::{InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d};
 use gait_data::spline::{SplineDerivatives, spline};
 
 use crate::trial::{LoadedTrial, gait_events, segment_of, usable_strides};
@@ -51,9 +51,6 @@ pub const MIN_STRIDE_DURATION_S: f64 = 0.4;
 /// Relative tolerance of the uniform-sampling check: steps may differ from
 /// the median step by 1 % (times rounded to 0.1 ms at 60 Hz differ by 0.3 %).
 pub const SAMPLING_TOLERANCE: f64 = 0.01;
-
-/// Low-pass cutoff of the inverse dynamics (Hz), as the CSU lab's test uses.
-pub const ID_CUTOFF_HZ: f64 = 6.0;
 
 /// A knee stride in the CC stride's conventions (module docs).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -388,7 +385,7 @@ fn check_uniform(path: &Path, time_s: &[f64], lines: &[usize]) -> Result<(), Kne
 }
 
 /// The knee stride of one heel-strike stride of a trial, by its 2-D inverse
-/// dynamics (`leg2d`'s model, [`ID_CUTOFF_HZ`] low-pass, the trial's body
+/// dynamics (`leg2d`'s model, [`LEG2D_CUTOFF_HZ`] low-pass, the trial's body
 /// mass): the stride's closed sample window
 /// ([`gait_data::events::Stride::samples`], the closing heel strike's sample
 /// included) of the gap-filled trial, time from its first sample, moment
@@ -458,7 +455,7 @@ pub fn knee_stride_from_trial(
         &part
     };
     let [gtro, lek, lm, hee, mt5] = loaded.leg_markers.each_ref().map(String::as_str);
-    let config = InverseDynamicsConfig::leg2d(ID_CUTOFF_HZ, [trunk, gtro, lek, lm, hee, mt5]);
+    let config = InverseDynamicsConfig::leg2d(LEG2D_CUTOFF_HZ, [trunk, gtro, lek, lm, hee, mt5]);
     let id = inverse_dynamics_2d(trial, &config)?;
     let window = chosen.samples();
     let frames = window.start - segment.start..window.end - segment.start;
@@ -472,7 +469,7 @@ pub fn knee_stride_from_trial(
         format!("heel-strike stride {number}")
     };
     let description = format!(
-        "{} {} ({which}, {:.3} s; knee moment from 2-D inverse dynamics at {ID_CUTOFF_HZ} Hz, {} kg). NOT the thesis' stride: the thesis' numbers are not comparable",
+        "{} {} ({which}, {:.3} s; knee moment from 2-D inverse dynamics at {LEG2D_CUTOFF_HZ} Hz, {} kg). NOT the thesis' stride: the thesis' numbers are not comparable",
         if bundled { "bundled CSU trial" } else { "trial" },
         loaded.path.display(),
         chosen.duration_s(),

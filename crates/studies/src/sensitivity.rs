@@ -50,9 +50,6 @@ use crate::StudyError;
 use crate::report::{CsvTable, write_index_html, write_json};
 use crate::report_heatmap::{Bar, BarChart};
 
-/// Inverse-dynamics cutoff for the bundled trial (Hz).
-const ID_CUTOFF_HZ: f64 = 6.0;
-
 /// A knee stride (time, angle flexion positive, internal moment extensor
 /// positive) and where it came from.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -103,18 +100,22 @@ impl KneeStrideData {
     }
 
     /// The first heel-strike stride of the bundled CSU trial, knee moment
-    /// from `gait-data`'s 2-D inverse dynamics (6 Hz, 67.2 kg).
+    /// from `gait-data`'s 2-D inverse dynamics at
+    /// [`gait_data::inverse_dynamics::LEG2D_CUTOFF_HZ`] and
+    /// [`gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG`].
     ///
     /// # Errors
     /// [`StudyError::GaitData`] from the readers; [`StudyError::Trial`] if
     /// the trial has no force plate or no complete stride.
     pub fn bundled_csu() -> Result<Self, StudyError> {
         use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
-        use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
+        use gait_data::inverse_dynamics::{
+            InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
+        };
         let path = gait_data::data_dirs::bundled_csu_trial();
         let trial = gait_data::readers::read_trial2d(&path, BUNDLED_CSU_BODY_MASS_KG)?;
         let id =
-            inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(ID_CUTOFF_HZ))?;
+            inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ))?;
         let bad = |reason: &str| StudyError::Trial { path: path.clone(), reason: reason.into() };
         let fp = trial.force_plate.as_ref().ok_or_else(|| bad("no force plate"))?;
         let events = detect_events(&path, &trial.time_s, &fp.fy_n, &EventConfig::default_50n())?;
@@ -125,7 +126,7 @@ impl KneeStrideData {
         let t0 = id.time_s[range.start];
         Ok(Self {
             source: format!(
-                "bundled CSU trial {} (first heel-strike stride; knee moment from 2-D inverse dynamics at {ID_CUTOFF_HZ} Hz, {BUNDLED_CSU_BODY_MASS_KG} kg); not the thesis' stride",
+                "bundled CSU trial {} (first heel-strike stride; knee moment from 2-D inverse dynamics at {LEG2D_CUTOFF_HZ} Hz, {BUNDLED_CSU_BODY_MASS_KG} kg); not the thesis' stride",
                 path.display()
             ),
             time_s: id.time_s[range.clone()].iter().map(|t| t - t0).collect(),

@@ -150,7 +150,8 @@ pub struct C3dLeg {
 }
 
 impl TrialSpec {
-    /// The bundled CSU treadmill trial, right leg, 67.2 kg.
+    /// The bundled CSU treadmill trial, right leg,
+    /// [`gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG`].
     pub fn bundled() -> Self {
         Self {
             path: None,

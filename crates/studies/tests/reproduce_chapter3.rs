@@ -158,7 +158,9 @@ fn chapter3_quick_writes_every_summary_key() {
 fn bundled_stride_charge_is_one_number_library_and_binary() {
     use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
     use gait_data::gaps::{GapPolicy, fill_trial_gaps};
-    use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
+    use gait_data::inverse_dynamics::{
+        InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
+    };
     use studies::knee_stride::KneeStride;
 
     // By hand from gait-data, as the gait-data docs describe it.
@@ -170,7 +172,8 @@ fn bundled_stride_charge_is_one_number_library_and_binary() {
     .unwrap();
     let names = ["RSHO", "RGTRO", "RLEK", "RLM", "RHEE", "RMT5"];
     fill_trial_gaps(&mut trial, &names, &GapPolicy::default_for_markers()).unwrap();
-    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0)).unwrap();
+    let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ))
+        .unwrap();
     let fy = &trial.force_plate().unwrap().fy_n;
     let events =
         detect_events(&trial.source, &trial.time_s, fy, &EventConfig::default_50n()).unwrap();
