@@ -53,6 +53,15 @@ pub struct GaitEvent {
     pub index: usize,
 }
 
+/// Vertical GRF level (N) whose rising crossing is a heel strike and whose
+/// falling crossing is a toe off: the level of the event times in the shared
+/// data README and of thesis Ch. IV.
+pub const EVENT_LEVEL_N: f64 = 50.0;
+
+/// Half-width (N) of the detector's dead band around [`EVENT_LEVEL_N`]:
+/// treadmill belt noise in swing is a few N.
+pub const EVENT_HYSTERESIS_N: f64 = 20.0;
+
 /// Threshold and hysteresis of the detector.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EventConfig {
@@ -63,10 +72,10 @@ pub struct EventConfig {
 }
 
 impl EventConfig {
-    /// 50 N threshold (as used for the event times in the shared data README)
-    /// with ±20 N hysteresis (treadmill belt noise in swing is a few N).
+    /// [`EVENT_LEVEL_N`] (50 N) threshold with [`EVENT_HYSTERESIS_N`] (±20 N)
+    /// hysteresis.
     pub fn default_50n() -> Self {
-        Self { threshold_n: 50.0, hysteresis_n: 20.0 }
+        Self { threshold_n: EVENT_LEVEL_N, hysteresis_n: EVENT_HYSTERESIS_N }
     }
 
     fn validate(&self) -> Result<()> {
@@ -273,7 +282,7 @@ mod tests {
     fn hysteresis_suppresses_chatter() {
         // Force wobbles around 50 N by ±10 N before contact, then a clean stance.
         let fy = [0.0, 45.0, 55.0, 45.0, 55.0, 45.0, 200.0, 600.0, 600.0, 10.0, 0.0];
-        let plain = detect(&fy, &EventConfig { threshold_n: 50.0, hysteresis_n: 0.0 });
+        let plain = detect(&fy, &EventConfig { threshold_n: EVENT_LEVEL_N, hysteresis_n: 0.0 });
         assert!(plain.events.len() > 2, "without hysteresis the wobble gives extra events");
         let ev = detect(&fy, &EventConfig::default_50n());
         assert_eq!(ev.events.len(), 2);
@@ -308,7 +317,7 @@ mod tests {
     fn bad_inputs_are_typed_errors() {
         let t = [0.0, 0.01];
         let p = Path::new("mem");
-        let bad = EventConfig { threshold_n: 50.0, hysteresis_n: 60.0 };
+        let bad = EventConfig { threshold_n: EVENT_LEVEL_N, hysteresis_n: 60.0 };
         assert!(matches!(
             detect_events(p, &t, &[0.0, 1.0], &bad),
             Err(GaitDataError::InvalidParameter { parameter: "hysteresis_n", .. })

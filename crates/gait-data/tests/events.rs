@@ -6,7 +6,7 @@
 //! `example_vertical_grf.csv` has 46 heel strikes, stride ≈ 1.21 s.
 
 use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial, shared_data_dir_or_skip};
-use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
+use gait_data::events::{EVENT_LEVEL_N, EventConfig, StrideBoundary, detect_events, strides};
 use gait_data::readers::csu::read_csu_trial;
 use gait_data::readers::csv::{CsvOptions, read_csv_table};
 
@@ -31,7 +31,9 @@ fn csu_trial_events_match_readme() {
         let stance = stride.stance_fraction().unwrap();
         assert!((stance - 0.62).abs() < 0.02, "stance {stance}");
         // The first sample of the stride is in stance, the last before it in swing.
-        assert!(fy[stride.start.index] >= 50.0 && fy[stride.start.index - 1] < 50.0);
+        assert!(
+            fy[stride.start.index] >= EVENT_LEVEL_N && fy[stride.start.index - 1] < EVENT_LEVEL_N
+        );
     }
     let t = strides(&ev, StrideBoundary::ToeOff);
     assert_eq!(t.len(), 1);
@@ -62,7 +64,7 @@ fn long_vertical_grf_record_has_46_heel_strikes() {
     assert!((median - 1.21).abs() < 0.02, "median stride {median}");
     // Plain 50 N threshold (no hysteresis) gives the same heel strikes here:
     // the record is clean at 50 N, so hysteresis only guards.
-    let plain = EventConfig { threshold_n: 50.0, hysteresis_n: 0.0 };
+    let plain = EventConfig { threshold_n: EVENT_LEVEL_N, hysteresis_n: 0.0 };
     let ev0 = detect_events(&path, table.time_s(), fy, &plain).unwrap();
     assert_eq!(ev0.heel_strikes().len(), 46);
 }

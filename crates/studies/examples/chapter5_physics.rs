@@ -19,6 +19,7 @@ use controllers::stride::{StrideRun, StrideSetup};
 use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII};
 use gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG;
 use studies::chapter5::{FRICTION_SMOOTHING_M_PER_S, bundled_stride};
+use studies::events::EVENT_LEVEL_N;
 
 /// Maxon RE 65 (thesis Table I, the Chapter III knee motor): speed limit
 /// taken as 5000 rpm and peak power as twice its 250 W rating (catalogue
@@ -97,7 +98,7 @@ fn knee_limit(
 
 fn report(name: &str, setup: &StrideSetup, run: &StrideRun) {
     let c = run.cost;
-    let toe = run.toe_off_times(&setup.grf_reference_n, 50.0);
+    let toe = run.toe_off_times(&setup.grf_reference_n, EVENT_LEVEL_N);
     let jumps = run.switch_log.iter().fold([0.0f64; 4], |mut m, r| {
         let j = r.torque_jump();
         for i in 0..4 {

@@ -61,9 +61,6 @@ use selection::{Plan, check_decimation, plan, select_strides};
 
 pub use summary::{SolverRun, Summary};
 
-/// The vertical force of the gait events (N), [`gait_data::events::EventConfig::default_50n`].
-const STANCE_LEVEL_N: f64 = 50.0;
-
 /// Fewest samples of a stride (or of a segment without force plate) after
 /// the §2.2.4 decimation: fewer make the spline reference a near-straight
 /// line through a few points.
@@ -342,7 +339,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         n_to_strides = to.len();
         events_json = serde_json::json!({
             "force_plate": true,
-            "threshold_n": 50.0,
+            "threshold_n": crate::events::EVENT_LEVEL_N,
             "events": ev.events.iter().map(|e| serde_json::json!({"kind": format!("{:?}", e.kind), "time_s": e.time_s, "index": e.index})).collect::<Vec<_>>(),
             "strides_heel_strike": hs,
             "strides_toe_off": to,

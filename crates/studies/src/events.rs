@@ -27,17 +27,12 @@ use gait_data::events::{EventConfig, GaitEvents, detect_events};
 
 use crate::StudyError;
 
-/// Vertical GRF level that defines heel strike (rising) and toe off
-/// (falling) (N), as in the shared data's event times and thesis Ch. IV.
-pub const EVENT_LEVEL_N: f64 = 50.0;
+pub use gait_data::events::{EVENT_HYSTERESIS_N, EVENT_LEVEL_N};
 
-/// Half-width of the detector's dead band around [`EVENT_LEVEL_N`] (N):
-/// treadmill belt noise in swing is a few N.
-pub const EVENT_HYSTERESIS_N: f64 = 20.0;
-
-/// The detector's settings.
+/// The detector's settings: [`EventConfig::default_50n`], the
+/// [`EVENT_LEVEL_N`] level with [`EVENT_HYSTERESIS_N`] hysteresis.
 pub fn event_config() -> EventConfig {
-    EventConfig { threshold_n: EVENT_LEVEL_N, hysteresis_n: EVENT_HYSTERESIS_N }
+    EventConfig::default_50n()
 }
 
 /// Heel strikes and toe offs of a vertical force record `fy_n` sampled at

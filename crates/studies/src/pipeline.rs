@@ -299,6 +299,7 @@ pub fn heel_leveling_offset(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::events::EVENT_LEVEL_N;
 
     #[test]
     fn belt_velocity_is_the_median_of_the_lower_point_under_load() {
@@ -337,8 +338,8 @@ mod tests {
             grf[k] = 600.0;
             heel[k] = 0.1 + 0.5;
         }
-        let off = heel_leveling_offset(&heel, &toe, &grf, 50.0);
+        let off = heel_leveling_offset(&heel, &toe, &grf, EVENT_LEVEL_N);
         assert!((off - 0.033).abs() < 1e-12, "got {off}");
-        assert!(heel_leveling_offset(&heel, &toe, &[0.0; 30], 50.0).abs() < 1e-300);
+        assert!(heel_leveling_offset(&heel, &toe, &[0.0; 30], EVENT_LEVEL_N).abs() < 1e-300);
     }
 }

@@ -94,7 +94,9 @@ fn chapter5_sets_up_an_overground_stride() {
     assert!(stride.diagnostics.iter().any(|d| d.code == "time_stamps_rounded"));
     // Swing then stance: no load at the start, the plate's stance at the end.
     let grf = &stride.setup.grf_reference_n;
-    assert!(grf[0] < 50.0 && grf.iter().copied().fold(0.0, f64::max) > 500.0);
+    assert!(
+        grf[0] < studies::events::EVENT_LEVEL_N && grf.iter().copied().fold(0.0, f64::max) > 500.0
+    );
     let e = stride.setup.reference_energy_j;
     assert!(e.is_finite() && e > 0.0, "the knee absorbs energy over a stride: {e} J");
 }

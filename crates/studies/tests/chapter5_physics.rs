@@ -8,6 +8,7 @@ use controllers::physics::{LoopPhysics, SwitchRule};
 use controllers::stride::StrideFailure;
 use controllers::switched::{SwitchedGains, TABLE_XV_HIP};
 use studies::chapter5::{BundledStride, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
+use studies::events::EVENT_LEVEL_N;
 
 fn stride() -> BundledStride {
     bundled_stride(true, FRICTION_SMOOTHING_M_PER_S).unwrap()
@@ -75,7 +76,7 @@ fn knee_energy_split_sums_to_the_knee_work_and_bumpless_switching_bounds_the_jum
 fn toe_off_times_are_reported_for_both() {
     let s = stride();
     let run = s.setup.simulate(&seed1()).unwrap();
-    let toe = run.toe_off_times(&s.setup.grf_reference_n, 50.0);
+    let toe = run.toe_off_times(&s.setup.grf_reference_n, EVENT_LEVEL_N);
     let (sim, measured) = (toe.simulated_s.unwrap(), toe.measured_s.unwrap());
     // The measured stride ends at its toe off (9.16 s); the simulated toe
     // unloads earlier, because the contact model replayed on the reference
@@ -84,8 +85,10 @@ fn toe_off_times_are_reported_for_both() {
     assert!(sim < measured, "{sim} {measured}");
     let replay = s.setup.reference_contact_vertical_n();
     let t = s.setup.reference.time_s();
-    let replay_off =
-        (1..t.len()).rev().find(|&k| replay[k - 1] >= 50.0 && replay[k] < 50.0).map(|k| t[k]);
+    let replay_off = (1..t.len())
+        .rev()
+        .find(|&k| replay[k - 1] >= EVENT_LEVEL_N && replay[k] < EVENT_LEVEL_N)
+        .map(|k| t[k]);
     assert!(replay_off.is_some_and(|r| r < measured), "{replay_off:?}");
 }
 

@@ -7,7 +7,8 @@ use std::path::Path;
 
 use gait_data::events::{Stride, StrideBoundary, strides};
 
-use super::{MIN_DECIMATED_SAMPLES_PER_STRIDE, MIN_SEGMENT_FRAMES, STANCE_LEVEL_N};
+use super::{MIN_DECIMATED_SAMPLES_PER_STRIDE, MIN_SEGMENT_FRAMES};
+use crate::events::EVENT_LEVEL_N;
 use crate::trial::{LoadedTrial, complete_segments, gait_events, usable_strides};
 use crate::{Diagnostic, Severity, StudyError};
 
@@ -46,12 +47,12 @@ pub(super) fn plan(loaded: &LoadedTrial) -> Result<Plan, StudyError> {
     }
     if let (Some(ev), Some(fp)) = (&events, &loaded.trial.force_plate) {
         let peak = fp.fy_n.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
-        if ev.events.is_empty() && peak < STANCE_LEVEL_N {
+        if ev.events.is_empty() && peak < EVENT_LEVEL_N {
             diagnostics.push(Diagnostic::new(
                 Severity::Warning,
                 "no_stride_found",
                 format!(
-                    "{}: the force plate's vertical force peaks at {peak:.1} N, below the {STANCE_LEVEL_N} N event level: no gait event, no per-stride result; is the force in kN, or the plate not the one under this leg?",
+                    "{}: the force plate's vertical force peaks at {peak:.1} N, below the {EVENT_LEVEL_N} N event level: no gait event, no per-stride result; is the force in kN, or the plate not the one under this leg?",
                     loaded.path.display()
                 ),
             ));
