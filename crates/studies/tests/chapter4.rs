@@ -4,6 +4,8 @@
 //! and toe height of our surface-referenced data, is flagged as never
 //! touching the ground instead of being reported like any other fit.
 
+mod common;
+
 use studies::Severity;
 use studies::chapter4::{Config, run};
 use studies::trial::TrialSpec;
@@ -80,31 +82,11 @@ fn a_fit_that_never_touches_the_ground_is_flagged() {
 /// file with the marker's cells `NaN`, the lab's code for a lost marker.
 #[test]
 fn a_23_frame_hip_gap_leaves_out_only_its_stride() {
-    let text = std::fs::read_to_string(gait_data::data_dirs::bundled_csu_trial()).unwrap();
-    let mut out = String::new();
-    for (line, row) in text.lines().enumerate() {
-        // Line 1 is the header, frame k is on line k + 2.
-        if line > 0 && (60..83).contains(&(line - 1)) {
-            let mut fields: Vec<&str> = row.split('\t').collect();
-            fields[3] = "NaN";
-            fields[4] = "NaN";
-            out.push_str(&fields.join("\t"));
-        } else {
-            out.push_str(row);
-        }
-        out.push('\n');
-    }
-    let dir = std::env::temp_dir().join(format!("regen-leg-ch4-gap-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("rawdata.txt");
-    std::fs::write(&path, out).unwrap();
-    let trial = TrialSpec {
-        side: Some("R".into()),
-        ..TrialSpec::file(&path, gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)
-    };
+    let path = common::trial_with_hip_gap("ch4", &[(60, 83)]);
+    let trial = common::bundled_subject_right_leg(&path);
     let report = run(&Config { trial: Some(trial), seeds: 1, printed_threshold_range: false })
         .expect("a gap in one stride does not stop the trial");
-    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
     let s = &report.summary;
     let fitted: Vec<(&str, &str, usize)> =
         s.fits.iter().map(|f| (f.dataset.as_str(), f.window, f.stride)).collect();

@@ -4,6 +4,8 @@
 
 use std::path::PathBuf;
 
+mod common;
+
 use studies::chapter5::{
     Config, PhysicsChoice, StrideOptions, bundled_stride, run, stride_from_trial,
 };
@@ -18,13 +20,7 @@ fn test_data(file: &str) -> PathBuf {
 #[test]
 fn the_bundled_trial_as_a_file_gives_the_bundled_stride() {
     let bundled = bundled_stride(true, studies::chapter5::FRICTION_SMOOTHING_M_PER_S).unwrap();
-    let spec = TrialSpec {
-        side: Some("R".into()),
-        ..TrialSpec::file(
-            gait_data::data_dirs::bundled_csu_trial(),
-            gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG,
-        )
-    };
+    let spec = common::bundled_subject_right_leg(&gait_data::data_dirs::bundled_csu_trial());
     let stride = stride_from_trial(&load(&spec).unwrap(), &StrideOptions::default()).unwrap();
     assert_eq!(
         stride.setup.reference_energy_j.to_bits(),
@@ -159,10 +155,7 @@ fn chapter5_sets_up_a_stride_of_a_c3d_trial() {
     .unwrap();
     let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bundled_csu.c3d");
     gait_data::c3d::write_trial2d_c3d(&csu, &path).unwrap();
-    let spec = TrialSpec {
-        side: Some("R".into()),
-        ..TrialSpec::file(&path, gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)
-    };
+    let spec = common::bundled_subject_right_leg(&path);
     // A C3D file is taken for an overground trial unless told otherwise.
     let options = StrideOptions { overground: Some(false), ..StrideOptions::default() };
     let stride = stride_from_trial(&load(&spec).unwrap(), &options).unwrap();
@@ -185,29 +178,10 @@ fn chapter5_sets_up_a_stride_of_a_c3d_trial() {
 /// equal to, the bundled one.
 #[test]
 fn a_stride_after_a_marker_gap_is_set_up_on_its_segment() {
-    let text = std::fs::read_to_string(gait_data::data_dirs::bundled_csu_trial()).unwrap();
-    let mut out = String::new();
-    for (line, row) in text.lines().enumerate() {
-        if line > 0 && (60..83).contains(&(line - 1)) {
-            let mut fields: Vec<&str> = row.split('\t').collect();
-            fields[3] = "NaN";
-            fields[4] = "NaN";
-            out.push_str(&fields.join("\t"));
-        } else {
-            out.push_str(row);
-        }
-        out.push('\n');
-    }
-    let dir = std::env::temp_dir().join(format!("regen-leg-ch5-gap-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("rawdata.txt");
-    std::fs::write(&path, out).unwrap();
-    let spec = TrialSpec {
-        side: Some("R".into()),
-        ..TrialSpec::file(&path, gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)
-    };
+    let path = common::trial_with_hip_gap("ch5", &[(60, 83)]);
+    let spec = common::bundled_subject_right_leg(&path);
     let loaded = load(&spec).unwrap();
-    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
     assert!(!loaded.is_complete());
     let stride = stride_from_trial(&loaded, &StrideOptions::default()).unwrap();
     let bundled = bundled_stride(true, studies::chapter5::FRICTION_SMOOTHING_M_PER_S).unwrap();

@@ -9,51 +9,18 @@
 //! file is never written. Stride boundaries (heel strikes at 7.22, 8.42 and
 //! 9.61 s) are from the data's documentation.
 
-use std::path::PathBuf;
+mod common;
 
 use studies::StudyError;
 use studies::chapter2::{Config, run};
 use studies::knee_stride::{KneeStrideError, knee_stride_from_trial};
 use studies::trial::{TrialSpec, complete_segments, gait_events, load, usable_strides};
 
-/// A copy of the bundled trial with RGTRO (columns 4-5) NaN on the frames
-/// `start..end` of each `(start, end)` of `gaps`.
-fn trial_with_hip_gap(tag: &str, gaps: &[(usize, usize)]) -> PathBuf {
-    let text = std::fs::read_to_string(gait_data::data_dirs::bundled_csu_trial()).unwrap();
-    let mut out = String::new();
-    for (line, row) in text.lines().enumerate() {
-        // Line 1 is the header, frame k is on line k + 2.
-        let frame = line.wrapping_sub(1);
-        if line > 0 && gaps.iter().any(|&(a, b)| (a..b).contains(&frame)) {
-            let mut fields: Vec<&str> = row.split('\t').collect();
-            assert!(fields.len() > 4, "a data row: {row}");
-            fields[3] = "NaN";
-            fields[4] = "NaN";
-            out.push_str(&fields.join("\t"));
-        } else {
-            out.push_str(row);
-        }
-        out.push('\n');
-    }
-    let dir = std::env::temp_dir().join(format!("regen-leg-gaps-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("rawdata.txt");
-    std::fs::write(&path, out).unwrap();
-    path
-}
-
-fn spec(path: &PathBuf) -> TrialSpec {
-    TrialSpec {
-        side: Some("R".into()),
-        ..TrialSpec::file(path, gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)
-    }
-}
-
 #[test]
 fn a_23_sample_hip_gap_leaves_out_only_its_stride() {
     // Frames 60..83: t = 7.60-7.82 s, inside stride 1 (7.22-8.42 s).
-    let path = trial_with_hip_gap("one", &[(60, 83)]);
-    let loaded = load(&spec(&path)).unwrap();
+    let path = common::trial_with_hip_gap("one", &[(60, 83)]);
+    let loaded = load(&common::bundled_subject_right_leg(&path)).unwrap();
     assert_eq!(loaded.gaps.unfilled.len(), 1, "{}", loaded.gaps);
     assert_eq!(loaded.gaps.unfilled[0].gap.column, "RGTRO");
     assert_eq!(loaded.gaps.unfilled[0].frames(), 60..83);
@@ -79,7 +46,9 @@ fn a_23_sample_hip_gap_leaves_out_only_its_stride() {
     assert_eq!(complete_segments(&loaded), vec![0..60, 83..loaded.trial.len()]);
 
     // Chapter II processes stride 2 and names stride 1.
-    let report = run(&Config { trial: spec(&path), ..Config::bundled() }).unwrap();
+    let report =
+        run(&Config { trial: common::bundled_subject_right_leg(&path), ..Config::bundled() })
+            .unwrap();
     let s = &report.summary;
     assert_eq!((s.strides, s.strides_excluded), (1, 1));
     assert_eq!(s.segments, vec![[83, 301]]);
@@ -120,12 +89,13 @@ fn a_23_sample_hip_gap_leaves_out_only_its_stride() {
 
 #[test]
 fn a_gap_in_every_stride_is_a_typed_error() {
-    let path = trial_with_hip_gap("both", &[(60, 83), (180, 203)]);
-    let err = run(&Config { trial: spec(&path), ..Config::bundled() }).unwrap_err();
+    let path = common::trial_with_hip_gap("both", &[(60, 83), (180, 203)]);
+    let err = run(&Config { trial: common::bundled_subject_right_leg(&path), ..Config::bundled() })
+        .unwrap_err();
     assert!(matches!(err, StudyError::NoCompleteStride { strides: 2, .. }), "{err}");
     assert!(err.to_string().contains("--max-gap"), "{err}");
     // A limit above the gaps fills them, and both strides are back.
-    let lenient = TrialSpec { max_gap_frames: 23, ..spec(&path) };
+    let lenient = TrialSpec { max_gap_frames: 23, ..common::bundled_subject_right_leg(&path) };
     let report = run(&Config { trial: lenient, ..Config::bundled() }).unwrap();
     assert_eq!((report.summary.strides, report.summary.strides_excluded), (2, 0));
     std::fs::remove_dir_all(path.parent().unwrap()).unwrap();

@@ -1,0 +1,45 @@
+//! Set-up shared by the studies' integration tests: copies of the bundled
+//! CSU trial with its hip marker lost, and the trial specification that
+//! reads such a copy as the bundled trial is read.
+
+use std::path::{Path, PathBuf};
+
+use studies::trial::TrialSpec;
+
+/// A copy of the bundled trial with RGTRO (columns 4-5) `NaN`, the lab's
+/// code for a lost marker, on the frames `start..end` of each
+/// `(start, end)` of `gaps`; written as `rawdata.txt` into a fresh
+/// temporary folder named by `tag` (remove it with the path's parent). The
+/// bundled file is never written.
+pub(crate) fn trial_with_hip_gap(tag: &str, gaps: &[(usize, usize)]) -> PathBuf {
+    let text = std::fs::read_to_string(gait_data::data_dirs::bundled_csu_trial()).unwrap();
+    let mut out = String::new();
+    for (line, row) in text.lines().enumerate() {
+        // Line 1 is the header, frame k is on line k + 2.
+        let frame = line.wrapping_sub(1);
+        if line > 0 && gaps.iter().any(|&(a, b)| (a..b).contains(&frame)) {
+            let mut fields: Vec<&str> = row.split('\t').collect();
+            assert!(fields.len() > 4, "a data row: {row}");
+            fields[3] = "NaN";
+            fields[4] = "NaN";
+            out.push_str(&fields.join("\t"));
+        } else {
+            out.push_str(row);
+        }
+        out.push('\n');
+    }
+    let dir = std::env::temp_dir().join(format!("regen-leg-gaps-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("rawdata.txt");
+    std::fs::write(&path, out).unwrap();
+    path
+}
+
+/// The right leg of the CSU-format trial at `path`, at the bundled
+/// subject's body mass.
+pub(crate) fn bundled_subject_right_leg(path: &Path) -> TrialSpec {
+    TrialSpec {
+        side: Some("R".into()),
+        ..TrialSpec::file(path, gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)
+    }
+}
