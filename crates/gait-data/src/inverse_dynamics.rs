@@ -205,9 +205,12 @@ impl InverseDynamics {
     /// use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
     /// use gait_data::readers::csu::read_csu_trial;
     /// use gait_data::events::{EventConfig, StrideBoundary, detect_events, strides};
-    /// use gait_data::inverse_dynamics::{InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d};
+    /// use gait_data::inverse_dynamics::{
+    ///     InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
+    /// };
     /// let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG)?;
-    /// let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ))?;
+    /// let config = InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ);
+    /// let id = inverse_dynamics_2d(&trial, &config)?;
     /// let fy = &trial.force_plate()?.fy_n;
     /// let events = detect_events(&trial.source, &trial.time_s, fy, &EventConfig::default_50n())?;
     /// let stride = strides(&events, StrideBoundary::HeelStrike)[0];
@@ -411,9 +414,12 @@ fn segment_kinematics(
 /// ```
 /// use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
 /// use gait_data::readers::csu::read_csu_trial;
-/// use gait_data::inverse_dynamics::{InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d};
+/// use gait_data::inverse_dynamics::{
+///     InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
+/// };
 /// let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG)?;
-/// let id = inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ))?;
+/// let config = InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ);
+/// let id = inverse_dynamics_2d(&trial, &config)?;
 /// let peak_knee_extensor = id.knee.moment_nm_per_kg.iter().fold(0.0f64, |a, &m| a.min(m));
 /// assert!(peak_knee_extensor < -0.5); // knee flexion positive: extensor moments are negative
 /// # Ok::<(), gait_data::error::GaitDataError>(())

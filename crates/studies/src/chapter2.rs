@@ -104,7 +104,8 @@ impl Default for Config {
 }
 
 impl Config {
-    /// The bundled CSU trial ([`gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG`], right leg), decimation 3.
+    /// The bundled CSU trial ([`gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG`],
+    /// right leg), decimation 3.
     pub fn bundled() -> Self {
         Self { trial: TrialSpec::bundled(), decimation: THESIS_DECIMATION_FACTOR, strides: None }
     }

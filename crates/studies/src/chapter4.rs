@@ -16,7 +16,7 @@
 //! thesis, and heel strike to heel strike as a second window; events come
 //! from [`crate::events`] (or a trial's own labels, [`crate::events::labelled_events`]).
 //! A stride whose samples hold a missing value is left out with an
-//! [`Severity::Excluded`] diagnostic; the others are fitted.
+//! [`Severity::Excluded`](crate::Severity::Excluded) diagnostic; the others are fitted.
 //!
 //! Heel and toe heights are relative to the walking surface (lab y = 0).
 //!

@@ -12,7 +12,9 @@
 //! # Example
 //! ```
 //! use studies::pipeline::robot_reference;
-//! let trial = gait_data::readers::csu::read_csu_trial(&gait_data::data_dirs::bundled_csu_trial(), gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)?;
+//! use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
+//! let trial =
+//!     gait_data::readers::csu::read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG)?;
 //! let mut trial = trial;
 //! gait_data::gaps::fill_trial_gaps(&mut trial, &[], &gait_data::gaps::GapPolicy::default_for_markers())?;
 //! let robot = robot_reference(&trial, "R")?;

@@ -91,7 +91,7 @@ impl Spread {
     }
 }
 
-/// The BBO's settings (Table II, or shrunk by [`Config::quick`]).
+/// The BBO's settings (Table II, or shrunk by [`Config::quick`](super::Config::quick)).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct BboSettingsSummary {
     /// Population size.

@@ -37,7 +37,7 @@ impl From<&NovelParams> for ParamsOut {
 }
 
 /// `serialize_with` of an event's modelled values: `None` when no modelled
-/// event lies within [`EVENT_MATCH_S`] of the measured one.
+/// event lies within [`EVENT_MATCH_S`](super::EVENT_MATCH_S) of the measured one.
 fn none_if_unmatched<S: serde::Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
     match v {
         Some(x) => s.serialize_f64(*x),
@@ -68,7 +68,7 @@ pub struct EventOut {
     pub kind: &'static str,
     /// Measured time (s).
     pub measured_s: f64,
-    /// Modelled time (s), if one lies within [`EVENT_MATCH_S`]
+    /// Modelled time (s), if one lies within [`EVENT_MATCH_S`](super::EVENT_MATCH_S)
     /// (`"not computed: ..."` in `summary.json` otherwise).
     #[serde(serialize_with = "none_if_unmatched")]
     pub model_s: Option<f64>,
@@ -97,7 +97,7 @@ pub struct PolishedOut {
     pub cost_n: f64,
     /// The same in % of body weight.
     pub cost_percent_body_weight: f64,
-    /// Above [`FLAG_FRACTION_OF_BODY_WEIGHT`].
+    /// Above [`FLAG_FRACTION_OF_BODY_WEIGHT`](super::FLAG_FRACTION_OF_BODY_WEIGHT).
     pub flagged_above_15_percent_bw: bool,
     /// Parameters.
     pub params: ParamsOut,
@@ -149,7 +149,7 @@ pub struct FitOut {
     pub cost_n: f64,
     /// The same in % of body weight.
     pub cost_percent_body_weight: f64,
-    /// Above [`FLAG_FRACTION_OF_BODY_WEIGHT`].
+    /// Above [`FLAG_FRACTION_OF_BODY_WEIGHT`](super::FLAG_FRACTION_OF_BODY_WEIGHT).
     pub flagged_above_15_percent_bw: bool,
     /// Parameters.
     pub params: ParamsOut,

@@ -98,7 +98,7 @@ pub struct FsmCheck {
     /// Simulated time (s) at which each state of `sequence` was entered.
     pub entered_at_s: Vec<f64>,
     /// Every state visited exactly once, in ring order from the first
-    /// ([`once_per_stride`]); a final return to the first state, the next
+    /// ([`once_per_stride`](super::once_per_stride)); a final return to the first state, the next
     /// cycle's start at the stride's closing toe off, is allowed.
     pub once_in_order: bool,
     /// The sequence ends with that return to the first state.
