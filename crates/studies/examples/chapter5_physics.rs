@@ -17,7 +17,9 @@ use actuator::params::DesignParams;
 use controllers::physics::{ActuatorLimits, AntiWindup, JointLimit, LoopPhysics, SwitchRule};
 use controllers::stride::{StrideRun, StrideSetup};
 use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII};
-use studies::chapter5::{CSU_BODY_MASS_KG, FRICTION_SMOOTHING_M_PER_S, bundled_stride};
+use gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG;
+use studies::chapter5::{FRICTION_SMOOTHING_M_PER_S, bundled_stride};
+use studies::events::EVENT_LEVEL_N;
 
 /// Maxon RE 65 (thesis Table I, the Chapter III knee motor): speed limit
 /// taken as 5000 rpm and peak power as twice its 250 W rating (catalogue
@@ -96,7 +98,7 @@ fn knee_limit(
 
 fn report(name: &str, setup: &StrideSetup, run: &StrideRun) {
     let c = run.cost;
-    let toe = run.toe_off_times(&setup.grf_reference_n, 50.0);
+    let toe = run.toe_off_times(&setup.grf_reference_n, EVENT_LEVEL_N);
     let jumps = run.switch_log.iter().fold([0.0f64; 4], |mut m, r| {
         let j = r.torque_jump();
         for i in 0..4 {
@@ -191,15 +193,18 @@ fn main() -> Result<(), Box<dyn Error>> {
 
     // The knee drive from the Chapter III actuator, on this stride's human knee.
     let id = {
-        use gait_data::inverse_dynamics::{InverseDynamicsConfig, inverse_dynamics_2d};
+        use gait_data::inverse_dynamics::{
+            InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
+        };
         let bundled = gait_data::data_dirs::bundled_csu_trial();
-        let mut trial = gait_data::readers::csu::read_csu_trial(&bundled, CSU_BODY_MASS_KG)?;
+        let mut trial =
+            gait_data::readers::csu::read_csu_trial(&bundled, BUNDLED_CSU_BODY_MASS_KG)?;
         gait_data::gaps::fill_trial_gaps(
             &mut trial,
             &[],
             &gait_data::gaps::GapPolicy::default_for_markers(),
         )?;
-        inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(6.0))?
+        inverse_dynamics_2d(&trial, &InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ))?
     };
     let (t0, t1) = stride.stride_s;
     let idx: Vec<usize> = (0..id.time_s.len())
@@ -207,7 +212,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         .collect();
     let phi: Vec<f64> = idx.iter().map(|&k| id.knee.angle_rad[k]).collect();
     let m_ext: Vec<f64> =
-        idx.iter().map(|&k| -id.knee.moment_nm_per_kg[k] * CSU_BODY_MASS_KG).collect();
+        idx.iter().map(|&k| -id.knee.moment_nm_per_kg[k] * BUNDLED_CSU_BODY_MASS_KG).collect();
     let dt_id = (id.time_s[idx[idx.len() - 1]] - id.time_s[idx[0]]) / (idx.len() - 1) as f64;
     let knee = knee_limit(&phi, &m_ext, dt_id)?;
     let limits = ActuatorLimits::rig_with_knee(knee);

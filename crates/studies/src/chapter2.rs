@@ -32,35 +32,34 @@
 //! ```
 
 use std::ops::Range;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use gait_data::alignment::{AlignedTrajectory, AlignmentOptions, ReferenceTrajectories, align};
 use gait_data::data_dirs::shared_data_dir_checked;
 use gait_data::events::{Stride, StrideBoundary, strides};
 use gait_data::foot::RobotLeg;
-use gait_data::ik::{
-    IkMethod, IkSolution, InitialGuess, MarkerModel, WalkingDirection, solve_trial,
+use gait_data::ik::{IkMethod, MarkerModel, WalkingDirection};
+use gait_data::inverse_dynamics::{
+    InverseDynamics, InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
 };
-use gait_data::inverse_dynamics::{InverseDynamics, InverseDynamicsConfig, inverse_dynamics_2d};
-use gait_data::readers::orthotrak::read_cc_knee_stride;
-use gait_data::resample::{THESIS_DECIMATION_FACTOR, resample_signal};
-use gait_data::spline::SplineDerivatives;
-use gait_data::subject::{
-    DIMENSION_NAMES, DimensionSpread, LegMarkers, MARKER_NAMES, SubjectDimensions,
-};
+use gait_data::resample::THESIS_DECIMATION_FACTOR;
+use gait_data::subject::{DIMENSION_NAMES, DimensionSpread, LegMarkers, MARKER_NAMES};
 use gait_data::table::Trial2d;
 use serde::{Deserialize, Serialize};
 
-use crate::report::{CsvTable, Figure, LinePlot, write_json};
-use crate::trial::{LoadedTrial, TrialSpec, complete_segments, gait_events, load, usable_strides};
-use crate::{Diagnostic, Severity, StudyError};
+use crate::StudyError;
+use crate::report::{CsvTable, Figure, LinePlot};
+use crate::trial::{TrialSpec, load};
 
-/// Low-pass cutoff of the inverse dynamics (Hz), as the CSU lab's test uses.
-pub const ID_CUTOFF_HZ: f64 = 6.0;
+mod files;
+mod ik;
+mod selection;
+mod summary;
 
-/// The vertical force of the gait events (N), [`gait_data::events::EventConfig::default_50n`].
-const STANCE_LEVEL_N: f64 = 50.0;
+use files::cc_stride;
+use ik::{ik_residual_diagnostics, knee_range_diagnostic, run_solver};
+use selection::{Plan, check_decimation, plan, select_strides};
+
+pub use summary::{SolverRun, Summary};
 
 /// Fewest samples of a stride (or of a segment without force plate) after
 /// the §2.2.4 decimation: fewer make the spline reference a near-straight
@@ -105,87 +104,11 @@ impl Default for Config {
 }
 
 impl Config {
-    /// The bundled CSU trial (67.2 kg, right leg), decimation 3.
+    /// The bundled CSU trial ([`gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG`],
+    /// right leg), decimation 3.
     pub fn bundled() -> Self {
         Self { trial: TrialSpec::bundled(), decimation: THESIS_DECIMATION_FACTOR, strides: None }
     }
-}
-
-/// One solver's run over the whole trial, for the comparison in `ik.json`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SolverRun {
-    /// The solver.
-    pub method: &'static str,
-    /// RMS residual over markers and frames (m).
-    pub rms_residual_m: f64,
-    /// RMS residual per marker (m).
-    pub rms_per_marker_m: [f64; 5],
-    /// Cost evaluations over all frames.
-    pub total_evaluations: usize,
-    /// Frames that stopped at a limit.
-    pub unconverged_frames: usize,
-    /// Wall time (s).
-    pub wall_time_s: f64,
-    /// Largest |q - q_LM| per coordinate (angles modulo 2π).
-    pub max_abs_difference_from_lm: [f64; 5],
-}
-
-/// `summary.json` of Chapter II.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Summary {
-    /// The trial file.
-    pub input: String,
-    /// Body mass (kg).
-    pub body_mass_kg: f64,
-    /// Frames of the reference trajectories.
-    pub frames: usize,
-    /// Leg: `R`, `L`, `named` or `Winter`.
-    pub side: String,
-    /// Walking direction.
-    pub walking_direction: WalkingDirection,
-    /// Heel-strike strides processed (free of unfilled gaps).
-    pub strides: usize,
-    /// Toe-off strides free of unfilled gaps.
-    pub strides_toe_off_to_toe_off: usize,
-    /// Heel-strike strides left out for an unfilled marker gap.
-    pub strides_excluded: usize,
-    /// Numbers (from 1, among all heel-strike strides of the trial) of the
-    /// strides processed, in the order of the per-stride values.
-    pub strides_used: Vec<usize>,
-    /// IK RMS residual (m).
-    pub ik_rms_residual_m: f64,
-    /// IK RMS residual per marker (m).
-    pub ik_rms_per_marker_m: [f64; 5],
-    /// Marker order of the per-marker values.
-    pub ik_marker_order: [&'static str; 5],
-    /// The IK solver used.
-    pub ik_solver: &'static str,
-    /// Decimation factor.
-    pub decimation_factor: usize,
-    /// Marker samples gap-filled.
-    pub gap_samples_filled: usize,
-    /// Marker samples left missing (gaps too long or at the edge).
-    pub gap_samples_unfilled: usize,
-    /// Frame ranges `[start, end)` processed.
-    pub segments: Vec<[usize; 2]>,
-    /// Subject dimensions.
-    pub dimensions: SubjectDimensions,
-    /// Knee flexion range (deg).
-    pub knee_angle_range_deg: [f64; 2],
-    /// Peak knee extensor moment (N m/kg); `"not computed: ..."` in
-    /// `summary.json` without inverse dynamics.
-    #[serde(serialize_with = "crate::report::none_without_kinetics")]
-    pub knee_peak_extensor_moment_n_m_per_kg: Option<f64>,
-    /// RMS of IK (−q3) minus `leg2d` knee angle (deg); `"not computed:
-    /// ..."` in `summary.json` without inverse dynamics.
-    #[serde(serialize_with = "crate::report::none_without_kinetics")]
-    pub knee_angle_rms_difference_ik_vs_leg2d_deg: Option<f64>,
-    /// Knee net work of each processed stride, over its closed window (J/kg).
-    pub knee_net_work_per_stride_j_per_kg: Vec<f64>,
-    /// Whether the CC stride (Figure 3) was processed.
-    pub cc_stride_processed: bool,
-    /// What the run left out or found doubtful.
-    pub diagnostics: Vec<Diagnostic>,
 }
 
 /// A Chapter II run: its summary and the tables and figures
@@ -214,166 +137,6 @@ struct Files {
     kinetics: Option<(CsvTable, Figure)>,
     figure7: Figure,
     cc: Option<(CsvTable, Figure)>,
-}
-
-fn angle_difference(k: usize, a: f64, b: f64) -> f64 {
-    let d = a - b;
-    if k < 2 {
-        d.abs()
-    } else {
-        (d - std::f64::consts::TAU * (d / std::f64::consts::TAU).round()).abs()
-    }
-}
-
-/// IK of each segment with one solver, merged over the segments.
-fn run_solver(
-    name: &'static str,
-    model: &MarkerModel,
-    segments: &[LegMarkers],
-    method: &IkMethod,
-    reference: Option<&[IkSolution]>,
-) -> Result<(Vec<IkSolution>, SolverRun), StudyError> {
-    let start = Instant::now();
-    let mut sols = Vec::with_capacity(segments.len());
-    for m in segments {
-        sols.push(solve_trial(model, m, method, InitialGuess::ThesisStanding)?);
-    }
-    let wall_time_s = start.elapsed().as_secs_f64();
-    let mut diff = [0.0_f64; 5];
-    if let Some(r) = reference {
-        for (sol, r) in sols.iter().zip(r) {
-            for (a, b) in sol.frames.iter().zip(&r.frames) {
-                for (k, d) in diff.iter_mut().enumerate() {
-                    *d = d.max(angle_difference(k, a.q[k], b.q[k]));
-                }
-            }
-        }
-    }
-    let (rms_m, rms_per_marker_m) = merged_rms(&sols);
-    let run = SolverRun {
-        method: name,
-        rms_residual_m: rms_m,
-        rms_per_marker_m,
-        total_evaluations: sols.iter().flat_map(|s| &s.frames).map(|f| f.evaluations).sum(),
-        unconverged_frames: sols.iter().map(|s| s.unconverged_frames).sum(),
-        wall_time_s,
-        max_abs_difference_from_lm: diff,
-    };
-    Ok((sols, run))
-}
-
-/// RMS over all frames of all segments (each segment's RMS weighted by its
-/// frames); one segment's own values when there is one.
-fn merged_rms(sols: &[IkSolution]) -> (f64, [f64; 5]) {
-    if let [one] = sols {
-        return (one.rms_m, one.rms_per_marker_m);
-    }
-    let n: usize = sols.iter().map(|s| s.frames.len()).sum();
-    let per: [f64; 5] = std::array::from_fn(|i| {
-        (sols.iter().map(|s| s.rms_per_marker_m[i].powi(2) * s.frames.len() as f64).sum::<f64>()
-            / n as f64)
-            .sqrt()
-    });
-    ((per.iter().map(|r| r * r).sum::<f64>() / 5.0).sqrt(), per)
-}
-
-/// What [`plan`] decides: the frame ranges processed, the events, the
-/// heel-strike strides used and the diagnostics.
-struct Plan {
-    ranges: Vec<Range<usize>>,
-    events: Option<gait_data::events::GaitEvents>,
-    used: Vec<Stride>,
-    diagnostics: Vec<Diagnostic>,
-}
-
-/// The frame ranges processed, the strides used and the diagnostics.
-fn plan(loaded: &LoadedTrial) -> Result<Plan, StudyError> {
-    let n = loaded.trial.len();
-    let events = gait_events(loaded)?;
-    let (used, mut diagnostics) = match &events {
-        Some(ev) => usable_strides(loaded, ev),
-        None => (Vec::new(), Vec::new()),
-    };
-    diagnostics.splice(0..0, loaded.diagnostics.iter().cloned());
-    if let Some(c3d) = &loaded.c3d {
-        let known = c3d.grf_known.iter().filter(|k| **k).count();
-        if known < c3d.grf_known.len() {
-            diagnostics.push(Diagnostic::new(
-                Severity::Warning,
-                "grf_partly_unknown",
-                format!(
-                    "{}: the {} foot's GRF is known on {known} of {} frames (clean plate stances and swing); the inverse dynamics needs it at every frame, so the knee and ankle kinetics are left out (Chapter V computes the reference knee power on the stride whose GRF is known)",
-                    loaded.path.display(),
-                    loaded.side_label,
-                    c3d.grf_known.len()
-                ),
-            ));
-        }
-    }
-    if let (Some(ev), Some(fp)) = (&events, &loaded.trial.force_plate) {
-        let peak = fp.fy_n.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
-        if ev.events.is_empty() && peak < STANCE_LEVEL_N {
-            diagnostics.push(Diagnostic::new(
-                Severity::Warning,
-                "no_stride_found",
-                format!(
-                    "{}: the force plate's vertical force peaks at {peak:.1} N, below the {STANCE_LEVEL_N} N event level: no gait event, no per-stride result; is the force in kN, or the plate not the one under this leg?",
-                    loaded.path.display()
-                ),
-            ));
-        }
-    }
-    if loaded.is_complete() {
-        return Ok(Plan { ranges: std::iter::once(0..n).collect(), events, used, diagnostics });
-    }
-    for u in &loaded.gaps.unfilled {
-        diagnostics.push(Diagnostic::new(
-            Severity::Note,
-            "gap_unfilled",
-            format!(
-                "{}: marker {} missing for {} frames from t = {:.3} s (file line {}): {}",
-                loaded.path.display(),
-                u.gap.column,
-                u.gap.len,
-                u.gap.start_time_s,
-                u.gap.line,
-                u.reason
-            ),
-        ));
-    }
-    let segments: Vec<Range<usize>> = match &events {
-        Some(ev) => {
-            if used.is_empty() {
-                return Err(StudyError::NoCompleteStride {
-                    path: loaded.path.clone(),
-                    strides: strides(ev, StrideBoundary::HeelStrike).len(),
-                    reasons: diagnostics
-                        .iter()
-                        .filter(|d| d.code == "stride_excluded_gap")
-                        .map(|d| d.message.clone())
-                        .collect(),
-                });
-            }
-            complete_segments(loaded)
-                .into_iter()
-                .filter(|s| {
-                    used.iter().any(|st| s.start <= st.samples().start && st.samples().end <= s.end)
-                })
-                .collect()
-        }
-        None => complete_segments(loaded)
-            .into_iter()
-            .filter(|s| s.len() >= MIN_SEGMENT_FRAMES)
-            .collect(),
-    };
-    if segments.is_empty() {
-        return Err(StudyError::NoCompleteStride {
-            path: loaded.path.clone(),
-            strides: 0,
-            reasons: vec![format!("no gap-free segment of {MIN_SEGMENT_FRAMES} frames")],
-        });
-    }
-    Ok(Plan { ranges: segments, events, used, diagnostics })
 }
 
 /// Per-segment results.
@@ -486,7 +249,8 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         let id = match (&trial.force_plate, &trunk) {
             (Some(_), Some(sho)) if grf_known => {
                 let [gtro, lek, lm, hee, mt5] = names;
-                let c = InverseDynamicsConfig::leg2d(ID_CUTOFF_HZ, [sho, gtro, lek, lm, hee, mt5]);
+                let c =
+                    InverseDynamicsConfig::leg2d(LEG2D_CUTOFF_HZ, [sho, gtro, lek, lm, hee, mt5]);
                 Some(inverse_dynamics_2d(&trial, &c)?)
             }
             _ => None,
@@ -576,7 +340,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         n_to_strides = to.len();
         events_json = serde_json::json!({
             "force_plate": true,
-            "threshold_n": 50.0,
+            "threshold_n": crate::events::EVENT_LEVEL_N,
             "events": ev.events.iter().map(|e| serde_json::json!({"kind": format!("{:?}", e.kind), "time_s": e.time_s, "index": e.index})).collect::<Vec<_>>(),
             "strides_heel_strike": hs,
             "strides_toe_off": to,
@@ -789,310 +553,4 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
             cc,
         },
     })
-}
-
-/// The frame ranges and strides of a `--strides` selection: each selected
-/// heel-strike stride's closed window, adjacent windows merged.
-///
-/// # Errors
-/// [`StudyError::Option`] for an empty selection, a stride number the
-/// trial does not have, a stride left out for a gap (with the reason), or
-/// a trial without force plate.
-fn select_strides(
-    events: Option<&gait_data::events::GaitEvents>,
-    used: &[Stride],
-    selection: &[usize],
-    diagnostics: &[Diagnostic],
-) -> Result<(Vec<Range<usize>>, Vec<Stride>), StudyError> {
-    let bad = |reason: String| StudyError::Option { option: "--strides", reason };
-    let Some(ev) = events else {
-        return Err(bad("the trial has no force plate, so no strides to select".into()));
-    };
-    if selection.is_empty() {
-        return Err(bad("names no stride".into()));
-    }
-    let all = strides(ev, StrideBoundary::HeelStrike);
-    let mut numbers = selection.to_vec();
-    numbers.sort_unstable();
-    numbers.dedup();
-    let mut chosen = Vec::with_capacity(numbers.len());
-    for &k in &numbers {
-        let Some(s) = k.checked_sub(1).and_then(|i| all.get(i)) else {
-            return Err(bad(format!(
-                "stride {k}: the trial has {} heel-strike strides (counted from 1)",
-                all.len()
-            )));
-        };
-        if !used.contains(s) {
-            let why = diagnostics
-                .iter()
-                .find(|d| d.message.contains(&format!("stride {k} (")))
-                .map_or_else(|| "left out for a marker gap".to_owned(), |d| d.message.clone());
-            return Err(bad(format!("stride {k}: {why}")));
-        }
-        chosen.push(*s);
-    }
-    let mut ranges: Vec<Range<usize>> = Vec::new();
-    for s in &chosen {
-        let w = s.samples();
-        match ranges.last_mut() {
-            Some(last) if w.start < last.end => last.end = last.end.max(w.end),
-            _ => ranges.push(w),
-        }
-    }
-    Ok((ranges, chosen))
-}
-
-/// `--decimation N` must leave [`MIN_DECIMATED_SAMPLES_PER_STRIDE`]
-/// samples in every stride used (in every range processed without strides).
-fn check_decimation(
-    path: &Path,
-    decimation: usize,
-    ranges: &[Range<usize>],
-    used: &[Stride],
-) -> Result<(), StudyError> {
-    if decimation == 0 {
-        return Err(StudyError::Option {
-            option: "--decimation",
-            reason: "must be at least 1".into(),
-        });
-    }
-    let shortest = if used.is_empty() {
-        ranges.iter().map(ExactSizeIterator::len).min().unwrap_or(0)
-    } else {
-        used.iter().map(|s| s.samples().len()).min().unwrap_or(0)
-    };
-    if used.is_empty() && shortest < MIN_SEGMENT_FRAMES {
-        return Err(StudyError::Trial {
-            path: path.to_owned(),
-            reason: format!(
-                "the record has {shortest} frames and no complete stride: at least {MIN_SEGMENT_FRAMES} frames are needed"
-            ),
-        });
-    }
-    let left = shortest.div_ceil(decimation);
-    if left < MIN_DECIMATED_SAMPLES_PER_STRIDE {
-        let what = if used.is_empty() { "segment" } else { "stride" };
-        return Err(StudyError::Option {
-            option: "--decimation",
-            reason: format!(
-                "{decimation} leaves {left} samples of the shortest {what} ({shortest} frames); at least {MIN_DECIMATED_SAMPLES_PER_STRIDE} are needed (use at most {})",
-                (shortest / MIN_DECIMATED_SAMPLES_PER_STRIDE).max(1)
-            ),
-        });
-    }
-    Ok(())
-}
-
-/// The times of the samples `idx`, the first five and a count of the rest.
-fn frame_list(time_s: &[f64], idx: &[usize]) -> String {
-    let shown: Vec<String> = idx.iter().take(5).map(|&k| format!("{:.3} s", time_s[k])).collect();
-    let more = if idx.len() > 5 { format!(" and {} more", idx.len() - 5) } else { String::new() };
-    format!("{}{more}", shown.join(", "))
-}
-
-/// An `ik_residual_high` warning naming the frames whose IK residual (RMS
-/// over the five markers) exceeds [`IK_FRAME_RESIDUAL_LIMIT_M`].
-fn ik_residual_diagnostics(
-    loaded: &LoadedTrial,
-    ik: &[IkSolution],
-    diagnostics: &mut Vec<Diagnostic>,
-) {
-    let time_s: Vec<f64> = ik.iter().flat_map(|s| s.time_s.iter().copied()).collect();
-    let frames: Vec<&gait_data::ik::FrameSolution> = ik.iter().flat_map(|s| &s.frames).collect();
-    let rms = |f: &gait_data::ik::FrameSolution| {
-        (f.marker_residuals_m.iter().map(|r| r * r).sum::<f64>() / 5.0).sqrt()
-    };
-    let bad: Vec<usize> = (0..frames.len())
-        .filter(|&k| rms(frames[k]).is_nan() || rms(frames[k]) > IK_FRAME_RESIDUAL_LIMIT_M)
-        .collect();
-    if bad.is_empty() {
-        return;
-    }
-    let worst = bad.iter().map(|&k| rms(frames[k])).fold(0.0, f64::max);
-    diagnostics.push(Diagnostic::new(
-        Severity::Warning,
-        "ik_residual_high",
-        format!(
-            "{}: IK residual above {IK_FRAME_RESIDUAL_LIMIT_M} m on {} of {} frames (worst {worst:.4} m), at t = {}: the markers do not move as one rigid leg there (a frozen, swapped or misplaced marker); the joint angles there are not measured",
-            loaded.path.display(),
-            bad.len(),
-            frames.len(),
-            frame_list(&time_s, &bad)
-        ),
-    ));
-}
-
-/// A `knee_angle_implausible` warning naming the reference samples whose
-/// knee flexion is outside [`KNEE_FLEXION_RANGE_DEG`].
-fn knee_range_diagnostic(
-    loaded: &LoadedTrial,
-    time_s: &[f64],
-    knee_deg: &[f64],
-    diagnostics: &mut Vec<Diagnostic>,
-) {
-    let (lo, hi) = KNEE_FLEXION_RANGE_DEG;
-    let bad: Vec<usize> =
-        (0..knee_deg.len()).filter(|&k| !(lo..=hi).contains(&knee_deg[k])).collect();
-    if bad.is_empty() {
-        return;
-    }
-    let (min, max) =
-        knee_deg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    diagnostics.push(Diagnostic::new(
-        Severity::Warning,
-        "knee_angle_implausible",
-        format!(
-            "{}: knee flexion {min:.1}..{max:.1} deg leaves the human walking range {lo}..{hi} deg on {} of {} reference samples, at t = {}: check the knee and ankle markers",
-            loaded.path.display(),
-            bad.len(),
-            knee_deg.len(),
-            frame_list(time_s, &bad)
-        ),
-    ));
-}
-
-/// Thesis §2.1: spline the CC knee angle, derive velocity and acceleration by
-/// the coefficient-matrix product, spline the moment; evaluate on a 1 ms grid.
-fn cc_stride(dir: &Path) -> Result<(CsvTable, Figure), StudyError> {
-    let s = read_cc_knee_stride(dir)?;
-    let angle = SplineDerivatives::fit(&s.time_s, &s.knee_angle_rad)?;
-    let moment = SplineDerivatives::fit(&s.time_s, &s.knee_moment_nm)?;
-    let (t0, t1) = angle.position.domain();
-    let steps = ((t1 - t0) / 1e-3).round() as usize;
-    let fine: Vec<f64> = (0..=steps).map(|k| t0 + (t1 - t0) * k as f64 / steps as f64).collect();
-    let csv = CsvTable::new()
-        .column("time_s", &fine)?
-        .column("knee_angle_flexion_positive_rad", &angle.position.evaluate_many(&fine))?
-        .column("knee_angular_velocity_rad_per_s", &angle.velocity.evaluate_many(&fine))?
-        .column("knee_angular_acceleration_rad_per_s2", &angle.acceleration.evaluate_many(&fine))?
-        .column("knee_moment_extensor_positive_N_m", &moment.position.evaluate_many(&fine))?;
-    // Also the samples themselves, resampled with factor 1 (the §2.1 processing).
-    let at_samples = resample_signal(&s.time_s, &s.knee_angle_rad, 1)?;
-    let figure = Figure::new(2)
-        .panel(
-            LinePlot::new("CC knee angle: data and spline", "time (s)", "rad")
-                .dashed_series("data (60 Hz)", &s.time_s, &s.knee_angle_rad)
-                .series("spline", &fine, &angle.position.evaluate_many(&fine)),
-        )
-        .panel(
-            LinePlot::new("Knee angular velocity", "time (s)", "rad/s")
-                .series("spline derivative", &fine, &angle.velocity.evaluate_many(&fine))
-                .dashed_series("at samples", &s.time_s, &at_samples.velocity),
-        )
-        .panel(LinePlot::new("Knee angular acceleration", "time (s)", "rad/s²").series(
-            "spline 2nd derivative",
-            &fine,
-            &angle.acceleration.evaluate_many(&fine),
-        ))
-        .panel(
-            LinePlot::new("CC knee moment (extensor +)", "time (s)", "N m")
-                .dashed_series("data", &s.time_s, &s.knee_moment_nm)
-                .series("spline", &fine, &moment.position.evaluate_many(&fine)),
-        );
-    eprintln!(
-        "chapter2: CC stride {} ({} samples, {} pieces)",
-        s.source.display(),
-        s.time_s.len(),
-        angle.position.pieces()
-    );
-    Ok((csv, figure))
-}
-
-impl Report {
-    /// Writes every file of the run into `dir`: `reference_trajectories.csv`,
-    /// `kinetics.csv`, `ik_residuals.csv`, `events.json`, `subject.json`,
-    /// `ik.json`, `summary.json`, `table.txt`, `figure7_reference_trajectories.svg`,
-    /// `figure_kinetics.svg`, with the shared data `cc_knee_reference.csv`
-    /// and `figure3_cc_spline.svg`, and last `index.html` (its path is returned).
-    ///
-    /// # Errors
-    /// [`crate::report::ReportError`] naming the file.
-    pub fn write(&self, dir: &Path) -> Result<PathBuf, StudyError> {
-        let f = &self.files;
-        f.reference.write(&dir.join("reference_trajectories.csv"))?;
-        f.residuals.write(&dir.join("ik_residuals.csv"))?;
-        write_json(&dir.join("subject.json"), &f.subject)?;
-        write_json(&dir.join("ik.json"), &f.ik)?;
-        write_json(&dir.join("events.json"), &f.events)?;
-        if let Some((csv, figure)) = &f.kinetics {
-            csv.write(&dir.join("kinetics.csv"))?;
-            figure.write(&dir.join("figure_kinetics.svg"))?;
-        }
-        f.figure7.write(&dir.join("figure7_reference_trajectories.svg"))?;
-        if let Some((csv, figure)) = &f.cc {
-            csv.write(&dir.join("cc_knee_reference.csv"))?;
-            figure.write(&dir.join("figure3_cc_spline.svg"))?;
-        }
-        crate::report::write_summary_json(&dir.join("summary.json"), &self.summary)?;
-        crate::report::write_atomic(
-            &dir.join("table.txt"),
-            self.table(&crate::report::final_dir(dir)).as_bytes(),
-        )?;
-        Ok(crate::report::write_index_html(dir, "Chapter II: reference trajectories and kinetics")?)
-    }
-
-    /// The summary table `reproduce chapter2` prints (and writes to
-    /// `table.txt`), naming `dir` as where the outputs are.
-    pub fn table(&self, dir: &Path) -> String {
-        use std::fmt::Write as _;
-        let s = &self.summary;
-        let mut o = String::new();
-        let _ = writeln!(
-            o,
-            "chapter2: {} ({} frames, {} leg, walking {:?})",
-            s.input, s.frames, s.side, s.walking_direction
-        );
-        let _ = writeln!(o, "  complete strides (HS->HS)   {}", s.strides);
-        let _ = writeln!(o, "  strides (TO->TO)            {}", s.strides_toe_off_to_toe_off);
-        let _ = writeln!(o, "  marker samples gap-filled   {}", s.gap_samples_filled);
-        if s.strides_excluded > 0 || s.gap_samples_unfilled > 0 {
-            let _ = writeln!(o, "  marker samples left missing {}", s.gap_samples_unfilled);
-            let _ = writeln!(o, "  strides left out (gaps)     {}", s.strides_excluded);
-        }
-        let _ = writeln!(o, "  subject dimensions (median over walking, MAD, IQR):");
-        for (name, d) in DIMENSION_NAMES.iter().zip(&self.spread) {
-            let _ = writeln!(
-                o,
-                "    {name:<3} {:>7.4} m   MAD {:.4} m   IQR {:.4} m",
-                d.median_m, d.mad_m, d.iqr_m
-            );
-        }
-        let _ = writeln!(o, "  IK RMS residual             {:.4} m", s.ik_rms_residual_m);
-        for (m, r) in MARKER_NAMES.iter().zip(s.ik_rms_per_marker_m) {
-            let _ = writeln!(o, "    {m:<4} {r:.4} m");
-        }
-        let _ = writeln!(
-            o,
-            "  IK solvers                  RMS (m)   evaluations   time (s)   max |dq| vs LM"
-        );
-        for r in &self.solvers {
-            let dq = r.max_abs_difference_from_lm.iter().copied().fold(0.0, f64::max);
-            let _ = writeln!(
-                o,
-                "    {:<36} {:.6}  {:>10}   {:>8.4}   {:.2e}",
-                r.method, r.rms_residual_m, r.total_evaluations, r.wall_time_s, dq
-            );
-        }
-        let _ = writeln!(
-            o,
-            "  knee flexion range          {:.1} .. {:.1} deg",
-            s.knee_angle_range_deg[0], s.knee_angle_range_deg[1]
-        );
-        if let Some(p) = s.knee_peak_extensor_moment_n_m_per_kg {
-            let _ = writeln!(o, "  knee peak extensor moment   {p:.3} N m/kg");
-        }
-        if let Some(d) = s.knee_angle_rms_difference_ik_vs_leg2d_deg {
-            let _ = writeln!(o, "  knee angle, IK vs leg2d     {d:.2} deg RMS");
-        }
-        for (k, w) in s.knee_net_work_per_stride_j_per_kg.iter().enumerate() {
-            let number = s.strides_used.get(k).copied().unwrap_or(k + 1);
-            let _ = writeln!(o, "  knee net work, stride {number}     {w:.3} J/kg");
-        }
-        for d in &s.diagnostics {
-            let _ = writeln!(o, "  {d}");
-        }
-        let _ = writeln!(o, "  outputs in {}", dir.display());
-        o
-    }
 }

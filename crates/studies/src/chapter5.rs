@@ -52,7 +52,9 @@ use controllers::stride::StrideSetup;
 use controllers::switched::TABLE_XV_HIP;
 use evo_opt::{Pso, PsoSettings};
 use gait_data::events::{GaitEventKind, GaitEvents};
-use gait_data::inverse_dynamics::{InverseDynamics, InverseDynamicsConfig, inverse_dynamics_2d};
+use gait_data::inverse_dynamics::{
+    InverseDynamics, InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
+};
 use hiprobot_dynamics::{RobotModel, SlideFriction};
 use serde::{Deserialize, Serialize};
 
@@ -60,12 +62,8 @@ use crate::events::{EVENT_LEVEL_N, grf_events, labelled_events};
 use crate::trial::{LoadedTrial, TrialSpec};
 use crate::{Diagnostic, StudyError};
 
-/// Body mass of the bundled CSU subject (kg), as in Chapters III and IV.
-pub const CSU_BODY_MASS_KG: f64 = crate::trial::BUNDLED_BODY_MASS_KG;
 /// Filter warm-up before the stride for the contact fit (s), as Chapter IV.
 pub const FILTER_LEAD_IN_S: f64 = 0.3;
-/// Inverse-dynamics low-pass cutoff (Hz), as Chapter III.
-pub const ID_CUTOFF_HZ: f64 = 6.0;
 /// Smoothing velocity of the Coulomb friction's sign in the closed loop
 /// (m/s); see `docs/chapter5.md`.
 pub const FRICTION_SMOOTHING_M_PER_S: f64 = 0.01;
@@ -235,7 +233,7 @@ pub type BundledStride = TrialStride;
 
 /// Step 2: 2-D inverse dynamics of the trial with its own leg and trunk
 /// markers (`leg2d.m`'s model, thesis §3.1's knee power), low-passed at
-/// [`ID_CUTOFF_HZ`].
+/// [`LEG2D_CUTOFF_HZ`].
 ///
 /// # Errors
 /// [`SetupError::NoTrunkMarker`]; the inverse dynamics' errors.
@@ -243,7 +241,7 @@ pub fn reference_knee_power(loaded: &LoadedTrial) -> Result<InverseDynamics, Stu
     let trunk = loaded.trunk_marker.as_deref().ok_or(SetupError::NoTrunkMarker)?;
     let m = &loaded.leg_markers;
     let config = InverseDynamicsConfig::leg2d(
-        ID_CUTOFF_HZ,
+        LEG2D_CUTOFF_HZ,
         [trunk, m[0].as_str(), m[1].as_str(), m[2].as_str(), m[3].as_str(), m[4].as_str()],
     );
     Ok(inverse_dynamics_2d(&loaded.trial, &config)?)
@@ -617,7 +615,8 @@ fn never_touches(
     }))
 }
 
-/// [`stride_from_trial`] on the bundled CSU trial (right leg, 67.2 kg), its
+/// [`stride_from_trial`] on the bundled CSU trial (right leg,
+/// [`gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG`]), its
 /// first stride, with `heel_leveling` and `friction_smoothing_m_per_s`.
 ///
 /// # Errors
