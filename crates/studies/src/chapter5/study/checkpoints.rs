@@ -65,8 +65,8 @@ fn integration_tag(integration: &Integration) -> String {
     match integration {
         Integration::Fixed { substeps, .. } => format!("substeps{substeps}"),
         Integration::Adaptive(t) => {
-            // Relative to the method's own base setting; ROS2, the original
-            // method, has no method suffix, so its file names stay short.
+            // Relative to the method's own base setting; ROS2 names carry no
+            // method suffix.
             let (reference, method) = match t.method {
                 Method::Ros2 => (Tolerances::ros2(), ""),
                 Method::Ros34pw2 => (Tolerances::chapter5(), "_ros34pw2"),
