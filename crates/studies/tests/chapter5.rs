@@ -204,11 +204,11 @@ fn a_small_bbo_on_the_default_loop_reports_limits_and_the_energy_split() {
     let trial = &summary.trials[0];
     assert!(trial.terms.cost.is_finite(), "{:?}", trial.terms);
     assert!(
-        trial.peak_limit_use.iter().all(|&u| (0.0..=1.0 + 1e-9).contains(&u)),
+        trial.physics.peak_limit_use.iter().all(|&u| (0.0..=1.0 + 1e-9).contains(&u)),
         "{:?}",
-        trial.peak_limit_use
+        trial.physics.peak_limit_use
     );
-    let split = trial.knee_energy_split_j.as_ref().expect("the split of the trial");
+    let split = trial.physics.knee_energy_split_j.as_ref().expect("the split of the trial");
     assert_eq!(split.per_state.len(), 5);
     assert!(split.stride.residual_j.abs() < 1e-6, "{:?}", split.stride);
     let dir = std::env::temp_dir().join(format!("regen-leg-ch5-small-{}", std::process::id()));

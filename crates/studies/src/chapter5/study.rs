@@ -39,15 +39,15 @@ mod summary;
 mod tables;
 
 use checkpoints::{checkpoint_prefix, read_gains};
-use checks::{baseline, fsm_check, largest_switch_jump, stuck_diagnostic};
+use checks::{baseline, fsm_check, loop_physics_out, stuck_diagnostic};
 use figures::{Plot, convergence, energy_split};
 use integration_check::{check_integration, finer};
 use tables::tables;
 
 pub use checks::once_per_stride;
 pub use summary::{
-    BaselineOut, ControllerOut, CostTerms, DataOut, FsmCheck, IntegrationRow, RobustnessOut,
-    Summary, ThesisOut, TrialOut,
+    BaselineOut, ControllerOut, CostTerms, DataOut, FsmCheck, IntegrationRow, LoopPhysicsOut,
+    RobustnessOut, Summary, ThesisOut, TrialOut,
 };
 
 /// Fixed ROS2 steps per 10 ms reference sample of the integration check's
@@ -360,7 +360,7 @@ pub fn run_on_stride(
             t0.elapsed().as_secs_f64()
         );
         let mut b = baseline(&format!("Table XIV candidate {}", k + 1), &run);
-        b.knee_energy_split_j = energy_split(setup, &g)?;
+        b.physics.knee_energy_split_j = energy_split(setup, &g)?;
         baselines.push(b);
     }
     for (k, trial) in TABLE_XVII.iter().enumerate() {
@@ -370,7 +370,7 @@ pub fn run_on_stride(
         let f = fsm_check(&run);
         eprintln!("chapter5:   FSM {:?} entered at {:.3?} s", f.sequence, f.entered_at_s);
         let mut b = baseline(&format!("Table XVII trial {} gains", k + 1), &run);
-        b.knee_energy_split_j = energy_split(setup, &g)?;
+        b.physics.knee_energy_split_j = energy_split(setup, &g)?;
         baselines.push(b);
     }
     for (name, g) in &extra_gains {
@@ -391,7 +391,7 @@ pub fn run_on_stride(
             run.failure.as_ref().map(|f| format!("; failed: {f}")).unwrap_or_default()
         );
         let mut b = baseline(&format!("gains from {name}"), &run);
-        b.knee_energy_split_j = energy_split(setup, g)?;
+        b.physics.knee_energy_split_j = energy_split(setup, g)?;
         baselines.push(b);
     }
     for b in &baselines {
@@ -469,10 +469,10 @@ pub fn run_on_stride(
                 fsm,
                 robustness,
                 fine_step,
-                peak_torque_nm: run.peak_torque_nm,
-                peak_limit_use: run.peak_limit_use,
-                largest_switch_jump_nm: largest_switch_jump(&run),
-                knee_energy_split_j: energy_split(setup, &gains)?,
+                physics: LoopPhysicsOut {
+                    knee_energy_split_j: energy_split(setup, &gains)?,
+                    ..loop_physics_out(&run)
+                },
             });
             histories.push(result.history.clone());
             best_runs.push(run);
@@ -484,7 +484,7 @@ pub fn run_on_stride(
         .enumerate()
         .min_by(|a, b| a.1.terms.cost.total_cmp(&b.1.terms.cost))
         .map(|(k, _)| k);
-    let knee_energy = plot_run.and_then(|k| trials[k].knee_energy_split_j.clone());
+    let knee_energy = plot_run.and_then(|k| trials[k].physics.knee_energy_split_j.clone());
     let (run, history) = match plot_run {
         Some(k) => (best_runs.swap_remove(k), histories.swap_remove(k)),
         // Evaluate-only: figures of the first seed candidate.

@@ -5,7 +5,7 @@
 use controllers::fsm::DEFAULT_MIN_DWELL_S;
 use controllers::stride::StrideRun;
 
-use super::summary::{BaselineOut, FsmCheck};
+use super::summary::{BaselineOut, FsmCheck, LoopPhysicsOut};
 use crate::{Diagnostic, Severity};
 
 pub(super) fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
@@ -25,6 +25,14 @@ pub(super) fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
         failure,
         fell_back_to_ros2: run.stats.fell_back_to_ros2,
         fsm,
+        physics: loop_physics_out(run),
+    }
+}
+
+/// What `run` did physically, without its knee energy split (which needs
+/// a second run with the split's accumulators).
+pub(super) fn loop_physics_out(run: &StrideRun) -> LoopPhysicsOut {
+    LoopPhysicsOut {
         peak_torque_nm: run.peak_torque_nm,
         peak_limit_use: run.peak_limit_use,
         largest_switch_jump_nm: largest_switch_jump(run),
@@ -33,7 +41,7 @@ pub(super) fn baseline(name: &str, run: &StrideRun) -> BaselineOut {
 }
 
 /// Per joint, the largest torque jump at any FSM switch of `run`.
-pub(super) fn largest_switch_jump(run: &StrideRun) -> [f64; 4] {
+fn largest_switch_jump(run: &StrideRun) -> [f64; 4] {
     run.switch_log.iter().fold([0.0; 4], |mut m, r| {
         let jump = r.torque_jump();
         for j in 0..4 {

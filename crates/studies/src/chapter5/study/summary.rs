@@ -75,6 +75,16 @@ pub struct TrialOut {
     /// fixed steps: a quarter of the step): the integration sensitivity of
     /// each term.
     pub fine_step: RobustnessOut,
+    /// What the loop did physically (peak torques, limit use, switch
+    /// jumps, knee energy split).
+    #[serde(flatten)]
+    pub physics: LoopPhysicsOut,
+}
+
+/// What one simulated stride did physically, as `summary.json` names it
+/// (flattened into each trial and baseline).
+#[derive(Debug, Serialize, Clone)]
+pub struct LoopPhysicsOut {
     /// Peak commanded torque (force) per joint: slide (N), hip, knee, ankle (N m).
     #[serde(rename = "peak_torque_Nm")]
     pub peak_torque_nm: [f64; 4],
@@ -142,19 +152,10 @@ pub struct BaselineOut {
     pub fell_back_to_ros2: bool,
     /// The FSM.
     pub fsm: FsmCheck,
-    /// Peak commanded torque (force) per joint: slide (N), hip, knee, ankle (N m).
-    #[serde(rename = "peak_torque_Nm")]
-    pub peak_torque_nm: [f64; 4],
-    /// Per joint, the largest share of its drive's torque cap the command
-    /// used (1 = at the cap; 0 without drive limits).
-    pub peak_limit_use: [f64; 4],
-    /// Per joint, the largest torque jump at an FSM switch (the deviation
-    /// from the pre-switch command within the 5 ms after it; N, N m).
-    #[serde(rename = "largest_switch_jump_Nm")]
-    pub largest_switch_jump_nm: [f64; 4],
-    /// Where the absorbed knee energy comes from, per stride and FSM state (J).
-    #[serde(rename = "knee_energy_split_J")]
-    pub knee_energy_split_j: Option<KneeEnergyReport>,
+    /// What the loop did physically (peak torques, limit use, switch
+    /// jumps, knee energy split).
+    #[serde(flatten)]
+    pub physics: LoopPhysicsOut,
 }
 
 /// What `summary.json` holds.
