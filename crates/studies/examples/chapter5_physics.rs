@@ -18,14 +18,9 @@ use controllers::physics::{ActuatorLimits, AntiWindup, JointLimit, LoopPhysics, 
 use controllers::stride::{StrideRun, StrideSetup};
 use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII};
 use gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG;
+use studies::chapter5::knee_drive::{RE65_MAX_SPEED_RAD_PER_S, RE65_PEAK_POWER_W};
 use studies::chapter5::{FRICTION_SMOOTHING_M_PER_S, bundled_stride};
 use studies::events::EVENT_LEVEL_N;
-
-/// Maxon RE 65 (thesis Table I, the Chapter III knee motor): speed limit
-/// taken as 5000 rpm and peak power as twice its 250 W rating (catalogue
-/// values as stated here; check the current datasheet).
-const RE65_MAX_SPEED_RAD_S: f64 = 5000.0 * 2.0 * std::f64::consts::PI / 60.0;
-const RE65_PEAK_POWER_W: f64 = 500.0;
 
 /// The knee drive of the Chapter III design (thesis Table IV linkage and
 /// lead, Table I motor): the ballscrew is sized (3.25) to the peak axial
@@ -66,20 +61,20 @@ fn knee_limit(
     let l = d.lead_m_per_rad();
     println!(
         "unit chain: {:.0} rpm = {:.1} rad/s; lead {} mm/rev = {:.4e} m/rad; screw speed {:.3} m/s; knee {:.2}-{:.2} rad/s over the stride's G",
-        RE65_MAX_SPEED_RAD_S * 60.0 / (2.0 * std::f64::consts::PI),
-        RE65_MAX_SPEED_RAD_S,
+        RE65_MAX_SPEED_RAD_PER_S * 60.0 / (2.0 * std::f64::consts::PI),
+        RE65_MAX_SPEED_RAD_PER_S,
         d.lead_mm_per_rev,
         l,
-        l * RE65_MAX_SPEED_RAD_S,
-        g_min * l * RE65_MAX_SPEED_RAD_S,
-        g_max * l * RE65_MAX_SPEED_RAD_S
+        l * RE65_MAX_SPEED_RAD_PER_S,
+        g_min * l * RE65_MAX_SPEED_RAD_PER_S,
+        g_max * l * RE65_MAX_SPEED_RAD_PER_S
     );
     let mut worst_ratio = 0.0f64;
     let mut at = (0.0, 0.0, 0.0);
     for k in 1..knee_angle_rad.len().saturating_sub(1) {
         let speed = (knee_angle_rad[k + 1] - knee_angle_rad[k - 1]).abs() / (2.0 * sample_dt_s);
         let g = cs.modulus(knee_angle_rad[k]).map_err(|e| format!("{e:?}"))?.g_rad_per_m;
-        let limit = g * l * RE65_MAX_SPEED_RAD_S;
+        let limit = g * l * RE65_MAX_SPEED_RAD_PER_S;
         if speed / limit > worst_ratio {
             worst_ratio = speed / limit;
             at = (knee_angle_rad[k], speed, limit);
@@ -91,7 +86,7 @@ fn knee_limit(
     );
     Ok(JointLimit::constant(
         peak_axial / g_max,
-        g_min * d.lead_m_per_rad() * RE65_MAX_SPEED_RAD_S,
+        g_min * d.lead_m_per_rad() * RE65_MAX_SPEED_RAD_PER_S,
         RE65_PEAK_POWER_W,
     ))
 }

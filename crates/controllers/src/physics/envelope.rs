@@ -45,9 +45,9 @@ impl AngleEnvelope {
     /// [`ENVELOPE_POINTS`] angles from `angle_min_rad` to `angle_max_rad`.
     ///
     /// # Errors
-    /// [`crate::ControlError::InvalidParameter`] if the range is empty or
-    /// not finite, the spring is negative or not finite, or a cap is not
-    /// positive (the caller's transmission could not be evaluated there).
+    /// [`crate::ControlError::InvalidParameter`] (naming `envelope.field`)
+    /// if the range is empty or not finite, the spring is negative or not
+    /// finite, or a cap is not finite and positive.
     pub fn tabulate(
         angle_min_rad: f64,
         angle_max_rad: f64,
@@ -55,6 +55,28 @@ impl AngleEnvelope {
         spring_rest_rad: f64,
         mut caps: impl FnMut(f64) -> (f64, f64),
     ) -> Result<Self, crate::ControlError> {
+        Self::try_tabulate(
+            angle_min_rad,
+            angle_max_rad,
+            spring_stiffness_nm_per_rad,
+            spring_rest_rad,
+            |q| Ok(caps(q)),
+        )
+    }
+
+    /// [`Self::tabulate`] with a transmission model that can fail at an
+    /// angle (e.g. a linkage that cannot reach it): its first error is
+    /// returned.
+    ///
+    /// # Errors
+    /// The first error of `caps`, or as [`Self::tabulate`].
+    pub fn try_tabulate<E: From<crate::ControlError>>(
+        angle_min_rad: f64,
+        angle_max_rad: f64,
+        spring_stiffness_nm_per_rad: f64,
+        spring_rest_rad: f64,
+        mut caps: impl FnMut(f64) -> Result<(f64, f64), E>,
+    ) -> Result<Self, E> {
         let mut envelope = Self {
             angle_min_rad,
             angle_max_rad,
@@ -63,14 +85,13 @@ impl AngleEnvelope {
             spring_stiffness_nm_per_rad,
             spring_rest_rad,
         };
-        if angle_min_rad.is_finite() && angle_max_rad.is_finite() && angle_max_rad > angle_min_rad {
-            for k in 0..ENVELOPE_POINTS {
-                let (torque, speed) = caps(envelope.angle_at(k));
-                envelope.drive_torque_cap_nm[k] = torque;
-                envelope.speed_cap_rad_per_s[k] = speed;
-            }
+        envelope.check_range("envelope")?;
+        for k in 0..ENVELOPE_POINTS {
+            let (torque, speed) = caps(envelope.angle_at(k))?;
+            envelope.drive_torque_cap_nm[k] = torque;
+            envelope.speed_cap_rad_per_s[k] = speed;
         }
-        envelope.validate(2)?;
+        envelope.check("envelope")?;
         Ok(envelope)
     }
 
@@ -112,9 +133,14 @@ impl AngleEnvelope {
     /// [`crate::ControlError::InvalidParameter`] naming
     /// `limits[joint].envelope.field`.
     pub fn validate(&self, joint: usize) -> Result<(), crate::ControlError> {
+        self.check(&format!("limits[{joint}].envelope"))
+    }
+
+    /// The range and the spring, with parameters named `{prefix}.field`.
+    fn check_range(&self, prefix: &str) -> Result<(), crate::ControlError> {
         let bad = |field: &str, value: f64, reason: &'static str| {
             Err(crate::ControlError::InvalidParameter {
-                parameter: format!("limits[{joint}].envelope.{field}"),
+                parameter: format!("{prefix}.{field}"),
                 value,
                 reason,
             })
@@ -137,13 +163,22 @@ impl AngleEnvelope {
         if !self.spring_rest_rad.is_finite() {
             return bad("spring_rest_rad", self.spring_rest_rad, "must be finite");
         }
+        Ok(())
+    }
+
+    /// Everything, with parameters named `{prefix}.field`.
+    fn check(&self, prefix: &str) -> Result<(), crate::ControlError> {
+        self.check_range(prefix)?;
         for k in 0..ENVELOPE_POINTS {
             let (t, s) = (self.drive_torque_cap_nm[k], self.speed_cap_rad_per_s[k]);
-            if !(t.is_finite() && t > 0.0) {
-                return bad(&format!("drive_torque_cap_nm[{k}]"), t, "must be finite and > 0");
-            }
-            if !(s.is_finite() && s > 0.0) {
-                return bad(&format!("speed_cap_rad_per_s[{k}]"), s, "must be finite and > 0");
+            for (field, v) in [("drive_torque_cap_nm", t), ("speed_cap_rad_per_s", s)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(crate::ControlError::InvalidParameter {
+                        parameter: format!("{prefix}.{field}[{k}]"),
+                        value: v,
+                        reason: "must be finite and > 0",
+                    });
+                }
             }
         }
         Ok(())

@@ -119,8 +119,9 @@ pub fn knee_drive(
     };
     let spring = design.spring_stiffness_nm_per_rad;
     let (mut peak_axial, mut g_min, mut g_max) = (0.0f64, f64::INFINITY, 0.0f64);
-    for (&phi, &m) in knee_flexion_rad.iter().zip(knee_moment_nm) {
-        let g = g_at(phi)?;
+    let modulus: Vec<f64> =
+        knee_flexion_rad.iter().map(|&phi| g_at(phi)).collect::<Result<_, _>>()?;
+    for ((&phi, &m), &g) in knee_flexion_rad.iter().zip(knee_moment_nm).zip(&modulus) {
         peak_axial = peak_axial.max((g * (m - spring * phi)).abs());
         g_min = g_min.min(g);
         g_max = g_max.max(g);
@@ -129,8 +130,7 @@ pub fn knee_drive(
     let mut human_speed_share = 0.0f64;
     for k in 1..knee_flexion_rad.len().saturating_sub(1) {
         let speed = (knee_flexion_rad[k + 1] - knee_flexion_rad[k - 1]).abs() / (2.0 * sample_dt_s);
-        human_speed_share =
-            human_speed_share.max(speed / (g_at(knee_flexion_rad[k])? * screw_speed_m_per_s));
+        human_speed_share = human_speed_share.max(speed / (modulus[k] * screw_speed_m_per_s));
     }
     let (phi_lo, phi_hi) = knee_flexion_rad
         .iter()
@@ -139,16 +139,9 @@ pub fn knee_drive(
         robot_knee_angle_rad(phi_hi + ENVELOPE_MARGIN_RAD),
         robot_knee_angle_rad(phi_lo - ENVELOPE_MARGIN_RAD),
     );
-    // Check the whole envelope first, so the table never sees an error.
-    for k in 0..controllers::physics::ENVELOPE_POINTS {
-        let q =
-            q_min + (q_max - q_min) * k as f64 / (controllers::physics::ENVELOPE_POINTS - 1) as f64;
-        g_at(knee_flexion_of_robot_rad(q))?;
-    }
     let rated = SCREW_LOAD_FACTOR * peak_axial;
-    let envelope = AngleEnvelope::tabulate(q_min, q_max, spring, 0.0, |q| {
-        let g = g_at(knee_flexion_of_robot_rad(q)).unwrap_or(f64::NAN);
-        (rated / g, g * screw_speed_m_per_s)
+    let envelope = AngleEnvelope::try_tabulate(q_min, q_max, spring, 0.0, |q| {
+        g_at(knee_flexion_of_robot_rad(q)).map(|g| (rated / g, g * screw_speed_m_per_s))
     })?;
     Ok(KneeDrive {
         peak_axial_force_n: peak_axial,

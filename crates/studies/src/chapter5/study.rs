@@ -141,11 +141,25 @@ impl PhysicsChoice {
     /// # Errors
     /// As [`super::knee_drive()`].
     pub fn physics(self, stride: &TrialStride) -> Result<LoopPhysics, StudyError> {
+        Ok(self.physics_and_knee_drive(stride)?.0)
+    }
+
+    /// [`Self::physics`] and the knee drive it limits the knee with (`None`
+    /// unless [`PhysicsChoice::Limited`]).
+    ///
+    /// # Errors
+    /// As [`super::knee_drive()`].
+    pub fn physics_and_knee_drive(
+        self,
+        stride: &TrialStride,
+    ) -> Result<(LoopPhysics, Option<super::KneeDrive>), StudyError> {
         Ok(match self {
-            Self::AsBuilt => LoopPhysics::as_built(),
-            Self::Chapter5 => LoopPhysics::chapter5(),
-            Self::Limited => LoopPhysics::chapter5()
-                .with_limits(super::drive_limits(&stride_knee_drive(stride)?)),
+            Self::AsBuilt => (LoopPhysics::as_built(), None),
+            Self::Chapter5 => (LoopPhysics::chapter5(), None),
+            Self::Limited => {
+                let drive = stride_knee_drive(stride)?;
+                (LoopPhysics::chapter5().with_limits(super::drive_limits(&drive)), Some(drive))
+            }
         })
     }
 }
@@ -314,7 +328,8 @@ pub fn run_on_stride(
     let started = Instant::now();
     config.validate()?;
     r.setup.integration = config.integration();
-    r.setup.physics = config.physics.physics(&r)?;
+    let (physics, knee_drive) = config.physics.physics_and_knee_drive(&r)?;
+    r.setup.physics = physics;
     if let Some(scale) = config.mass_scale {
         eprintln!("chapter5: plant masses and inertias x {scale} (controller Θ0 nominal)");
         r.setup = scaled_plant(&r.setup, scale)?;
@@ -541,10 +556,7 @@ pub fn run_on_stride(
             integration: setup.integration,
             physics_choice: config.physics,
             physics: setup.physics,
-            knee_drive: match config.physics {
-                PhysicsChoice::Limited => Some(stride_knee_drive(&r)?),
-                _ => None,
-            },
+            knee_drive,
         },
         thesis: ThesisOut {
             q3_rms_rad: [0.003954, 0.012917],
