@@ -99,6 +99,16 @@ impl SampledReference {
         &self.time_s
     }
 
+    /// The same samples at `time_s` instead (e.g. the stride on its own
+    /// clock).
+    ///
+    /// # Errors
+    /// As [`SampledReference::new`] (`time_s` of another length, or not
+    /// finite and strictly increasing).
+    pub fn retimed(&self, time_s: Vec<f64>) -> Result<Self, ControlError> {
+        Self::new(time_s, self.q.clone(), self.qd.clone(), self.qdd.clone())
+    }
+
     /// Number of joints.
     pub fn joints(&self) -> usize {
         self.q.len()

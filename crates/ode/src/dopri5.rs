@@ -6,7 +6,7 @@
 //! the standard one, `h_new = h * clamp(0.9 err^(-1/5), 0.2, 10)`, with no
 //! increase right after a rejected step.
 
-use crate::{OdeError, OdeSystem, check_dim, check_positive, first_non_finite};
+use crate::{OdeError, OdeSystem, check_dim, check_positive, first_non_finite, roundoff_s};
 
 // Butcher tableau (Dormand & Prince 1980).
 const C2: f64 = 1.0 / 5.0;
@@ -274,13 +274,18 @@ impl Dopri5 {
                 });
             }
             let remaining = t_end - self.t;
+            if remaining <= roundoff_s(self.t) {
+                // `t_end` is this time to rounding: arrive without a step.
+                self.t = self.t.max(t_end);
+                return Ok(self.t);
+            }
             let mut h = self.h.min(self.options.max_step_s);
             // Land exactly on t_end, and avoid a sliver of a last step.
             let reaches_end = 1.1 * h >= remaining;
             if reaches_end {
                 h = remaining;
             }
-            if h <= 16.0 * f64::EPSILON * self.t.abs().max(1.0) {
+            if h <= roundoff_s(self.t) {
                 return Err(OdeError::StepSizeTooSmall { t: self.t, step_s: h });
             }
             self.stages(system, h);
@@ -339,7 +344,7 @@ impl Dopri5 {
             self.last_rejected = true;
             let factor = if err.is_finite() { (0.9 * err.powf(-0.2)).clamp(0.2, 1.0) } else { 0.2 };
             self.h = h * factor;
-            if !finite && self.h <= 16.0 * f64::EPSILON * self.t.abs().max(1.0) {
+            if !finite && self.h <= roundoff_s(self.t) {
                 let index = first_non_finite(&self.y_new).unwrap_or(0);
                 return Err(OdeError::NonFiniteState { t: self.t + h, index });
             }

@@ -111,6 +111,14 @@ impl<F: Fn(f64, &[f64], &mut [f64])> OdeSystem for FnSystem<F> {
     }
 }
 
+/// The smallest step (s) distinguishable from rounding at time `t_s`,
+/// `16 eps max(|t|, 1)`: a step this short is an underflow, and an end time
+/// this close is already reached (two event times computed differently that
+/// mean the same instant).
+fn roundoff_s(t_s: f64) -> f64 {
+    16.0 * f64::EPSILON * t_s.abs().max(1.0)
+}
+
 /// Returns the index of the first non-finite entry of `y`, if any.
 fn first_non_finite(y: &[f64]) -> Option<usize> {
     y.iter().position(|v| !v.is_finite())

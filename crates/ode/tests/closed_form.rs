@@ -235,3 +235,46 @@ fn divergence_and_bad_input_are_typed_errors() {
         solve_dopri5(&decay(), 0.0, &[1.0], 1.0, Dopri5Options::with_tolerances(-1.0, 1e-8), &[]);
     assert!(matches!(res, Err(OdeError::InvalidOption { parameter: "rtol", .. })));
 }
+
+/// Two end times that mean the same instant but were computed differently
+/// (a dwell end `t_switch + 0.04` and a record time `t0 + k dt` a few units
+/// in the last place apart): stepping to the first then to the second is one
+/// arrival, never a step too small to represent, for both adaptive methods.
+#[test]
+fn end_times_equal_to_rounding_are_reached_without_a_step() {
+    use ode::{AdaptiveRosenbrock, Dopri5, RosenbrockMethod, RosenbrockOptions};
+    let sys = decay();
+    for t0 in [0.03_f64, 7.97, 8.011, 11.71, 18.01] {
+        for ulps in 1..=4 {
+            let early: f64 = t0 + 0.04;
+            let late = f64::from_bits(early.to_bits() + ulps);
+            let ros_options = RosenbrockOptions::with_tolerances(1e-8, 1e-10);
+            let mut ros =
+                AdaptiveRosenbrock::new(&sys, t0, &[1.0], RosenbrockMethod::Ros34pw2, ros_options)
+                    .unwrap();
+            let dopri_options = Dopri5Options::with_tolerances(1e-8, 1e-10);
+            let mut dopri = Dopri5::new(&sys, t0, &[1.0], dopri_options).unwrap();
+            while ros.t() < early {
+                ros.step(&sys, early).unwrap();
+            }
+            while dopri.t() < early {
+                dopri.step(&sys, early).unwrap();
+            }
+            let (steps_ros, steps_dopri) = (ros.accepted_steps(), dopri.accepted_steps());
+            assert_eq!(
+                ros.step(&sys, late).unwrap().to_bits(),
+                late.to_bits(),
+                "t0 = {t0}, {ulps} ulps"
+            );
+            assert_eq!(
+                dopri.step(&sys, late).unwrap().to_bits(),
+                late.to_bits(),
+                "t0 = {t0}, {ulps} ulps"
+            );
+            assert_eq!(ros.accepted_steps(), steps_ros);
+            assert_eq!(dopri.accepted_steps(), steps_dopri);
+            assert_relative_eq!(ros.y()[0], (-0.04f64).exp(), max_relative = 1e-7);
+            assert_relative_eq!(dopri.y()[0], (-0.04f64).exp(), max_relative = 1e-7);
+        }
+    }
+}

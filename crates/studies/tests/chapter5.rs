@@ -97,18 +97,14 @@ fn chapter5_sets_up_an_overground_stride() {
     assert!(e.is_finite() && e > 0.0, "the knee absorbs energy over a stride: {e} J");
 }
 
-/// Where ROS34PW2 cannot pass a stride (a step-size underflow in middle
-/// stance), the stride is integrated again with ROS2 instead of being
-/// scored as a diverged controller. The gains
-/// (`tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json`, the seed-5
-/// optimum of a ROS34PW2 BBO run) on the plant with masses and inertias x
-/// 0.9 were such a case (ROS34PW2 failed at t = 8.51 s at tolerances x 10,
-/// x 1 and x 0.1; ROS2 at `Tolerances::ros2` x 1 and x 0.01 and fixed steps
-/// all finished). Asserted: the default run finishes, says it fell back,
-/// and its cost matches an independent ROS2 run at `Tolerances::ros2` x 0.1
-/// to 2e-3.
+/// `--mass-scale` reaches the plant: the study on the plant with masses and
+/// inertias x 0.9 and the gains of
+/// `tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json` (as-built
+/// loop) gives the cost of an independent ROS2 run to 2e-3, with ROS34PW2
+/// and no fallback (the stride where a dwell end one rounding from a record
+/// time once underflowed ROS34PW2's step; see `chapter5_physics.rs`).
 #[test]
-fn a_ros34pw2_failure_falls_back_to_ros2() {
+fn the_mass_scaled_study_matches_ros2_without_a_fallback() {
     let evaluate = |config: Config| {
         let summary = run(&Config {
             evaluate_only: true,
@@ -121,12 +117,10 @@ fn a_ros34pw2_failure_falls_back_to_ros2() {
         .expect("a summary");
         summary.baselines.into_iter().find(|b| b.name.starts_with("gains from")).expect("reported")
     };
-    // The underflow belongs to the as-built loop (on the default loop these
-    // gains give another trajectory, which ROS34PW2 passes).
     let as_built = Config { physics: PhysicsChoice::AsBuilt, ..Config::default() };
     let default = evaluate(as_built.clone());
     assert!(default.failure.is_none(), "{default:?}");
-    assert!(default.fell_back_to_ros2, "{default:?}");
+    assert!(!default.fell_back_to_ros2, "{default:?}");
     let ros2 = evaluate(Config {
         method: controllers::hip::Method::Ros2,
         tolerance_scale: 0.1,

@@ -126,21 +126,16 @@ fn gains_file(name: &str) -> SwitchedGains {
     SwitchedGains::from_vector(&gains, TABLE_XV_HIP).unwrap()
 }
 
-/// Where ROS34PW2 cannot pass a stride (a step-size underflow in middle
-/// stance), the stride is integrated again with ROS2 instead of being scored
-/// as a diverged controller. The case: the gains of
-/// `tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json` (the seed-5
+/// The stride where ROS34PW2 once "could not pass middle stance": the gains
+/// of `tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json` (the seed-5
 /// optimum of a ROS34PW2 BBO run) on the plant with masses and inertias x
-/// 0.9, **on the as-built loop** (`LoopPhysics::as_built`, what that run
-/// optimized): ROS34PW2 underflows at t = 8.51 s there. The physics is set
-/// here, not taken from the setup's default, because the underflow belongs
-/// to that one trajectory: on the default loop (`r` continuous, `T_IC` as
-/// printed) the same gains give another trajectory, which ROS34PW2 passes
-/// (measured: 5849 steps, no fallback, cost 1.47). Asserted: the run
-/// finishes, says it fell back (so ROS34PW2 did fail), and its cost matches
-/// an independent ROS2 run at `Tolerances::ros2` x 0.1 to 2e-3.
+/// 0.9, on the as-built loop. Its step-size underflow at t = 8.51 s was an
+/// FSM dwell end (switch at 8.47 s + 40 ms) one rounding away from the
+/// record time 8.51 s, not the friction: on the stride's own clock ROS34PW2
+/// passes it. Asserted: no failure, no ROS2 fallback, and the cost of an
+/// independent ROS2 run at `Tolerances::ros2` x 0.1 to 2e-3.
 #[test]
-fn a_ros34pw2_failure_falls_back_to_ros2() {
+fn the_stride_whose_dwell_end_met_a_record_time_passes_with_ros34pw2() {
     use controllers::hip::{Integration, Tolerances};
     let s = stride();
     let gains = gains_file("chapter5_ros34pw2_fails_at_mass_0.9_gains.json");
@@ -148,12 +143,13 @@ fn a_ros34pw2_failure_falls_back_to_ros2() {
     setup.physics = LoopPhysics::as_built();
     let default = setup.simulate(&gains).unwrap();
     assert!(default.failure.is_none(), "{:?}", default.failure);
-    assert!(default.stats.fell_back_to_ros2, "{:?}", default.stats);
+    assert!(!default.stats.fell_back_to_ros2, "{:?}", default.stats);
+    let switch_at = |t: f64| default.switches.iter().any(|&(ts, _)| (ts - t).abs() < 1e-9);
+    assert!(switch_at(8.47), "{:?}", default.switches);
     setup.integration = Integration::Adaptive(Tolerances::ros2().scaled(0.1));
     let ros2 = setup.simulate(&gains).unwrap();
-    assert!(!ros2.stats.fell_back_to_ros2);
     let (a, b) = (default.cost.cost, ros2.cost.cost);
-    assert!(a.is_finite() && (a - b).abs() < 2e-3, "fallback {a} vs ROS2 {b}");
+    assert!(a.is_finite() && (a - b).abs() < 2e-3, "ROS34PW2 {a} vs ROS2 {b}");
 }
 
 #[test]

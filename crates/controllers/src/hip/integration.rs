@@ -147,11 +147,10 @@ impl Tolerances {
     /// step-size underflow: ROS2 at ten times these tolerances (for
     /// [`Tolerances::chapter5`]: [`Tolerances::ros2`] x 0.1, ROS2's setting
     /// of about the same accuracy), a Jacobian reused for 8 steps, the same
-    /// step limits and switch location. ROS34PW2's embedded estimate can
-    /// fail to pass a stance where the smoothed Coulomb friction's slip
-    /// velocity sits in its steep region (seen on a perturbed plant:
-    /// `docs/chapter5.md`); ROS2 passes it, and a failure of the integrator
-    /// is not a divergence of the controller. `None` for ROS2 itself.
+    /// step limits and switch location: a failure of the integrator is not
+    /// a divergence of the controller, so a stride ROS34PW2 cannot pass is
+    /// given to the other method before it is scored. `None` for ROS2
+    /// itself.
     pub fn ros2_fallback(self) -> Option<Self> {
         (self.method == Method::Ros34pw2).then(|| Self {
             method: Method::Ros2,

@@ -71,6 +71,25 @@ impl StrideFailure {
             _ => Self::Integrator { t_s },
         }
     }
+
+    /// The same failure with its time moved by `offset_s`.
+    pub(super) fn shifted(self, offset_s: f64) -> Self {
+        match self {
+            Self::AnkleJump { t_s } => Self::AnkleJump { t_s: t_s + offset_s },
+            Self::Diverged { t_s, index } => Self::Diverged { t_s: t_s + offset_s, index },
+            Self::StepUnderflow { t_s, step_s } => {
+                Self::StepUnderflow { t_s: t_s + offset_s, step_s }
+            }
+            Self::StepBudget { t_s, max_steps } => {
+                Self::StepBudget { t_s: t_s + offset_s, max_steps }
+            }
+            Self::Integrator { t_s } => Self::Integrator { t_s: t_s + offset_s },
+            Self::LimitExceeded(v) => {
+                Self::LimitExceeded(LimitViolation { t_s: v.t_s + offset_s, ..v })
+            }
+            Self::NonFiniteSample | Self::NeverLeftSwing => self,
+        }
+    }
 }
 
 /// Everything recorded over one stride, at the reference's sample times.

@@ -13,7 +13,7 @@ use crate::hip::{
     HipSensing, Integration, LoopSettings, LoopStats, SwitchedController, TreadmillContact,
     simulate_closed_loop,
 };
-use crate::physics::LoopPhysics;
+use crate::physics::{LimitViolation, LoopPhysics, SwitchRecord};
 use crate::reference::SampledReference;
 use crate::robust::{RobustControlLaw, RobustTerm};
 use crate::sim::Reference;
@@ -186,21 +186,28 @@ impl StrideSetup {
         let n = t.len();
         let t0 = t[0];
         let initial = self.initial_state.unwrap_or_else(|| self.classify_first_sample());
+        // The loop runs on the stride's own clock: sample k at k dt, dt
+        // rounded to the nanosecond. Its arithmetic (step ends, record and
+        // dwell times, reference lookups) is then the same bits wherever the
+        // stride sits on the trial's clock, so a stride shifted in time gives
+        // the same run; the times it reports are moved back by t0.
+        let dt = (dt * 1e9).round() / 1e9;
+        let local_reference = self.reference.retimed((0..n).map(|k| k as f64 * dt).collect())?;
         let law =
             RobustControlLaw::new(4, 2, self.nominal.theta().0.to_vec(), self.robust.clone())?;
         let mut controller = SwitchedController::new(
             law,
             self.nominal,
             gains.gain_sets(),
-            &self.reference,
+            &local_reference,
             self.sensing,
             self.table.clone(),
             initial,
-            t0,
+            0.0,
         )?
         .with_physics(self.physics)?;
         let (mut q0, mut qd0, mut qdd0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-        self.reference.sample(t0, &mut q0, &mut qd0, &mut qdd0);
+        local_reference.sample(0.0, &mut q0, &mut qd0, &mut qdd0);
         let settings = LoopSettings {
             record_interval_s: dt,
             records: n - 1,
@@ -211,22 +218,30 @@ impl StrideSetup {
             &self.plant,
             &self.contact,
             &mut controller,
-            t0,
+            0.0,
             &Vector4::from(q0),
             &Vector4::from(qd0),
             &settings,
         );
-        let switches = controller.fsm().switches().to_vec();
+        let switches: Vec<(f64, GaitState)> =
+            controller.fsm().switches().iter().map(|&(ts, s)| (t0 + ts, s)).collect();
+        let switch_log: Vec<SwitchRecord> = controller
+            .switch_log()
+            .iter()
+            .map(|r| SwitchRecord { t_s: t0 + r.t_s, window_end_s: t0 + r.window_end_s, ..*r })
+            .collect();
         let (record, stats) = match result {
             Ok((r, stats)) if r.len() == n => (r, stats),
             Ok((r, stats)) if r.len() < n => {
-                let t_s = r.last().map_or(t0, |s| s.t_s);
+                let t_s = t0 + r.last().map_or(0.0, |s| s.t_s);
                 let why = match controller.violation() {
-                    Some(v) => StrideFailure::LimitExceeded(v),
+                    Some(v) => {
+                        StrideFailure::LimitExceeded(LimitViolation { t_s: t0 + v.t_s, ..v })
+                    }
                     None => StrideFailure::AnkleJump { t_s },
                 };
                 let mut run = self.failed_run(stats, switches, why);
-                run.switch_log = controller.switch_log().to_vec();
+                run.switch_log = switch_log;
                 run.peak_torque_nm = controller.peak_abs_u();
                 run.peak_limit_use = controller.peak_limit_use();
                 return Ok((run, None));
@@ -237,7 +252,7 @@ impl StrideSetup {
                 });
             }
             Err(ControlError::Simulation { t_s, source }) => {
-                let why = StrideFailure::from_ode(&source, t_s);
+                let why = StrideFailure::from_ode(&source, t_s).shifted(t0);
                 return Ok((self.failed_run(LoopStats::default(), switches, why), Some(source)));
             }
             Err(e) => return Err(e),
@@ -293,7 +308,6 @@ impl StrideSetup {
             None
         };
         let cost = if failure.is_some() { StrideCost::diverged() } else { cost };
-        let switch_log = controller.switch_log().to_vec();
         let knee_energy = (failure.is_none() && self.physics.knee_energy_split).then(|| {
             let last = &record[n - 1];
             let total = -(last.actuator_work_j[2] - record[0].actuator_work_j[2]);

@@ -2,7 +2,7 @@
 //! "Error control").
 
 use super::{EmbeddedPair, Linearization, Ros2, Ros34pw2, RosenbrockMethod, RosenbrockOptions};
-use crate::{OdeError, OdeSystem, check_dim, first_non_finite};
+use crate::{OdeError, OdeSystem, check_dim, first_non_finite, roundoff_s};
 
 /// `err^(1/q)` for the step size controller (exact roots for q = 2, 3).
 fn error_root(err: f64, q: u32) -> f64 {
@@ -266,12 +266,19 @@ impl AdaptiveRosenbrock {
                 });
             }
             let remaining = t_end - self.t;
+            if remaining <= roundoff_s(self.t) {
+                // `t_end` is this time to rounding (two event times computed
+                // differently that mean the same instant): arrive without a
+                // step, whose size no arithmetic could represent.
+                self.t = self.t.max(t_end);
+                return Ok(self.t);
+            }
             let mut h = self.h.min(self.options.max_step_s);
             let reaches_end = 1.1 * h >= remaining;
             if reaches_end {
                 h = remaining;
             }
-            if h.is_nan() || h <= 16.0 * f64::EPSILON * self.t.abs().max(1.0) {
+            if h.is_nan() || h <= roundoff_s(self.t) {
                 return Err(OdeError::StepSizeTooSmall { t: self.t, step_s: h });
             }
             {
