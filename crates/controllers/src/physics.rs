@@ -315,7 +315,61 @@ pub struct LoopPhysics {
     /// [`LimitPolicy::Saturate`] limits).
     #[serde(default)]
     pub anti_windup: AntiWindup,
+    /// When the law runs: in continuous time (the thesis) or sampled at a
+    /// fixed rate (a prosthesis' board); settings without this field read
+    /// as continuous.
+    #[serde(default)]
+    pub timing: ControllerTiming,
 }
+
+/// When the switched controller runs.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub enum ControllerTiming {
+    /// In continuous time, as in the thesis: the law and the compensator
+    /// `z` are part of the ODE, the FSM is updated after every integrator
+    /// step.
+    #[default]
+    Continuous,
+    /// Sampled data at `rate_hz`, as on a prosthesis' controller board: at
+    /// each sample instant `t_k = t0 + k / rate_hz` the sensors are read
+    /// (`q`, `q'`, the ground forces as load cells give them), the FSM is
+    /// updated, the law computes `u_k` (saturated by the drive limits),
+    /// and `u_k` is held until `t_{k+1}` (zero-order hold); the plant and
+    /// contact are integrated between samples with the held command. The
+    /// compensator (5.14) is advanced by its step-invariant (exact
+    /// zero-order-hold) discretization, `z_{k+1} = z_k + (e^{A T} - 1) / A
+    /// z'_k` with `T = 1 / rate_hz` and `z'_k` the law's `z'` at the sample
+    /// (the anti-windup hold included): exact for the compensator's own
+    /// linear dynamics with its inputs held, and stable for every `A < 0`,
+    /// so an unstable sampled loop is the loop's, not the filter's.
+    Sampled {
+        /// Samples per second (Hz).
+        rate_hz: f64,
+    },
+}
+
+impl ControllerTiming {
+    /// The sample period (s), `None` in continuous time.
+    pub fn period_s(self) -> Option<f64> {
+        match self {
+            Self::Continuous => None,
+            Self::Sampled { rate_hz } => Some(1.0 / rate_hz),
+        }
+    }
+}
+
+/// The step-invariant (exact zero-order-hold) update factor of a scalar
+/// filter `z' = a z + b` over a period `T` with `b` held:
+/// `z(T) = z(0) + φ z'(0)` with `φ = (e^{aT} - 1) / a` (`φ = T` at `a = 0`).
+/// For `a < 0` the update contracts for every `T` (forward Euler, `φ = T`,
+/// needs `a T > -2`).
+pub fn zoh_step_factor(rate_per_s: f64, period_s: f64) -> f64 {
+    if rate_per_s == 0.0 { period_s } else { (rate_per_s * period_s).exp_m1() / rate_per_s }
+}
+
+/// Highest controller rate accepted (Hz): a microsecond period, far above
+/// any prosthesis board, where the sampled loop is the continuous one.
+pub const MAX_CONTROLLER_RATE_HZ: f64 = 1e6;
 
 impl Default for LoopPhysics {
     /// [`LoopPhysics::chapter5`].
@@ -338,6 +392,7 @@ impl LoopPhysics {
             transient_window_s: DEFAULT_TRANSIENT_WINDOW_S,
             knee_energy_split: false,
             anti_windup: AntiWindup::ConditionalIntegration,
+            timing: ControllerTiming::Continuous,
         }
     }
 
@@ -353,6 +408,7 @@ impl LoopPhysics {
             transient_window_s: DEFAULT_TRANSIENT_WINDOW_S,
             knee_energy_split: false,
             anti_windup: AntiWindup::ConditionalIntegration,
+            timing: ControllerTiming::Continuous,
         }
     }
 
@@ -364,6 +420,11 @@ impl LoopPhysics {
     /// The same with another anti-windup rule.
     pub fn with_anti_windup(self, anti_windup: AntiWindup) -> Self {
         Self { anti_windup, ..self }
+    }
+
+    /// The same with another controller timing.
+    pub fn with_timing(self, timing: ControllerTiming) -> Self {
+        Self { timing, ..self }
     }
 
     /// The same with the knee energy split integrated.
@@ -381,6 +442,15 @@ impl LoopPhysics {
                 parameter: "transient_window_s".into(),
                 value: self.transient_window_s,
                 reason: "must be finite and >= 0",
+            });
+        }
+        if let ControllerTiming::Sampled { rate_hz } = self.timing
+            && !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= MAX_CONTROLLER_RATE_HZ)
+        {
+            return Err(crate::ControlError::InvalidParameter {
+                parameter: "controller rate (Hz)".into(),
+                value: rate_hz,
+                reason: "must be finite, > 0 and <= 1e6",
             });
         }
         self.limits.map_or(Ok(()), |l| l.validate())

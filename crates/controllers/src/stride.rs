@@ -27,4 +27,6 @@ pub use setup::{E3Target, StrideSetup};
 #[cfg(test)]
 mod integration_tests;
 #[cfg(test)]
+mod sampled_tests;
+#[cfg(test)]
 mod tests;

@@ -229,6 +229,45 @@ impl SwitchedGains {
     }
 }
 
+/// Share of the zero-order-hold stability limit a sampled controller's
+/// gains are held to by [`capped_for_sampling`]: a pole `p` (1/s) of the
+/// held loop is stable for `p T < 2`; the cap keeps `p T <= 1/2`.
+pub const SAMPLED_POLE_STEP: f64 = 0.5;
+
+/// One state's 10 gains ([`STATE_GAIN_NAMES`] order) reduced so that a
+/// controller sampled every `period_s` can hold them: the three fast poles
+/// of the law are kept at `p T <= SAMPLED_POLE_STEP`:
+/// - the velocity feedback `-K_j r_j` on the apparent inertia
+///   `1 / (M^-1)_jj` (pole `K_j (M^-1)_jj`; `inverse_inertia` holds the
+///   largest `(M^-1)_jj` of the knee and ankle over the stride,
+///   [`crate::stride::StrideSetup::largest_inverse_inertia`]);
+/// - the error filter `r = q~' + Λ q~` (pole `Λ_j`);
+/// - the target impedance's damping `b_j / I_j`.
+///
+/// For a held command `u_k` the first is the forward-Euler step of
+/// `r' = -K (M^-1)_jj r`, stable for `K (M^-1)_jj T < 2`; the margin of 4
+/// leaves room for the coupling the scalar bound ignores. Gains already
+/// below their cap are unchanged; none goes below Table XIII's lower bound.
+/// A rule for seeding a sampled-data optimization, not a stability proof.
+pub fn capped_for_sampling(
+    gains: [f64; 10],
+    inverse_inertia: [f64; 2],
+    period_s: f64,
+) -> [f64; 10] {
+    let mut out = gains;
+    for (j, &inv) in inverse_inertia.iter().enumerate() {
+        let (lambda, k, inertia, damping) = (5 * j, 5 * j + 1, 5 * j + 2, 5 * j + 3);
+        let cap = |value: f64, pole_per_unit: f64, index: usize| {
+            let bound = SAMPLED_POLE_STEP / (period_s * pole_per_unit);
+            value.min(bound).max(TABLE_XIII_BOUNDS[index].0)
+        };
+        out[k] = cap(gains[k], inv, k);
+        out[lambda] = cap(gains[lambda], 1.0, lambda);
+        out[damping] = cap(gains[damping], 1.0 / gains[inertia], damping);
+    }
+    out
+}
+
 /// Table XIII bounds for all 50 gains (the per-state bounds repeated).
 pub fn table_xiii_bounds_50() -> Vec<(f64, f64)> {
     (0..STATE_COUNT).flat_map(|_| TABLE_XIII_BOUNDS).collect()
@@ -269,6 +308,28 @@ mod tests {
         approx::assert_abs_diff_eq!(TABLE_XVII[0][0][4], 46428.67);
         approx::assert_abs_diff_eq!(TABLE_XVII[4][4][9], 69428.06);
         approx::assert_abs_diff_eq!(TABLE_XVII[2][2][5], 248.95);
+    }
+
+    #[test]
+    fn sampling_caps_the_three_fast_poles_only() {
+        // Table XIV candidate 1 at 1 kHz with (M^-1)_33 = 8.56, (M^-1)_44 =
+        // 44.6 1/(kg m^2): K3 <= 0.5 / (1e-3 * 8.56) = 58.4, K4 <= 11.2,
+        // b3 <= 0.5 * 0.1 / 1e-3 = 50, b4 = 30 <= 50 kept, Λ <= 500 kept.
+        let capped = capped_for_sampling(TABLE_XIV_CANDIDATES[0], [8.56, 44.6], 1e-3);
+        approx::assert_relative_eq!(capped[1], 0.5 / (1e-3 * 8.56), max_relative = 1e-12);
+        approx::assert_relative_eq!(capped[6], 0.5 / (1e-3 * 44.6), max_relative = 1e-12);
+        approx::assert_relative_eq!(capped[3], 50.0, max_relative = 1e-12);
+        for i in [0, 2, 4, 5, 7, 8, 9] {
+            approx::assert_abs_diff_eq!(capped[i], TABLE_XIV_CANDIDATES[0][i]);
+        }
+        // At 500 Hz Λ4 = 300 > 0.5 / 2e-3 = 250 is capped too; at 10 Hz
+        // every cap falls to Table XIII's lower bound at most.
+        approx::assert_abs_diff_eq!(
+            capped_for_sampling(TABLE_XIV_CANDIDATES[0], [8.56, 44.6], 2e-3)[5],
+            250.0
+        );
+        let slow = capped_for_sampling(TABLE_XIV_CANDIDATES[1], [8.56, 44.6], 0.1);
+        assert!(slow.iter().zip(TABLE_XIII_BOUNDS).all(|(v, (lo, hi))| *v >= lo && *v <= hi));
     }
 
     #[test]

@@ -301,3 +301,45 @@ fn optimized_controllers_keep_to_the_drive_limits_and_switch_bumplessly() {
     }
     assert!(checked >= 1, "no optimized gains in {}", dir.display());
 }
+
+/// On a 1 kHz board (`ControllerTiming::Sampled`) Table XIV's gains and the
+/// thesis' Table XVII trial 1 make the ankle outrun its drive within 5 ms
+/// (the velocity feedback `K4 = 550` on an apparent ankle inertia of 0.022 kg
+/// m^2 is a pole near 2.5e4 1/s, far beyond the hold's 2 / T = 2000 1/s); the
+/// same Table XIV candidates with the fast gains capped for the rate walk the
+/// stride through swing and every stance state in order.
+#[test]
+fn table_xiv_cannot_run_at_1_khz_and_its_capped_gains_can() {
+    use controllers::physics::{ControllerTiming, LimitQuantity};
+    use controllers::switched::{TABLE_XIV_CANDIDATES, TABLE_XVII, capped_for_sampling};
+    let s = stride();
+    let mut setup = s.setup.clone();
+    setup.physics = studies::chapter5::PhysicsChoice::Limited
+        .physics(&s)
+        .unwrap()
+        .with_timing(ControllerTiming::Sampled { rate_hz: 1000.0 });
+    let t0 = setup.reference.time_s()[0];
+    let thesis = SwitchedGains::new(TABLE_XV_HIP, TABLE_XVII[0]).unwrap();
+    for gains in TABLE_XIV_CANDIDATES
+        .iter()
+        .map(|c| SwitchedGains::repeated(*c, TABLE_XV_HIP).unwrap())
+        .chain([thesis])
+    {
+        let run = setup.simulate(&gains).unwrap();
+        match run.failure {
+            Some(StrideFailure::LimitExceeded(v)) => {
+                assert_eq!((v.joint, v.quantity), (3, LimitQuantity::Speed), "{v:?}");
+                assert!(v.t_s - t0 < 5e-3, "{v:?}");
+            }
+            other => panic!("expected the ankle's speed limit, got {other:?}"),
+        }
+    }
+    let inverse = setup.largest_inverse_inertia().unwrap();
+    for c in TABLE_XIV_CANDIDATES {
+        let row = capped_for_sampling(c, [inverse[2], inverse[3]], 1e-3);
+        let run = setup.simulate(&SwitchedGains::repeated(row, TABLE_XV_HIP).unwrap()).unwrap();
+        assert!(run.failure.is_none(), "{:?}", run.failure);
+        let states: Vec<usize> = run.switches.iter().map(|(_, st)| st.index()).collect();
+        assert_eq!(states[..5], [3, 4, 0, 1, 2], "{:?}", run.switches);
+    }
+}

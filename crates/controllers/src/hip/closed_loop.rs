@@ -102,8 +102,20 @@ pub fn simulate_closed_loop<C: GroundContact>(
         })?;
         (y, sys.layout())
     };
-    let mut run = LoopRun::new(model, contact, layout, settings);
-    if let (Some(s), _) = run.observe(t0_s, &y, controller, false, true) {
+    if controller.physics().timing.period_s().is_some()
+        && matches!(settings.integration, Integration::Fixed { .. })
+    {
+        return Err(invalid_setting(
+            "integration",
+            0.0,
+            "a sampled-data controller needs error-controlled integration between samples",
+        ));
+    }
+    let sampled = controller.physics().timing.period_s().is_some();
+    let mut run = LoopRun::new(model, contact, layout, settings, sampled);
+    // A sampled controller's first tick is at t0.
+    let first = if sampled { Update::Sample } else { Update::None };
+    if let (Some(s), _) = run.observe(t0_s, &y, controller, first, true) {
         run.out.push(s);
     }
     let stats = match settings.integration {
@@ -145,6 +157,17 @@ fn validate_settings(settings: &LoopSettings) -> Result<(), crate::ControlError>
     Ok(())
 }
 
+/// What [`LoopRun::observe`] does to the controller at a step end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Update {
+    /// Nothing: a look or a record only.
+    None,
+    /// [`ControlLaw::after_step`] (the continuous controller's FSM update).
+    AfterStep,
+    /// [`SwitchedController::on_sample`]: a sampled controller's tick.
+    Sample,
+}
+
 /// One closed-loop run in progress: the plant, the state layout, the
 /// Jacobian columns that feed back, the recorded samples and scratch space
 /// for the controller's view between steps.
@@ -167,6 +190,7 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
         contact: &'a C,
         layout: StateLayout,
         settings: &'a LoopSettings,
+        sampled: bool,
     ) -> Self {
         // The controller's knee-split accumulators feed nothing back either.
         let split = if layout.controller_len == CONTROLLER_STATES {
@@ -174,8 +198,17 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
         } else {
             layout.dim()..layout.dim()
         };
-        let columns: Vec<bool> =
-            (0..layout.dim()).map(|i| layout.feeds_back(i) && !split.contains(&i)).collect();
+        // A sampled controller's states feed nothing back between samples.
+        let sampled_controller = if sampled {
+            layout.controller_start..layout.dim()
+        } else {
+            layout.dim()..layout.dim()
+        };
+        let columns: Vec<bool> = (0..layout.dim())
+            .map(|i| {
+                layout.feeds_back(i) && !split.contains(&i) && !sampled_controller.contains(&i)
+            })
+            .collect();
         Self {
             model,
             contact,
@@ -188,16 +221,16 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
         }
     }
 
-    /// Evaluates the controller's view at `(t, y)`: forces, `u`; with
-    /// `step_fsm` steps the FSM, with `record` returns the sample. Neither:
-    /// a peek, whether the FSM would switch here. Also returns whether the
-    /// FSM state changed.
+    /// Evaluates the controller's view at `(t, y)`: forces, `u`; `update`
+    /// says what the controller does with it, with `record` returns the
+    /// sample. Neither: a peek, whether the FSM would switch here. Also
+    /// returns whether the FSM state changed.
     fn observe(
         &mut self,
         t: f64,
         y: &[f64],
         controller: &mut SwitchedController<'_>,
-        step_fsm: bool,
+        update: Update,
         record: bool,
     ) -> (Option<LoopSample>, bool) {
         let layout = &self.layout;
@@ -213,11 +246,17 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
         let forces = sensed.forces;
         let input = sensed.input(t);
         let before = controller.fsm().state();
-        if !step_fsm && !record {
+        if update == Update::None && !record {
             return (None, controller.would_switch(&input));
         }
-        if step_fsm {
-            let _ = controller.after_step(&input, &y[ce..ke]);
+        match update {
+            Update::None => {}
+            Update::AfterStep => {
+                let _ = controller.after_step(&input, &y[ce..ke]);
+            }
+            Update::Sample => {
+                let _ = controller.on_sample(&input, &y[ce..ke]);
+            }
         }
         let sample = record.then(|| {
             let u =
@@ -277,7 +316,8 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
                 }
                 let t_next = t0_s + (k * substeps + m + 1) as f64 * h;
                 let record = m + 1 == substeps;
-                let (sample, switched) = self.observe(t_next, y, controller, true, record);
+                let (sample, switched) =
+                    self.observe(t_next, y, controller, Update::AfterStep, record);
                 if switched {
                     stepper.invalidate();
                 }
@@ -349,11 +389,19 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
         };
         // While a switch is being located: the end of the undone step.
         let mut locating_until: Option<f64> = None;
+        // A sampled controller: its period and the index of its next tick.
+        let period = controller.physics().timing.period_s();
+        let mut next_sample = 1usize;
+        let switch_location_s = if period.is_some() { None } else { tol.switch_location_s };
         'records: for k in 1..=self.settings.records {
             let t_record = t0_s + k as f64 * dt;
             while ros.t() < t_record {
                 let mut target = t_record;
-                if tol.switch_location_s.is_some() {
+                let t_sample = period.map(|p| t0_s + next_sample as f64 * p);
+                if let Some(ts) = t_sample {
+                    target = target.min(ts);
+                }
+                if switch_location_s.is_some() {
                     let dwell_end = controller.fsm().dwell_ends_at_s();
                     if dwell_end > ros.t() && dwell_end < target {
                         target = dwell_end;
@@ -367,10 +415,10 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
                 stats.min_step_s = stats.min_step_s.min(ros.last_step_s());
                 // (Once locating, steps are <= tau, or up to 1.1 tau when
                 // stretched to land on a record time: never undone again.)
-                if let Some(tau) = tol.switch_location_s
+                if let Some(tau) = switch_location_s
                     && locating_until.is_none()
                     && ros.last_step_s() > tau
-                    && self.observe(ros.t(), ros.y(), controller, false, false).1
+                    && self.observe(ros.t(), ros.y(), controller, Update::None, false).1
                 {
                     // The step crossed a switch: redo it in steps <= tau.
                     locating_until = Some(ros.t());
@@ -379,7 +427,17 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
                     continue;
                 }
                 let record = ros.t() >= t_record;
-                let (sample, switched) = self.observe(ros.t(), ros.y(), controller, true, record);
+                // A tick when the step ended on the sample instant (or
+                // within rounding of it: it may coincide with a record time).
+                let update = match t_sample {
+                    Some(ts) if ros.t() >= ts - 16.0 * f64::EPSILON * ts.abs().max(1.0) => {
+                        next_sample += 1;
+                        Update::Sample
+                    }
+                    Some(_) => Update::AfterStep,
+                    None => Update::AfterStep,
+                };
+                let (sample, switched) = self.observe(ros.t(), ros.y(), controller, update, record);
                 if switched {
                     ros.invalidate_jacobian();
                 }

@@ -9,7 +9,8 @@ use nalgebra::Vector4;
 
 use crate::fsm::{GaitState, GaitStateMachine, TransitionTable};
 use crate::physics::{
-    ANTI_WINDUP_RAMP, AntiWindup, LimitQuantity, LimitViolation, LoopPhysics, SwitchRecord,
+    ANTI_WINDUP_RAMP, AntiWindup, ControllerTiming, LimitQuantity, LimitViolation, LoopPhysics,
+    SwitchRecord,
 };
 use crate::reference::SampledReference;
 use crate::robust::{Desired, GainSet, LawWork, RobustControlLaw};
@@ -40,6 +41,10 @@ pub(super) const UNCONTROLLED_ATOL: f64 = 1e30;
 /// At an FSM switch the compensator is carried by
 /// [`crate::physics::LoopPhysics::switching`] as an offset on `z` (the
 /// integrator's state is not touched): the law sees `z + offset`.
+/// With [`ControllerTiming::Sampled`] the law runs only in
+/// [`SwitchedController::on_sample`]: the right-hand side sees the held
+/// command and `z' = 0`, and `z` advances at each sample through the same
+/// offset.
 #[derive(Debug)]
 pub struct SwitchedController<'a> {
     law: RobustControlLaw,
@@ -56,6 +61,8 @@ pub struct SwitchedController<'a> {
     peak_abs_u: [f64; 4],
     peak_limit_use: [f64; 4],
     violation: Option<LimitViolation>,
+    /// The command held since the last sample (sampled timing only).
+    held_u: Vector4<f64>,
     work: RefCell<(LawWork, [f64; 12])>,
 }
 
@@ -106,6 +113,7 @@ impl<'a> SwitchedController<'a> {
             peak_abs_u: [0.0; 4],
             peak_limit_use: [0.0; 4],
             violation: None,
+            held_u: Vector4::zeros(),
             work: RefCell::new((LawWork::new(4, 12), [0.0; 12])),
         })
     }
@@ -279,6 +287,64 @@ impl ControlLaw for SwitchedController<'_> {
         state: &[f64],
         state_dot: &mut [f64],
     ) -> Vector4<f64> {
+        let u = if self.physics.timing == ControllerTiming::Continuous {
+            self.delivered(input, state, &mut state_dot[..2])
+        } else {
+            state_dot[..2].fill(0.0);
+            self.held_u
+        };
+        if !self.physics.knee_energy_split {
+            return u;
+        }
+        self.knee_split_rates(input, &u, &mut state_dot[KNEE_SPLIT_START..CONTROLLER_STATES]);
+        u
+    }
+
+    /// Steps the FSM; at a switch carries `z` by the switch rule and records
+    /// the command before and after; tracks the peak command and the limits.
+    /// With sampled timing only the speed and angle limits are checked here
+    /// (the FSM and the law run in [`SwitchedController::on_sample`]).
+    fn after_step(&mut self, input: &ControlInput<'_>, state: &[f64]) -> ControlFlow<()> {
+        if self.physics.timing == ControllerTiming::Continuous {
+            self.update(input, state, None);
+        } else if self.violation.is_none() && self.physics.limits.is_some() {
+            self.violation = self.check_limits(input.t, &self.held_u, input.q, input.qd);
+        }
+        if self.violation.is_some() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    }
+}
+
+impl SwitchedController<'_> {
+    /// One tick of the sampled-data controller ([`ControllerTiming::Sampled`])
+    /// at the sensed `input`: the FSM update (and a switch's carry of `z`),
+    /// the new command, held from now to the next sample, and `z` advanced
+    /// to the next sample by the step-invariant discretization of (5.14).
+    /// `state` is the integrator's controller state (its `z` part stays
+    /// constant between samples). Breaks when a drive limit is exceeded.
+    /// Does nothing in continuous time.
+    pub fn on_sample(&mut self, input: &ControlInput<'_>, state: &[f64]) -> ControlFlow<()> {
+        let Some(period_s) = self.physics.timing.period_s() else {
+            return ControlFlow::Continue(());
+        };
+        let (u, z_dot) = self.update(input, state, Some(self.held_u));
+        self.held_u = u;
+        let gains = &self.gain_sets[self.fsm.state().index()];
+        for (j, &rate) in z_dot.iter().enumerate() {
+            let a = self.law.compensator(gains, j).0;
+            self.z_offset[j] += crate::physics::zoh_step_factor(a, period_s) * rate;
+        }
+        if self.violation.is_some() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    }
+
+    /// The law's command with the drive limits applied (saturation and
+    /// anti-windup) and `z'` of the delivered command.
+    fn delivered(
+        &self,
+        input: &ControlInput<'_>,
+        state: &[f64],
+        z_dot: &mut [f64],
+    ) -> Vector4<f64> {
+        let state_dot = z_dot;
         let mut u = self.command(input, state, &mut state_dot[..2]);
         if let Some(limits) = self.physics.limits
             && limits.policy == crate::physics::LimitPolicy::Saturate
@@ -303,9 +369,11 @@ impl ControlLaw for SwitchedController<'_> {
                 u[j] = limits.joints[j].saturate(u[j], input.q[j], input.qd[j]);
             }
         }
-        if !self.physics.knee_energy_split {
-            return u;
-        }
+        u
+    }
+
+    /// The knee energy split's accumulator rates for the delivered `u`.
+    fn knee_split_rates(&self, input: &ControlInput<'_>, u: &Vector4<f64>, acc: &mut [f64]) {
         // Knee energy split: u3 = (M q'' + C q' + G + R)_3 + Te_3, Te = -J^T F.
         let qd3 = input.qd[2];
         let (jac, f) = (input.jacobians, input.forces);
@@ -315,7 +383,6 @@ impl ControlLaw for SwitchedController<'_> {
             + jac.toe[(1, 2)] * f.toe.vertical_n);
         let te3_vertical =
             -(jac.heel[(1, 2)] * f.heel.vertical_n + jac.toe[(1, 2)] * f.toe.vertical_n);
-        let acc = &mut state_dot[KNEE_SPLIT_START..CONTROLLER_STATES];
         if self.in_window {
             acc[..3].fill(0.0);
             acc[3] = -u[2] * qd3;
@@ -325,18 +392,27 @@ impl ControlLaw for SwitchedController<'_> {
             acc[2] = -(te3 - te3_vertical) * qd3;
             acc[3] = 0.0;
         }
-        u
     }
 
     /// Steps the FSM; at a switch carries `z` by the switch rule and records
-    /// the command before and after; tracks the peak command and the limits.
-    fn after_step(&mut self, input: &ControlInput<'_>, state: &[f64]) -> ControlFlow<()> {
-        let mut scratch = [0.0; CONTROLLER_STATES];
+    /// the command before (`applied`, or the law's with the old gains) and
+    /// after; tracks the peak command and the limits. Returns the delivered
+    /// command with the FSM's state after the update and its `z'`.
+    fn update(
+        &mut self,
+        input: &ControlInput<'_>,
+        state: &[f64],
+        applied: Option<Vector4<f64>>,
+    ) -> (Vector4<f64>, [f64; 2]) {
+        let mut scratch = [0.0; 2];
         let s = self.sensing.signals(input.q.as_slice(), input.qd.as_slice(), input.forces);
         let t = input.t;
-        if self.fsm.would_switch(t, &s) {
+        let u_now = if self.fsm.would_switch(t, &s) {
             let from = self.fsm.state();
-            let u_before = self.torque(input, state, &mut scratch);
+            let u_before = match applied {
+                Some(u) => u,
+                None => self.delivered(input, state, &mut scratch),
+            };
             let (mut rq, mut rqd, mut rqdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
             self.reference.sample(t, &mut rq, &mut rqd, &mut rqdd);
             let old = self.gain_sets[from.index()].clone();
@@ -356,7 +432,7 @@ impl ControlLaw for SwitchedController<'_> {
                 );
                 self.z_offset[j] = z_after - state[j];
             }
-            let u_after = self.torque(input, state, &mut scratch);
+            let u_after = self.delivered(input, state, &mut scratch);
             self.window_until_s = t + self.physics.transient_window_s;
             self.in_window = self.physics.transient_window_s > 0.0;
             let mut acc = [0.0; 4];
@@ -374,9 +450,10 @@ impl ControlLaw for SwitchedController<'_> {
                 window_end_s: t,
             });
             self.track_peaks(&u_after, input.q);
+            u_after
         } else {
             self.fsm.update(t, &s);
-            let u = self.torque(input, state, &mut scratch);
+            let u = self.delivered(input, state, &mut scratch);
             self.track_peaks(&u, input.q);
             if self.in_window
                 && let Some(rec) = self.switch_log.last_mut()
@@ -390,11 +467,13 @@ impl ControlLaw for SwitchedController<'_> {
                 // so no step straddles it (the step sequence is untouched).
                 self.in_window = t < self.window_until_s;
             }
-        }
+            u
+        };
+        let z_dot = scratch;
         if self.violation.is_none() && self.physics.limits.is_some() {
-            let u = self.command(input, state, &mut scratch[..2]);
+            let u = self.command(input, state, &mut scratch);
             self.violation = self.check_limits(t, &u, input.q, input.qd);
         }
-        if self.violation.is_some() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+        (u_now, z_dot)
     }
 }

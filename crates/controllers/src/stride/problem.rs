@@ -4,14 +4,28 @@ use evo_opt::{Problem, SearchSpace, Variable};
 
 use super::StrideSetup;
 use crate::error::ControlError;
-use crate::switched::{GAIN_COUNT, STATE_GAIN_NAMES, SwitchedGains, table_xiii_bounds_50};
+use crate::switched::{
+    GAIN_COUNT, SAMPLED_POLE_STEP, STATE_GAIN_NAMES, SwitchedGains, TABLE_XIII_BOUNDS,
+    capped_for_sampling, table_xiii_bounds_50,
+};
 
 /// The 50-gain optimization of Thesis §5.5 as an `evo-opt` problem: Table
 /// XIII bounds per state, cost (5.21).
+///
+/// For a sampled controller ([`crate::physics::ControllerTiming::Sampled`])
+/// the space leaves out the gains its rate cannot hold, by the rule of
+/// [`crate::switched::capped_for_sampling`]: the upper bounds of `K_j` and
+/// `Λ_j` are capped, and a candidate with `b_j / I_j` above its cap is
+/// infeasible (`+inf`, the thesis' penalty). Without the caps the
+/// optimization drifts to the edge of the held loop's stability, where the
+/// FSM's switch instants, and so the cost, change with an integrator
+/// tolerance.
 #[derive(Debug, Clone)]
 pub struct GainProblem<'a> {
     setup: &'a StrideSetup,
     pub(super) space: SearchSpace,
+    /// The sample period (s) of a sampled controller.
+    sample_period_s: Option<f64>,
 }
 
 impl<'a> GainProblem<'a> {
@@ -21,7 +35,28 @@ impl<'a> GainProblem<'a> {
     /// [`ControlError::InvalidParameter`] if the search space cannot be
     /// built (not expected for Table XIII).
     pub fn new(setup: &'a StrideSetup) -> Result<Self, ControlError> {
-        let vars = table_xiii_bounds_50()
+        let sample_period_s = setup.physics.timing.period_s();
+        let mut bounds = table_xiii_bounds_50();
+        if let Some(period_s) = sample_period_s {
+            let inverse = setup.largest_inverse_inertia()?;
+            let upper: Vec<f64> = (0..10).map(|i| TABLE_XIII_BOUNDS[i].1).collect();
+            let upper: [f64; 10] = upper.try_into().expect("ten gains");
+            let capped = capped_for_sampling(upper, [inverse[2], inverse[3]], period_s);
+            for (i, b) in bounds.iter_mut().enumerate() {
+                // b's cap depends on I: checked per candidate in `cost`.
+                if i % 5 != 3 {
+                    b.1 = capped[i % 10];
+                }
+                if b.1 <= b.0 {
+                    return Err(ControlError::InvalidParameter {
+                        parameter: "controller rate (Hz)".into(),
+                        value: 1.0 / period_s,
+                        reason: "too low: a gain's cap falls to its Table XIII lower bound",
+                    });
+                }
+            }
+        }
+        let vars = bounds
             .into_iter()
             .enumerate()
             .map(|(i, (lo, hi))| {
@@ -41,7 +76,7 @@ impl<'a> GainProblem<'a> {
                 "evo-opt rejected Table XIII bounds"
             },
         })?;
-        Ok(Self { setup, space })
+        Ok(Self { setup, space, sample_period_s })
     }
 
     /// The setup.
@@ -63,6 +98,15 @@ impl Problem for GainProblem<'_> {
     }
 
     fn cost(&self, param: &Vec<f64>) -> Result<f64, ControlError> {
+        if let Some(period_s) = self.sample_period_s {
+            // b_j / I_j within its cap in every state (see the type's doc).
+            let too_damped = param.chunks(5).any(|joint| {
+                joint.len() == 5 && joint[3] * period_s > SAMPLED_POLE_STEP * joint[2]
+            });
+            if too_damped {
+                return Ok(f64::INFINITY);
+            }
+        }
         match SwitchedGains::from_vector(param, self.setup.hip) {
             Ok(g) => Ok(self.setup.cost(&g)?.cost),
             // A gain outside (0, inf) cannot be drawn from Table XIII; treat

@@ -128,6 +128,30 @@ impl StrideSetup {
         Ok(dt)
     }
 
+    /// The largest `(M^-1)_jj` of the controller's nominal model at the
+    /// reference samples, per joint (1/kg for the slide, 1/(kg m^2) for
+    /// the hip, knee and ankle): the inverse of the smallest inertia a
+    /// joint's feedback acts on, what bounds its gains under sampling
+    /// ([`crate::switched::capped_for_sampling`]).
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidReference`] if `M` is singular at a sample.
+    pub fn largest_inverse_inertia(&self) -> Result<[f64; 4], ControlError> {
+        let r = &self.reference;
+        let mut out = [0.0f64; 4];
+        for k in 0..r.time_s().len() {
+            let q = Vector4::from([0, 1, 2, 3].map(|j| r.positions(j)[k]));
+            let m = hiprobot_dynamics::dynamics::mass_matrix(self.nominal.theta(), &q);
+            let inverse = m.try_inverse().ok_or_else(|| ControlError::InvalidReference {
+                reason: format!("the nominal mass matrix is singular at reference sample {k}"),
+            })?;
+            for (j, o) in out.iter_mut().enumerate() {
+                *o = o.max(inverse[(j, j)]);
+            }
+        }
+        Ok(out)
+    }
+
     /// Reference knee and ankle angles at the samples.
     pub fn q_reference(&self, joint: usize) -> &[f64] {
         self.reference.positions(joint)

@@ -113,6 +113,10 @@ pub struct Config {
     /// and every drive's limits (default), the same without limits, or the
     /// as-built loop (see [`PhysicsChoice`]).
     pub physics: PhysicsChoice,
+    /// Runs the controller sampled at this rate (Hz), its command held
+    /// between samples (`controllers::physics::ControllerTiming::Sampled`);
+    /// `None`: in continuous time, as in the thesis.
+    pub controller_rate_hz: Option<f64>,
 }
 
 /// Which `controllers::physics::LoopPhysics` a run uses.
@@ -164,6 +168,25 @@ impl PhysicsChoice {
     }
 }
 
+/// The BBO's initial candidates (one state's gains, repeated over the
+/// states): Table XIV's two, or for a sampled controller the same with the
+/// gains its rate cannot hold capped
+/// ([`controllers::switched::capped_for_sampling`]; at 1 kHz Table XIV's
+/// knee and ankle feedback gains are unstable).
+///
+/// # Errors
+/// A singular nominal mass matrix along the reference.
+pub fn bbo_seed_rows(setup: &StrideSetup) -> Result<Vec<[f64; 10]>, StudyError> {
+    let Some(period_s) = setup.physics.timing.period_s() else {
+        return Ok(TABLE_XIV_CANDIDATES.to_vec());
+    };
+    let inverse = setup.largest_inverse_inertia()?;
+    Ok(TABLE_XIV_CANDIDATES
+        .iter()
+        .map(|c| controllers::switched::capped_for_sampling(*c, [inverse[2], inverse[3]], period_s))
+        .collect())
+}
+
 /// The Table IV knee drive sized to `stride`'s human knee.
 ///
 /// # Errors
@@ -202,6 +225,7 @@ impl Default for Config {
             checkpoint_dir: None,
             previous_summary: None,
             physics: PhysicsChoice::Limited,
+            controller_rate_hz: None,
         }
     }
 }
@@ -242,6 +266,20 @@ impl Config {
             {
                 return bad(option, format!("{h} must be finite and > 0"));
             }
+        }
+        if let Some(rate) = self.controller_rate_hz
+            && !(rate.is_finite()
+                && rate > 0.0
+                && rate <= controllers::physics::MAX_CONTROLLER_RATE_HZ)
+        {
+            return bad("--controller-rate", format!("{rate} Hz must be finite, > 0 and <= 1e6"));
+        }
+        if self.controller_rate_hz.is_some() && self.fixed_substeps.is_some() {
+            return bad(
+                "--fixed-steps",
+                "a sampled controller (--controller-rate) needs error-controlled integration"
+                    .into(),
+            );
         }
         if self.fixed_substeps == Some(0) {
             return bad("--fixed-steps", "must be >= 1".into());
@@ -329,7 +367,13 @@ pub fn run_on_stride(
     config.validate()?;
     r.setup.integration = config.integration();
     let (physics, knee_drive) = config.physics.physics_and_knee_drive(&r)?;
-    r.setup.physics = physics;
+    r.setup.physics = match config.controller_rate_hz {
+        Some(rate_hz) => {
+            eprintln!("chapter5: controller sampled at {rate_hz} Hz, command held between samples");
+            physics.with_timing(controllers::physics::ControllerTiming::Sampled { rate_hz })
+        }
+        None => physics,
+    };
     if let Some(scale) = config.mass_scale {
         eprintln!("chapter5: plant masses and inertias x {scale} (controller Θ0 nominal)");
         r.setup = scaled_plant(&r.setup, scale)?;
@@ -362,19 +406,35 @@ pub fn run_on_stride(
         r.contact_cost_n,
         initial.name()
     );
-    // Baselines: the Table XIV seeds and the thesis' own optimized gains.
+    // Baselines: the Table XIV seeds (and, for a sampled controller, the
+    // same capped for its rate: the BBO's seeds then) and the thesis' own
+    // optimized gains.
     let mut baselines = Vec::new();
-    for (k, cand) in TABLE_XIV_CANDIDATES.iter().enumerate() {
+    let seed_rows = bbo_seed_rows(setup)?;
+    let mut named: Vec<(String, [f64; 10])> = TABLE_XIV_CANDIDATES
+        .iter()
+        .enumerate()
+        .map(|(k, c)| (format!("Table XIV candidate {}", k + 1), *c))
+        .collect();
+    if let Some(rate) = setup.physics.timing.period_s().map(|p| 1.0 / p) {
+        named.extend(
+            seed_rows
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (format!("Table XIV candidate {} capped for {rate} Hz", k + 1), *c)),
+        );
+    }
+    for (name, cand) in &named {
         let g = SwitchedGains::repeated(*cand, TABLE_XV_HIP)?;
         let t0 = Instant::now();
         let run = setup.simulate(&g)?;
         eprintln!(
-            "chapter5: Table XIV candidate {}: cost {:.4} ({:.3} s)",
-            k + 1,
+            "chapter5: {name}: cost {:.4} ({:.3} s){}",
             run.cost.cost,
-            t0.elapsed().as_secs_f64()
+            t0.elapsed().as_secs_f64(),
+            run.failure.as_ref().map(|f| format!("; failed: {f}")).unwrap_or_default()
         );
-        let mut b = baseline(&format!("Table XIV candidate {}", k + 1), &run);
+        let mut b = baseline(name, &run);
         b.physics.knee_energy_split_j = energy_split(setup, &g)?;
         baselines.push(b);
     }
@@ -410,7 +470,7 @@ pub fn run_on_stride(
         baselines.push(b);
     }
     for b in &baselines {
-        diagnostics.extend(stuck_diagnostic(&b.name, &b.fsm, b.terms.cost));
+        diagnostics.extend(stuck_diagnostic(&b.name, &b.fsm, b.terms.cost, b.failure.as_deref()));
     }
     let problem = GainProblem::new(setup)?;
     let settings = BboSettings {
@@ -419,7 +479,7 @@ pub fn run_on_stride(
         ..BboSettings::thesis_controller()
     };
     let bbo = Bbo::new(settings.clone())?;
-    let seeds: Vec<Vec<f64>> = TABLE_XIV_CANDIDATES
+    let seeds: Vec<Vec<f64>> = seed_rows
         .iter()
         .map(|c| SwitchedGains::repeated(*c, TABLE_XV_HIP).map(|g| g.to_vector()))
         .collect::<Result<_, _>>()?;
@@ -468,10 +528,12 @@ pub fn run_on_stride(
                 c.delta_e3_j
             );
             let fsm = fsm_check(&run);
+            let failure = run.failure.as_ref().map(|f| f.to_string());
             diagnostics.extend(stuck_diagnostic(
                 &format!("BBO trial {} (seed {seed})", k + 1),
                 &fsm,
                 c.cost,
+                failure.as_deref(),
             ));
             trials.push(TrialOut {
                 seed,

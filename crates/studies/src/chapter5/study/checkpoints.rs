@@ -30,8 +30,9 @@ pub(super) fn checkpoint_prefix(config: &Config, integration: &Integration, path
         PhysicsChoice::Chapter5 => "_physics-chapter5",
         PhysicsChoice::Limited => "_physics-limited",
     };
+    let rate = config.controller_rate_hz.map(|r| format!("_sampled{r}hz")).unwrap_or_default();
     format!(
-        "checkpoint_{}x{}_{}{}{physics}{trial}",
+        "checkpoint_{}x{}_{}{}{physics}{rate}{trial}",
         config.population,
         config.generations,
         integration_tag(integration),

@@ -3,7 +3,7 @@
 //! (or stayed in swing).
 
 use controllers::fsm::DEFAULT_MIN_DWELL_S;
-use controllers::stride::StrideRun;
+use controllers::stride::{StrideFailure, StrideRun};
 
 use super::summary::{BaselineOut, FsmCheck, LoopPhysicsOut};
 use crate::{Diagnostic, Severity};
@@ -53,8 +53,17 @@ fn largest_switch_jump(run: &StrideRun) -> [f64; 4] {
 
 /// A `fsm_stuck_in_swing` failure diagnostic for a run whose FSM never
 /// entered a stance state.
-pub(super) fn stuck_diagnostic(what: &str, fsm: &FsmCheck, cost: f64) -> Option<Diagnostic> {
-    fsm.stuck_in_swing().then(|| {
+/// The warning that a run's FSM never left swing, unless the run failed for
+/// another reason first (then its failure says why it stopped).
+pub(super) fn stuck_diagnostic(
+    what: &str,
+    fsm: &FsmCheck,
+    cost: f64,
+    failure: Option<&str>,
+) -> Option<Diagnostic> {
+    let never_left = StrideFailure::NeverLeftSwing.to_string();
+    let other_failure = failure.is_some_and(|f| f != never_left);
+    (fsm.stuck_in_swing() && !other_failure).then(|| {
         Diagnostic::new(
             Severity::Warning,
             "fsm_stuck_in_swing",
