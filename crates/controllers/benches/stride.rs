@@ -3,14 +3,20 @@
 //! with heel/toe contact for part of the cycle: error-controlled at the
 //! Chapter V default (`Tolerances::chapter5`: ROS34PW2, switches located),
 //! with the ROS2 setting (`Tolerances::ros2`) and with ROS34PW2 at
-//! that setting's tolerances, and fixed ROS2 steps of 1 ms and 0.25 ms.
+//! that setting's tolerances, and fixed ROS2 steps of 1 ms and 0.25 ms;
+//! and the same stride with the controller sampled at 1 kHz and 500 Hz
+//! (`ControllerTiming::Sampled`, in the air, gains capped for 1 kHz so both
+//! rates hold them) beside its continuous run.
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use controllers::hip::{Integration, Method, Tolerances};
+use controllers::physics::ControllerTiming;
 use controllers::stride::demo_setup;
-use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+use controllers::switched::{
+    SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, capped_for_sampling,
+};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
 fn config() -> Criterion {
@@ -39,6 +45,22 @@ fn stride(c: &mut Criterion) {
         setup.integration = integration;
         group.bench_with_input(BenchmarkId::from_parameter(name), &setup, |b, s| {
             b.iter(|| black_box(s.simulate(black_box(&gains)).expect("valid setup").cost.cost))
+        });
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("closed_loop_stride_1s_sampled");
+    let setup = demo_setup(None).expect("demo setup is valid");
+    let inverse = setup.largest_inverse_inertia().expect("regular mass matrix");
+    let row = capped_for_sampling(TABLE_XIV_CANDIDATES[1], [inverse[2], inverse[3]], 1e-3);
+    let held = SwitchedGains::repeated(row, TABLE_XV_HIP).expect("capped gains are valid");
+    for (name, rate_hz) in [("continuous", None), ("1khz", Some(1000.0)), ("500hz", Some(500.0))] {
+        let mut s = setup.clone();
+        if let Some(rate_hz) = rate_hz {
+            s.physics = s.physics.with_timing(ControllerTiming::Sampled { rate_hz });
+        }
+        group.bench_with_input(BenchmarkId::from_parameter(name), &s, |b, s| {
+            b.iter(|| black_box(s.simulate(black_box(&held)).expect("valid setup").cost.cost))
         });
     }
     group.finish();
