@@ -723,6 +723,18 @@ impl RobotModel {
         regressor(q, qd, v, a, self.params.gravity_z_m_s2, self.friction)
     }
 
+    /// [`RobotModel::regressor`] from precomputed trigonometric terms of `q`
+    /// (the same bits as from `q`).
+    pub fn regressor_from_trig(
+        &self,
+        trig: &LegTrig,
+        qd: &Vector4<f64>,
+        v: &Vector4<f64>,
+        a: &Vector4<f64>,
+    ) -> Regressor {
+        regressor_from_trig(trig, qd, v, a, self.params.gravity_z_m_s2, self.friction)
+    }
+
     /// Kinetic plus potential energy (J).
     pub fn mechanical_energy(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> f64 {
         kinetic_energy(&self.theta, q, qd)

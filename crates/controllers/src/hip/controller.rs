@@ -204,7 +204,7 @@ impl<'a> SwitchedController<'a> {
         let z = [state[0] + self.z_offset[0], state[1] + self.z_offset[1]];
         let mut u = Vector4::zeros();
         self.law.evaluate_held(
-            &self.nominal,
+            &super::robot_plant::AtPosture { model: &self.nominal, trig: input.trig },
             &self.gain_sets[self.fsm.state().index()],
             input.q.as_slice(),
             input.qd.as_slice(),
