@@ -10,6 +10,7 @@
 
 pub mod chapter2;
 pub mod chapter3;
+pub mod chapter3_front;
 pub mod chapter4;
 pub mod chapter5;
 pub mod cross_strides;

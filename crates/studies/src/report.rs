@@ -1,5 +1,5 @@
 //! Writing results: atomic files, CSV tables with units in the header, JSON,
-//! and small SVG line plots, for the chapter reproductions.
+//! and small SVG line and scatter plots, for the chapter reproductions.
 //!
 //! Every file is written to a temporary sibling and renamed into place
 //! ([`write_atomic`]), so an interrupted run never leaves a half-written
@@ -22,9 +22,11 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 mod csv;
+mod scatter;
 mod svg;
 
 pub use csv::CsvTable;
+pub use scatter::{Marker, ScatterFigure, ScatterPlot, ScatterSeries};
 use svg::escape;
 pub use svg::{Figure, LinePlot, Series};
 

@@ -19,7 +19,7 @@ pub struct Series {
     pub dashed: bool,
 }
 
-const PALETTE: [&str; 8] =
+pub(super) const PALETTE: [&str; 8] =
     ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"];
 
 /// A small SVG line plot with axes, ticks, labels and a legend.
@@ -236,7 +236,7 @@ impl Figure {
     }
 }
 
-fn padded_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
+pub(super) fn padded_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values {
         lo = lo.min(v);
@@ -266,7 +266,7 @@ pub(super) fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     (first..=last).map(|k| k as f64 * step).collect()
 }
 
-fn format_tick(v: f64) -> String {
+pub(super) fn format_tick(v: f64) -> String {
     if v.abs() < 1e-12 {
         "0".to_owned()
     } else if v.abs() >= 1e4 || v.abs() < 1e-3 {

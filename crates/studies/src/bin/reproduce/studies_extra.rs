@@ -1,10 +1,62 @@
 //! `reproduce sensitivity` (Chapter III global sensitivity, the capacitance
 //! question, reduced vs full BBO) and `reproduce robustness` (Chapter III
-//! designs across the nine Cleveland Clinic strides): `docs/sensitivity.md`.
+//! designs across the nine Cleveland Clinic strides): `docs/sensitivity.md`;
+//! `reproduce chapter3-front` (the Chapter III Pareto fronts): `docs/front3.md`.
 
 use std::error::Error;
 
-use studies::{cross_strides, sensitivity};
+use studies::{chapter3_front, cross_strides, sensitivity};
+
+/// Usage of `reproduce chapter3-front`.
+const CHAPTER3_FRONT_USAGE: &str = "usage: reproduce chapter3-front [--seed N] [--quick]
+  --seed N   seed of the NSGA-II run (default 1; the placed BBO runs keep seeds 1-5)
+  --quick    NSGA-II 40 x 20 and BBO 40 x 20 with seed 1 only (a smoke test, not a result)
+The stride: the thesis' CC stride with REGEN_LEG_DATA_DIR, else the bundled CSU stride.";
+
+/// `reproduce chapter3-front`: NSGA-II fronts of the basic and generalized
+/// models (charge gain, peak axial force, u margin).
+pub(crate) fn run_chapter3_front(args: &[String]) -> Result<(), Box<dyn Error>> {
+    let mut config = chapter3_front::Config::default();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "-h" | "--help" => return Err(Box::new(crate::Help(CHAPTER3_FRONT_USAGE))),
+            "--seed" => {
+                let v = it.next().ok_or_else(|| {
+                    crate::Usage(format!("`--seed` needs a value; {CHAPTER3_FRONT_USAGE}"))
+                })?;
+                config.seed = v.parse().map_err(|_| {
+                    crate::Usage(format!("--seed: `{v}` is not a whole number >= 0"))
+                })?;
+            }
+            "--quick" => {
+                config.nsga2.population_size = 40;
+                config.nsga2.generations = 20;
+                config.bbo.population_size = 40;
+                config.bbo.generations = 20;
+                config.bbo_seeds = vec![1];
+            }
+            other => {
+                return Err(Box::new(crate::Usage(format!(
+                    "unknown argument `{other}`; {CHAPTER3_FRONT_USAGE}"
+                ))));
+            }
+        }
+    }
+    gait_data::data_dirs::shared_data_dir_checked()?;
+    crate::staged_run("chapter3-front", args, &[], |dir, shown| {
+        let start = std::time::Instant::now();
+        let report = chapter3_front::run(&config)?;
+        report.write(dir)?;
+        eprintln!(
+            "chapter3-front: {} -> {} ({:.1} s)",
+            report.stride_source,
+            shown.display(),
+            start.elapsed().as_secs_f64()
+        );
+        Ok(report.table())
+    })
+}
 
 /// `reproduce sensitivity`: takes no options (the bundled CSU stride
 /// without `REGEN_LEG_DATA_DIR`, the thesis' CC stride with it).

@@ -1,0 +1,1207 @@
+//! The Chapter III design trade-off as a Pareto front: NSGA-II over the
+//! Table III design space of the crank-slider actuator (thesis §3.3.1), for
+//! the basic and the generalized-friction models, with three objectives:
+//!
+//! 1. the charge gain over the stride, `q_C(T) - q_C(0)` (C), maximised: the
+//!    thesis' BBO cost (3.23) with its sign turned;
+//! 2. the peak ballscrew axial force (3.25), `max |G (M_k - K phi_k)|` over
+//!    the simulated stride (N), minimised: the load the screw and its bearing
+//!    are sized for (the thesis selects the screw from it, §3.3.2);
+//! 3. the largest converter ratio `max |u|` over the stride, minimised, i.e.
+//!    the **u margin** `1 - max |u|` maximised.
+//!
+//! # Why the u margin and not the tracking error
+//! The control is the exact inversion of the plant (§3.2, Appendix C), so
+//! the open-loop plant follows the reference to the integration error (about
+//! `1e-7` rad; [`actuator::simulate::TRACKING_GUARD_RAD`] rejects a design
+//! whose error exceeds `1e-3` rad). Minimising that error would rank the RK4
+//! step's error on each design, not a property of the design. The u margin is
+//! a design property: the charge optimum of (3.23) lies on `|u| = 1` (the
+//! lowest initial voltage that still drives the stride, `docs/chapter3.md`),
+//! so it has no reserve for a stride with larger moments or speeds, and a
+//! design with margin gives up charge for it. The front says how much.
+//!
+//! # Evaluation and infeasible designs
+//! Each candidate is simulated once by [`actuator::simulate::simulate_stride`]
+//! on the Chapter III BBO grid ([`crate::chapter3::BBO_SUBSTEPS`] RK4 steps per
+//! data interval); the three objectives are its summary's `charge_gain_c`,
+//! `peak_axial_force_n` and `max_abs_converter_ratio`. A design the thesis
+//! calls infeasible (b or G not real, `u` not real or `|u| > 1`, a parameter on
+//! a range bound, a diverging simulation, or lost tracking as the design
+//! problem's cost path rejects it) gets `+inf` objectives, the thesis' `+inf`
+//! penalty, which `evo_opt::nsga2` treats as infeasible with the worst
+//! violation. A design that *loses* charge (gain < 0) is no harvester: it is
+//! infeasible with violation `-gain` (C), so that the search is led back to
+//! positive gains.
+//!
+//! # The front reported
+//! NSGA-II keeps no archive; the study does: every feasible design the run
+//! evaluates is kept, and the front is the non-dominated set of all of them
+//! (sorted, so the result does not depend on the evaluation order or thread
+//! count). The NSGA-II final population's first front is reported beside it
+//! (its size and hypervolume).
+//!
+//! # What is placed on the front
+//! The thesis' own BBO optima (Table IV for the basic model, the five Table V
+//! trials for the generalized one) and the Chapter III study's BBO optima
+//! (Table II settings, seeds 1-5, the same runs as `reproduce chapter3`:
+//! [`evo_opt::multi_start`] of [`DesignProblem`] at the BBO step), each
+//! evaluated on the same three objectives; for each, how many front points
+//! it dominates (3-D and in the charge-force plane) and whether a front
+//! point dominates it.
+//!
+//! # Read off the front
+//! - The hypervolume of the front (minimised objectives `(-q, F, max|u|)`)
+//!   with respect to [`Config::reference_point`], in C N.
+//! - The knee of the charge-force trade-off: on the 2-D front in that plane,
+//!   both objectives scaled by their range over it, the point farthest from
+//!   the chord joining its two ends (Das 1999, "On characterizing the knee of
+//!   the Pareto curve based on normal-boundary intersection").
+//! - "How much charge does a lighter screw cost": `q*(F)`, the largest charge
+//!   gain of a front design whose peak force is at most `F`, at `F_ref` and
+//!   at `(1 - f) F_ref` ([`Config::lighter_screw_fraction`], 20 %), for `F_ref`
+//!   the force of the front's largest-charge design and of each placed design.
+//!
+//! # Example
+//! ```no_run
+//! use studies::chapter3_front::{Config, run};
+//! let report = run(&Config::default())?;
+//! for m in &report.models {
+//!     println!("{}: {} front points, hypervolume {} C N", m.model.name(), m.front.len(), m.hypervolume_c_n);
+//! }
+//! report.write(std::path::Path::new("target/reproduce/chapter3-front"))?;
+//! # Ok::<(), studies::StudyError>(())
+//! ```
+
+use std::path::Path;
+use std::sync::Mutex;
+
+use actuator::design::{DesignProblem, VARIABLE_NAMES, values_from_design};
+use actuator::params::DesignParams;
+use actuator::simulate::{TRACKING_GUARD_RAD, simulate_stride};
+use evo_opt::{
+    Bbo, BboSettings, Evaluation, FrontRecord, MultiObjectiveOptions, MultiObjectiveProblem,
+    MultiStartOptions, Nsga2, Nsga2Settings, SearchSpace, hypervolume, multi_start,
+};
+use serde::Serialize;
+
+use crate::chapter3::{BBO_SUBSTEPS, StrideSource, load_stride};
+use crate::report::{
+    CsvTable, Marker, ScatterFigure, ScatterPlot, ScatterSeries, write_index_html,
+    write_summary_json,
+};
+use crate::sensitivity::Model;
+use crate::{Diagnostic, Severity, StudyError};
+
+/// NSGA-II population of [`Config::default`].
+pub const POPULATION: usize = 200;
+/// NSGA-II generations of [`Config::default`]: `200 x (200 + 1) = 40,200`
+/// evaluations per model.
+pub const GENERATIONS: usize = 200;
+/// Peak axial force of the hypervolume reference point (N): above every
+/// design on the fronts of the CC stride (the largest-charge designs need
+/// about 3 kN), 3.5 times the thesis' Table IV force (1421 N).
+pub const REFERENCE_FORCE_N: f64 = 5000.0;
+
+/// Settings of the study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Config {
+    /// The knee stride ([`StrideSource::Auto`]: the thesis' CC stride with
+    /// `REGEN_LEG_DATA_DIR`, otherwise the bundled CSU stride, with a note);
+    /// reported as [`Report::stride_source`].
+    #[serde(skip)]
+    pub stride: StrideSource,
+    /// The models.
+    pub models: Vec<Model>,
+    /// RK4 steps per data interval of every evaluation.
+    pub substeps: usize,
+    /// NSGA-II settings; the run sets `reference_point` to
+    /// [`Config::reference_point`] (the history then carries the hypervolume
+    /// of each generation's front).
+    pub nsga2: Nsga2Settings,
+    /// Seed of the NSGA-II run (the same for every model).
+    pub seed: u64,
+    /// Settings of the Chapter III BBO runs placed on the front.
+    pub bbo: BboSettings,
+    /// Their seeds (empty: none placed).
+    pub bbo_seeds: Vec<u64>,
+    /// Hypervolume reference point in the minimised objectives
+    /// `(-charge gain (C), peak axial force (N), max |u|)`.
+    pub reference_point: [f64; 3],
+    /// How much lighter the screw force of the lighter-screw question is
+    /// (fraction of the reference force, in `(0, 1)`).
+    pub lighter_screw_fraction: f64,
+    /// Evaluate in parallel (the results do not depend on it).
+    pub parallel: bool,
+}
+
+impl Default for Config {
+    /// [`StrideSource::Auto`]; both models; the BBO step; NSGA-II of Deb et
+    /// al. (2002) with [`POPULATION`] x [`GENERATIONS`], seed 1; the Table II
+    /// BBO with seeds 1-5; reference point `(0 C, 5000 N, 1)`; 20 % lighter.
+    fn default() -> Self {
+        Self {
+            stride: StrideSource::Auto,
+            models: vec![Model::Basic, Model::Generalized],
+            substeps: BBO_SUBSTEPS,
+            nsga2: Nsga2Settings::deb2002(POPULATION, GENERATIONS),
+            seed: 1,
+            bbo: BboSettings::thesis_actuator(),
+            bbo_seeds: vec![1, 2, 3, 4, 5],
+            reference_point: [0.0, REFERENCE_FORCE_N, 1.0],
+            lighter_screw_fraction: 0.2,
+            parallel: true,
+        }
+    }
+}
+
+/// The three objectives of one design (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Objectives {
+    /// `q_C(T) - q_C(0)` (C).
+    pub charge_gain_c: f64,
+    /// Peak `|G (M_k - K phi_k)|` over the stride (N).
+    pub peak_axial_force_n: f64,
+    /// Largest `|u|` over the stride (-).
+    pub max_abs_converter_ratio: f64,
+}
+
+impl Objectives {
+    /// `1 - max |u|`.
+    #[must_use]
+    pub fn u_margin(&self) -> f64 {
+        1.0 - self.max_abs_converter_ratio
+    }
+
+    /// The minimised vector `(-charge gain, peak force, max |u|)`.
+    #[must_use]
+    pub fn minimized(&self) -> [f64; 3] {
+        [-self.charge_gain_c, self.peak_axial_force_n, self.max_abs_converter_ratio]
+    }
+}
+
+/// The objectives of a design (Table III order, problem units) for
+/// `problem`'s model on its reference stride: one
+/// [`actuator::simulate::simulate_stride`], `None` if the design is
+/// infeasible (module docs; a design that loses charge is not `None`).
+#[must_use]
+pub fn evaluate_design(problem: &DesignProblem, values: &[f64]) -> Option<Objectives> {
+    let actuator = problem.actuator(actuator::design::design_from_values(values)).ok()?;
+    let s = simulate_stride(&actuator, problem.reference()).ok()?.summary;
+    let finite = s.charge_gain_c.is_finite()
+        && s.peak_axial_force_n.is_finite()
+        && s.max_abs_converter_ratio.is_finite();
+    (finite && s.max_tracking_error_rad <= TRACKING_GUARD_RAD).then_some(Objectives {
+        charge_gain_c: s.charge_gain_c,
+        peak_axial_force_n: s.peak_axial_force_n,
+        max_abs_converter_ratio: s.max_abs_converter_ratio,
+    })
+}
+
+/// A design on the front.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FrontPoint {
+    /// The design, Table III order ([`VARIABLE_NAMES`]), problem units.
+    pub design: Vec<f64>,
+    /// Its objectives.
+    pub objectives: Objectives,
+}
+
+/// A design placed on the front.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlacedDesign {
+    /// What it is (`thesis Table IV`, `chapter 3 BBO seed 1`, ...).
+    pub name: String,
+    /// The design, Table III order, problem units.
+    pub design: Vec<f64>,
+    /// How it lies against the front.
+    pub placement: Placement,
+}
+
+/// Where a placed design lies against the front.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Placement {
+    /// Feasible on this stride.
+    Feasible {
+        /// Its objectives.
+        objectives: Objectives,
+        /// Front points it dominates in the three objectives.
+        dominates_front_points: usize,
+        /// Front points it dominates in the charge-force plane.
+        dominates_front_points_charge_force: usize,
+        /// Whether a front point dominates it (three objectives).
+        dominated_by_front: bool,
+        /// Whether a front point dominates it in the charge-force plane.
+        dominated_by_front_charge_force: bool,
+    },
+    /// Infeasible on this stride (the thesis' `+inf`), or it loses charge.
+    Infeasible {
+        /// Why.
+        reason: String,
+    },
+}
+
+/// The answer to "how much charge does a lighter screw cost" at one
+/// reference force.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LighterScrew {
+    /// Where the reference force comes from.
+    pub reference: String,
+    /// The reference peak axial force `F_ref` (N).
+    pub reference_force_n: f64,
+    /// `q*(F_ref)`: the largest charge gain of a front design with peak
+    /// force `<= F_ref` (C).
+    pub charge_at_reference_c: f64,
+    /// The lighter force `(1 - f) F_ref` (N).
+    pub lighter_force_n: f64,
+    /// `q*((1 - f) F_ref)` (C); 0 if no front design is that light.
+    pub charge_at_lighter_c: f64,
+    /// `q*(F_ref) - q*((1 - f) F_ref)` (C).
+    pub charge_cost_c: f64,
+    /// The cost as a fraction of `q*(F_ref)`.
+    pub charge_cost_fraction: f64,
+    /// The front design that gives `q*((1 - f) F_ref)`, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lighter_design: Option<FrontPoint>,
+}
+
+/// One NSGA-II run's front.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunFront {
+    /// Objectives searched: 3 (charge, force, max |u|) or 2 (charge, force).
+    pub objectives: usize,
+    /// NSGA-II evaluations.
+    pub evaluations: usize,
+    /// Of them, infeasible (the thesis' `+inf`, or charge lost).
+    pub infeasible_evaluations: usize,
+    /// Distinct feasible designs evaluated (the archive the front is taken from).
+    pub feasible_designs: usize,
+    /// The front: the feasible designs evaluated that no other one dominates
+    /// in the searched objectives; by decreasing charge gain (3 objectives)
+    /// or increasing force (2). In `{model}_front.csv` /
+    /// `{model}_charge_force_front.csv`.
+    #[serde(skip)]
+    pub front: Vec<FrontPoint>,
+    /// Designs on the front.
+    pub front_size: usize,
+    /// Its hypervolume w.r.t. [`Config::reference_point`] (its first two
+    /// coordinates for 2 objectives) (C N).
+    pub hypervolume_c_n: f64,
+    /// Size of the NSGA-II final population's first front.
+    pub final_population_front_size: usize,
+    /// Its hypervolume (C N).
+    pub final_population_hypervolume_c_n: f64,
+    /// One record per NSGA-II generation (in `{model}_history*.csv`).
+    #[serde(skip)]
+    pub history: Vec<FrontRecord>,
+}
+
+/// The fronts of one model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelFront {
+    /// Which model.
+    pub model: Model,
+    /// The three-objective front.
+    pub three_objectives: RunFront,
+    /// Its design of largest charge gain.
+    pub max_charge: FrontPoint,
+    /// Its design of smallest peak force.
+    pub min_force: FrontPoint,
+    /// Its design of largest u margin.
+    pub max_u_margin: FrontPoint,
+    /// A second, two-objective run on charge and force (no u-margin
+    /// objective; `|u| <= 1` stays a constraint).
+    pub charge_force: RunFront,
+    /// The charge-force front: the designs of both runs that no design of
+    /// either run dominates in charge and force, by increasing force (in
+    /// `{model}_charge_force_front.csv`).
+    #[serde(skip)]
+    pub charge_force_front: Vec<FrontPoint>,
+    /// Designs on it.
+    pub charge_force_front_size: usize,
+    /// Its hypervolume (area) w.r.t. the first two coordinates of
+    /// [`Config::reference_point`] (C N).
+    pub charge_force_hypervolume_c_n: f64,
+    /// The knee of the charge-force front (module docs).
+    pub knee: FrontPoint,
+    /// The knee's distance from the chord, in range-scaled units (0 for a
+    /// straight front).
+    pub knee_distance: f64,
+    /// Cost evaluations of the Chapter III BBO runs placed on the fronts.
+    pub bbo_evaluations: usize,
+    /// Thesis and Chapter III BBO designs placed on the fronts.
+    pub placed: Vec<PlacedDesign>,
+    /// The lighter-screw answers, read off the charge-force front.
+    pub lighter_screw: Vec<LighterScrew>,
+}
+
+/// The study's report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// Where the stride came from.
+    pub stride_source: String,
+    /// Whether the thesis' printed numbers apply (the CC stride only).
+    pub comparable_with_thesis: bool,
+    /// The settings.
+    pub config: Config,
+    /// One entry per model.
+    pub models: Vec<ModelFront>,
+    /// What the run found doubtful (the stride source, infeasible thesis
+    /// designs).
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+fn option(option: &'static str, reason: &str) -> StudyError {
+    StudyError::Option { option, reason: reason.into() }
+}
+
+/// The NSGA-II problem: [`evaluate_design`], its first `objectives`
+/// minimised objectives, every feasible design kept.
+struct FrontProblem<'a> {
+    design: &'a DesignProblem,
+    objectives: usize,
+    archive: Mutex<Vec<FrontPoint>>,
+}
+
+impl MultiObjectiveProblem for FrontProblem<'_> {
+    type Error = std::convert::Infallible;
+
+    fn space(&self) -> &SearchSpace {
+        evo_opt::Problem::space(self.design)
+    }
+
+    fn objective_count(&self) -> usize {
+        self.objectives
+    }
+
+    fn evaluate(&self, values: &[f64]) -> Result<Evaluation, Self::Error> {
+        let Some(o) = evaluate_design(self.design, values) else {
+            return Ok(Evaluation::feasible(vec![f64::INFINITY; self.objectives]));
+        };
+        if o.charge_gain_c >= 0.0 {
+            let point = FrontPoint { design: values.to_vec(), objectives: o };
+            self.archive.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push(point);
+        }
+        let minimized = o.minimized()[..self.objectives].to_vec();
+        Ok(Evaluation::with_constraints(minimized, &[-o.charge_gain_c]))
+    }
+
+    fn tag(&self) -> String {
+        format!("chapter3-front {} {}", self.objectives, evo_opt::Problem::tag(self.design))
+    }
+}
+
+/// `a` dominates `b` (minimisation) in the first `k` coordinates.
+fn dominates(a: &[f64; 3], b: &[f64; 3], k: usize) -> bool {
+    evo_opt::pareto::dominates(&a[..k], &b[..k])
+}
+
+/// Lexicographic order of two number lists.
+fn lexicographic(a: &[f64], b: &[f64]) -> std::cmp::Ordering {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| x.total_cmp(y))
+        .find(|o| o.is_ne())
+        .unwrap_or_else(|| a.len().cmp(&b.len()))
+}
+
+/// The subset of `points` that no other point dominates in the first `k`
+/// minimised objectives, sorted by those objectives (then the rest, then
+/// the design), each design once. It depends only on the set of points,
+/// not on their order.
+fn non_dominated_front(mut points: Vec<FrontPoint>, k: usize) -> Vec<FrontPoint> {
+    let key = |p: &FrontPoint| {
+        let m = p.objectives.minimized();
+        let mut key = m[..k].to_vec();
+        key.extend_from_slice(&m[k..]);
+        key.extend_from_slice(&p.design);
+        key
+    };
+    points.sort_by(|a, b| lexicographic(&key(a), &key(b)));
+    points.dedup_by(|a, b| a.design == b.design);
+    // Sorted lexicographically, a point can be dominated only by an earlier
+    // one, and a dominated earlier point's dominator is kept before it.
+    let mut front: Vec<FrontPoint> = Vec::new();
+    for p in points {
+        let m = p.objectives.minimized();
+        if !front.iter().any(|q| dominates(&q.objectives.minimized(), &m, k)) {
+            front.push(p);
+        }
+    }
+    front
+}
+
+/// Distinct designs among `points`.
+fn distinct_designs(points: &[FrontPoint]) -> usize {
+    let mut d: Vec<&Vec<f64>> = points.iter().map(|p| &p.design).collect();
+    d.sort_by(|a, b| lexicographic(a, b));
+    d.dedup();
+    d.len()
+}
+
+/// The charge-force front sorted by increasing force: each point gains
+/// more charge than every lighter one.
+fn by_increasing_force(mut front: Vec<FrontPoint>) -> Vec<FrontPoint> {
+    front.sort_by(|a, b| {
+        a.objectives.peak_axial_force_n.total_cmp(&b.objectives.peak_axial_force_n)
+    });
+    front
+}
+
+/// `q*(F)`: the design of largest charge with peak force `<= force_n` on a
+/// charge-force front sorted by increasing force.
+fn best_at_force(staircase: &[FrontPoint], force_n: f64) -> Option<&FrontPoint> {
+    staircase.iter().take_while(|p| p.objectives.peak_axial_force_n <= force_n).last()
+}
+
+/// The knee of a charge-force front sorted by increasing force (module
+/// docs): its index and distance.
+fn knee(staircase: &[FrontPoint]) -> (usize, f64) {
+    let (Some(lo), Some(hi)) = (staircase.first(), staircase.last()) else {
+        return (0, 0.0);
+    };
+    let p = |x: &FrontPoint| (x.objectives.charge_gain_c, x.objectives.peak_axial_force_n);
+    let (q_lo, f_lo) = p(lo);
+    let (q_hi, f_hi) = p(hi);
+    let (dq, df) = (q_hi - q_lo, f_hi - f_lo);
+    if !(dq > 0.0 && df > 0.0) {
+        return (0, 0.0);
+    }
+    // Range-scaled coordinates: the chord runs from (0, 0) to (1, 1); a
+    // point above it (more charge for its force) has x > y, at distance
+    // (x - y) / sqrt(2).
+    let distance = |x: &FrontPoint| {
+        let (q, f) = p(x);
+        ((q - q_lo) / dq - (f - f_lo) / df) / std::f64::consts::SQRT_2
+    };
+    staircase
+        .iter()
+        .map(distance)
+        .enumerate()
+        .fold((0, 0.0), |best, c| if c.1 > best.1 { c } else { best })
+}
+
+fn lighter_screw(
+    staircase: &[FrontPoint],
+    reference: String,
+    reference_force_n: f64,
+    fraction: f64,
+) -> LighterScrew {
+    let charge = |f: f64| best_at_force(staircase, f).map_or(0.0, |p| p.objectives.charge_gain_c);
+    let lighter_force_n = (1.0 - fraction) * reference_force_n;
+    let (q_ref, q_light) = (charge(reference_force_n), charge(lighter_force_n));
+    LighterScrew {
+        reference,
+        reference_force_n,
+        charge_at_reference_c: q_ref,
+        lighter_force_n,
+        charge_at_lighter_c: q_light,
+        charge_cost_c: q_ref - q_light,
+        charge_cost_fraction: if q_ref > 0.0 { (q_ref - q_light) / q_ref } else { 0.0 },
+        lighter_design: best_at_force(staircase, lighter_force_n).cloned(),
+    }
+}
+
+fn place(
+    problem: &DesignProblem,
+    front: &[FrontPoint],
+    charge_force: &[FrontPoint],
+    name: String,
+    values: Vec<f64>,
+) -> PlacedDesign {
+    let placement = match evaluate_design(problem, &values) {
+        None => Placement::Infeasible {
+            reason: "infeasible on this stride (the thesis' +inf: |u| > 1, b or G not real, or a diverging simulation)".into(),
+        },
+        Some(o) if o.charge_gain_c < 0.0 => Placement::Infeasible {
+            reason: format!("loses charge over this stride ({:.6} C)", o.charge_gain_c),
+        },
+        Some(o) => {
+            let m = o.minimized();
+            let count = |set: &[FrontPoint], k| {
+                set.iter().filter(|p| dominates(&m, &p.objectives.minimized(), k)).count()
+            };
+            let dominated =
+                |set: &[FrontPoint], k| set.iter().any(|p| dominates(&p.objectives.minimized(), &m, k));
+            Placement::Feasible {
+                objectives: o,
+                dominates_front_points: count(front, 3),
+                dominates_front_points_charge_force: count(charge_force, 2),
+                dominated_by_front: dominated(front, 3),
+                dominated_by_front_charge_force: dominated(charge_force, 2),
+            }
+        }
+    };
+    PlacedDesign { name, design: values, placement }
+}
+
+/// The thesis' own BBO optima of a model: Table IV (basic), Table V
+/// trials 1-5 (generalized).
+fn thesis_designs(model: Model) -> Vec<(String, DesignParams)> {
+    match model {
+        Model::Basic => vec![("thesis Table IV".into(), DesignParams::table_iv())],
+        Model::Generalized => (1..=5)
+            .filter_map(|k| {
+                DesignParams::table_v_trial(k).map(|d| (format!("thesis Table V trial {k}"), d))
+            })
+            .collect(),
+    }
+}
+
+/// One NSGA-II run on the first `objectives` objectives, its front taken
+/// from every feasible design it evaluated.
+fn run_front(
+    config: &Config,
+    design: &DesignProblem,
+    objectives: usize,
+) -> Result<RunFront, StudyError> {
+    let reference = &config.reference_point[..objectives];
+    let nsga2 = Nsga2::new(Nsga2Settings {
+        reference_point: Some(reference.to_vec()),
+        ..config.nsga2.clone()
+    })?;
+    let problem = FrontProblem { design, objectives, archive: Mutex::new(Vec::new()) };
+    let options = MultiObjectiveOptions {
+        parallel: config.parallel,
+        ..MultiObjectiveOptions::seeded(config.seed)
+    };
+    let result = nsga2.minimize(&problem, options)?;
+    let archive = problem.archive.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let feasible_designs = distinct_designs(&archive);
+    let mut front = non_dominated_front(archive, objectives);
+    if objectives == 2 {
+        front = by_increasing_force(front);
+    }
+    let minimized: Vec<Vec<f64>> =
+        front.iter().map(|p| p.objectives.minimized()[..objectives].to_vec()).collect();
+    Ok(RunFront {
+        objectives,
+        evaluations: result.evaluations,
+        infeasible_evaluations: result.infeasible_evaluations(),
+        feasible_designs,
+        front_size: front.len(),
+        hypervolume_c_n: hypervolume(&minimized, reference)?,
+        final_population_front_size: result.front.len(),
+        final_population_hypervolume_c_n: hypervolume(&result.front_objectives(), reference)?,
+        history: result.history,
+        front,
+    })
+}
+
+/// Runs the study (module docs); progress on stderr.
+///
+/// # Errors
+/// [`StudyError::Option`] for no model, a lighter-screw fraction outside
+/// `(0, 1)`, a reference point that is not finite, or a run that finds no
+/// feasible design gaining charge; the stride's reader errors;
+/// [`StudyError::Optimizer`] for bad NSGA-II or BBO settings.
+pub fn run(config: &Config) -> Result<Report, StudyError> {
+    if config.models.is_empty() {
+        return Err(option("models", "no model to analyse"));
+    }
+    if !(config.lighter_screw_fraction > 0.0 && config.lighter_screw_fraction < 1.0) {
+        return Err(option("lighter_screw_fraction", "must be in (0, 1)"));
+    }
+    if config.reference_point.iter().any(|x| !x.is_finite()) {
+        return Err(option("reference_point", "must be finite"));
+    }
+    let (stride, mut diagnostics) = load_stride(&config.stride)?;
+    if !stride.comparable_with_thesis {
+        diagnostics.push(Diagnostic::new(
+            Severity::Note,
+            "not_thesis_stride",
+            "not the thesis' CC stride (set REGEN_LEG_DATA_DIR for it): the thesis' designs may be infeasible here",
+        ));
+    }
+    let reference = stride.reference(config.substeps)?;
+    let bbo = Bbo::new(config.bbo.clone())?;
+    let mut models = Vec::new();
+    for &model in &config.models {
+        let design = DesignProblem::new(reference.clone(), model.friction())?;
+        let mut fronts = Vec::new();
+        for objectives in [3, 2] {
+            let start = std::time::Instant::now();
+            let f = run_front(config, &design, objectives)?;
+            eprintln!(
+                "chapter3-front {}, {objectives} objectives: NSGA-II {} evaluations in {:.1} s, front {} designs, hypervolume {:.3} C N",
+                model.name(),
+                f.evaluations,
+                start.elapsed().as_secs_f64(),
+                f.front_size,
+                f.hypervolume_c_n
+            );
+            if f.front.is_empty() {
+                return Err(StudyError::Option {
+                    option: "nsga2",
+                    reason: format!(
+                        "{} model, {objectives} objectives: no feasible design that gains charge in {} evaluations; raise the budget",
+                        model.name(),
+                        f.evaluations
+                    ),
+                });
+            }
+            fronts.push(f);
+        }
+        let (three, charge_force) = (fronts.remove(0), fronts.remove(0));
+        let front = &three.front;
+        let pick = |better: &dyn Fn(&Objectives, &Objectives) -> bool| {
+            front
+                .iter()
+                .fold(&front[0], |b, p| if better(&p.objectives, &b.objectives) { p } else { b })
+                .clone()
+        };
+        let max_charge = pick(&|a, b| a.charge_gain_c > b.charge_gain_c);
+        let min_force = pick(&|a, b| a.peak_axial_force_n < b.peak_axial_force_n);
+        let max_u_margin = pick(&|a, b| a.max_abs_converter_ratio < b.max_abs_converter_ratio);
+        // Of the three-objective front only its charge-force non-dominated
+        // subset can be on the union's front.
+        let mut both = three.front.clone();
+        both.extend(charge_force.front.iter().cloned());
+        let staircase = &by_increasing_force(non_dominated_front(both, 2));
+        let in_plane: Vec<Vec<f64>> =
+            staircase.iter().map(|p| p.objectives.minimized()[..2].to_vec()).collect();
+        let charge_force_hypervolume_c_n = hypervolume(&in_plane, &config.reference_point[..2])?;
+        let (knee_index, knee_distance) = knee(staircase);
+
+        // Designs placed on the fronts.
+        let mut named: Vec<(String, Vec<f64>)> = thesis_designs(model)
+            .into_iter()
+            .map(|(name, d)| (name, values_from_design(&d)))
+            .collect();
+        let mut bbo_evaluations = 0;
+        if !config.bbo_seeds.is_empty() {
+            let start = std::time::Instant::now();
+            let runs = multi_start(
+                &bbo,
+                &design,
+                &MultiStartOptions::with_seeds(config.bbo_seeds.clone()),
+            )?;
+            eprintln!(
+                "chapter3-front {}: {} chapter-3 BBO runs in {:.1} s",
+                model.name(),
+                runs.trials.len(),
+                start.elapsed().as_secs_f64()
+            );
+            for t in &runs.trials {
+                bbo_evaluations += t.result.evaluations;
+                named
+                    .push((format!("chapter 3 BBO seed {}", t.seed), t.result.best_values.clone()));
+            }
+        }
+        let placed: Vec<PlacedDesign> = named
+            .into_iter()
+            .map(|(name, values)| place(&design, front, staircase, name, values))
+            .collect();
+        for p in &placed {
+            if let Placement::Infeasible { reason } = &p.placement {
+                diagnostics.push(Diagnostic::new(
+                    Severity::Note,
+                    "design_infeasible",
+                    format!("{} model, {}: {reason}", model.name(), p.name),
+                ));
+            }
+        }
+
+        let f = config.lighter_screw_fraction;
+        let top = staircase.last().map_or(0.0, |p| p.objectives.peak_axial_force_n);
+        let mut lighter = vec![lighter_screw(
+            staircase,
+            "the charge-force front's largest-charge design".into(),
+            top,
+            f,
+        )];
+        for p in &placed {
+            if let Placement::Feasible { objectives, .. } = &p.placement {
+                lighter.push(lighter_screw(
+                    staircase,
+                    p.name.clone(),
+                    objectives.peak_axial_force_n,
+                    f,
+                ));
+            }
+        }
+        models.push(ModelFront {
+            model,
+            max_charge,
+            min_force,
+            max_u_margin,
+            knee: staircase[knee_index].clone(),
+            knee_distance,
+            charge_force_front: staircase.clone(),
+            charge_force_front_size: staircase.len(),
+            charge_force_hypervolume_c_n,
+            bbo_evaluations,
+            placed,
+            lighter_screw: lighter,
+            three_objectives: three,
+            charge_force,
+        });
+    }
+    crate::diagnostic::print_all("chapter3-front", &diagnostics);
+    // The report names the settings used: the mutation probability (`None`
+    // is 1 / n) and the reference point.
+    let mut config = config.clone();
+    config.nsga2.reference_point = Some(config.reference_point.to_vec());
+    config.nsga2.mutation_probability.get_or_insert(1.0 / VARIABLE_NAMES.len() as f64);
+    Ok(Report {
+        stride_source: stride.source,
+        comparable_with_thesis: stride.comparable_with_thesis,
+        config,
+        models,
+        diagnostics,
+    })
+}
+
+/// A column of a point set.
+fn column(points: &[FrontPoint], f: impl Fn(&FrontPoint) -> f64) -> Vec<f64> {
+    points.iter().map(f).collect()
+}
+
+/// A CSV of points: the design (Table III order) and the objectives.
+fn points_csv(points: &[FrontPoint]) -> Result<CsvTable, StudyError> {
+    let mut csv = CsvTable::new();
+    for (k, name) in VARIABLE_NAMES.iter().enumerate() {
+        csv = csv.column(name, &column(points, |p| p.design[k]))?;
+    }
+    Ok(csv
+        .column("charge_gain_C", &column(points, |p| p.objectives.charge_gain_c))?
+        .column("peak_axial_force_N", &column(points, |p| p.objectives.peak_axial_force_n))?
+        .column("max_abs_u", &column(points, |p| p.objectives.max_abs_converter_ratio))?
+        .column("u_margin", &column(points, |p| p.objectives.u_margin()))?)
+}
+
+impl ModelFront {
+    /// `{model}_history.csv`: both NSGA-II runs' records per generation.
+    fn history_csv(&self) -> Result<CsvTable, StudyError> {
+        let mut csv = CsvTable::new();
+        let (a, b) = (&self.three_objectives.history, &self.charge_force.history);
+        let n = a.len().min(b.len());
+        csv = csv.column(
+            "generation",
+            &a[..n].iter().map(|r| r.generation as f64).collect::<Vec<_>>(),
+        )?;
+        for (tag, h) in [("3obj", a), ("2obj", b)] {
+            let col = |f: &dyn Fn(&FrontRecord) -> f64| h[..n].iter().map(f).collect::<Vec<f64>>();
+            csv = csv
+                .column(&format!("{tag}_evaluations"), &col(&|r| r.evaluations as f64))?
+                .column(&format!("{tag}_population_front_size"), &col(&|r| r.front_size as f64))?
+                .column(&format!("{tag}_feasible_members"), &col(&|r| r.feasible as f64))?
+                .column(&format!("{tag}_infeasible_evaluations"), &col(&|r| r.infeasible as f64))?
+                .column(
+                    &format!("{tag}_population_front_hypervolume_C_N"),
+                    &col(&|r| r.hypervolume.unwrap_or(f64::NAN)),
+                )?;
+        }
+        Ok(csv)
+    }
+
+    /// The 2-D projections of the three-objective front with the
+    /// charge-force front, the placed designs and the knee, and the
+    /// hypervolume of each generation.
+    fn figure(&self) -> ScatterFigure {
+        let f = &self.three_objectives.front;
+        let axis = |o: &Objectives, k: usize| match k {
+            0 => o.charge_gain_c,
+            1 => o.peak_axial_force_n,
+            _ => o.u_margin(),
+        };
+        let objectives = |set: &[FrontPoint]| set.iter().map(|p| p.objectives).collect::<Vec<_>>();
+        let placed = |thesis: bool| {
+            self.placed
+                .iter()
+                .filter(|p| p.name.starts_with("thesis") == thesis)
+                .filter_map(|p| match &p.placement {
+                    Placement::Feasible { objectives, .. } => Some(*objectives),
+                    Placement::Infeasible { .. } => None,
+                })
+                .collect::<Vec<_>>()
+        };
+        let (front, stair) = (objectives(f), objectives(&self.charge_force_front));
+        let (thesis, bbo) = (placed(true), placed(false));
+        let name = self.model.name();
+        let labels = ["charge gain (C)", "peak axial force (N)", "u margin 1 - max|u| (-)"];
+        let panel = |x: usize, y: usize, title: &str| {
+            let xy = |set: &[Objectives]| {
+                (
+                    set.iter().map(|o| axis(o, x)).collect::<Vec<_>>(),
+                    set.iter().map(|o| axis(o, y)).collect::<Vec<_>>(),
+                )
+            };
+            let (fx, fy) = xy(&front);
+            let mut plot = ScatterPlot::new(&format!("{name}: {title}"), labels[x], labels[y])
+                .with(ScatterSeries::points(
+                    &format!("3-objective front ({} designs)", f.len()),
+                    &fx,
+                    &fy,
+                    Marker::Dot,
+                ));
+            if (x, y) == (0, 1) {
+                let (sx, sy) = xy(&stair);
+                plot = plot.with(ScatterSeries::joined(
+                    &format!("charge-force front ({} designs)", stair.len()),
+                    &sx,
+                    &sy,
+                    Marker::Dot,
+                ));
+            }
+            let (tx, ty) = xy(&thesis);
+            let (bx, by) = xy(&bbo);
+            let (kx, ky) = xy(&[self.knee.objectives]);
+            plot.with(ScatterSeries::points(
+                "thesis BBO optima (Table IV / V)",
+                &tx,
+                &ty,
+                Marker::Square,
+            ))
+            .with(ScatterSeries::points("chapter 3 BBO optima (seeds)", &bx, &by, Marker::Diamond))
+            .with(ScatterSeries::points(
+                "knee of the charge-force front",
+                &kx,
+                &ky,
+                Marker::Circle,
+            ))
+        };
+        let mut history = ScatterPlot::new(
+            &format!("{name}: population front hypervolume / archive front hypervolume"),
+            "generation",
+            "relative hypervolume (-)",
+        );
+        for (label, run) in
+            [("3 objectives", &self.three_objectives), ("charge-force", &self.charge_force)]
+        {
+            let g: Vec<f64> = run.history.iter().map(|r| r.generation as f64).collect();
+            let hv: Vec<f64> = run
+                .history
+                .iter()
+                .map(|r| r.hypervolume.unwrap_or(f64::NAN) / run.hypervolume_c_n)
+                .collect();
+            history = history.with(ScatterSeries::joined(label, &g, &hv, Marker::Dot));
+        }
+        ScatterFigure {
+            panels: vec![
+                panel(0, 1, "charge gain vs peak axial force"),
+                panel(0, 2, "charge gain vs u margin"),
+                panel(1, 2, "peak axial force vs u margin"),
+                history,
+            ],
+            columns: 2,
+        }
+    }
+}
+
+fn objectives_text(o: &Objectives) -> String {
+    format!("{:.5} C, {:.0} N, u margin {:.4}", o.charge_gain_c, o.peak_axial_force_n, o.u_margin())
+}
+
+impl Report {
+    /// The run as text (`table.txt`, printed by `reproduce chapter3-front`).
+    #[must_use]
+    pub fn table(&self) -> String {
+        use std::fmt::Write as _;
+        let mut t = String::new();
+        let c = &self.config;
+        let _ = writeln!(t, "Chapter III fronts: charge gain vs peak axial force vs u margin");
+        let _ = writeln!(t, "stride: {}", self.stride_source);
+        let _ = writeln!(
+            t,
+            "NSGA-II {} x {} (seed {}) per front, BBO seeds {:?}; RK4 {} steps per data interval; hypervolume reference ({} C, {} N, max|u| {})",
+            c.nsga2.population_size,
+            c.nsga2.generations,
+            c.seed,
+            c.bbo_seeds,
+            c.substeps,
+            -c.reference_point[0],
+            c.reference_point[1],
+            c.reference_point[2]
+        );
+        for m in &self.models {
+            let _ = writeln!(t, "\n== {} model", m.model.name());
+            for (what, r) in
+                [("3-objective", &m.three_objectives), ("charge-force", &m.charge_force)]
+            {
+                let _ = writeln!(
+                    t,
+                    "{what} front: {} designs of {} distinct feasible ({} evaluations, {} infeasible); hypervolume {:.4} C N (final population's front: {} designs, {:.4} C N)",
+                    r.front_size,
+                    r.feasible_designs,
+                    r.evaluations,
+                    r.infeasible_evaluations,
+                    r.hypervolume_c_n,
+                    r.final_population_front_size,
+                    r.final_population_hypervolume_c_n
+                );
+            }
+            let _ = writeln!(
+                t,
+                "charge-force front (both runs): {} designs, area {:.4} C N",
+                m.charge_force_front_size, m.charge_force_hypervolume_c_n
+            );
+            for (what, p) in [
+                ("largest charge", &m.max_charge),
+                ("smallest force", &m.min_force),
+                ("largest u margin", &m.max_u_margin),
+                ("knee (charge-force)", &m.knee),
+            ] {
+                let _ = writeln!(t, "  {what:22} {}", objectives_text(&p.objectives));
+            }
+            let _ = writeln!(t, "placed designs (BBO: {} evaluations):", m.bbo_evaluations);
+            for p in &m.placed {
+                match &p.placement {
+                    Placement::Feasible {
+                        objectives,
+                        dominates_front_points,
+                        dominates_front_points_charge_force,
+                        dominated_by_front,
+                        dominated_by_front_charge_force,
+                    } => {
+                        let _ = writeln!(
+                            t,
+                            "  {:26} {}; dominates {} of the 3-objective front, {} of the charge-force front; dominated by them: {} / {}",
+                            p.name,
+                            objectives_text(objectives),
+                            dominates_front_points,
+                            dominates_front_points_charge_force,
+                            dominated_by_front,
+                            dominated_by_front_charge_force
+                        );
+                    }
+                    Placement::Infeasible { reason } => {
+                        let _ = writeln!(t, "  {:26} {reason}", p.name);
+                    }
+                }
+            }
+            let _ = writeln!(
+                t,
+                "a {:.0} % lighter screw force costs (q*(F): the charge-force front's best charge at peak force <= F):",
+                100.0 * c.lighter_screw_fraction
+            );
+            for l in &m.lighter_screw {
+                let _ = writeln!(
+                    t,
+                    "  from {} ({:.0} N): q* {:.5} C -> {:.0} N: q* {:.5} C, cost {:.5} C ({:.1} %)",
+                    l.reference,
+                    l.reference_force_n,
+                    l.charge_at_reference_c,
+                    l.lighter_force_n,
+                    l.charge_at_lighter_c,
+                    l.charge_cost_c,
+                    100.0 * l.charge_cost_fraction
+                );
+            }
+        }
+        t
+    }
+
+    /// Writes `summary.json`, `table.txt`, per model `{model}_front.csv`
+    /// (the three-objective front), `{model}_charge_force_front.csv`,
+    /// `{model}_history.csv` and `{model}_front.svg`, and `index.html`, into
+    /// `dir` (created).
+    ///
+    /// # Errors
+    /// [`StudyError::Report`] naming the file.
+    pub fn write(&self, dir: &Path) -> Result<(), StudyError> {
+        std::fs::create_dir_all(dir)
+            .map_err(|source| crate::report::ReportError::Io { path: dir.to_owned(), source })?;
+        write_summary_json(&dir.join("summary.json"), self)?;
+        crate::report::write_atomic(&dir.join("table.txt"), self.table().as_bytes())?;
+        for m in &self.models {
+            let n = m.model.name();
+            points_csv(&m.three_objectives.front)?.write(&dir.join(format!("{n}_front.csv")))?;
+            points_csv(&m.charge_force_front)?
+                .write(&dir.join(format!("{n}_charge_force_front.csv")))?;
+            m.history_csv()?.write(&dir.join(format!("{n}_history.csv")))?;
+            m.figure().write(&dir.join(format!("{n}_front.svg")))?;
+        }
+        write_index_html(dir, "Chapter III fronts: charge gain, peak axial force, u margin")?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use actuator::design::design_from_values;
+    use actuator::model::Actuator;
+    use actuator::model::Friction;
+    use actuator::params::FixedParams;
+    use actuator::simulate::peak_reference_axial_force;
+
+    use crate::trial::TrialSpec;
+
+    /// A design-free point with the given objectives.
+    fn point(q: f64, f: f64, u: f64) -> FrontPoint {
+        FrontPoint {
+            design: vec![q, f, u],
+            objectives: Objectives {
+                charge_gain_c: q,
+                peak_axial_force_n: f,
+                max_abs_converter_ratio: u,
+            },
+        }
+    }
+
+    /// A small run on the bundled CSU stride (seconds in a test build).
+    fn small() -> Config {
+        Config {
+            stride: StrideSource::Trial { trial: TrialSpec::bundled(), stride: None },
+            models: vec![Model::Basic],
+            nsga2: Nsga2Settings::deb2002(24, 6),
+            bbo: BboSettings {
+                population_size: 20,
+                generations: 5,
+                ..BboSettings::thesis_actuator()
+            },
+            bbo_seeds: vec![1],
+            ..Config::default()
+        }
+    }
+
+    /// Hand-made charge-force front (q in C, F in N): A (0.1, 100),
+    /// B (0.3, 150), C (0.35, 300), D (0.4, 500), plus E (0.2, 200),
+    /// dominated by B, and a second copy of B's design.
+    /// Range-scaled (q - 0.1) / 0.3 and (F - 100) / 400: B is at
+    /// (2/3, 1/8), distance (2/3 - 1/8) / sqrt 2 = 0.3830 from the chord;
+    /// C at (5/6, 1/2), 0.2357: the knee is B. q*(400 N) = 0.35 (C), and a
+    /// 20 % lighter screw than D's 500 N costs 0.4 - 0.35 = 0.05 C (12.5 %).
+    #[test]
+    fn front_knee_and_lighter_screw_by_hand() {
+        let (a, b, c, d, e) = (
+            point(0.1, 100.0, 0.5),
+            point(0.3, 150.0, 0.5),
+            point(0.35, 300.0, 0.5),
+            point(0.4, 500.0, 0.5),
+            point(0.2, 200.0, 0.5),
+        );
+        let all = vec![d.clone(), e, b.clone(), a.clone(), c.clone(), b.clone()];
+        let front = by_increasing_force(non_dominated_front(all, 2));
+        assert_eq!(front, vec![a, b.clone(), c.clone(), d]);
+        let (i, distance) = knee(&front);
+        assert_eq!(front[i], b);
+        assert!((distance - (2.0 / 3.0 - 0.125) / 2f64.sqrt()).abs() < 1e-12, "{distance}");
+        assert_eq!(best_at_force(&front, 400.0), Some(&c));
+        assert_eq!(best_at_force(&front, 99.0), None);
+        let l = lighter_screw(&front, "D".into(), 500.0, 0.2);
+        assert!((l.lighter_force_n - 400.0).abs() < 1e-9);
+        assert!((l.charge_cost_c - 0.05).abs() < 1e-12, "{l:?}");
+        assert!((l.charge_cost_fraction - 0.125).abs() < 1e-12, "{l:?}");
+        // In three objectives a smaller max |u| keeps E on the front.
+        let mut three = front.clone();
+        three.push(point(0.2, 200.0, 0.1));
+        assert_eq!(non_dominated_front(three, 3).len(), 5);
+    }
+
+    #[test]
+    fn same_seed_gives_the_same_front_whatever_the_threads() {
+        let a = run(&small()).unwrap();
+        let b = run(&Config { parallel: false, ..small() }).unwrap();
+        let (fa, fb) = (&a.models[0], &b.models[0]);
+        assert!(!fa.three_objectives.front.is_empty());
+        let bits = |m: &ModelFront| {
+            m.three_objectives
+                .front
+                .iter()
+                .chain(&m.charge_force_front)
+                .flat_map(|p| {
+                    p.design
+                        .iter()
+                        .chain(&p.objectives.minimized())
+                        .map(|x| x.to_bits())
+                        .collect::<Vec<_>>()
+                })
+                .collect::<Vec<u64>>()
+        };
+        assert_eq!(bits(fa), bits(fb));
+        assert_eq!(a.table(), b.table());
+        let dir =
+            std::env::temp_dir().join(format!("regen-leg-chapter3-front-{}", std::process::id()));
+        a.write(&dir).unwrap();
+        for f in [
+            "summary.json",
+            "table.txt",
+            "basic_front.csv",
+            "basic_charge_force_front.csv",
+            "basic_front.svg",
+            "index.html",
+        ] {
+            assert!(dir.join(f).is_file(), "{f} missing");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Every front point, simulated afresh through the actuator's own
+    /// stride simulation, has the objectives the front reports (to the
+    /// bit); the design problem's cost path (3.23) gives the same charge
+    /// gain; its stride closes the energy balance and tracks the reference;
+    /// its peak axial force is the sizing load (3.25) of the actuator's
+    /// reference pass (the half-step samples of the BBO grid are the nodes
+    /// of the grid twice as fine, where the simulated knee angle differs
+    /// from the reference by the tracking error only). And no front point
+    /// is dominated by the Chapter III BBO optimum (Table II budget, seed 1)
+    /// evaluated on the same objectives.
+    #[test]
+    fn front_points_reevaluate_and_no_bbo_optimum_dominates_them() {
+        let config = Config {
+            stride: StrideSource::Auto,
+            nsga2: Nsga2Settings::deb2002(40, 15),
+            bbo: BboSettings::thesis_actuator(),
+            ..small()
+        };
+        let report = run(&config).unwrap();
+        let m = &report.models[0];
+        let (stride, _) = load_stride(&config.stride).unwrap();
+        let reference = stride.reference(config.substeps).unwrap();
+        let fine = stride.reference(2 * config.substeps).unwrap();
+        let problem = DesignProblem::new(reference.clone(), Model::Basic.friction()).unwrap();
+        let points: Vec<&FrontPoint> =
+            m.three_objectives.front.iter().chain(&m.charge_force_front).collect();
+        assert!(points.len() > 10, "{}", points.len());
+        for p in points {
+            let act = Actuator::new(
+                FixedParams::table_i(),
+                design_from_values(&p.design),
+                Friction::None,
+            )
+            .unwrap();
+            let s = simulate_stride(&act, &reference).unwrap().summary;
+            let o = p.objectives;
+            assert_eq!(s.charge_gain_c.to_bits(), o.charge_gain_c.to_bits());
+            assert_eq!(s.peak_axial_force_n.to_bits(), o.peak_axial_force_n.to_bits());
+            assert_eq!(s.max_abs_converter_ratio.to_bits(), o.max_abs_converter_ratio.to_bits());
+            let cost = problem.design_cost(&design_from_values(&p.design));
+            assert!(
+                (cost + o.charge_gain_c).abs() <= 1e-12 * o.charge_gain_c.abs().max(1e-3),
+                "{cost} vs {o:?}"
+            );
+            assert!(o.charge_gain_c >= 0.0 && o.max_abs_converter_ratio <= 1.0, "{o:?}");
+            assert!(s.energy_residual_j.abs() <= 1e-5 * s.energy_moved_j, "{s:?}");
+            assert!(s.max_tracking_error_rad <= 1e-5, "{s:?}");
+            let sizing = peak_reference_axial_force(&act, &reference).unwrap();
+            assert!(o.peak_axial_force_n <= sizing * (1.0 + 1e-6), "{o:?} vs {sizing}");
+            let on_half_steps = simulate_stride(&act, &fine).unwrap().summary.peak_axial_force_n;
+            assert!((on_half_steps - sizing).abs() <= 1e-5 * sizing, "{on_half_steps} vs {sizing}");
+        }
+        let bbo = m.placed.iter().find(|p| p.name == "chapter 3 BBO seed 1").unwrap();
+        let optimum = evaluate_design(&problem, &bbo.design).unwrap().minimized();
+        let dominated = m
+            .three_objectives
+            .front
+            .iter()
+            .filter(|p| dominates(&optimum, &p.objectives.minimized(), 3))
+            .count();
+        assert_eq!(dominated, 0);
+        assert!(matches!(bbo.placement, Placement::Feasible { dominates_front_points: 0, .. }));
+    }
+
+    #[test]
+    fn bad_options_are_named() {
+        for (config, name) in [
+            (Config { models: vec![], ..small() }, "models"),
+            (Config { lighter_screw_fraction: 1.0, ..small() }, "lighter_screw_fraction"),
+            (Config { reference_point: [0.0, f64::INFINITY, 1.0], ..small() }, "reference_point"),
+        ] {
+            let e = run(&config).unwrap_err();
+            assert!(matches!(e, StudyError::Option { option, .. } if option == name), "{e}");
+        }
+    }
+}
