@@ -15,7 +15,7 @@ const HELP: &str = "\
 cargo xtask <command>
 
 Commands:
-  reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|all> [ARGS...]
+  reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front|all> [ARGS...]
       Rerun a thesis chapter end to end on the bundled data; results go to
       target/reproduce/<chapter>/. Extra ARGS are passed through
       (e.g. --input FILE --mass KG).
@@ -67,7 +67,8 @@ fn reproduce(args: &[String]) -> Result<(), Box<dyn Error>> {
                 ("chapter5", chapter5),
             ]
         }
-        c @ ("chapter2" | "chapter3" | "chapter4" | "chapter5" | "sensitivity" | "robustness") => {
+        c @ ("chapter2" | "chapter3" | "chapter4" | "chapter5" | "sensitivity" | "robustness"
+        | "chapter3-front") => {
             vec![(c, extra.to_vec())]
         }
         other => return Err(format!("unknown chapter `{other}`\n\n{HELP}").into()),

@@ -597,6 +597,9 @@ pub(super) fn corpus(dir: &Path) -> Vec<Case> {
         ("sensitivity_help", &["sensitivity", "--help"], Success),
         ("robustness_help", &["robustness", "-h"], Success),
         ("sensitivity_unknown", &["sensitivity", "--x"], Error(2, "unknown argument")),
+        ("chapter3_front_help", &["chapter3-front", "--help"], Success),
+        ("chapter3_front_unknown", &["chapter3-front", "--x"], Error(2, "unknown argument")),
+        ("chapter3_front_seed_text", &["chapter3-front", "--seed", "x"], Error(2, "--seed")),
         ("chapter4_seeds_text", &["chapter4", "--seeds", "x"], Error(2, "--seeds")),
         ("chapter4_mass_alone", &["chapter4", "--mass", "70"], Error(2, "--mass needs --input")),
         (
