@@ -58,7 +58,8 @@
 //!   the chord joining its two ends (Das 1999, "On characterizing the knee of
 //!   the Pareto curve based on normal-boundary intersection").
 //! - "How much charge does a lighter screw cost": `q*(F)`, the largest charge
-//!   gain of a front design whose peak force is at most `F`, at `F_ref` and
+//!   gain of a design whose peak force is at most `F`, among the charge-force
+//!   front and the placed designs (which beat the front in places), at `F_ref` and
 //!   at `(1 - f) F_ref` ([`Config::lighter_screw_fraction`], 20 %), for `F_ref`
 //!   the force of the front's largest-charge design and of each placed design.
 //!
@@ -98,9 +99,10 @@ pub const POPULATION: usize = 200;
 /// NSGA-II generations of [`Config::default`]: `200 x (200 + 1) = 40,200`
 /// evaluations per model.
 pub const GENERATIONS: usize = 200;
-/// Peak axial force of the hypervolume reference point (N): above every
-/// design on the fronts of the CC stride (the largest-charge designs need
-/// about 3 kN), 3.5 times the thesis' Table IV force (1421 N).
+/// Peak axial force of the hypervolume reference point (N): 3.5 times the
+/// thesis' Table IV force (1421 N). Designs above it add nothing to the
+/// hypervolume; on the CC stride they gain at most 1.7 % more charge than
+/// the best design below it (`docs/front3.md`).
 pub const REFERENCE_FORCE_N: f64 = 5000.0;
 
 /// Settings of the study.
@@ -250,8 +252,9 @@ pub struct LighterScrew {
     pub reference: String,
     /// The reference peak axial force `F_ref` (N).
     pub reference_force_n: f64,
-    /// `q*(F_ref)`: the largest charge gain of a front design with peak
-    /// force `<= F_ref` (C).
+    /// `q*(F_ref)`: the largest charge gain of a known design (the
+    /// charge-force front and the placed designs) with peak force
+    /// `<= F_ref` (C).
     pub charge_at_reference_c: f64,
     /// The lighter force `(1 - f) F_ref` (N).
     pub lighter_force_n: f64,
@@ -297,6 +300,20 @@ pub struct RunFront {
     pub history: Vec<FrontRecord>,
 }
 
+/// The best charge gain of the three-objective front at a given u margin.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarginCost {
+    /// The u margin asked for, `1 - max |u| >= margin`.
+    pub margin: f64,
+    /// The front design of largest charge gain with that margin.
+    pub design: FrontPoint,
+    /// Its charge gain over the front's largest (-).
+    pub charge_fraction: f64,
+}
+
+/// The u margins of [`ModelFront::margin_cost`].
+pub const MARGINS: [f64; 5] = [0.01, 0.05, 0.1, 0.2, 0.5];
+
 /// The fronts of one model.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModelFront {
@@ -310,6 +327,8 @@ pub struct ModelFront {
     pub min_force: FrontPoint,
     /// Its design of largest u margin.
     pub max_u_margin: FrontPoint,
+    /// What a u margin costs: at each of [`MARGINS`], the front's best charge.
+    pub margin_cost: Vec<MarginCost>,
     /// A second, two-objective run on charge and force (no u-margin
     /// objective; `|u| <= 1` stays a constraint).
     pub charge_force: RunFront,
@@ -332,7 +351,9 @@ pub struct ModelFront {
     pub bbo_evaluations: usize,
     /// Thesis and Chapter III BBO designs placed on the fronts.
     pub placed: Vec<PlacedDesign>,
-    /// The lighter-screw answers, read off the charge-force front.
+    /// The lighter-screw answers, read off the charge-force front completed
+    /// by the feasible placed designs (the best charge-force trade-off the
+    /// study knows).
     pub lighter_screw: Vec<LighterScrew>,
 }
 
@@ -654,6 +675,24 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         let max_charge = pick(&|a, b| a.charge_gain_c > b.charge_gain_c);
         let min_force = pick(&|a, b| a.peak_axial_force_n < b.peak_axial_force_n);
         let max_u_margin = pick(&|a, b| a.max_abs_converter_ratio < b.max_abs_converter_ratio);
+        let margin_cost = MARGINS
+            .iter()
+            .filter_map(|&margin| {
+                let design = front
+                    .iter()
+                    .filter(|p| p.objectives.u_margin() >= margin)
+                    .fold(None::<&FrontPoint>, |b, p| match b {
+                        Some(b) if b.objectives.charge_gain_c >= p.objectives.charge_gain_c => {
+                            Some(b)
+                        }
+                        _ => Some(p),
+                    })?
+                    .clone();
+                let charge_fraction =
+                    design.objectives.charge_gain_c / max_charge.objectives.charge_gain_c;
+                Some(MarginCost { margin, design, charge_fraction })
+            })
+            .collect();
         // Of the three-objective front only its charge-force non-dominated
         // subset can be on the union's front.
         let mut both = three.front.clone();
@@ -703,10 +742,21 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
             }
         }
 
+        // The lighter-screw question is read off the best charge-force
+        // trade-off known: the front completed by the placed designs, which
+        // beat it in places.
+        let mut known = staircase.clone();
+        known.extend(placed.iter().filter_map(|p| match &p.placement {
+            Placement::Feasible { objectives, .. } => {
+                Some(FrontPoint { design: p.design.clone(), objectives: *objectives })
+            }
+            Placement::Infeasible { .. } => None,
+        }));
+        let known = &by_increasing_force(non_dominated_front(known, 2));
         let f = config.lighter_screw_fraction;
         let top = staircase.last().map_or(0.0, |p| p.objectives.peak_axial_force_n);
         let mut lighter = vec![lighter_screw(
-            staircase,
+            known,
             "the charge-force front's largest-charge design".into(),
             top,
             f,
@@ -714,7 +764,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         for p in &placed {
             if let Placement::Feasible { objectives, .. } = &p.placement {
                 lighter.push(lighter_screw(
-                    staircase,
+                    known,
                     p.name.clone(),
                     objectives.peak_axial_force_n,
                     f,
@@ -726,6 +776,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
             max_charge,
             min_force,
             max_u_margin,
+            margin_cost,
             knee: staircase[knee_index].clone(),
             knee_distance,
             charge_force_front: staircase.clone(),
@@ -830,37 +881,42 @@ impl ModelFront {
             };
             let (fx, fy) = xy(&front);
             let mut plot = ScatterPlot::new(&format!("{name}: {title}"), labels[x], labels[y])
-                .with(ScatterSeries::points(
-                    &format!("3-objective front ({} designs)", f.len()),
-                    &fx,
-                    &fy,
-                    Marker::Dot,
-                ));
+                .with(
+                    ScatterSeries::points(
+                        &format!("3-objective front ({} designs)", f.len()),
+                        &fx,
+                        &fy,
+                        Marker::Dot,
+                    )
+                    .colored(0),
+                );
             if (x, y) == (0, 1) {
                 let (sx, sy) = xy(&stair);
-                plot = plot.with(ScatterSeries::joined(
-                    &format!("charge-force front ({} designs)", stair.len()),
-                    &sx,
-                    &sy,
-                    Marker::Dot,
-                ));
+                plot = plot.with(
+                    ScatterSeries::joined(
+                        &format!("charge-force front ({} designs)", stair.len()),
+                        &sx,
+                        &sy,
+                        Marker::Dot,
+                    )
+                    .colored(1),
+                );
             }
             let (tx, ty) = xy(&thesis);
             let (bx, by) = xy(&bbo);
             let (kx, ky) = xy(&[self.knee.objectives]);
-            plot.with(ScatterSeries::points(
-                "thesis BBO optima (Table IV / V)",
-                &tx,
-                &ty,
-                Marker::Square,
-            ))
-            .with(ScatterSeries::points("chapter 3 BBO optima (seeds)", &bx, &by, Marker::Diamond))
-            .with(ScatterSeries::points(
-                "knee of the charge-force front",
-                &kx,
-                &ky,
-                Marker::Circle,
-            ))
+            plot.with(
+                ScatterSeries::points("thesis BBO optima (Table IV / V)", &tx, &ty, Marker::Square)
+                    .colored(2),
+            )
+            .with(
+                ScatterSeries::points("chapter 3 BBO optima (seeds)", &bx, &by, Marker::Diamond)
+                    .colored(3),
+            )
+            .with(
+                ScatterSeries::points("knee of the charge-force front", &kx, &ky, Marker::Circle)
+                    .colored(5),
+            )
         };
         let mut history = ScatterPlot::new(
             &format!("{name}: population front hypervolume / archive front hypervolume"),
@@ -917,9 +973,10 @@ impl Report {
         );
         for m in &self.models {
             let _ = writeln!(t, "\n== {} model", m.model.name());
-            for (what, r) in
-                [("3-objective", &m.three_objectives), ("charge-force", &m.charge_force)]
-            {
+            for (what, r) in [
+                ("3-objective", &m.three_objectives),
+                ("2-objective (charge, force)", &m.charge_force),
+            ] {
                 let _ = writeln!(
                     t,
                     "{what} front: {} designs of {} distinct feasible ({} evaluations, {} infeasible); hypervolume {:.4} C N (final population's front: {} designs, {:.4} C N)",
@@ -944,6 +1001,17 @@ impl Report {
                 ("knee (charge-force)", &m.knee),
             ] {
                 let _ = writeln!(t, "  {what:22} {}", objectives_text(&p.objectives));
+            }
+            let _ =
+                writeln!(t, "a u margin costs (3-objective front's best charge at margin >= m):");
+            for c in &m.margin_cost {
+                let _ = writeln!(
+                    t,
+                    "  m = {:4}: {} ({:.1} % of the largest)",
+                    c.margin,
+                    objectives_text(&c.design.objectives),
+                    100.0 * c.charge_fraction
+                );
             }
             let _ = writeln!(t, "placed designs (BBO: {} evaluations):", m.bbo_evaluations);
             for p in &m.placed {
@@ -973,7 +1041,7 @@ impl Report {
             }
             let _ = writeln!(
                 t,
-                "a {:.0} % lighter screw force costs (q*(F): the charge-force front's best charge at peak force <= F):",
+                "a {:.0} % lighter screw force costs (q*(F): best charge at peak force <= F of the charge-force front and the placed designs):",
                 100.0 * c.lighter_screw_fraction
             );
             for l in &m.lighter_screw {

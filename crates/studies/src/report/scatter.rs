@@ -37,12 +37,28 @@ pub struct ScatterSeries {
     /// Also join the points in the given order by a line (a staircase or a
     /// curve through the points).
     pub joined: bool,
+    /// Palette index of the colour; `None`: the series' position in the plot.
+    pub color: Option<usize>,
 }
 
 impl ScatterSeries {
     /// Points drawn with `marker`, not joined.
     pub fn points(name: &str, x: &[f64], y: &[f64], marker: Marker) -> Self {
-        Self { name: name.to_owned(), x: x.to_vec(), y: y.to_vec(), marker, joined: false }
+        Self {
+            name: name.to_owned(),
+            x: x.to_vec(),
+            y: y.to_vec(),
+            marker,
+            joined: false,
+            color: None,
+        }
+    }
+
+    /// The same series in palette colour `index` (so that one kind of point
+    /// has one colour in every panel of a figure).
+    #[must_use]
+    pub fn colored(self, index: usize) -> Self {
+        Self { color: Some(index), ..self }
     }
 
     /// Points drawn with `marker` and joined in order by a line.
@@ -164,7 +180,7 @@ impl ScatterPlot {
             escape(&self.y_label)
         );
         for (k, series) in self.series.iter().enumerate() {
-            let color = PALETTE[k % PALETTE.len()];
+            let color = PALETTE[series.color.unwrap_or(k) % PALETTE.len()];
             let points = shown(series);
             if series.joined && points.len() > 1 {
                 let mut path = String::new();
