@@ -41,6 +41,12 @@
 //! count). The NSGA-II final population's first front is reported beside it
 //! (its size and hypervolume).
 //!
+//! Two runs per model, same settings and seed: one on the three objectives,
+//! one on charge and force alone (`|u| <= 1` still a constraint), whose
+//! population spreads along the charge-force trade-off instead of over a
+//! surface. The **charge-force front** is the non-dominated set, in charge
+//! and force, of the designs of both runs.
+//!
 //! # What is placed on the front
 //! The thesis' own BBO optima (Table IV for the basic model, the five Table V
 //! trials for the generalized one) and the Chapter III study's BBO optima
@@ -57,18 +63,22 @@
 //!   both objectives scaled by their range over it, the point farthest from
 //!   the chord joining its two ends (Das 1999, "On characterizing the knee of
 //!   the Pareto curve based on normal-boundary intersection").
+//! - What a u margin costs: the three-objective front's largest charge at a
+//!   margin of at least 0.01, 0.05, 0.1, 0.2, 0.5 ([`MARGINS`]).
 //! - "How much charge does a lighter screw cost": `q*(F)`, the largest charge
 //!   gain of a design whose peak force is at most `F`, among the charge-force
-//!   front and the placed designs (which beat the front in places), at `F_ref` and
-//!   at `(1 - f) F_ref` ([`Config::lighter_screw_fraction`], 20 %), for `F_ref`
-//!   the force of the front's largest-charge design and of each placed design.
+//!   front and the placed designs (which beat the front in places), at
+//!   `F_ref` and at `(1 - f) F_ref` ([`Config::lighter_screw_fraction`],
+//!   20 %), for `F_ref` the force of the front's largest-charge design and of
+//!   each placed design.
 //!
 //! # Example
 //! ```no_run
 //! use studies::chapter3_front::{Config, run};
 //! let report = run(&Config::default())?;
 //! for m in &report.models {
-//!     println!("{}: {} front points, hypervolume {} C N", m.model.name(), m.front.len(), m.hypervolume_c_n);
+//!     let f = &m.three_objectives;
+//!     println!("{}: {} front designs, hypervolume {} C N", m.model.name(), f.front_size, f.hypervolume_c_n);
 //! }
 //! report.write(std::path::Path::new("target/reproduce/chapter3-front"))?;
 //! # Ok::<(), studies::StudyError>(())
