@@ -509,3 +509,106 @@ fn mot_errors_and_units() {
     ));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The bundled trial written as a `.trc` file (mm, X forward, Y up, Z = 0).
+fn bundled_as_trc() -> String {
+    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let names: Vec<&String> = trial.markers.keys().collect();
+    let mut s = format!("{TRC_HEAD}100\t100\t{}\t{}\tmm\nFrame#\tTime", trial.len(), names.len());
+    for n in &names {
+        s.push_str(&format!("\t{n}\t\t"));
+    }
+    s.push_str("\n\t");
+    for k in 0..names.len() {
+        s.push_str(&format!("\tX{k}\tY{k}\tZ{k}"));
+    }
+    s.push_str("\n\n");
+    for (i, t) in trial.time_s.iter().enumerate() {
+        s.push_str(&format!("{}\t{t}", i + 1));
+        for n in &names {
+            let m = &trial.markers[*n];
+            let cell = |v: f64| if v.is_nan() { String::new() } else { format!("{}", v * 1000.0) };
+            s.push_str(&format!("\t{}\t{}\t0", cell(m.x_m[i]), cell(m.y_m[i])));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// `a` and `b` equal, NaN equal to NaN (a missing sample).
+fn same(a: &gait_data::table::Trial2d, b: &gait_data::table::Trial2d) -> bool {
+    format!("{a:?}") == format!("{b:?}")
+}
+
+/// Frame windows read on their own equal the whole trial's slices, for CSU
+/// and `.trc`; the scan holds the record's time, lines and plate and no
+/// marker; bad windows are typed errors.
+#[test]
+fn windowed_reads_equal_slices_of_the_whole_trial() {
+    use gait_data::readers::{read_trial2d_windows, scan_trial2d};
+    let csu = bundled_csu_trial();
+    let whole = read_csu_trial(&csu, 67.2).unwrap();
+    let windows = [0..5, 40..60, 120..301];
+    let parts = read_trial2d_windows(&csu, 67.2, &windows).unwrap();
+    assert_eq!(parts.len(), 3);
+    for (w, part) in windows.iter().zip(&parts) {
+        assert!(same(part, &whole.slice_frames(w.clone()).unwrap()), "{w:?}");
+    }
+    let record = scan_trial2d(&csu, 67.2).unwrap().expect("a CSU file scans");
+    assert!(record.markers.is_empty());
+    assert_eq!(record.time_s, whole.time_s);
+    assert_eq!(record.row_lines, whole.row_lines);
+    assert_eq!(record.force_plate, whole.force_plate);
+    let nan = |t: &gait_data::table::Trial2d| {
+        t.markers.values().any(|m| m.x_m.iter().any(|v| v.is_nan()))
+    };
+    assert!(nan(&parts[1]), "a window holds missing samples, compared as read");
+
+    let dir = temp_dir("windowed_reads");
+    let trc = write(&dir, "bundled.trc", &bundled_as_trc());
+    let via_table = trc_to_trial2d(&read_trc(&trc).unwrap(), 67.2).unwrap();
+    let direct = read_trial2d(&trc, 67.2).unwrap();
+    assert!(same(&direct, &via_table));
+    let parts = read_trial2d_windows(&trc, 67.2, &windows).unwrap();
+    for (w, part) in windows.iter().zip(&parts) {
+        assert!(same(part, &direct.slice_frames(w.clone()).unwrap()), "{w:?}");
+    }
+    let record = scan_trial2d(&trc, 67.2).unwrap().expect("a .trc file scans");
+    assert!(record.markers.is_empty() && record.force_plate.is_none());
+    assert_eq!(record.time_s, direct.time_s);
+
+    let w = |start: usize, end: usize| start..end;
+    for bad in
+        [vec![w(5, 3)], vec![w(0, 10), w(5, 20)], vec![w(10, 20), w(0, 5)], vec![w(290, 302)]]
+    {
+        assert!(
+            matches!(
+                read_trial2d_windows(&csu, 67.2, &bad),
+                Err(GaitDataError::InvalidParameter { parameter: "windows", .. })
+            ),
+            "{bad:?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A windowed read stops after its last window: a bad row after it is not
+/// read, one inside it is the reader's typed error with its line.
+#[test]
+fn windowed_read_parses_only_its_rows() {
+    use gait_data::readers::read_trial2d_windows;
+    let dir = temp_dir("windowed_rows");
+    let text = std::fs::read_to_string(bundled_csu_trial()).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines[251] = "junk";
+    let path = write(&dir, "bad_row_250.txt", &(lines.join("\n") + "\n"));
+    let range = |start: usize, end: usize| start..end;
+    let w = |start, end| vec![range(start, end)];
+    assert_eq!(read_trial2d_windows(&path, 67.2, &w(10, 20)).unwrap()[0].len(), 10);
+    assert!(matches!(
+        read_trial2d_windows(&path, 67.2, &w(245, 260)),
+        Err(GaitDataError::RaggedRow { line: 252, .. })
+    ));
+    assert!(matches!(read_csu_trial(&path, 67.2), Err(GaitDataError::RaggedRow { line: 252, .. })));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -10,6 +10,7 @@
 //! | OpenSim `.mot` / `.sto` | [`mot::read_mot`], [`mot::grf_to_force_plate2d`] | [`mot::MotData`], [`crate::table::ForcePlate2d`] |
 //! | C3D (`.c3d`, markers, TYPE-2/4 plates, events) | [`crate::c3d::read_c3d`], [`crate::c3d::read_c3d_trial2d`] | [`crate::c3d::C3dTrial`], [`Trial2d`] |
 //! | any of the above, by extension | [`read_trial2d`] | [`Trial2d`] |
+//! | some frames of a CSU or `.trc` file | [`scan_trial2d`], [`read_trial2d_windows`] | [`Trial2d`] of the record without markers, one per window |
 //!
 //! Common rules, shared by every reader:
 //! * the file must be UTF-8 (an invalid byte is
@@ -22,24 +23,29 @@
 //!   [`GaitDataError::NonNumericCell`];
 //! * time must be finite and strictly increasing
 //!   ([`GaitDataError::NonIncreasingTime`]);
-//! * units are converted to SI where the format declares them.
+//! * units are converted to SI where the format declares them;
+//! * CSU and `.trc` files are read line by line ([`lines::TextLines`]):
+//!   only the values are held, and [`read_trial2d_windows`] holds only the
+//!   frames asked for, so a trial of any length can be read.
 //!
 //! [`TimeSeriesTable`]: crate::table::TimeSeriesTable
 //! [`Trial2d`]: crate::table::Trial2d
 
+use std::ops::Range;
 use std::path::Path;
 
 use crate::error::{GaitDataError, Result};
 
 pub mod csu;
 pub mod csv;
+pub mod lines;
 pub mod mot;
 pub mod orthotrak;
 pub mod trc;
 pub mod winter;
 
 /// Read a sagittal trial from any marker format, chosen by extension:
-/// `.trc` → [`trc::read_trc`] + [`trc::trc_to_trial2d`] (no force plate);
+/// `.trc` → [`trc::read_trc_trial2d`] (no force plate);
 /// `.c3d` → [`crate::c3d::read_c3d_trial2d`] (3-D markers projected on the
 /// sagittal plane, all plates summed);
 /// `.mot`, `.sto` (OpenSim forces or coordinates, no markers) →
@@ -49,21 +55,75 @@ pub mod winter;
 /// # Errors
 /// Those of the chosen reader; [`GaitDataError::UnsupportedFormat`].
 pub fn read_trial2d(path: &Path, body_mass_kg: f64) -> Result<crate::table::Trial2d> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some(e) if e.eq_ignore_ascii_case("mot") || e.eq_ignore_ascii_case("sto") => {
-            Err(GaitDataError::UnsupportedFormat {
-                path: path.to_owned(),
-                format: format!(".{e} (OpenSim motion/storage)"),
-                reason: "it holds forces or joint coordinates, not marker positions; give the trial's markers as .trc, .c3d or a CSU tab-separated .txt".into(),
-            })
+    match Format::of(path)? {
+        Format::Trc => trc::read_trc_trial2d(path, body_mass_kg),
+        Format::C3d => crate::c3d::read_c3d_trial2d(path, body_mass_kg),
+        Format::Csu => csu::read_csu_trial(path, body_mass_kg),
+    }
+}
+
+/// The marker formats of [`read_trial2d`], by extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Trc,
+    C3d,
+    Csu,
+}
+
+impl Format {
+    fn of(path: &Path) -> Result<Self> {
+        Ok(match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("mot") || e.eq_ignore_ascii_case("sto") => {
+                return Err(GaitDataError::UnsupportedFormat {
+                    path: path.to_owned(),
+                    format: format!(".{e} (OpenSim motion/storage)"),
+                    reason: "it holds forces or joint coordinates, not marker positions; give the trial's markers as .trc, .c3d or a CSU tab-separated .txt".into(),
+                });
+            }
+            Some(e) if e.eq_ignore_ascii_case("trc") => Self::Trc,
+            Some(e) if e.eq_ignore_ascii_case("c3d") => Self::C3d,
+            _ => Self::Csu,
+        })
+    }
+}
+
+/// The whole record of a text marker file without its markers (the time,
+/// file line and force plate of every frame, every row checked), to find
+/// the frames a study needs before reading them with
+/// [`read_trial2d_windows`]: [`csu::scan_csu_trial`], [`trc::scan_trc_trial`].
+/// `None` for a C3D file, which is read whole.
+///
+/// # Errors
+/// Those of the chosen reader; [`GaitDataError::UnsupportedFormat`].
+pub fn scan_trial2d(path: &Path, body_mass_kg: f64) -> Result<Option<crate::table::Trial2d>> {
+    match Format::of(path)? {
+        Format::Trc => trc::scan_trc_trial(path, body_mass_kg).map(Some),
+        Format::Csu => csu::scan_csu_trial(path, body_mass_kg).map(Some),
+        Format::C3d => Ok(None),
+    }
+}
+
+/// The frames `windows` (sorted, disjoint, non-empty) of a trial, each a
+/// [`crate::table::Trial2d`] of its own, reading only those rows' values
+/// ([`csu::read_csu_trial_windows`], [`trc::read_trc_trial_windows`]); a
+/// C3D file is read whole and sliced.
+///
+/// # Errors
+/// Those of the chosen reader; [`GaitDataError::InvalidParameter`] for
+/// bad windows; [`GaitDataError::UnsupportedFormat`].
+pub fn read_trial2d_windows(
+    path: &Path,
+    body_mass_kg: f64,
+    windows: &[Range<usize>],
+) -> Result<Vec<crate::table::Trial2d>> {
+    match Format::of(path)? {
+        Format::Trc => trc::read_trc_trial_windows(path, body_mass_kg, windows),
+        Format::Csu => csu::read_csu_trial_windows(path, body_mass_kg, windows),
+        Format::C3d => {
+            RowWindows::of(windows)?;
+            let whole = crate::c3d::read_c3d_trial2d(path, body_mass_kg)?;
+            windows.iter().map(|w| whole.slice_frames(w.clone())).collect()
         }
-        Some(e) if e.eq_ignore_ascii_case("trc") => {
-            trc::trc_to_trial2d(&trc::read_trc(path)?, body_mass_kg)
-        }
-        Some(e) if e.eq_ignore_ascii_case("c3d") => {
-            crate::c3d::read_c3d_trial2d(path, body_mass_kg)
-        }
-        _ => csu::read_csu_trial(path, body_mass_kg),
     }
 }
 
@@ -175,12 +235,6 @@ fn split_lines(text: &str) -> Vec<&str> {
     out
 }
 
-/// Whether `text` ends with a line end (a file cut inside its last row
-/// does not).
-pub(crate) fn ends_with_line_end(text: &str) -> bool {
-    text.ends_with('\n') || text.ends_with('\r')
-}
-
 /// How the fields of a line are separated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Delimiter {
@@ -211,9 +265,39 @@ pub(crate) struct NumericBlock {
     pub(crate) row_lines: Vec<usize>,
 }
 
+/// Parse one data row into `out` (one value per `header` name). A single
+/// trailing empty field (a trailing delimiter) is tolerated; any other
+/// field-count difference is [`GaitDataError::RaggedRow`].
+pub(crate) fn parse_row(
+    path: &Path,
+    header: &[String],
+    line_no: usize,
+    line: &str,
+    delimiter: Delimiter,
+    out: &mut Vec<f64>,
+) -> Result<()> {
+    let mut fields = delimiter.split(line);
+    if fields.len() == header.len() + 1 && fields.last().is_some_and(|f| f.trim().is_empty()) {
+        fields.pop();
+    }
+    if fields.len() != header.len() {
+        return Err(GaitDataError::RaggedRow {
+            path: path.to_owned(),
+            line: line_no,
+            expected: header.len(),
+            found: fields.len(),
+        });
+    }
+    out.clear();
+    for (k, (cell, name)) in fields.iter().zip(header).enumerate() {
+        let at = CellAt { path, line: line_no, column: name, field: k + 1 };
+        out.push(parse_cell(cell, at)?);
+    }
+    Ok(())
+}
+
 /// Parse every non-blank line of `lines` as one row with one field per
-/// `header` name. A single trailing empty field (a trailing delimiter) is
-/// tolerated; any other field-count difference is [`GaitDataError::RaggedRow`].
+/// `header` name ([`parse_row`]).
 pub(crate) fn parse_numeric_block<'a>(
     path: &Path,
     header: &[String],
@@ -222,25 +306,14 @@ pub(crate) fn parse_numeric_block<'a>(
 ) -> Result<NumericBlock> {
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
     let mut row_lines = Vec::new();
+    let mut row = Vec::with_capacity(header.len());
     for (line_no, line) in lines {
         if line.trim().is_empty() {
             continue;
         }
-        let mut fields = delimiter.split(line);
-        if fields.len() == header.len() + 1 && fields.last().is_some_and(|f| f.trim().is_empty()) {
-            fields.pop();
-        }
-        if fields.len() != header.len() {
-            return Err(GaitDataError::RaggedRow {
-                path: path.to_owned(),
-                line: line_no,
-                expected: header.len(),
-                found: fields.len(),
-            });
-        }
-        for (k, (cell, name)) in fields.iter().zip(header).enumerate() {
-            let at = CellAt { path, line: line_no, column: name, field: k + 1 };
-            columns[k].push(parse_cell(cell, at)?);
+        parse_row(path, header, line_no, line, delimiter, &mut row)?;
+        for (c, v) in columns.iter_mut().zip(&row) {
+            c.push(*v);
         }
         row_lines.push(line_no);
     }
@@ -248,6 +321,87 @@ pub(crate) fn parse_numeric_block<'a>(
         return Err(GaitDataError::NoData { path: path.to_owned() });
     }
     Ok(NumericBlock { columns, row_lines })
+}
+
+/// The frame windows a windowed read keeps ([`csu::read_csu_trial_windows`],
+/// [`trc::read_trc_trial_windows`]): sorted, disjoint, non-empty ranges of
+/// data rows (counted from 0), or every row.
+#[derive(Debug)]
+pub(crate) struct RowWindows<'a> {
+    windows: Option<&'a [Range<usize>]>,
+    next: usize,
+}
+
+impl<'a> RowWindows<'a> {
+    /// Every row, as one window.
+    pub(crate) fn all() -> Self {
+        Self { windows: None, next: 0 }
+    }
+
+    /// The rows of `windows`.
+    ///
+    /// # Errors
+    /// [`GaitDataError::InvalidParameter`] for an empty, unsorted or
+    /// overlapping window.
+    pub(crate) fn of(windows: &'a [Range<usize>]) -> Result<Self> {
+        for (k, w) in windows.iter().enumerate() {
+            let after_previous = k == 0 || windows[k - 1].end <= w.start;
+            if w.is_empty() || !after_previous {
+                return Err(GaitDataError::InvalidParameter {
+                    parameter: "windows",
+                    value: w.start as f64,
+                    reason: format!(
+                        "frame window {}..{} is empty or not after the one before: windows must be sorted, disjoint and non-empty",
+                        w.start, w.end
+                    ),
+                });
+            }
+        }
+        Ok(Self { windows: Some(windows), next: 0 })
+    }
+
+    /// Number of windows (1 for every row).
+    pub(crate) fn len(&self) -> usize {
+        self.windows.map_or(1, <[_]>::len)
+    }
+
+    /// The window holding data row `row`; rows must come in increasing order.
+    pub(crate) fn window_of(&mut self, row: usize) -> Option<usize> {
+        let Some(windows) = self.windows else { return Some(0) };
+        while let Some(w) = windows.get(self.next) {
+            if row < w.start {
+                return None;
+            }
+            if row < w.end {
+                return Some(self.next);
+            }
+            self.next += 1;
+        }
+        None
+    }
+
+    /// Whether no row after `row` is wanted.
+    pub(crate) fn done_after(&self, row: usize) -> bool {
+        self.windows.is_some_and(|w| w.last().is_none_or(|last| row + 1 >= last.end))
+    }
+
+    /// Checks that the record's `rows` data rows reach the end of every window.
+    ///
+    /// # Errors
+    /// [`GaitDataError::InvalidParameter`] for a window past the last row.
+    pub(crate) fn check_within(&self, rows: usize) -> Result<()> {
+        if let Some(w) = self.windows.and_then(|w| w.iter().find(|w| w.end > rows)) {
+            return Err(GaitDataError::InvalidParameter {
+                parameter: "windows",
+                value: w.end as f64,
+                reason: format!(
+                    "frame window {}..{} ends past the record's {rows} frames",
+                    w.start, w.end
+                ),
+            });
+        }
+        Ok(())
+    }
 }
 
 /// Header names split and trimmed; a single trailing empty name is dropped.
@@ -270,7 +424,6 @@ mod tests {
         assert_eq!(lines, vec![(1, "a"), (2, "b"), (3, "c"), (4, "d")]);
         let lines: Vec<(usize, &str)> = numbered_lines("a\r\r\nb\n").collect();
         assert_eq!(lines, vec![(1, "a"), (2, ""), (3, "b")]);
-        assert!(ends_with_line_end("x\r") && !ends_with_line_end("x"));
     }
 
     #[test]

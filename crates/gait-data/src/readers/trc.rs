@@ -13,9 +13,11 @@
 //! frame: x = X (forward), y = Y (up); Z (to the subject's right) is dropped.
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 use std::path::Path;
 
-use super::{CellAt, ends_with_line_end, numbered_lines, parse_cell, read_text};
+use super::lines::TextLines;
+use super::{CellAt, RowWindows, parse_cell};
 use crate::error::{GaitDataError, Result};
 use crate::readers::csu::check_mass;
 use crate::table::{Column, Marker2d, TimeSeriesTable, Trial2d, Unit};
@@ -40,27 +42,46 @@ fn malformed(path: &Path, line: usize, reason: String) -> GaitDataError {
     GaitDataError::Malformed { path: path.to_owned(), line, format: FORMAT, reason }
 }
 
-/// Read a `.trc` file.
-///
-/// # Errors
-/// [`GaitDataError::Io`]; [`GaitDataError::Malformed`] (missing header lines
-/// or keys, `NumFrames`/`NumMarkers` inconsistent with the data);
-/// [`GaitDataError::UnitMismatch`] (`Units` not mm/cm/m);
-/// [`GaitDataError::NonNumericCell`]; [`GaitDataError::RaggedRow`];
-/// [`GaitDataError::TruncatedRow`] (the file ends inside a short last row);
-/// [`GaitDataError::NonIncreasingTime`].
-pub fn read_trc(path: &Path) -> Result<TrcData> {
-    let text = read_text(path)?;
-    let lines: Vec<(usize, &str)> = numbered_lines(&text).collect();
-    if lines.len() < 5 || !lines[0].1.starts_with("PathFileType") {
+/// The five header lines of a `.trc` file.
+#[derive(Debug)]
+struct TrcHeader {
+    data_rate_hz: f64,
+    num_frames: f64,
+    file_unit: Unit,
+    to_m: f64,
+    marker_names: Vec<String>,
+    names_line: usize,
+    /// `NAME.X`, `NAME.Y`, `NAME.Z` of every marker, in file order.
+    column_names: Vec<String>,
+}
+
+impl TrcHeader {
+    /// Fields of a data row: `Frame#`, `Time` and three per marker.
+    fn fields(&self) -> usize {
+        2 + 3 * self.marker_names.len()
+    }
+}
+
+/// Reads and checks the five header lines.
+fn read_header<R: std::io::BufRead>(lines: &mut TextLines<R>) -> Result<TrcHeader> {
+    let path = lines.path().to_owned();
+    let path = path.as_path();
+    let mut head: Vec<(usize, String)> = Vec::with_capacity(5);
+    while head.len() < 5 {
+        match lines.next_line()? {
+            Some(l) => head.push((l.number, l.text.to_owned())),
+            None => break,
+        }
+    }
+    if head.len() < 5 || !head[0].1.starts_with("PathFileType") {
         return Err(malformed(
             path,
             1,
             "expected `PathFileType` on line 1 and 5 header lines".into(),
         ));
     }
-    let keys: Vec<&str> = lines[1].1.split('\t').map(str::trim).collect();
-    let values: Vec<&str> = lines[2].1.split('\t').map(str::trim).collect();
+    let keys: Vec<&str> = head[1].1.split('\t').map(str::trim).collect();
+    let values: Vec<&str> = head[2].1.split('\t').map(str::trim).collect();
     let get = |key: &str| -> Result<(&str, usize)> {
         let k = keys
             .iter()
@@ -93,7 +114,7 @@ pub fn read_trc(path: &Path) -> Result<TrcData> {
     let (_, to_m) = file_unit.to_si();
 
     // Line 4: Frame#, Time, then marker names every third field.
-    let (names_line, names_text) = lines[3];
+    let (names_line, names_text) = (head[3].0, head[3].1.as_str());
     let fields: Vec<&str> = names_text.split('\t').collect();
     if fields.len() < 2 || fields[0].trim() != "Frame#" || fields[1].trim() != "Time" {
         return Err(malformed(path, names_line, "expected `Frame#` and `Time` first".into()));
@@ -116,26 +137,63 @@ pub fn read_trc(path: &Path) -> Result<TrcData> {
             ));
         }
     }
-    let n_fields = 2 + 3 * marker_names.len();
+    for (i, a) in marker_names.iter().enumerate() {
+        if let Some(j) = marker_names[i + 1..].iter().position(|b| b == a) {
+            return Err(GaitDataError::DuplicateColumn {
+                path: path.to_owned(),
+                line: names_line,
+                column: a.clone(),
+                first_field: 3 + 3 * i,
+                second_field: 3 + 3 * (i + 1 + j),
+            });
+        }
+    }
     let column_names: Vec<String> =
         marker_names.iter().flat_map(|m| ["X", "Y", "Z"].map(|a| format!("{m}.{a}"))).collect();
+    Ok(TrcHeader {
+        data_rate_hz,
+        num_frames,
+        file_unit,
+        to_m,
+        marker_names,
+        names_line,
+        column_names,
+    })
+}
 
-    let mut time_s = Vec::new();
-    let mut row_lines = Vec::new();
-    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); column_names.len()];
-    let last_line = lines.last().map_or(0, |l| l.0);
-    let cut = !ends_with_line_end(&text);
-    for &(n, line) in &lines[5..] {
-        if line.trim().is_empty() {
+/// Reads a `.trc` file row by row: the header, then every data row
+/// (counted from 0, from line 6). A row in one of `windows` is parsed and
+/// checked (field count, cells, time strictly increasing after the
+/// previous parsed row) and handed to `keep(header, window, line, time,
+/// coordinates)`, coordinates in metres (NaN for an empty cell); other
+/// rows are counted only. When every row is read, their number is checked
+/// against `NumFrames`; otherwise the reading stops after the last window.
+fn read_rows(
+    path: &Path,
+    windows: &mut RowWindows<'_>,
+    mut keep: impl FnMut(&TrcHeader, usize, usize, f64, &[f64]),
+) -> Result<TrcHeader> {
+    let mut lines = TextLines::open(path)?;
+    let header = read_header(&mut lines)?;
+    let n_fields = header.fields();
+    let mut rows = 0;
+    let mut previous = f64::NEG_INFINITY;
+    let mut coordinates = Vec::with_capacity(header.column_names.len());
+    while let Some(line) = lines.next_line()? {
+        let (n, text) = (line.number, line.text);
+        if text.trim().is_empty() {
             continue;
         }
-        let mut f: Vec<&str> = line.split('\t').collect();
+        let index = rows;
+        rows += 1;
+        let Some(w) = windows.window_of(index) else { continue };
+        let mut f: Vec<&str> = text.split('\t').collect();
         while f.len() > n_fields && f.last().is_some_and(|s| s.trim().is_empty()) {
             f.pop();
         }
         // A file that ends inside its last row was cut short: its last
         // cell may be a number cut in the middle, so the row is refused.
-        if cut && n == last_line && f.len() < n_fields {
+        if !line.terminated && f.len() < n_fields {
             return Err(GaitDataError::TruncatedRow {
                 path: path.to_owned(),
                 line: n,
@@ -157,28 +215,70 @@ pub fn read_trc(path: &Path) -> Result<TrcData> {
             });
         }
         let t = parse_cell(f[1], CellAt { path, line: n, column: "Time", field: 2 })?;
-        time_s.push(t);
-        row_lines.push(n);
+        if !t.is_finite() || t <= previous {
+            return Err(GaitDataError::NonIncreasingTime {
+                path: path.to_owned(),
+                line: n,
+                column: "Time".into(),
+                previous_s: previous,
+                time_s: t,
+            });
+        }
+        previous = t;
+        coordinates.clear();
         for (k, cell) in f[2..].iter().enumerate() {
-            let v = if cell.trim().is_empty() {
+            coordinates.push(if cell.trim().is_empty() {
                 f64::NAN
             } else {
-                parse_cell(cell, CellAt { path, line: n, column: &column_names[k], field: k + 3 })?
-                    * to_m
-            };
-            columns[k].push(v);
+                let column = &header.column_names[k];
+                parse_cell(cell, CellAt { path, line: n, column, field: k + 3 })? * header.to_m
+            });
+        }
+        keep(&header, w, n, t, &coordinates);
+        if windows.done_after(index) {
+            return Ok(header);
         }
     }
-    if time_s.is_empty() {
+    if rows == 0 {
         return Err(GaitDataError::NoData { path: path.to_owned() });
     }
-    if (time_s.len() as f64 - num_frames).abs() > 0.5 {
+    if (rows as f64 - header.num_frames).abs() > 0.5 {
         return Err(malformed(
             path,
             3,
-            format!("NumFrames = {num_frames}, but {} data rows", time_s.len()),
+            format!("NumFrames = {}, but {rows} data rows", header.num_frames),
         ));
     }
+    windows.check_within(rows)?;
+    Ok(header)
+}
+
+/// Read a `.trc` file, line by line (only its values are held).
+///
+/// # Errors
+/// [`GaitDataError::Io`]; [`GaitDataError::Encoding`];
+/// [`GaitDataError::Malformed`] (missing header lines or keys,
+/// `NumFrames`/`NumMarkers` inconsistent with the data);
+/// [`GaitDataError::UnitMismatch`] (`Units` not mm/cm/m);
+/// [`GaitDataError::NonNumericCell`]; [`GaitDataError::RaggedRow`];
+/// [`GaitDataError::TruncatedRow`] (the file ends inside a short last row);
+/// [`GaitDataError::NonIncreasingTime`].
+pub fn read_trc(path: &Path) -> Result<TrcData> {
+    let mut time_s = Vec::new();
+    let mut row_lines = Vec::new();
+    let mut columns: Vec<Vec<f64>> = Vec::new();
+    let header = read_rows(path, &mut RowWindows::all(), |h, _, line, t, coordinates| {
+        if columns.is_empty() {
+            columns = vec![Vec::new(); h.column_names.len()];
+        }
+        time_s.push(t);
+        row_lines.push(line);
+        for (c, v) in columns.iter_mut().zip(coordinates) {
+            c.push(*v);
+        }
+    })?;
+    columns.resize(header.column_names.len(), Vec::new());
+    let TrcHeader { data_rate_hz, file_unit, marker_names, names_line, column_names, .. } = header;
     let columns = column_names
         .into_iter()
         .zip(columns)
@@ -193,6 +293,96 @@ pub fn read_trc(path: &Path) -> Result<TrcData> {
         columns,
     )?;
     Ok(TrcData { data_rate_hz, file_unit, marker_names, table })
+}
+
+/// Reads the `windows` (or every row) of a `.trc` file as sagittal trials
+/// (x = X, y = Y), with the markers when `with_markers`.
+fn read_trial_rows(
+    path: &Path,
+    body_mass_kg: f64,
+    windows: &mut RowWindows<'_>,
+    with_markers: bool,
+) -> Result<Vec<Trial2d>> {
+    check_mass(body_mass_kg)?;
+    let blank = || Trial2d {
+        source: path.to_owned(),
+        time_s: Vec::new(),
+        row_lines: Vec::new(),
+        markers: BTreeMap::new(),
+        force_plate: None,
+        body_mass_kg,
+    };
+    // Each window's trial, and its markers' x and y while they are read.
+    type XY = Vec<(Vec<f64>, Vec<f64>)>;
+    let mut out: Vec<(Trial2d, XY)> = (0..windows.len()).map(|_| (blank(), Vec::new())).collect();
+    let header = read_rows(path, windows, |h, w, line, t, coordinates| {
+        let (trial, xy) = &mut out[w];
+        trial.time_s.push(t);
+        trial.row_lines.push(line);
+        if with_markers {
+            if xy.is_empty() {
+                *xy = vec![(Vec::new(), Vec::new()); h.marker_names.len()];
+            }
+            for (k, (x, y)) in xy.iter_mut().enumerate() {
+                x.push(coordinates[3 * k]);
+                y.push(coordinates[3 * k + 1]);
+            }
+        }
+    })?;
+    Ok(out
+        .into_iter()
+        .map(|(mut trial, xy)| {
+            if with_markers {
+                trial.markers = header
+                    .marker_names
+                    .iter()
+                    .cloned()
+                    .zip(xy)
+                    .map(|(name, (x_m, y_m))| (name, Marker2d { x_m, y_m }))
+                    .collect();
+            }
+            trial
+        })
+        .collect())
+}
+
+/// A `.trc` file read straight to its sagittal [`Trial2d`] (what
+/// [`read_trc`] and [`trc_to_trial2d`] give, without holding the Z
+/// coordinates).
+///
+/// # Errors
+/// Those of [`read_trc`]; [`GaitDataError::InvalidParameter`] for the mass.
+pub fn read_trc_trial2d(path: &Path, body_mass_kg: f64) -> Result<Trial2d> {
+    let mut trials = read_trial_rows(path, body_mass_kg, &mut RowWindows::all(), true)?;
+    Ok(trials.remove(0))
+}
+
+/// The whole record of a `.trc` file without its markers: the time and
+/// file line of every frame, every row read and checked as by
+/// [`read_trc`] (see [`crate::readers::csu::scan_csu_trial`]).
+///
+/// # Errors
+/// Those of [`read_trc_trial2d`].
+pub fn scan_trc_trial(path: &Path, body_mass_kg: f64) -> Result<Trial2d> {
+    let mut trials = read_trial_rows(path, body_mass_kg, &mut RowWindows::all(), false)?;
+    Ok(trials.remove(0))
+}
+
+/// The frames `windows` of a `.trc` file (data rows counted from 0;
+/// sorted, disjoint, non-empty), each a sagittal [`Trial2d`] of its own,
+/// as [`read_trc_trial2d`] followed by [`Trial2d::slice_frames`] gives
+/// them; rows outside the windows are counted, not parsed, and the reading
+/// stops after the last window.
+///
+/// # Errors
+/// Those of [`read_trc_trial2d`]; [`GaitDataError::InvalidParameter`] for
+/// windows that are unsorted, overlapping, empty or past the last row.
+pub fn read_trc_trial_windows(
+    path: &Path,
+    body_mass_kg: f64,
+    windows: &[Range<usize>],
+) -> Result<Vec<Trial2d>> {
+    read_trial_rows(path, body_mass_kg, &mut RowWindows::of(windows)?, true)
 }
 
 /// Sagittal projection of a `.trc` file (x = X forward, y = Y up, m), without
