@@ -37,6 +37,7 @@ use gait_data::alignment::{AlignedTrajectory, AlignmentOptions, ReferenceTraject
 use gait_data::data_dirs::shared_data_dir_checked;
 use gait_data::events::{Stride, StrideBoundary, strides};
 use gait_data::foot::RobotLeg;
+use gait_data::gaps::GapPolicy;
 use gait_data::ik::{IkMethod, MarkerModel, WalkingDirection};
 use gait_data::inverse_dynamics::{
     InverseDynamics, InverseDynamicsConfig, LEG2D_CUTOFF_HZ, inverse_dynamics_2d,
@@ -46,9 +47,9 @@ use gait_data::subject::{DIMENSION_NAMES, DimensionSpread, LegMarkers, MARKER_NA
 use gait_data::table::Trial2d;
 use serde::{Deserialize, Serialize};
 
-use crate::StudyError;
 use crate::report::{CsvTable, Figure, LinePlot};
-use crate::trial::{TrialSpec, load};
+use crate::trial::{LoadedTrial, SelectedStrides, TrialSpec, load, load_strides};
+use crate::{Diagnostic, StudyError};
 
 mod files;
 mod ik;
@@ -86,12 +87,14 @@ pub struct Config {
     /// Decimation factor of the §2.2.4 resampling.
     pub decimation: usize,
     /// Heel-strike strides to process (from 1, `--strides`); `None`
-    /// processes the whole record. With a selection, IK, splines and
-    /// inverse dynamics run only on the selected strides' windows (adjacent
-    /// strides as one segment), so a long trial costs what its selected
-    /// strides cost; the inverse dynamics' filter then starts at each
-    /// segment's edge, so a stride's kinetics differ slightly from those of
-    /// the whole-record run.
+    /// processes the whole record. With a selection, only the parts of the
+    /// record around the selected strides are read
+    /// ([`crate::trial::load_strides`]) and IK, splines and inverse
+    /// dynamics run only on the selected strides' windows (adjacent strides
+    /// as one segment), so a long trial costs what its selected strides
+    /// cost; the inverse dynamics' filter then starts at each segment's
+    /// edge, so a stride's kinetics differ slightly from those of the
+    /// whole-record run.
     #[serde(default)]
     pub strides: Option<Vec<usize>>,
 }
@@ -168,6 +171,69 @@ fn pen_up(v: &[f64], lens: &[usize]) -> Vec<f64> {
     out
 }
 
+/// What a run processes: the trial (for a `--strides` run, its first part
+/// read, with the gaps of every part), the frame ranges (the record's
+/// frames), the events (the record's), the heel-strike strides used (the
+/// record's frames), the diagnostics, and the trial of each range.
+struct Selection {
+    loaded: LoadedTrial,
+    ranges: Vec<Range<usize>>,
+    events: Option<gait_data::events::GaitEvents>,
+    used: Vec<Stride>,
+    diagnostics: Vec<Diagnostic>,
+    trials: Vec<Trial2d>,
+}
+
+/// The whole record: the frame ranges of [`plan`], each as a trial.
+fn whole_record(loaded: LoadedTrial) -> Result<Selection, StudyError> {
+    eprint!("chapter2: {}", loaded.gaps);
+    let Plan { ranges, events, used, diagnostics } = plan(&loaded)?;
+    let whole = ranges.len() == 1 && ranges[0] == (0..loaded.trial.len());
+    let trials: Vec<Trial2d> = if whole {
+        vec![loaded.trial.clone()]
+    } else {
+        ranges.iter().map(|r| loaded.trial.slice_frames(r.clone())).collect::<Result<_, _>>()?
+    };
+    Ok(Selection { loaded, ranges, events, used, diagnostics, trials })
+}
+
+/// The strides of a `--strides` run, each read with the record around it
+/// ([`load_strides`]): each selected stride's closed window, adjacent
+/// windows as one range, cut from the part of the record read around it.
+fn selected_strides(selected: SelectedStrides) -> Result<Selection, StudyError> {
+    let mut diagnostics = Vec::new();
+    let mut gaps = gait_data::gaps::GapReport {
+        method: GapPolicy::default_for_markers().method,
+        filled: Vec::new(),
+        unfilled: Vec::new(),
+    };
+    for part in &selected.windows {
+        eprint!("chapter2: frames {}..: {}", part.first_frame(), part.gaps);
+        diagnostics.extend(plan(part)?.diagnostics);
+        gaps.method = part.gaps.method;
+        gaps.filled.extend(part.gaps.filled.iter().cloned());
+        gaps.unfilled.extend(part.gaps.unfilled.iter().cloned());
+    }
+    let used: Vec<Stride> = selected.strides.iter().map(|s| s.record_stride).collect();
+    let ranges = select_strides(&used);
+    let mut trials = Vec::with_capacity(ranges.len());
+    for r in &ranges {
+        let part = selected
+            .windows
+            .iter()
+            .find(|p| p.first_frame() <= r.start && r.end <= p.first_frame() + p.trial.len())
+            .ok_or_else(|| StudyError::Trial {
+                path: selected.windows[0].path.clone(),
+                reason: format!("frames {}..{} lie in no part of the record read", r.start, r.end),
+            })?;
+        let at = part.first_frame();
+        trials.push(part.trial.slice_frames(r.start - at..r.end - at)?);
+    }
+    let first = &selected.windows[0];
+    let loaded = LoadedTrial { gaps, ..first.clone() };
+    Ok(Selection { loaded, ranges, events: Some(selected.events), used, diagnostics, trials })
+}
+
 /// Runs Chapter II on the trial of `config` (module docs); progress on stderr.
 ///
 /// # Errors
@@ -176,21 +242,14 @@ fn pen_up(v: &[f64], lens: &[usize]) -> Vec<f64> {
 pub fn run(config: &Config) -> Result<Report, StudyError> {
     let spec = &config.trial;
     eprintln!("chapter2: reading {}", spec.resolved_path().display());
-    let loaded = load(spec)?;
-    eprint!("chapter2: {}", loaded.gaps);
-    let Plan { mut ranges, events, mut used, mut diagnostics } = plan(&loaded)?;
-    if let Some(selection) = &config.strides {
-        (ranges, used) = select_strides(events.as_ref(), &used, selection, &diagnostics)?;
-    }
+    let Selection { loaded, ranges, events, used, mut diagnostics, trials } = match &config.strides
+    {
+        None => whole_record(load(spec)?)?,
+        Some(numbers) => selected_strides(load_strides(spec, numbers)?)?,
+    };
     check_decimation(&loaded.path, config.decimation, &ranges, &used)?;
     crate::diagnostic::print_all("chapter2", &diagnostics);
     let input = loaded.path.canonicalize().unwrap_or_else(|_| loaded.path.clone());
-    let whole = ranges.len() == 1 && ranges[0] == (0..loaded.trial.len());
-    let trials: Vec<Trial2d> = if whole {
-        vec![loaded.trial.clone()]
-    } else {
-        ranges.iter().map(|r| loaded.trial.slice_frames(r.clone())).collect::<Result<_, _>>()?
-    };
     let names = loaded.leg_markers.each_ref().map(String::as_str);
     let markers: Vec<LegMarkers> =
         trials.iter().map(|t| LegMarkers::from_trial_named(t, &names)).collect::<Result<_, _>>()?;

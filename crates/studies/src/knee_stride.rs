@@ -390,9 +390,11 @@ fn check_uniform(path: &Path, time_s: &[f64], lines: &[usize]) -> Result<(), Kne
 /// ([`gait_data::events::Stride::samples`], the closing heel strike's sample
 /// included) of the gap-filled trial, time from its first sample, moment
 /// extensor positive. `stride` counts the trial's heel-strike strides from
-/// 1; `None` takes the first one free of unfilled marker gaps. The inverse
-/// dynamics runs on the complete segment holding the stride
-/// ([`crate::trial::segment_of`]), the whole trial when no gap was left.
+/// 1 (the record's numbers for a part of a record,
+/// [`crate::trial::load_strides`]); `None` takes the first one free of
+/// unfilled marker gaps. The inverse dynamics runs on the complete segment
+/// holding the stride ([`crate::trial::segment_of`]), the whole trial (or
+/// part) when no gap was left.
 ///
 /// Returns the stride and the diagnostics of the strides left out for a gap.
 ///
@@ -417,13 +419,18 @@ pub fn knee_stride_from_trial(
     })?;
     let all = gait_data::events::strides(&events, gait_data::events::StrideBoundary::HeelStrike);
     let (kept, excluded) = usable_strides(loaded, &events);
+    // A part of a record numbers its strides as the record does.
+    let first = loaded.first_heel_strike_stride();
     let (number, chosen) = match stride {
         Some(k) => {
-            let s = *k.checked_sub(1).and_then(|i| all.get(i)).ok_or(
+            let s = *k.checked_sub(first).and_then(|i| all.get(i)).ok_or(
                 KneeStrideError::NoSuchStride {
                     path: loaded.path.clone(),
                     stride: k,
-                    available: all.len(),
+                    available: loaded
+                        .window
+                        .as_ref()
+                        .map_or(all.len(), |w| w.record_heel_strike_strides),
                 },
             )?;
             if !kept.contains(&s) {
@@ -441,7 +448,7 @@ pub fn knee_stride_from_trial(
                 strides: all.len(),
                 reasons: excluded.iter().map(|d| d.message.clone()).collect(),
             })?;
-            (all.iter().position(|a| *a == s).map_or(1, |i| i + 1), s)
+            (all.iter().position(|a| *a == s).map_or(first, |i| i + first), s)
         }
     };
     let segment = segment_of(loaded, &chosen)

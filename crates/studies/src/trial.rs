@@ -29,7 +29,10 @@ use std::path::{Path, PathBuf};
 use gait_data::c3d::markerset::{HeelSubstitute, HipSubstitute, MarkerSet, Role, RoleSource, Side};
 use gait_data::c3d::overground::{LegOptions, PhaseSource, PlateStance, read_leg};
 use gait_data::c3d::read_c3d;
-use gait_data::events::{EventConfig, GaitEvents, Stride, StrideBoundary, detect_events, strides};
+use gait_data::events::{
+    EventConfig, GaitEvent, GaitEventKind, GaitEvents, Stride, StrideBoundary, detect_events,
+    strides,
+};
 use gait_data::gaps::{GapPolicy, GapReport, fill_short_gaps};
 use gait_data::subject::MARKER_NAMES;
 use gait_data::table::Trial2d;
@@ -236,9 +239,50 @@ pub struct LoadedTrial {
     /// What reading the trial found worth reporting (a substitute marker, a
     /// fallback phase source): every study copies these into its report.
     pub diagnostics: Vec<Diagnostic>,
+    /// For a part of the record read on its own ([`load_strides`]): where it
+    /// sits in the record; `None` for the whole record ([`load`]).
+    pub window: Option<RecordWindow>,
+}
+
+/// Where a trial read by [`load_strides`] sits in its record: its first
+/// frame, and the record's gait events inside it, so that its strides keep
+/// the record's numbers and its frames the record's indices in messages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordWindow {
+    /// The record's index of the window's first frame.
+    pub first_frame: usize,
+    /// Frames of the whole record.
+    pub record_frames: usize,
+    /// The record's events that fall inside the window (window frames),
+    /// detected on the whole record's force plate.
+    pub events: GaitEvents,
+    /// Heel strikes of the record before the window.
+    pub heel_strikes_before: usize,
+    /// Toe offs of the record before the window.
+    pub toe_offs_before: usize,
+    /// Heel-strike strides of the whole record.
+    pub record_heel_strike_strides: usize,
 }
 
 impl LoadedTrial {
+    /// The record's index of frame 0 of [`LoadedTrial::trial`] (0 for the
+    /// whole record).
+    pub fn first_frame(&self) -> usize {
+        self.window.as_ref().map_or(0, |w| w.first_frame)
+    }
+
+    /// The record's number (from 1) of the first heel-strike stride of
+    /// [`gait_events`] (1 for the whole record).
+    pub fn first_heel_strike_stride(&self) -> usize {
+        1 + self.window.as_ref().map_or(0, |w| w.heel_strikes_before)
+    }
+
+    /// The record's number (from 1) of the first toe-off stride of
+    /// [`gait_events`] (1 for the whole record).
+    pub fn first_toe_off_stride(&self) -> usize {
+        1 + self.window.as_ref().map_or(0, |w| w.toe_offs_before)
+    }
+
     /// The leg's five marker names and the trunk marker's, when present:
     /// the markers whose gaps were filled and whose unfilled gaps count.
     pub fn used_markers(&self) -> Vec<&str> {
@@ -315,23 +359,39 @@ pub fn read_any_trial(path: &Path, body_mass_kg: f64) -> Result<Trial2d, StudyEr
 pub fn load(spec: &TrialSpec) -> Result<LoadedTrial, StudyError> {
     spec.validate()?;
     let path = spec.resolved_path();
-    let (mut trial, c3d, diagnostics, (side_label, leg_markers, trunk)) = if is_c3d(&path) {
+    if is_c3d(&path) {
         let (trial, leg, diagnostics, names) = load_c3d(spec, &path)?;
-        (trial, Some(leg), diagnostics, names)
-    } else {
-        if spec.marker_map.is_some()
-            || spec.hip_substitute.is_some()
-            || spec.heel_substitute.is_some()
-        {
-            return Err(StudyError::Option {
-                option: "--marker-map/--hip-substitute/--heel-substitute/--trunk-marker",
-                reason: format!("apply to C3D files only, not {}", path.display()),
-            });
-        }
-        let trial = read_any_trial(&path, spec.body_mass_kg)?;
-        let names = leg_marker_names(spec, &trial)?;
-        (trial, None, Vec::new(), names)
-    };
+        return finish_load(spec, path, trial, Some(leg), diagnostics, names, None);
+    }
+    refuse_c3d_options(spec, &path)?;
+    let trial = read_any_trial(&path, spec.body_mass_kg)?;
+    let names = leg_marker_names(spec, &trial)?;
+    finish_load(spec, path, trial, None, Vec::new(), names, None)
+}
+
+/// The C3D-only options are refused for another format.
+fn refuse_c3d_options(spec: &TrialSpec, path: &Path) -> Result<(), StudyError> {
+    if spec.marker_map.is_some() || spec.hip_substitute.is_some() || spec.heel_substitute.is_some()
+    {
+        return Err(StudyError::Option {
+            option: "--marker-map/--hip-substitute/--heel-substitute/--trunk-marker",
+            reason: format!("apply to C3D files only, not {}", path.display()),
+        });
+    }
+    Ok(())
+}
+
+/// The checks and the gap filling of [`load`] on a trial read, with its
+/// leg's names.
+fn finish_load(
+    spec: &TrialSpec,
+    path: PathBuf,
+    mut trial: Trial2d,
+    c3d: Option<C3dLeg>,
+    mut diagnostics: Vec<Diagnostic>,
+    (side_label, leg_markers, trunk): LegNames,
+    window: Option<RecordWindow>,
+) -> Result<LoadedTrial, StudyError> {
     let trunk_marker = trial.markers.contains_key(&trunk).then_some(trunk);
     let mut fill: Vec<&str> = leg_markers.iter().map(String::as_str).collect();
     if let Some(t) = &trunk_marker {
@@ -342,9 +402,244 @@ pub fn load(spec: &TrialSpec) -> Result<LoadedTrial, StudyError> {
     gait_data::plausibility::check_marker_coordinates(&trial, &fill)?;
     gait_data::plausibility::check_force_plate(&trial)?;
     let gaps = fill_short_gaps(&mut trial, &fill, &policy)?;
-    let mut diagnostics = diagnostics;
-    check_plausible(&trial, &leg_markers, &fill, &mut diagnostics)?;
-    Ok(LoadedTrial { trial, path, side_label, leg_markers, trunk_marker, gaps, c3d, diagnostics })
+    let first_frame = window.as_ref().map_or(0, |w| w.first_frame);
+    check_plausible(&trial, &leg_markers, &fill, first_frame, &mut diagnostics)?;
+    Ok(LoadedTrial {
+        trial,
+        path,
+        side_label,
+        leg_markers,
+        trunk_marker,
+        gaps,
+        c3d,
+        diagnostics,
+        window,
+    })
+}
+
+/// Time read on each side of a stride selected by [`load_strides`] (s), at
+/// least one stride's length: the record around a stride that its
+/// processing sees. The 6 Hz inverse-dynamics filter of the knee stride
+/// forgets the part's edges within it (a second-order Butterworth, run
+/// forward and back, decays as exp(-26 t/s)), the contact fit's 0.3 s
+/// filter lead-in and the next toe off of a toe-off stride lie inside it,
+/// and the not-a-knot spline that fills a short gap sees the same
+/// neighbours. What still depends on the frames read: the segments'
+/// inertias of the inverse dynamics (from their mean length, `leg2d`'s
+/// model) and the subject dimensions of the IK (medians over the frames).
+pub const STRIDE_WINDOW_MARGIN_S: f64 = 2.0;
+
+/// The heel-strike strides a study asked for ([`load_strides`]), each in
+/// the part of the record read around it.
+#[derive(Debug, Clone)]
+pub struct SelectedStrides {
+    /// The parts of the record read: each selected stride with
+    /// [`STRIDE_WINDOW_MARGIN_S`] on each side, overlapping parts merged;
+    /// each read, checked and gap-filled as [`load`] does the whole record,
+    /// with [`LoadedTrial::window`] set.
+    pub windows: Vec<LoadedTrial>,
+    /// The selected strides, in the record's order.
+    pub strides: Vec<SelectedStride>,
+    /// The record's gait events (record frames), from its whole force plate.
+    pub events: GaitEvents,
+    /// Frames of the whole record.
+    pub record_frames: usize,
+}
+
+/// One stride of [`SelectedStrides`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SelectedStride {
+    /// Its number among the record's heel-strike strides (from 1).
+    pub number: usize,
+    /// Index of its part in [`SelectedStrides::windows`].
+    pub window: usize,
+    /// The stride at the frames of its part.
+    pub stride: Stride,
+    /// The stride at the record's frames.
+    pub record_stride: Stride,
+}
+
+/// `e` moved by `-by` frames.
+fn shift_event(e: GaitEvent, by: usize) -> GaitEvent {
+    GaitEvent { index: e.index - by, ..e }
+}
+
+/// `s` moved by `-by` frames.
+fn shift_stride(s: Stride, by: usize) -> Stride {
+    Stride {
+        start: shift_event(s.start, by),
+        end: shift_event(s.end, by),
+        inner: s.inner.map(|e| shift_event(e, by)),
+    }
+}
+
+/// Reads only the heel-strike strides `numbers` (from 1, the record's
+/// numbering) of the trial of `spec`, each with [`STRIDE_WINDOW_MARGIN_S`]
+/// of record on each side, so that a trial of any length costs what its
+/// selected strides cost. A CSU or `.trc` file is first read without its
+/// markers ([`gait_data::readers::scan_trial2d`]: every row checked; the
+/// sampling rate and the force plate of the whole record checked, its
+/// events detected on the whole plate, [`gait_events`]), then only the
+/// selected parts' rows are read
+/// ([`gait_data::readers::read_trial2d_windows`]) and each part goes
+/// through the checks and the gap filling of [`load`] (the marker checks
+/// and warnings, then, cover the parts read). A C3D file or Winter's
+/// Appendix A trial is read whole.
+///
+/// # Errors
+/// The reader's and [`load`]'s errors; [`StudyError::Option`] naming
+/// `--strides` for an empty selection, a trial without force plate, a
+/// stride number the record does not have, or a stride left out for a
+/// marker gap (with the reason).
+///
+/// # Example
+/// ```
+/// use studies::trial::{TrialSpec, load_strides};
+/// let selected = load_strides(&TrialSpec::bundled(), &[2])?;
+/// let s = &selected.strides[0];
+/// assert_eq!(s.number, 2);
+/// let part = &selected.windows[s.window];
+/// assert_eq!(part.first_frame() + s.stride.start.index, s.record_stride.start.index);
+/// # Ok::<(), studies::StudyError>(())
+/// ```
+pub fn load_strides(spec: &TrialSpec, numbers: &[usize]) -> Result<SelectedStrides, StudyError> {
+    spec.validate()?;
+    let bad = |reason: String| StudyError::Option { option: "--strides", reason };
+    if numbers.is_empty() {
+        return Err(bad("names no stride".into()));
+    }
+    let no_plate = || bad("the trial has no force plate, so no strides to select".into());
+    let mut numbers = numbers.to_vec();
+    numbers.sort_unstable();
+    numbers.dedup();
+    let path = spec.resolved_path();
+    let winter =
+        path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("winter_A1"));
+    let record = if is_c3d(&path) || winter {
+        None
+    } else {
+        refuse_c3d_options(spec, &path)?;
+        gait_data::readers::scan_trial2d(&path, spec.body_mass_kg)?
+    };
+    let Some(record) = record else {
+        // Read whole: one part, the record.
+        let mut loaded = load(spec)?;
+        let events = gait_events(&loaded)?.ok_or_else(no_plate)?;
+        let n = loaded.trial.len();
+        let windows = [Range { start: 0, end: n }];
+        check_numbers(&events, &numbers, &bad)?;
+        loaded.window = Some(record_window(&events, 0..n, n));
+        return select(vec![loaded], &windows, events, n, &numbers, &bad);
+    };
+    gait_data::plausibility::check_sampling_rate(&record)?;
+    gait_data::plausibility::check_force_plate(&record)?;
+    let fp = record.force_plate.as_ref().ok_or_else(no_plate)?;
+    let events = detect_events(&path, &record.time_s, &fp.fy_n, &EventConfig::default_50n())?;
+    let all = check_numbers(&events, &numbers, &bad)?;
+    let n = record.len();
+    let rate = 1.0 / record.median_step_s()?;
+    let margin = ((STRIDE_WINDOW_MARGIN_S * rate).ceil() as usize).max(spec.max_gap_frames + 1);
+    let mut windows: Vec<Range<usize>> = Vec::new();
+    for &k in &numbers {
+        let w = all[k - 1].samples();
+        let m = margin.max(w.len());
+        let part = w.start.saturating_sub(m)..(w.end + m).min(n);
+        match windows.last_mut() {
+            Some(last) if part.start <= last.end => last.end = last.end.max(part.end),
+            _ => windows.push(part),
+        }
+    }
+    let trials = gait_data::readers::read_trial2d_windows(&path, spec.body_mass_kg, &windows)?;
+    let mut parts = Vec::with_capacity(trials.len());
+    for (w, trial) in windows.iter().zip(trials) {
+        if trial.time_s[..] != record.time_s[w.clone()] {
+            return Err(StudyError::Trial {
+                path: path.clone(),
+                reason: format!(
+                    "frames {}..{} read a second time differ from the first reading: the file changed while it was read",
+                    w.start, w.end
+                ),
+            });
+        }
+        let names = leg_marker_names(spec, &trial)?;
+        let window = record_window(&events, w.clone(), n);
+        parts.push(finish_load(spec, path.clone(), trial, None, Vec::new(), names, Some(window))?);
+    }
+    select(parts, &windows, events, n, &numbers, &bad)
+}
+
+/// The record's heel-strike strides, with every number of `numbers` one of
+/// them.
+fn check_numbers(
+    events: &GaitEvents,
+    numbers: &[usize],
+    bad: &dyn Fn(String) -> StudyError,
+) -> Result<Vec<Stride>, StudyError> {
+    let all = strides(events, StrideBoundary::HeelStrike);
+    if let Some(k) = numbers.iter().find(|&&k| k == 0 || k > all.len()) {
+        return Err(bad(format!(
+            "stride {k}: the trial has {} heel-strike strides (counted from 1)",
+            all.len()
+        )));
+    }
+    Ok(all)
+}
+
+/// Where the frames `w` sit in a record of `n` frames with `events`.
+fn record_window(events: &GaitEvents, w: Range<usize>, n: usize) -> RecordWindow {
+    let before = |kind: GaitEventKind| {
+        events.events.iter().filter(|e| e.kind == kind && e.index < w.start).count()
+    };
+    RecordWindow {
+        first_frame: w.start,
+        record_frames: n,
+        events: GaitEvents {
+            events: events
+                .events
+                .iter()
+                .filter(|e| w.contains(&e.index))
+                .map(|e| shift_event(*e, w.start))
+                .collect(),
+        },
+        heel_strikes_before: before(GaitEventKind::HeelStrike),
+        toe_offs_before: before(GaitEventKind::ToeOff),
+        record_heel_strike_strides: strides(events, StrideBoundary::HeelStrike).len(),
+    }
+}
+
+/// The selected strides in their parts, each kept by [`usable_strides`]
+/// (or the `--strides` error naming why it was left out).
+fn select(
+    parts: Vec<LoadedTrial>,
+    windows: &[Range<usize>],
+    events: GaitEvents,
+    record_frames: usize,
+    numbers: &[usize],
+    bad: &dyn Fn(String) -> StudyError,
+) -> Result<SelectedStrides, StudyError> {
+    let all = strides(&events, StrideBoundary::HeelStrike);
+    let mut chosen = Vec::with_capacity(numbers.len());
+    for &k in numbers {
+        let record_stride = all[k - 1];
+        let window = windows
+            .iter()
+            .position(|w| w.start <= record_stride.start.index && record_stride.end.index < w.end)
+            .ok_or_else(|| bad(format!("stride {k}: in no part of the record read")))?;
+        let part = &parts[window];
+        let stride = shift_stride(record_stride, windows[window].start);
+        let part_events =
+            gait_events(part)?.ok_or_else(|| bad(format!("stride {k}: no events")))?;
+        let (kept, excluded) = usable_strides(part, &part_events);
+        if !kept.contains(&stride) {
+            let why = excluded
+                .iter()
+                .find(|d| d.message.contains(&format!("stride {k} (")))
+                .map_or_else(|| "left out for a marker gap".to_owned(), |d| d.message.clone());
+            return Err(bad(format!("stride {k}: {why}")));
+        }
+        chosen.push(SelectedStride { number: k, window, stride, record_stride });
+    }
+    Ok(SelectedStrides { windows: parts, strides: chosen, events, record_frames })
 }
 
 /// Shortest run of frames a marker may keep exactly one position before it
@@ -361,6 +656,7 @@ fn check_plausible(
     trial: &Trial2d,
     leg: &[String; 5],
     used: &[&str],
+    first_frame: usize,
     diagnostics: &mut Vec<Diagnostic>,
 ) -> Result<(), StudyError> {
     use gait_data::plausibility as p;
@@ -376,9 +672,11 @@ fn check_plausible(
                 Severity::Warning,
                 "marker_frozen",
                 format!(
-                    "{}: marker {name} keeps exactly one position for {} frames ({a}..={b}, {:.3}-{:.3} s, file lines {}-{}): a marker lost by the tracker and held, or a copied value; its joint angles there are not measured",
+                    "{}: marker {name} keeps exactly one position for {} frames ({}..={}, {:.3}-{:.3} s, file lines {}-{}): a marker lost by the tracker and held, or a copied value; its joint angles there are not measured",
                     trial.source.display(),
                     run.len(),
+                    first_frame + a,
+                    first_frame + b,
                     trial.time_s[a],
                     trial.time_s[b],
                     trial.row_lines.get(a).copied().unwrap_or(0),
@@ -628,11 +926,15 @@ fn leg_marker_names(
 /// threshold, ±20 N hysteresis: [`EventConfig::default_50n`]); `None`
 /// without a force plate. A C3D trial's are those of its leg
 /// ([`C3dLeg::events`]: plate events on the plates, the file's events or
-/// the marker kinematics off them).
+/// the marker kinematics off them). A part of a record ([`load_strides`])
+/// has the record's events inside it ([`RecordWindow::events`]).
 ///
 /// # Errors
 /// [`gait_data::error::GaitDataError`] of [`detect_events`] (a NaN force).
 pub fn gait_events(loaded: &LoadedTrial) -> Result<Option<GaitEvents>, StudyError> {
+    if let Some(w) = &loaded.window {
+        return Ok(Some(w.events.clone()));
+    }
     if let Some(c3d) = &loaded.c3d {
         return Ok(Some(c3d.events.clone()));
     }
@@ -648,9 +950,10 @@ pub fn gait_events(loaded: &LoadedTrial) -> Result<Option<GaitEvents>, StudyErro
 /// The heel-strike strides of `events` that hold no unfilled marker frame
 /// (their closed windows, [`Stride::samples`]), and one
 /// [`Severity::Excluded`] diagnostic (`stride_excluded_gap`) per stride left
-/// out, naming the stride (1-based, in the order of all heel-strike
-/// strides), its times and frames, each unfilled gap inside it (marker,
-/// frames, times, file line) and why that gap was not filled.
+/// out, naming the stride (its number among the record's heel-strike
+/// strides, from 1), its times and frames (the record's), each unfilled gap
+/// inside it (marker, frames, times, file line) and why that gap was not
+/// filled.
 ///
 /// # Example
 /// ```
@@ -665,6 +968,7 @@ pub fn usable_strides(loaded: &LoadedTrial, events: &GaitEvents) -> (Vec<Stride>
     let mut kept = Vec::new();
     let mut diagnostics = Vec::new();
     let t = &loaded.trial.time_s;
+    let (first_number, off) = (loaded.first_heel_strike_stride(), loaded.first_frame());
     for (k, stride) in strides(events, StrideBoundary::HeelStrike).into_iter().enumerate() {
         let window = stride.samples();
         let inside: Vec<String> = loaded
@@ -678,8 +982,8 @@ pub fn usable_strides(loaded: &LoadedTrial, events: &GaitEvents) -> (Vec<Stride>
                     "marker {} missing for {} frames ({}..={}, {:.3}-{:.3} s, file line {}): {}",
                     u.gap.column,
                     u.gap.len,
-                    f.start,
-                    f.end - 1,
+                    off + f.start,
+                    off + f.end - 1,
                     t[f.start],
                     t[f.end - 1],
                     u.gap.line,
@@ -696,11 +1000,11 @@ pub fn usable_strides(loaded: &LoadedTrial, events: &GaitEvents) -> (Vec<Stride>
                 format!(
                     "{}: heel-strike stride {} ({:.3}-{:.3} s, frames {}..={}) left out: {}",
                     loaded.path.display(),
-                    k + 1,
+                    first_number + k,
                     stride.start.time_s,
                     stride.end.time_s,
-                    window.start,
-                    window.end - 1,
+                    off + window.start,
+                    off + window.end - 1,
                     inside.join("; ")
                 ),
             ));

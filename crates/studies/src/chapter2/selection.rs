@@ -111,56 +111,18 @@ pub(super) fn plan(loaded: &LoadedTrial) -> Result<Plan, StudyError> {
     Ok(Plan { ranges: segments, events, used, diagnostics })
 }
 
-/// The frame ranges and strides of a `--strides` selection: each selected
-/// heel-strike stride's closed window, adjacent windows merged.
-///
-/// # Errors
-/// [`StudyError::Option`] for an empty selection, a stride number the
-/// trial does not have, a stride left out for a gap (with the reason), or
-/// a trial without force plate.
-pub(super) fn select_strides(
-    events: Option<&gait_data::events::GaitEvents>,
-    used: &[Stride],
-    selection: &[usize],
-    diagnostics: &[Diagnostic],
-) -> Result<(Vec<Range<usize>>, Vec<Stride>), StudyError> {
-    let bad = |reason: String| StudyError::Option { option: "--strides", reason };
-    let Some(ev) = events else {
-        return Err(bad("the trial has no force plate, so no strides to select".into()));
-    };
-    if selection.is_empty() {
-        return Err(bad("names no stride".into()));
-    }
-    let all = strides(ev, StrideBoundary::HeelStrike);
-    let mut numbers = selection.to_vec();
-    numbers.sort_unstable();
-    numbers.dedup();
-    let mut chosen = Vec::with_capacity(numbers.len());
-    for &k in &numbers {
-        let Some(s) = k.checked_sub(1).and_then(|i| all.get(i)) else {
-            return Err(bad(format!(
-                "stride {k}: the trial has {} heel-strike strides (counted from 1)",
-                all.len()
-            )));
-        };
-        if !used.contains(s) {
-            let why = diagnostics
-                .iter()
-                .find(|d| d.message.contains(&format!("stride {k} (")))
-                .map_or_else(|| "left out for a marker gap".to_owned(), |d| d.message.clone());
-            return Err(bad(format!("stride {k}: {why}")));
-        }
-        chosen.push(*s);
-    }
+/// The frame ranges of the strides of a `--strides` selection: each
+/// stride's closed window, adjacent windows merged.
+pub(super) fn select_strides(chosen: &[Stride]) -> Vec<Range<usize>> {
     let mut ranges: Vec<Range<usize>> = Vec::new();
-    for s in &chosen {
+    for s in chosen {
         let w = s.samples();
         match ranges.last_mut() {
             Some(last) if w.start < last.end => last.end = last.end.max(w.end),
             _ => ranges.push(w),
         }
     }
-    Ok((ranges, chosen))
+    ranges
 }
 
 /// `--decimation N` must leave [`MIN_DECIMATED_SAMPLES_PER_STRIDE`]

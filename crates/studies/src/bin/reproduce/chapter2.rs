@@ -34,9 +34,7 @@ fn parse_args(args: &[String]) -> Result<Config, Box<dyn Error>> {
             }
             "--strides" => {
                 let v = it.next().ok_or("`--strides` needs a value")?;
-                config.strides = Some(parse_stride_list(v).ok_or_else(|| {
-                    format!("--strides: `{v}` is not a list of stride numbers like 1-3,7")
-                })?);
+                config.strides = Some(crate::parse_stride_list(v)?);
             }
             "-h" | "--help" => return Err(Box::new(crate::Help(USAGE))),
             other => return Err(format!("chapter2: unknown argument `{other}`; {USAGE}").into()),
@@ -44,25 +42,6 @@ fn parse_args(args: &[String]) -> Result<Config, Box<dyn Error>> {
     }
     config.trial = trial.spec()?;
     Ok(config)
-}
-
-/// `1-3,7` as `[1, 2, 3, 7]`: numbers and inclusive ranges, comma-separated.
-fn parse_stride_list(text: &str) -> Option<Vec<usize>> {
-    let mut out = Vec::new();
-    for part in text.split(',') {
-        let part = part.trim();
-        match part.split_once('-') {
-            Some((a, b)) => {
-                let (a, b): (usize, usize) = (a.trim().parse().ok()?, b.trim().parse().ok()?);
-                if a > b || b - a > 10_000_000 {
-                    return None;
-                }
-                out.extend(a..=b);
-            }
-            None => out.push(part.parse().ok()?),
-        }
-    }
-    Some(out)
 }
 
 pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {

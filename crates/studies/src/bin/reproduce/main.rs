@@ -167,6 +167,31 @@ pub(crate) fn input_files(
     out
 }
 
+/// The value of `--strides`: `1-3,7` as `[1, 2, 3, 7]` (numbers and
+/// inclusive ranges, comma-separated).
+///
+/// # Errors
+/// The usage message naming `--strides` and the value.
+pub(crate) fn parse_stride_list(text: &str) -> Result<Vec<usize>, String> {
+    let bad = || format!("--strides: `{text}` is not a list of stride numbers like 1-3,7");
+    let mut out = Vec::new();
+    for part in text.split(',') {
+        let part = part.trim();
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b): (usize, usize) =
+                    (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+                if a > b || b - a > 10_000_000 {
+                    return Err(bad());
+                }
+                out.extend(a..=b);
+            }
+            None => out.push(part.parse().map_err(|_| bad())?),
+        }
+    }
+    Ok(out)
+}
+
 /// The trial options every chapter shares: `--input FILE --mass KG`
 /// (both, or neither for the bundled trial), `--side R|L`,
 /// `--markers GTRO,LEK,LM,HEE,MT5[,SHO]` and `--max-gap N`; for a C3D
