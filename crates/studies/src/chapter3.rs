@@ -57,11 +57,13 @@ use crate::trial::{TrialSpec, load};
 use crate::{Diagnostic, Severity, StudyError};
 
 mod files;
+mod strides;
 mod summary;
 mod table;
 
 use summary::summarize;
 
+pub use strides::{StrideOut, StridesConfig, StridesReport, StridesSummary, run_strides};
 pub use summary::{
     BasicTableIv, BasicTrialSummary, BboBasic, BboComplex, BboSettingsSummary, ComplexAtOptimum,
     ComplexTableIv, ComplexTrialSummary, DesignSummary, GeneralizedTableV1, PolishedSummary,
@@ -350,7 +352,21 @@ fn check_charge(name: &str, sim: &StrideSimulation, out: &mut Vec<Diagnostic>) {
 /// and the actuator's or optimizer's errors of a BBO optimum.
 pub fn run(config: &Config) -> Result<Report, StudyError> {
     let wall = Instant::now();
-    let (stride, mut diagnostics) = load_stride(&config.stride)?;
+    let (stride, diagnostics) = load_stride(&config.stride)?;
+    run_on_stride(stride, diagnostics, config, wall)
+}
+
+/// [`run`] on a knee stride already read (`config.stride` is not read),
+/// with the diagnostics of reading it; `wall` is when the run started.
+///
+/// # Errors
+/// As [`run`], but the stride's reader errors.
+pub fn run_on_stride(
+    stride: KneeStride,
+    mut diagnostics: Vec<Diagnostic>,
+    config: &Config,
+    wall: Instant,
+) -> Result<Report, StudyError> {
     crate::diagnostic::print_all("chapter3", &diagnostics);
     eprintln!("chapter3: input {}", stride.source);
     let report_ref = stride.reference(REPORT_SUBSTEPS)?;

@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 mod csv;
 mod svg;
 
-pub use csv::CsvTable;
+pub use csv::{CsvRows, CsvTable};
 use svg::escape;
 pub use svg::{Figure, LinePlot, Series};
 

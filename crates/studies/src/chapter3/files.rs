@@ -11,9 +11,10 @@ use super::Report;
 use crate::StudyError;
 use crate::report::{CsvTable, Figure, LinePlot};
 
-fn write_simulation(dir: &Path, name: &str, sim: &StrideSimulation) -> Result<(), StudyError> {
+/// A simulation's time series as a table (one row per RK4 step).
+pub(super) fn simulation_table(sim: &StrideSimulation) -> Result<CsvTable, StudyError> {
     let r = &sim.record;
-    CsvTable::new()
+    Ok(CsvTable::new()
         .column("time_s", &r.time_s)?
         .column("knee_angle_ref_rad", &r.knee_angle_ref_rad)?
         .column("knee_angle_rad", &r.knee_angle_rad)?
@@ -39,8 +40,11 @@ fn write_simulation(dir: &Path, name: &str, sim: &StrideSimulation) -> Result<()
         .column("energy_armature_J", &r.energy_armature_j)?
         .column("energy_friction_J", &r.energy_friction_j)?
         .column("energy_capacitor_J", &r.energy_capacitor_j)?
-        .column("screw_efficiency", &r.screw_efficiency)?
-        .write(&dir.join(format!("{name}.csv")))?;
+        .column("screw_efficiency", &r.screw_efficiency)?)
+}
+
+fn write_simulation(dir: &Path, name: &str, sim: &StrideSimulation) -> Result<(), StudyError> {
+    simulation_table(sim)?.write(&dir.join(format!("{name}.csv")))?;
     Ok(())
 }
 
@@ -128,18 +132,77 @@ fn write_figures(
     Ok(())
 }
 
-fn write_history(dir: &Path, name: &str, result: &OptimizationResult) -> Result<(), StudyError> {
+/// A BBO run's history as a table (one row per generation).
+pub(super) fn history_table(result: &OptimizationResult) -> Result<CsvTable, StudyError> {
     let g: Vec<f64> = result.history.iter().map(|h| h.generation as f64).collect();
     let best: Vec<f64> = result.history.iter().map(|h| h.best_cost).collect();
     let mean: Vec<f64> = result.history.iter().map(|h| h.mean_cost).collect();
     let infeasible: Vec<f64> = result.history.iter().map(|h| h.infeasible as f64).collect();
-    CsvTable::new()
+    Ok(CsvTable::new()
         .column("generation", &g)?
         .column("best_cost_C", &best)?
         .column("mean_finite_cost_C", &mean)?
-        .column("infeasible_count", &infeasible)?
-        .write(&dir.join(format!("{name}_history.csv")))?;
+        .column("infeasible_count", &infeasible)?)
+}
+
+fn write_history(dir: &Path, name: &str, result: &OptimizationResult) -> Result<(), StudyError> {
+    history_table(result)?.write(&dir.join(format!("{name}_history.csv")))?;
     Ok(())
+}
+
+impl Report {
+    /// Every simulation the run reports, by the name of its CSV file
+    /// (`<name>.csv` of [`Report::write`]): the thesis designs that are
+    /// feasible on the stride, the BBO optima and their polishes.
+    pub(super) fn simulations(&self) -> Vec<(String, &StrideSimulation)> {
+        let r = &self.runs;
+        let mut out = Vec::new();
+        for (name, sim) in [
+            ("basic_table_iv", &r.basic_iv),
+            ("complex_table_iv", &r.complex_iv),
+            ("generalized_table_v_trial1", &r.gen_v1),
+        ] {
+            if let Ok(s) = sim {
+                out.push((name.to_owned(), s));
+            }
+        }
+        out.push(("bbo_basic_best".to_owned(), &r.basic_best_sim));
+        if let Ok(s) = &r.complex_opt {
+            out.push(("complex_at_bbo_basic".to_owned(), s));
+        }
+        for (k, t) in r.gen_trials.iter().enumerate() {
+            let name = format!("bbo_generalized_trial{}", k + 1);
+            out.push((format!("{name}_polished"), &t.polished_sim));
+            out.push((name, &t.sim));
+        }
+        for (k, (t, _)) in r.complex_trials.iter().enumerate() {
+            let name = format!("bbo_complex_trial{}", k + 1);
+            out.push((name.clone(), &t.sim));
+            out.push((format!("{name}_polished"), &t.polished_sim));
+        }
+        out
+    }
+
+    /// Every BBO history the run reports, by the name of its CSV file
+    /// (`<name>_history.csv`): each trial's, and the best basic trial's as
+    /// `bbo_basic`.
+    pub(super) fn histories(&self) -> Vec<(String, &OptimizationResult)> {
+        let r = &self.runs;
+        let mut out: Vec<(String, &OptimizationResult)> = r
+            .basic_trials
+            .iter()
+            .enumerate()
+            .map(|(k, (t, _))| (format!("bbo_basic_trial{}", k + 1), &t.run))
+            .collect();
+        out.push(("bbo_basic".to_owned(), &r.basic_trials[r.best_basic].0.run));
+        for (k, t) in r.gen_trials.iter().enumerate() {
+            out.push((format!("bbo_generalized_trial{}", k + 1), &t.run));
+        }
+        for (k, (t, _)) in r.complex_trials.iter().enumerate() {
+            out.push((format!("bbo_complex_trial{}", k + 1), &t.run));
+        }
+        out
+    }
 }
 
 impl Report {
@@ -152,13 +215,18 @@ impl Report {
     /// [`crate::report::ReportError`] naming the file.
     pub fn write(&self, dir: &Path) -> Result<PathBuf, StudyError> {
         let r = &self.runs;
+        for (name, sim) in self.simulations() {
+            write_simulation(dir, &name, sim)?;
+        }
+        for (name, run) in self.histories() {
+            write_history(dir, &name, run)?;
+        }
         for (name, sim, numbers) in [
             ("basic_table_iv", &r.basic_iv, ["17", "18", "21b", "22b", "23b"]),
             ("complex_table_iv", &r.complex_iv, ["19", "20", "21", "22", "23"]),
             ("generalized_table_v_trial1", &r.gen_v1, ["25", "26", "27", "28", "29"]),
         ] {
             if let Ok(s) = sim {
-                write_simulation(dir, name, s)?;
                 write_figures(dir, name, name, numbers, s)?;
             }
         }
@@ -167,14 +235,11 @@ impl Report {
             "generation",
             "cost -(q_final - q_initial) (C)",
         );
-        for (k, (trial, _)) in r.basic_trials.iter().enumerate() {
-            write_history(dir, &format!("bbo_basic_trial{}", k + 1), &trial.run)?;
+        for (trial, _) in &r.basic_trials {
             let (g, c) = convergence(&trial.run);
             basic_convergence = basic_convergence.series(&format!("seed {}", trial.seed), &g, &c);
         }
         basic_convergence.write(&dir.join("fig16_bbo_basic_convergence.svg"))?;
-        write_history(dir, "bbo_basic", &r.basic_trials[r.best_basic].0.run)?;
-        write_simulation(dir, "bbo_basic_best", &r.basic_best_sim)?;
         write_figures(
             dir,
             "bbo_basic_best",
@@ -183,7 +248,6 @@ impl Report {
             &r.basic_best_sim,
         )?;
         if let Ok(s) = &r.complex_opt {
-            write_simulation(dir, "complex_at_bbo_basic", s)?;
             write_figures(
                 dir,
                 "complex_at_bbo_basic",
@@ -198,14 +262,10 @@ impl Report {
             "cost -(q_final - q_initial) (C)",
         );
         for (k, t) in r.gen_trials.iter().enumerate() {
-            let name = format!("bbo_generalized_trial{}", k + 1);
-            write_history(dir, &name, &t.run)?;
-            write_simulation(dir, &format!("{name}_polished"), &t.polished_sim)?;
-            write_simulation(dir, &name, &t.sim)?;
             if k == 0 {
                 write_figures(
                     dir,
-                    &name,
+                    &format!("bbo_generalized_trial{}", k + 1),
                     "BBO generalized trial 1",
                     ["25o", "26o", "27o", "28o", "29o"],
                     &t.sim,
@@ -220,11 +280,7 @@ impl Report {
             "generation",
             "cost -(q_final - q_initial) (C)",
         );
-        for (k, (t, _)) in r.complex_trials.iter().enumerate() {
-            let name = format!("bbo_complex_trial{}", k + 1);
-            write_history(dir, &name, &t.run)?;
-            write_simulation(dir, &name, &t.sim)?;
-            write_simulation(dir, &format!("{name}_polished"), &t.polished_sim)?;
+        for (t, _) in &r.complex_trials {
             let (g, c) = convergence(&t.run);
             complex_convergence = complex_convergence.series(&format!("seed {}", t.seed), &g, &c);
         }
