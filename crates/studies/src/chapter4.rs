@@ -3,8 +3,11 @@
 //! Figures 30-38; `docs/chapter4.md`).
 //!
 //! [`run`] fits, [`Report::write`] writes `table_ix.csv` / `.md`,
-//! `summary.json` (the serialization of [`Report::summary`]), per fit a CSV
-//! of time series and SVG figures under `fits/`, and `index.html` pages.
+//! `summary.json` (the serialization of [`Report::summary`]), every fit's
+//! time series and convergence in one CSV per kind (`fit_curves.csv`,
+//! `fit_convergence.csv`), SVG figures per fit under `fits/` (the first
+//! [`MAX_FIT_FIGURES`]), and `index.html` pages. [`Config::strides`] fits
+//! only the strides asked for, reading only the record around them.
 //!
 //! With [`Config::trial`] `None` the study runs on the thesis' datasets: the
 //! bundled CSU trial and, when `REGEN_LEG_DATA_DIR` names the shared data,
@@ -40,7 +43,7 @@ use contact::filter::DerivativeFilter;
 use serde::{Deserialize, Serialize};
 
 use crate::events::{EVENT_LEVEL_N, grf_events};
-use crate::report::{write_atomic, write_index_html};
+use crate::report::{CsvRows, write_atomic, write_index_html};
 use crate::trial::TrialSpec;
 use crate::{Diagnostic, StudyError};
 
@@ -86,13 +89,26 @@ pub struct Config {
     /// in the thesis' unpublished frame) instead of Table VIII's width
     /// placed from 1 cm below the stride's lowest point.
     pub printed_threshold_range: bool,
+    /// Heel-strike strides of [`Config::trial`] to fit (from 1, the
+    /// record's numbers; `--strides`); `None` fits every stride. Only the
+    /// record around them is read ([`crate::trial::load_strides`]); each
+    /// part goes through the IK pipeline on its own, so the subject
+    /// dimensions are those of the parts read. Each selected stride is
+    /// fitted as its HS-HS window and as the TO-TO window that starts at its
+    /// toe off.
+    pub strides: Option<Vec<usize>>,
 }
 
 impl Default for Config {
     fn default() -> Self {
-        Self { trial: None, seeds: DEFAULT_SEEDS, printed_threshold_range: false }
+        Self { trial: None, seeds: DEFAULT_SEEDS, printed_threshold_range: false, strides: None }
     }
 }
+
+/// Most fits whose SVG figures are drawn (under `fits/`), in the order of
+/// the fits: every fit's time series is in `fit_curves.csv` and
+/// `fit_convergence.csv` whatever their number.
+pub const MAX_FIT_FIGURES: usize = 50;
 
 /// A Chapter IV run: the summary and the time series behind each fit's files.
 #[derive(Debug, Clone)]
@@ -111,6 +127,14 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
     let started = Instant::now();
     if config.seeds == 0 {
         return Err(StudyError::Option { option: "--seeds", reason: "must be at least 1".into() });
+    }
+    if config.strides.is_some() && config.trial.is_none() {
+        return Err(StudyError::Option {
+            option: "--strides",
+            reason:
+                "selects strides of a trial (--input FILE); the thesis' datasets are fitted whole"
+                    .into(),
+        });
     }
     let (datasets, skipped) = load_datasets(config)?;
     for s in &skipped {
@@ -139,6 +163,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
             ds.belt_surface_velocity_m_per_s
         );
         dataset_out.push(DatasetOut {
+            frames: ds.numbers.frames,
             name: ds.name.clone(),
             source: ds.source.clone(),
             kinematics: ds.kinematics.clone(),
@@ -153,8 +178,15 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
             toe_offs_s: to.iter().map(|c| c.time_s).collect(),
         });
         for (window, events) in [("TO-TO", &to), ("HS-HS", &hs)] {
+            let first = match window {
+                "TO-TO" => ds.numbers.first_toe_off,
+                _ => ds.numbers.first_heel_strike,
+            };
             for (k, pair) in events.windows(2).enumerate() {
-                let s = StrideSpec { window, stride: k + 1, start: pair[0], end: pair[1] };
+                let s = StrideSpec { window, stride: first + k, start: pair[0], end: pair[1] };
+                if !ds.numbers.wanted(&s) {
+                    continue;
+                }
                 if let Some(d) = missing_sample(ds, &s) {
                     diagnostics.push(d);
                     continue;
@@ -165,6 +197,16 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
                 curves.push(c);
             }
         }
+    }
+    if fits.len() > MAX_FIT_FIGURES {
+        diagnostics.push(Diagnostic::new(
+            crate::Severity::Note,
+            "fit_figures_limited",
+            format!(
+                "{} fits: the SVG figures under fits/ are drawn for the first {MAX_FIT_FIGURES}; fit_curves.csv and fit_convergence.csv hold every fit (--strides fits chosen strides only)",
+                fits.len()
+            ),
+        ));
     }
     if fits.is_empty() {
         return Err(StudyError::Trial {
@@ -226,9 +268,12 @@ impl Report {
     }
 
     /// Writes every output under `dir`: `table_ix.csv` / `.md`,
-    /// `summary.json`, `fits/` (emptied first, so that no stale fit of an
-    /// earlier run is left beside this run's) with one CSV and SVG figures
-    /// per fit, and `index.html` in both folders.
+    /// `summary.json`, every fit's time series in `fit_curves.csv` and its
+    /// PSO convergence in `fit_convergence.csv` (one row per sample or
+    /// generation, led by the fit's id, dataset, window and stride), the
+    /// SVG figures of the first [`MAX_FIT_FIGURES`] fits under `fits/`
+    /// (emptied first, so that no stale figure of an earlier run is left
+    /// beside this run's), and `index.html` in both folders.
     ///
     /// # Errors
     /// [`StudyError::Report`] when a file cannot be written.
@@ -239,8 +284,28 @@ impl Report {
             std::fs::remove_dir_all(&fits_dir).map_err(io)?;
         }
         std::fs::create_dir_all(&fits_dir).map_err(io)?;
-        for c in &self.curves {
-            c.write(&fits_dir)?;
+        let labels = ["fit", "dataset", "window", "stride"];
+        let mut files: Option<(CsvRows, CsvRows)> = None;
+        for (k, c) in self.curves.iter().enumerate() {
+            let (curves, convergence) = (c.table()?, c.convergence_table()?);
+            let (curves_csv, convergence_csv) = match &mut files {
+                Some(f) => f,
+                None => files.insert((
+                    CsvRows::create_like(&dir.join("fit_curves.csv"), &labels, &curves)?,
+                    CsvRows::create_like(&dir.join("fit_convergence.csv"), &labels, &convergence)?,
+                )),
+            };
+            let stride = c.stride.to_string();
+            let lead = [c.id.as_str(), c.dataset.as_str(), c.window, stride.as_str()];
+            curves_csv.append(&lead, &curves)?;
+            convergence_csv.append(&lead, &convergence)?;
+            if k < MAX_FIT_FIGURES {
+                c.write_figures(&fits_dir)?;
+            }
+        }
+        if let Some((a, b)) = files {
+            a.finish()?;
+            b.finish()?;
         }
         let (table, csv) = self.table_ix();
         write_atomic(&dir.join("table_ix.csv"), csv.as_bytes())?;

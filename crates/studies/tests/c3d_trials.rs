@@ -127,7 +127,7 @@ fn chapter4_on_gait_pig_fits_the_clean_plate_stance() {
     let config = studies::chapter4::Config {
         trial: Some(spec(path, true, true)),
         seeds: 1,
-        printed_threshold_range: false,
+        ..studies::chapter4::Config::default()
     };
     let report = studies::chapter4::run(&config).expect("chapter 4 runs");
     let s = &report.summary;

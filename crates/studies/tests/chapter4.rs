@@ -11,7 +11,12 @@ use studies::chapter4::{Config, run};
 use studies::trial::TrialSpec;
 
 fn bundled(printed_threshold_range: bool) -> studies::chapter4::Report {
-    let config = Config { trial: Some(TrialSpec::bundled()), seeds: 1, printed_threshold_range };
+    let config = Config {
+        trial: Some(TrialSpec::bundled()),
+        seeds: 1,
+        printed_threshold_range,
+        strides: None,
+    };
     run(&config).expect("chapter 4 runs on the bundled trial")
 }
 
@@ -51,7 +56,9 @@ fn every_stride_of_the_trial_is_fitted_and_the_model_touches_the_ground() {
         "table_ix.md",
         "index.html",
         "fits/index.html",
-        "fits/rawdata_toto1.csv",
+        "fits/rawdata_toto1_vertical.svg",
+        "fit_curves.csv",
+        "fit_convergence.csv",
     ] {
         assert!(dir.join(file).is_file(), "{file} not written");
     }
@@ -84,7 +91,7 @@ fn a_fit_that_never_touches_the_ground_is_flagged() {
 fn a_23_frame_hip_gap_leaves_out_only_its_stride() {
     let path = common::trial_with_hip_gap("ch4", &[(60, 83)]);
     let trial = common::bundled_subject_right_leg(&path);
-    let report = run(&Config { trial: Some(trial), seeds: 1, printed_threshold_range: false })
+    let report = run(&Config { trial: Some(trial), seeds: 1, ..Config::default() })
         .expect("a gap in one stride does not stop the trial");
     std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
     let s = &report.summary;

@@ -37,6 +37,42 @@ pub(super) struct Dataset {
     gaps: Vec<(String, std::ops::Range<usize>, String)>,
     /// What reading the trial reported (substitute markers), for the report.
     pub(super) trial_diagnostics: Vec<Diagnostic>,
+    /// Which of its strides are fitted, and their numbers.
+    pub(super) numbers: StrideNumbers,
+}
+
+/// How a dataset's strides are numbered and which are fitted: all of a
+/// whole record, numbered from 1; or those of a `--strides` selection in a
+/// part of the record, with the record's numbers.
+#[derive(Debug, Clone)]
+pub(super) struct StrideNumbers {
+    /// The record's number of the first toe-off stride of the dataset.
+    pub(super) first_toe_off: usize,
+    /// The record's number of the first heel-strike stride of the dataset.
+    pub(super) first_heel_strike: usize,
+    /// The heel-strike strides selected (number, start and end time, s);
+    /// `None`: every stride.
+    selected: Option<Vec<(usize, f64, f64)>>,
+    /// The record's frames of the part read (`None`: the whole record).
+    pub(super) frames: Option<[usize; 2]>,
+}
+
+impl StrideNumbers {
+    /// Every stride of a whole record.
+    pub(super) fn all() -> Self {
+        Self { first_toe_off: 1, first_heel_strike: 1, selected: None, frames: None }
+    }
+
+    /// Whether the stride is fitted: with a selection, a selected
+    /// heel-strike stride's HS-HS window, and the TO-TO window that starts
+    /// at its toe off.
+    pub(super) fn wanted(&self, s: &StrideSpec) -> bool {
+        let Some(selected) = &self.selected else { return true };
+        match s.window {
+            "HS-HS" => selected.iter().any(|(k, _, _)| *k == s.stride),
+            _ => selected.iter().any(|(_, a, b)| *a < s.start.time_s && s.start.time_s < *b),
+        }
+    }
 }
 
 /// Which stride of a dataset.
@@ -140,55 +176,42 @@ pub fn is_treadmill(path: &Path) -> bool {
 pub(super) fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String>), StudyError> {
     let mut skipped = Vec::new();
     if let Some(spec) = &config.trial {
-        let loaded = crate::trial::load(spec)?;
-        let name = loaded
-            .path
-            .file_stem()
-            .map_or_else(|| "input".to_owned(), |s| s.to_string_lossy().into_owned());
-        let treadmill = is_treadmill(&loaded.path);
-        let heel_toe = (loaded.leg_markers[3].as_str(), loaded.leg_markers[4].as_str());
-        let mut markers =
-            dataset_from_trial(&format!("{name}-markers"), &loaded.trial, treadmill, heel_toe)?;
-        markers.labelled_events = match &loaded.c3d {
-            // A C3D leg: plate events on the plates, the file's or the
-            // markers' events off them; strides whose GRF is unknown
-            // anywhere (a stance off the plates) are left out as holding a
-            // missing sample, so the fits are on clean plate stances.
-            Some(c3d) => Some(c3d.events.clone()),
-            None => labelled_events(&loaded.trial)?,
-        };
-        markers.trial_diagnostics = loaded.diagnostics.clone();
-        let ik = if loaded.is_complete() {
-            with_ik_kinematics(&markers, &name, &crate::pipeline::robot_reference_of(&loaded)?)?
-        } else {
-            // Unfilled marker gaps: the pipeline on each complete segment.
-            let (series, longest) =
-                crate::pipeline::segmented_foot_kinematics(&loaded, MIN_SEGMENT_FRAMES)?;
-            let [hz, tz, hvx, tvx] = series;
-            let reference = crate::pipeline::RobotReference {
-                heel_z_m: hz,
-                toe_z_m: tz,
-                heel_vx_m_per_s: hvx,
-                toe_vx_m_per_s: tvx,
-                reference: gait_data::alignment::ReferenceTrajectories {
-                    time_s: markers.time_s.clone(),
-                    ..longest.reference.clone()
-                },
-                ..longest
+        let Some(numbers) = &config.strides else {
+            let loaded = crate::trial::load(spec)?;
+            let labelled = match &loaded.c3d {
+                // A C3D leg: plate events on the plates, the file's or the
+                // markers' events off them; strides whose GRF is unknown
+                // anywhere (a stance off the plates) are left out as holding a
+                // missing sample, so the fits are on clean plate stances.
+                Some(c3d) => Some(c3d.events.clone()),
+                None => labelled_events(&loaded.trial)?,
             };
-            let mut ik = with_ik_kinematics(&markers, &name, &reference)?;
-            ik.gaps = loaded
-                .gaps
-                .unfilled
-                .iter()
-                .map(|u| (u.gap.column.clone(), u.frames(), u.reason.to_string()))
-                .collect();
-            ik.kinematics.push_str(
-                "; unfilled marker gaps: IK on each complete marker segment separately (IK RMS of the longest)",
-            );
-            ik
+            let (ik, markers) = trial_datasets(&loaded, labelled)?;
+            return Ok((vec![ik, markers], skipped));
         };
-        return Ok((vec![ik, markers], skipped));
+        let selected = crate::trial::load_strides(spec, numbers)?;
+        let mut out = Vec::with_capacity(2 * selected.windows.len());
+        for (w, part) in selected.windows.iter().enumerate() {
+            let numbers = StrideNumbers {
+                first_toe_off: part.first_toe_off_stride(),
+                first_heel_strike: part.first_heel_strike_stride(),
+                selected: Some(
+                    selected
+                        .strides
+                        .iter()
+                        .filter(|s| s.window == w)
+                        .map(|s| (s.number, s.stride.start.time_s, s.stride.end.time_s))
+                        .collect(),
+                ),
+                frames: Some([part.first_frame(), part.first_frame() + part.trial.len()]),
+            };
+            // The record's events, detected on its whole force plate.
+            let (mut ik, mut markers) = trial_datasets(part, crate::trial::gait_events(part)?)?;
+            ik.numbers = numbers.clone();
+            markers.numbers = numbers;
+            out.extend([ik, markers]);
+        }
+        return Ok((out, skipped));
     }
     let spec = TrialSpec::bundled();
     let bundled = spec.resolved_path();
@@ -255,6 +278,56 @@ pub(super) fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String
         }
     }
     Ok((datasets, skipped))
+}
+
+/// The two datasets of a user's trial: heel and toe from the IK pipeline
+/// (on each complete marker segment when gaps were left unfilled), and the
+/// measured heel and toe markers; `labelled` events replace the GRF events.
+fn trial_datasets(
+    loaded: &crate::trial::LoadedTrial,
+    labelled: Option<GaitEvents>,
+) -> Result<(Dataset, Dataset), StudyError> {
+    let name = loaded
+        .path
+        .file_stem()
+        .map_or_else(|| "input".to_owned(), |s| s.to_string_lossy().into_owned());
+    let treadmill = is_treadmill(&loaded.path);
+    let heel_toe = (loaded.leg_markers[3].as_str(), loaded.leg_markers[4].as_str());
+    let mut markers =
+        dataset_from_trial(&format!("{name}-markers"), &loaded.trial, treadmill, heel_toe)?;
+    markers.labelled_events = labelled;
+    markers.trial_diagnostics = loaded.diagnostics.clone();
+    let ik = if loaded.is_complete() {
+        with_ik_kinematics(&markers, &name, &crate::pipeline::robot_reference_of(loaded)?)?
+    } else {
+        // Unfilled marker gaps: the pipeline on each complete segment.
+        let (series, longest) =
+            crate::pipeline::segmented_foot_kinematics(loaded, MIN_SEGMENT_FRAMES)?;
+        let [hz, tz, hvx, tvx] = series;
+        let reference = crate::pipeline::RobotReference {
+            heel_z_m: hz,
+            toe_z_m: tz,
+            heel_vx_m_per_s: hvx,
+            toe_vx_m_per_s: tvx,
+            reference: gait_data::alignment::ReferenceTrajectories {
+                time_s: markers.time_s.clone(),
+                ..longest.reference.clone()
+            },
+            ..longest
+        };
+        let mut ik = with_ik_kinematics(&markers, &name, &reference)?;
+        ik.gaps = loaded
+            .gaps
+            .unfilled
+            .iter()
+            .map(|u| (u.gap.column.clone(), u.frames(), u.reason.to_string()))
+            .collect();
+        ik.kinematics.push_str(
+            "; unfilled marker gaps: IK on each complete marker segment separately (IK RMS of the longest)",
+        );
+        ik
+    };
+    Ok((ik, markers))
 }
 
 /// Heel and toe from the thesis pipeline ([`crate::pipeline`]): subject
@@ -401,6 +474,7 @@ fn dataset_from_trial(
         labelled_events: None,
         gaps: Vec::new(),
         trial_diagnostics: Vec::new(),
+        numbers: StrideNumbers::all(),
     })
 }
 

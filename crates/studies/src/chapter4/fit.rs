@@ -22,7 +22,10 @@ use crate::{Diagnostic, Severity, StudyError};
 /// Time series of one fit, for its CSV and figures.
 #[derive(Debug, Clone)]
 pub(super) struct FitCurves {
-    id: String,
+    pub(super) id: String,
+    pub(super) dataset: String,
+    pub(super) window: &'static str,
+    pub(super) stride: usize,
     time_s: Vec<f64>,
     measured: Vec<f64>,
     measured_horizontal: Vec<f64>,
@@ -207,6 +210,9 @@ pub(super) fn fit_stride(
     };
     let curves = FitCurves {
         id,
+        dataset: ds.name.clone(),
+        window: s.window,
+        stride: s.stride,
         time_s: t.to_vec(),
         measured,
         measured_horizontal: measured_h,
@@ -223,11 +229,11 @@ pub(super) fn fit_stride(
 }
 
 impl FitCurves {
-    /// The fit's CSV of time series and its SVG figures (Figs. 31-38).
-    pub(super) fn write(&self, fits_dir: &Path) -> Result<(), StudyError> {
-        let (id, t) = (&self.id, &self.time_s);
+    /// The fit's time series (one row per stride sample).
+    pub(super) fn table(&self) -> Result<CsvTable, StudyError> {
+        let t = &self.time_s;
         let (fit, pol, ini) = (&self.fit, &self.polished, &self.initial);
-        CsvTable::new()
+        Ok(CsvTable::new()
             .column("time_s", t)?
             .column("measured_vertical_grf_N", &self.measured)?
             .column("model_heel_vertical_N", &fit.heel)?
@@ -244,8 +250,37 @@ impl FitCurves {
             .column("heel_height_m", &self.heel_z)?
             .column("toe_height_m", &self.toe_z)?
             .column("heel_filtered_penetration_rate_m_per_s", &fit.heel_rate)?
-            .column("toe_filtered_penetration_rate_m_per_s", &fit.toe_rate)?
-            .write(&fits_dir.join(format!("{id}.csv")))?;
+            .column("toe_filtered_penetration_rate_m_per_s", &fit.toe_rate)?)
+    }
+
+    /// Generation numbers and best (and mean) costs of the best seed's runs.
+    fn histories(&self) -> [Vec<f64>; 4] {
+        let history = |h: &[evo_opt::GenerationRecord],
+                       f: fn(&evo_opt::GenerationRecord) -> f64| {
+            h.iter().map(f).collect::<Vec<f64>>()
+        };
+        [
+            history(&self.novel_history, |g| g.generation as f64),
+            history(&self.novel_history, |g| g.best_cost),
+            history(&self.novel_history, |g| g.mean_cost),
+            history(&self.initial_history, |g| g.best_cost),
+        ]
+    }
+
+    /// The PSO convergence of the best seed (one row per generation).
+    pub(super) fn convergence_table(&self) -> Result<CsvTable, StudyError> {
+        let [gx, gb, gm, ib] = self.histories();
+        Ok(CsvTable::new()
+            .column("generation", &gx)?
+            .column("novel_best_cost_N", &gb)?
+            .column("novel_mean_cost_N", &gm)?
+            .column("initial_best_cost_N", &ib)?)
+    }
+
+    /// The fit's SVG figures (Figs. 31-38).
+    pub(super) fn write_figures(&self, fits_dir: &Path) -> Result<(), StudyError> {
+        let (id, t) = (&self.id, &self.time_s);
+        let (fit, pol, ini) = (&self.fit, &self.polished, &self.initial);
         let rel_t: Vec<f64> = t.iter().map(|x| x - t[0]).collect();
         let tl = "time from stride start (s)";
         let vertical = |title: &str, s: &FitSeries| {
@@ -286,16 +321,9 @@ impl FitCurves {
                     .series("toe", &rel_t, &fit.toe_rate),
             )
             .write(&fits_dir.join(format!("{id}_trajectories.svg")))?;
-        let history = |h: &[evo_opt::GenerationRecord],
-                       f: fn(&evo_opt::GenerationRecord) -> f64| {
-            h.iter().map(f).collect::<Vec<f64>>()
-        };
-        let gx = history(&self.novel_history, |g| g.generation as f64);
-        let gb = history(&self.novel_history, |g| g.best_cost);
-        let gm = history(&self.novel_history, |g| g.mean_cost);
+        let [gx, gb, gm, ib] = self.histories();
         let gm_clipped: Vec<f64> = gm.iter().zip(&gb).map(|(m, b)| m.min(5.0 * b)).collect();
-        let ix = history(&self.initial_history, |g| g.generation as f64);
-        let ib = history(&self.initial_history, |g| g.best_cost);
+        let ix: Vec<f64> = self.initial_history.iter().map(|g| g.generation as f64).collect();
         LinePlot::new(
             &format!("{id}: PSO convergence, best seed (cf. Fig. 34)"),
             "generation",
@@ -305,12 +333,6 @@ impl FitCurves {
         .dashed_series("novel model, swarm mean (clipped at 5x best)", &gx, &gm_clipped)
         .series("initial model, best", &ix, &ib)
         .write(&fits_dir.join(format!("{id}_convergence.svg")))?;
-        CsvTable::new()
-            .column("generation", &gx)?
-            .column("novel_best_cost_N", &gb)?
-            .column("novel_mean_cost_N", &gm)?
-            .column("initial_best_cost_N", &ib)?
-            .write(&fits_dir.join(format!("{id}_convergence.csv")))?;
         Ok(())
     }
 }

@@ -183,6 +183,10 @@ pub struct FitOut {
 /// One dataset (a trial reduced to heel, toe and GRF).
 #[derive(Debug, Clone, Serialize)]
 pub struct DatasetOut {
+    /// The record's frames read for it (`--strides`: a part of the
+    /// record); absent for a whole record.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frames: Option<[usize; 2]>,
     /// Name.
     pub name: String,
     /// File(s).

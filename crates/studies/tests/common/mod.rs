@@ -11,6 +11,7 @@ use studies::trial::TrialSpec;
 /// `(start, end)` of `gaps`; written as `rawdata.txt` into a fresh
 /// temporary folder named by `tag` (remove it with the path's parent). The
 /// bundled file is never written.
+#[allow(dead_code, reason = "used by some of the test crates that include this module")]
 pub(crate) fn trial_with_hip_gap(tag: &str, gaps: &[(usize, usize)]) -> PathBuf {
     let text = std::fs::read_to_string(gait_data::data_dirs::bundled_csu_trial()).unwrap();
     let mut out = String::new();
@@ -42,4 +43,30 @@ pub(crate) fn bundled_subject_right_leg(path: &Path) -> TrialSpec {
         side: Some("R".into()),
         ..TrialSpec::file(path, gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG)
     }
+}
+
+/// A long treadmill trial made of real data: the bundled trial's first
+/// heel-strike stride (frames 22-141, its missing samples included)
+/// written `repeats` times one after the other at 100 Hz, as `long.txt` in
+/// a fresh temporary folder named by `tag` (remove it with the path's
+/// parent).
+#[allow(dead_code, reason = "used by some of the test crates that include this module")]
+pub(crate) fn repeated_stride_trial(tag: &str, repeats: usize) -> PathBuf {
+    let text = std::fs::read_to_string(gait_data::data_dirs::bundled_csu_trial()).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let stride = &lines[1 + 22..1 + 142];
+    let mut out = format!("{}\n", lines[0]);
+    let mut k = 0;
+    for _ in 0..repeats {
+        for row in stride {
+            let (_, rest) = row.split_once('\t').expect("a data row");
+            out.push_str(&format!("{:.2}\t{rest}\n", k as f64 * 0.01));
+            k += 1;
+        }
+    }
+    let dir = std::env::temp_dir().join(format!("regen-leg-long-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("long.txt");
+    std::fs::write(&path, out).unwrap();
+    path
 }

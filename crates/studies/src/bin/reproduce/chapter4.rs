@@ -4,9 +4,12 @@
 //! Usage: `reproduce chapter4 [--input FILE --mass KG [--side L|R]
 //! [--markers HIP,KNEE,ANKLE,HEEL,TOE[,TRUNK]] [--max-gap N]
 //! [--marker-map FILE.json] [--hip-substitute harrington2007]
-//! [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]] [--seeds N]
-//! [--table-viii-threshold]`. Without `--input` it fits the thesis'
-//! datasets. Writes under `target/reproduce/chapter4/`.
+//! [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME] [--strides LIST]]
+//! [--seeds N] [--table-viii-threshold]`. Without `--input` it fits the
+//! thesis' datasets. `--strides 1-3,7` fits only those heel-strike strides
+//! of the trial (each as its HS-HS window and the TO-TO window from its toe
+//! off), reading only the record around them. Writes under
+//! `target/reproduce/chapter4/`.
 
 use std::error::Error;
 use std::path::PathBuf;
@@ -14,7 +17,7 @@ use std::path::PathBuf;
 use studies::chapter4::Config;
 use studies::trial::TrialSpec;
 
-const USAGE: &str = "usage: reproduce chapter4 [--input FILE --mass KG [--side L|R] [--markers A,B,C,D,E[,F]] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]] [--seeds N] [--table-viii-threshold]";
+const USAGE: &str = "usage: reproduce chapter4 [--input FILE --mass KG [--side L|R] [--markers A,B,C,D,E[,F]] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME] [--strides LIST]] [--seeds N] [--table-viii-threshold]";
 
 /// The trial options shared by chapters 4 and 5: `--input`, `--mass`,
 /// `--side`, `--markers`, `--max-gap`, and for C3D `--marker-map`,
@@ -93,11 +96,15 @@ fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
         match flag.as_str() {
             "--seeds" => config.seeds = value()?.parse().map_err(|e| format!("--seeds: {e}"))?,
             "--table-viii-threshold" => config.printed_threshold_range = true,
+            "--strides" => config.strides = Some(crate::parse_stride_list(&value()?)?),
             "-h" | "--help" => return Err(Box::new(crate::Help(USAGE))),
             other => return Err(format!("unknown argument `{other}`; {USAGE}").into()),
         }
     }
     config.trial = trial_spec(input)?;
+    if config.strides.is_some() && config.trial.is_none() {
+        return Err("--strides selects strides of --input FILE's trial (the thesis' datasets are fitted whole)".into());
+    }
     Ok(config)
 }
 
