@@ -330,10 +330,23 @@ pub fn stamp_summary(dir: &Path, run: &serde_json::Value) -> Result<(), ReportEr
 /// # Errors
 /// The [`std::io::Error`] of reading the file.
 pub fn file_hash(path: &Path) -> std::io::Result<(String, u64)> {
-    let bytes = std::fs::read(path)?;
+    use std::io::Read as _;
+    // Read in blocks: a trial file of any length is hashed in bounded memory.
+    let mut file = std::fs::File::open(path)?;
+    let mut block = vec![0_u8; 1 << 16];
     let mut h = evo_opt::problem::TagHasher::new();
-    h.write_bytes(&bytes);
-    Ok((h.finish_hex(), bytes.len() as u64))
+    let mut bytes = 0_u64;
+    loop {
+        let n = match file.read(&mut block) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        h.write_bytes(&block[..n]);
+        bytes += n as u64;
+    }
+    Ok((h.finish_hex(), bytes))
 }
 
 /// Environment variable that moves the reproduction outputs: when set,

@@ -115,3 +115,49 @@ fn commit_replaces_and_fail_marks_the_target() {
     assert_eq!(names, vec!["chapterX".to_owned()]);
     let _ = std::fs::remove_dir_all(&root);
 }
+
+/// FNV-1a 64 of a file read in blocks: the published values of "" and
+/// "a", and a file longer than a block hashed as its bytes at once.
+#[test]
+fn file_hash_in_blocks() {
+    let dir = std::env::temp_dir().join(format!("regen-leg-hash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    for (bytes, want) in [(&b""[..], "cbf29ce484222325"), (b"a", "af63dc4c8601ec8c")] {
+        let p = dir.join("small");
+        std::fs::write(&p, bytes).expect("write");
+        assert_eq!(file_hash(&p).expect("hash"), (want.to_owned(), bytes.len() as u64));
+    }
+    let long: Vec<u8> = (0..200_003_u32).map(|k| (k * 7 % 251) as u8).collect();
+    let p = dir.join("long");
+    std::fs::write(&p, &long).expect("write");
+    let mut whole = evo_opt::problem::TagHasher::new();
+    whole.write_bytes(&long);
+    assert_eq!(file_hash(&p).expect("hash"), (whole.finish_hex(), long.len() as u64));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Rows written by `CsvRows` read back with their labels (quoted when they
+/// hold a comma) and the table's numbers; a table with other headers is
+/// refused.
+#[test]
+fn csv_rows_append_tables_under_labels() {
+    let dir = std::env::temp_dir().join(format!("regen-leg-rows-{}", std::process::id()));
+    let path = dir.join("rows.csv");
+    let t =
+        CsvTable::new().column("t_s", &[0.0, 0.5]).unwrap().column("f_N", &[1.5, -2.0]).unwrap();
+    let mut rows = CsvRows::create_like(&path, &["fit", "stride"], &t).expect("create");
+    rows.append(&["a,b", "3"], &t).expect("append");
+    rows.append(&["c", "4"], &t).expect("append");
+    let other = CsvTable::new().column("x", &[1.0]).unwrap().column("f_N", &[1.0]).unwrap();
+    assert!(matches!(rows.append(&["d", "5"], &other), Err(ReportError::ColumnLength { .. })));
+    assert!(matches!(rows.append(&["d"], &t), Err(ReportError::ColumnLength { .. })));
+    assert_eq!(rows.rows(), 4);
+    assert!(!path.exists(), "written in place only when finished");
+    rows.finish().expect("finish");
+    let text = std::fs::read_to_string(&path).expect("read");
+    assert_eq!(
+        text,
+        "fit,stride,t_s,f_N\n\"a,b\",3,0,1.5\n\"a,b\",3,0.5,-2\nc,4,0,1.5\nc,4,0.5,-2\n"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
