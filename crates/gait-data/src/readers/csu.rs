@@ -54,8 +54,19 @@ struct CsuHeader {
     time: usize,
 }
 
-/// Reads the header line (the first non-blank one) of a CSU file.
+/// Reads the header line (the first non-blank one) of a CSU file; a header
+/// that makes no sense in a file that is not text is the encoding error.
 fn read_header<R: std::io::BufRead>(lines: &mut TextLines<R>) -> Result<CsuHeader> {
+    match parse_header(lines) {
+        Err(e @ (GaitDataError::MissingColumn { .. } | GaitDataError::Malformed { .. })) => {
+            Err(lines.encoding_error_in_rest()?.unwrap_or(e))
+        }
+        other => other,
+    }
+}
+
+/// The header line of a CSU file, checked.
+fn parse_header<R: std::io::BufRead>(lines: &mut TextLines<R>) -> Result<CsuHeader> {
     let path = lines.path().to_owned();
     let Some(first) = lines.next_non_blank()? else {
         return Err(GaitDataError::NoData { path });

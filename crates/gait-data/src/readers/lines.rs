@@ -160,6 +160,24 @@ impl<R: BufRead> TextLines<R> {
         Ok(Some(Line { number: self.number, text: &self.text, terminated }))
     }
 
+    /// The first byte that is not UTF-8 in the rest of the file, as the
+    /// [`GaitDataError::Encoding`] of [`TextLines::next_line`]; `None` when
+    /// the rest is text. A reader whose header makes no sense asks this
+    /// before saying so: a binary file is named as one.
+    ///
+    /// # Errors
+    /// [`GaitDataError::Io`].
+    pub fn encoding_error_in_rest(&mut self) -> Result<Option<GaitDataError>> {
+        loop {
+            match self.next_line() {
+                Ok(Some(_)) => {}
+                Ok(None) => return Ok(None),
+                Err(e @ GaitDataError::Encoding { .. }) => return Ok(Some(e)),
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
     /// The next line that is not blank (only spaces and tabs), or `None`.
     ///
     /// # Errors
@@ -224,6 +242,16 @@ mod tests {
         assert!(matches!(e, GaitDataError::Encoding { byte_offset: 4, line: 1, .. }), "{e}");
         let e = all_lines(&[0xFF, 0xFE, b'a', 0]).unwrap_err();
         assert!(e.to_string().contains("UTF-16"), "{e}");
+    }
+
+    #[test]
+    fn encoding_error_in_the_rest_of_the_file() {
+        let mut lines = TextLines::new(&b"a\nb\n\x80c\n"[..], Path::new("f"));
+        assert!(lines.next_line().unwrap().is_some());
+        let e = lines.encoding_error_in_rest().unwrap().expect("byte 4 is not UTF-8");
+        assert!(matches!(e, GaitDataError::Encoding { byte_offset: 4, line: 3, .. }), "{e}");
+        let mut lines = TextLines::new(&b"a\nb\n"[..], Path::new("f"));
+        assert!(lines.encoding_error_in_rest().unwrap().is_none());
     }
 
     #[test]

@@ -62,8 +62,19 @@ impl TrcHeader {
     }
 }
 
-/// Reads and checks the five header lines.
+/// Reads and checks the five header lines; a header that makes no sense
+/// in a file that is not text is the encoding error.
 fn read_header<R: std::io::BufRead>(lines: &mut TextLines<R>) -> Result<TrcHeader> {
+    match parse_header(lines) {
+        Err(e @ GaitDataError::Malformed { .. }) => {
+            Err(lines.encoding_error_in_rest()?.unwrap_or(e))
+        }
+        other => other,
+    }
+}
+
+/// The five header lines of a `.trc` file, checked.
+fn parse_header<R: std::io::BufRead>(lines: &mut TextLines<R>) -> Result<TrcHeader> {
     let path = lines.path().to_owned();
     let path = path.as_path();
     let mut head: Vec<(usize, String)> = Vec::with_capacity(5);

@@ -694,6 +694,89 @@ pub(super) fn corpus(dir: &Path) -> Vec<Case> {
     add("ch3_stride_text", s(&["chapter3", "--stride", "one"]), Error(2, "--stride"));
     add("ch3_seed_text", s(&["chapter3", "--seed", "x"]), Error(2, "--seed"));
 
+    // --- --strides of chapters 3 and 4 -------------------------------------------------
+    let lf = lf_path.to_str().unwrap();
+    let gap60 = dir.join("gap60.txt");
+    let gap60 = gap60.to_str().unwrap();
+    let trc = dir.join("bundled.trc");
+    let trc = trc.to_str().unwrap();
+    let ch3 = |input: &str, extra: &[&str]| {
+        let mut a = s(&["chapter3", "--input", input, "--mass", "67.2", "--quick"]);
+        a.extend(extra.iter().map(|x| (*x).to_owned()));
+        a
+    };
+    let ch4 = |input: &str, extra: &[&str]| {
+        let mut a = s(&["chapter4", "--input", input, "--mass", "67.2", "--seeds", "1"]);
+        a.extend(extra.iter().map(|x| (*x).to_owned()));
+        a
+    };
+    for (name, args, expect) in [
+        ("ch3_strides_2", ch3(lf, &["--strides", "2"]), Success),
+        ("ch3_strides_bundled", s(&["chapter3", "--strides", "1", "--quick"]), Success),
+        (
+            "ch3_strides_3",
+            ch3(lf, &["--strides", "3"]),
+            Error(2, "the trial has 2 heel-strike strides"),
+        ),
+        (
+            "ch3_strides_1_to_3",
+            ch3(lf, &["--strides", "1-3"]),
+            Error(2, "stride 3: the trial has 2"),
+        ),
+        ("ch3_strides_0", ch3(lf, &["--strides", "0"]), Error(2, "`--strides`: stride 0")),
+        ("ch3_strides_text", ch3(lf, &["--strides", "two"]), Error(2, "--strides: `two`")),
+        ("ch3_strides_reversed", ch3(lf, &["--strides", "2-1"]), Error(2, "--strides: `2-1`")),
+        ("ch3_strides_empty", ch3(lf, &["--strides", ""]), Error(2, "--strides: ``")),
+        ("ch3_strides_trailing_comma", ch3(lf, &["--strides", "1,"]), Error(2, "--strides: `1,`")),
+        ("ch3_strides_negative", ch3(lf, &["--strides", "-1"]), Error(2, "--strides: `-1`")),
+        (
+            "ch3_strides_no_value",
+            s(&["chapter3", "--strides"]),
+            Error(2, "`--strides` needs a value"),
+        ),
+        (
+            "ch3_strides_and_stride",
+            ch3(lf, &["--strides", "1", "--stride", "1"]),
+            Error(2, "excludes --csv and --stride"),
+        ),
+        (
+            "ch3_strides_and_csv",
+            s(&["chapter3", "--csv", "a.csv", "--strides", "1"]),
+            Error(2, "excludes --csv and --stride"),
+        ),
+        ("ch3_strides_gap_stride", ch3(gap60, &["--strides", "2"]), Error(2, "stride 2: ")),
+        ("ch3_strides_gap_other_stride", ch3(gap60, &["--strides", "1"]), Success),
+        ("ch3_strides_trc_no_plate", ch3(trc, &["--strides", "1"]), Error(2, "no force plate")),
+        (
+            "ch3_strides_mot",
+            ch3(&dir.join("forces.mot").display().to_string(), &["--strides", "1"]),
+            Error(1, "unsupported format .mot"),
+        ),
+        ("ch4_strides_1", ch4(lf, &["--strides", "1"]), Success),
+        (
+            "ch4_strides_3",
+            ch4(lf, &["--strides", "3"]),
+            Error(2, "the trial has 2 heel-strike strides"),
+        ),
+        ("ch4_strides_0", ch4(lf, &["--strides", "0"]), Error(2, "`--strides`: stride 0")),
+        ("ch4_strides_text", ch4(lf, &["--strides", "1;2"]), Error(2, "--strides: `1;2`")),
+        ("ch4_strides_reversed", ch4(lf, &["--strides", "5-4"]), Error(2, "--strides: `5-4`")),
+        (
+            "ch4_strides_no_value",
+            s(&["chapter4", "--strides"]),
+            Error(2, "`--strides` needs a value"),
+        ),
+        (
+            "ch4_strides_without_input",
+            s(&["chapter4", "--strides", "1"]),
+            Error(2, "--strides selects strides of --input"),
+        ),
+        ("ch4_strides_gap_stride", ch4(gap60, &["--strides", "2"]), Error(2, "stride 2: ")),
+        ("ch4_strides_trc_no_plate", ch4(trc, &["--strides", "1"]), Error(2, "no force plate")),
+    ] {
+        add(name, args, expect);
+    }
+
     // --- environment -----------------------------------------------------------------
     cases.push(Case {
         name: "data_dir_missing".into(),
