@@ -262,13 +262,14 @@ pub fn run_strides(config: &StridesConfig, dir: &Path) -> Result<StridesReport, 
     Ok(StridesReport { summary })
 }
 
-/// The simulations `table.txt` and the figure show per stride.
-const SHOWN: [(&str, &str); 5] = [
-    ("basic_table_iv", "basic, Table IV"),
-    ("complex_table_iv", "complex, Table IV"),
-    ("generalized_table_v_trial1", "generalized, Table V trial 1"),
-    ("bbo_basic_best", "BBO basic optimum, polished"),
-    ("complex_at_bbo_basic", "complex at the BBO basic optimum"),
+/// The simulations `table.txt` and the figure show per stride: name, the
+/// table's column title, the figure's legend.
+const SHOWN: [(&str, &str, &str); 5] = [
+    ("basic_table_iv", "basic IV", "basic, Table IV"),
+    ("complex_table_iv", "complex IV", "complex, Table IV"),
+    ("generalized_table_v_trial1", "gen. V-1", "generalized, Table V trial 1"),
+    ("bbo_basic_best", "BBO basic", "BBO basic optimum, polished"),
+    ("complex_at_bbo_basic", "cx@BBO", "complex at the BBO basic optimum (before its polish)"),
 ];
 
 impl StridesReport {
@@ -277,24 +278,24 @@ impl StridesReport {
     pub fn table(&self, dir: &Path) -> String {
         use std::fmt::Write as _;
         let mut o = format!(
-            "Chapter III on {} heel-strike strides of {} (charge gain per stride, C; `-` infeasible)\n",
+            "Chapter III on {} heel-strike strides of {}: charge gain per stride (C; `-` infeasible)\n  basic IV, complex IV: Table IV; gen. V-1: generalized, Table V trial 1; BBO basic: the basic model's polished BBO optimum; cx@BBO: the complex model at that optimum before its polish\n",
             self.summary.strides.len(),
             self.summary.input
         );
         let _ = write!(o, "{:>7} {:>8} {:>8}", "stride", "start s", "dur s");
-        for (_, label) in SHOWN {
-            let _ = write!(o, " | {label:>12.12}");
+        for (_, title, _) in SHOWN {
+            let _ = write!(o, " | {title:>10}");
         }
         o.push('\n');
         for s in &self.summary.strides {
             let _ = write!(o, "{:>7} {:>8.3} {:>8.3}", s.stride, s.start_s, s.end_s - s.start_s);
-            for (name, _) in SHOWN {
+            for (name, _, _) in SHOWN {
                 match s.charge_gain_c.get(name) {
                     Some(q) => {
-                        let _ = write!(o, " | {q:>12.4}");
+                        let _ = write!(o, " | {q:>10.4}");
                     }
                     None => {
-                        let _ = write!(o, " | {:>12}", "-");
+                        let _ = write!(o, " | {:>10}", "-");
                     }
                 }
             }
@@ -321,7 +322,7 @@ impl StridesReport {
             "heel-strike stride (record's number)",
             "charge gain (C)",
         );
-        for (name, label) in SHOWN {
+        for (name, _, label) in SHOWN {
             let (x, y): (Vec<f64>, Vec<f64>) = self
                 .summary
                 .strides
