@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::svg::{PALETTE, escape, format_tick, padded_range, ticks};
+use super::svg::{PALETTE, draw_frame, escape, padded_range};
 use super::{ReportError, write_atomic};
 
 /// The symbol of a [`ScatterSeries`].
@@ -131,38 +131,14 @@ impl ScatterPlot {
         let (y_min, y_max) = padded_range(ys.iter().filter(finite).copied(), 0.05);
         let sx = |x: f64| left + (x - x_min) / (x_max - x_min) * (right - left);
         let sy = |y: f64| bottom - (y - y_min) / (y_max - y_min) * (bottom - top);
-        let _ = writeln!(
+        draw_frame(
             out,
-            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" font-size="14">{}</text>"#,
-            (left + right) / 2.0,
-            oy + 18.0,
-            escape(&self.title)
+            (left, right, top, bottom),
+            (x_min, x_max),
+            (y_min, y_max),
+            &self.title,
+            oy,
         );
-        let _ = writeln!(
-            out,
-            r#"<rect x="{left:.1}" y="{top:.1}" width="{:.1}" height="{:.1}" fill="none" stroke="black"/>"#,
-            right - left,
-            bottom - top
-        );
-        for tick in ticks(x_min, x_max) {
-            let x = sx(tick);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{x:.1}" y1="{top:.1}" x2="{x:.1}" y2="{bottom:.1}" stroke="#ddd"/><text x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
-                bottom + 15.0,
-                format_tick(tick)
-            );
-        }
-        for tick in ticks(y_min, y_max) {
-            let y = sy(tick);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{left:.1}" y1="{y:.1}" x2="{right:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-                left - 5.0,
-                y + 4.0,
-                format_tick(tick)
-            );
-        }
         let _ = writeln!(
             out,
             r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,

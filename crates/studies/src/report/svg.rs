@@ -99,38 +99,14 @@ impl LinePlot {
         let (y_min, y_max) = padded_range(ys.copied(), 0.05);
         let sx = |x: f64| left + (x - x_min) / (x_max - x_min) * (right - left);
         let sy = |y: f64| bottom - (y - y_min) / (y_max - y_min) * (bottom - top);
-        let _ = writeln!(
+        draw_frame(
             out,
-            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" font-size="14">{}</text>"#,
-            (left + right) / 2.0,
-            oy + 18.0,
-            escape(&self.title)
+            (left, right, top, bottom),
+            (x_min, x_max),
+            (y_min, y_max),
+            &self.title,
+            oy,
         );
-        let _ = writeln!(
-            out,
-            r#"<rect x="{left:.1}" y="{top:.1}" width="{:.1}" height="{:.1}" fill="none" stroke="black"/>"#,
-            right - left,
-            bottom - top
-        );
-        for tick in ticks(x_min, x_max) {
-            let x = sx(tick);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{x:.1}" y1="{top:.1}" x2="{x:.1}" y2="{bottom:.1}" stroke="#ddd"/><text x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
-                bottom + 15.0,
-                format_tick(tick)
-            );
-        }
-        for tick in ticks(y_min, y_max) {
-            let y = sy(tick);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{left:.1}" y1="{y:.1}" x2="{right:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-                left - 5.0,
-                y + 4.0,
-                format_tick(tick)
-            );
-        }
         let _ = writeln!(
             out,
             r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
@@ -233,6 +209,54 @@ impl Figure {
     /// [`ReportError::Io`].
     pub fn write(&self, path: &Path) -> Result<(), ReportError> {
         write_atomic(path, self.to_svg().as_bytes())
+    }
+}
+
+/// A panel's title (above the box, at `oy + 18`), its box
+/// `(left, right, top, bottom)` and grey grid lines at the ticks of the
+/// data ranges, labelled below and to the left: what every plot panel
+/// draws before its data.
+pub(super) fn draw_frame(
+    out: &mut String,
+    (left, right, top, bottom): (f64, f64, f64, f64),
+    (x_min, x_max): (f64, f64),
+    (y_min, y_max): (f64, f64),
+    title: &str,
+    oy: f64,
+) {
+    let sx = |x: f64| left + (x - x_min) / (x_max - x_min) * (right - left);
+    let sy = |y: f64| bottom - (y - y_min) / (y_max - y_min) * (bottom - top);
+    let _ = writeln!(
+        out,
+        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" font-size="14">{}</text>"#,
+        (left + right) / 2.0,
+        oy + 18.0,
+        escape(title)
+    );
+    let _ = writeln!(
+        out,
+        r#"<rect x="{left:.1}" y="{top:.1}" width="{:.1}" height="{:.1}" fill="none" stroke="black"/>"#,
+        right - left,
+        bottom - top
+    );
+    for tick in ticks(x_min, x_max) {
+        let x = sx(tick);
+        let _ = writeln!(
+            out,
+            r##"<line x1="{x:.1}" y1="{top:.1}" x2="{x:.1}" y2="{bottom:.1}" stroke="#ddd"/><text x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
+            bottom + 15.0,
+            format_tick(tick)
+        );
+    }
+    for tick in ticks(y_min, y_max) {
+        let y = sy(tick);
+        let _ = writeln!(
+            out,
+            r##"<line x1="{left:.1}" y1="{y:.1}" x2="{right:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
+            left - 5.0,
+            y + 4.0,
+            format_tick(tick)
+        );
     }
 }
 
