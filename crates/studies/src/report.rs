@@ -127,6 +127,44 @@ pub fn write_summary_json<T: serde::Serialize + ?Sized>(
     write_json(path, &v)
 }
 
+/// Writes a `summary.json` like [`write_json`] with every `null` (a NaN or
+/// infinite number, which serde writes as `null`, or an absent option)
+/// replaced by the string `text_for(pointer)` for its JSON pointer: for
+/// studies where a value legitimately has no number (the cost terms of a
+/// closed-loop stride that failed, an unlimited drive's cap), so that no
+/// `null` reaches the file and each says what it stands for.
+///
+/// # Errors
+/// [`ReportError::Json`] or [`ReportError::Io`].
+pub fn write_summary_json_marking<T: serde::Serialize + ?Sized>(
+    path: &Path,
+    value: &T,
+    text_for: &dyn Fn(&str) -> String,
+) -> Result<(), ReportError> {
+    let mut v = serde_json::to_value(value)
+        .map_err(|source| ReportError::Json { path: path.to_owned(), source })?;
+    mark_nulls(&mut v, String::new(), text_for);
+    write_json(path, &v)
+}
+
+/// Replaces every `null` in `v` (at JSON pointer `at`) by `text_for(pointer)`.
+fn mark_nulls(v: &mut serde_json::Value, at: String, text_for: &dyn Fn(&str) -> String) {
+    match v {
+        serde_json::Value::Null => *v = serde_json::Value::String(text_for(&at)),
+        serde_json::Value::Array(a) => {
+            for (k, x) in a.iter_mut().enumerate() {
+                mark_nulls(x, format!("{at}/{k}"), text_for);
+            }
+        }
+        serde_json::Value::Object(o) => {
+            for (k, x) in o.iter_mut() {
+                mark_nulls(x, format!("{at}/{k}"), text_for);
+            }
+        }
+        _ => {}
+    }
+}
+
 /// JSON pointer of the first `null` in `v`.
 fn first_null(v: &serde_json::Value, at: String) -> Option<String> {
     match v {

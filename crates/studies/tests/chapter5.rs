@@ -211,3 +211,44 @@ fn a_small_bbo_on_the_default_loop_reports_limits_and_the_energy_split() {
     assert!(svg.contains("<svg") && svg.contains("friction"), "{}", &svg[..svg.len().min(200)]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `summary.json` of a run whose strides fail holds no `null`: on a 1 kHz
+/// board Table XIV's gains make the ankle outrun its drive, and their cost
+/// terms are written as `"not computed: ..."` with the failure beside them;
+/// the capped seeds that walk have numbers and no `failure` field; an
+/// unlimited drive's cap is `"none (unlimited)"`.
+#[test]
+fn a_summary_of_failed_strides_holds_no_null() {
+    use serde_json::Value;
+    let report =
+        run(&Config { evaluate_only: true, controller_rate_hz: Some(1000.0), ..Config::default() })
+            .unwrap();
+    let dir = std::env::temp_dir().join(format!("regen-leg-ch5-nulls-{}", std::process::id()));
+    report.write(&dir).unwrap();
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let summary: Value = serde_json::from_str(&text).unwrap();
+    fn nulls(v: &Value, at: &str, out: &mut Vec<String>) {
+        match v {
+            Value::Null => out.push(at.to_owned()),
+            Value::Array(a) => {
+                a.iter().enumerate().for_each(|(k, x)| nulls(x, &format!("{at}/{k}"), out))
+            }
+            Value::Object(o) => o.iter().for_each(|(k, x)| nulls(x, &format!("{at}/{k}"), out)),
+            _ => {}
+        }
+    }
+    let mut found = Vec::new();
+    nulls(&summary, "", &mut found);
+    assert!(found.is_empty(), "null at {found:?}");
+    let baselines = summary["baselines"].as_array().unwrap();
+    let named = |name: &str| baselines.iter().find(|b| b["name"] == name).unwrap();
+    let failed = named("Table XIV candidate 1");
+    assert!(failed["cost"].as_str().unwrap().starts_with("not computed"), "{failed}");
+    assert!(failed["failure"].as_str().unwrap().contains("speed limit"), "{failed}");
+    let walked = named("Table XIV candidate 1 capped for 1000 Hz");
+    assert!(walked["cost"].as_f64().unwrap().is_finite(), "{walked}");
+    assert!(walked.get("failure").is_none(), "{walked}");
+    let slide = &summary["controller"]["physics"]["limits"]["joints"][0];
+    assert_eq!(slide["envelope"], "none (unlimited)", "{slide}");
+}

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{StrideOptions, TrialStride, stride_from_trial};
 use crate::StudyError;
-use crate::report::{CsvTable, write_atomic, write_index_html, write_json};
+use crate::report::{CsvTable, write_atomic, write_index_html, write_summary_json_marking};
 use crate::trial::TrialSpec;
 
 mod checkpoints;
@@ -639,8 +639,26 @@ pub fn run_on_stride(
     })
 }
 
+/// What a Chapter V summary writes where it has no number: under
+/// `/controller` a drive without that limit (an infinite cap, no envelope)
+/// is `"none (unlimited)"`; elsewhere the cost terms, energies and peaks of
+/// a stride that failed (`+inf` is the thesis' penalty; the run's `failure`
+/// says why) are `"not computed: ..."`.
+pub fn summary_text_for_null(pointer: &str) -> String {
+    if pointer.starts_with("/controller/") {
+        "none (unlimited)".into()
+    } else {
+        crate::report::not_computed(
+            "the closed-loop stride failed or diverged (its `failure` says why); its cost is +inf",
+        )
+    }
+}
+
 impl Report {
     /// Writes every output under `dir` (created), then `index.html`.
+    /// `summary.json` holds no `null` ([`summary_text_for_null`]), and a
+    /// run's optional fields (its failure, knee energy split, knee drive)
+    /// are left out when absent.
     ///
     /// # Errors
     /// [`StudyError::Report`] when a file cannot be written.
@@ -649,7 +667,11 @@ impl Report {
             .map_err(|source| crate::report::ReportError::Io { path: dir.to_owned(), source })?;
         let Some(summary) = &self.summary else {
             write_atomic(&dir.join("integration_check.md"), self.tables_md.as_bytes())?;
-            write_json(&dir.join("integration_check.json"), &self.integration_check)?;
+            write_summary_json_marking(
+                &dir.join("integration_check.json"),
+                &self.integration_check,
+                &summary_text_for_null,
+            )?;
             write_index_html(dir, "Chapter V: integration check")?;
             return Ok(());
         };
@@ -661,7 +683,7 @@ impl Report {
         if let Some(plot) = &self.plot {
             plot.write(dir)?;
         }
-        write_json(&dir.join("summary.json"), summary)?;
+        write_summary_json_marking(&dir.join("summary.json"), summary, &summary_text_for_null)?;
         write_index_html(dir, "Chapter V: switched robust control of the hip robot")?;
         Ok(())
     }

@@ -97,6 +97,7 @@ pub struct LoopPhysicsOut {
     pub largest_switch_jump_nm: [f64; 4],
     /// Where the absorbed knee energy comes from, per stride and FSM state (J).
     #[serde(rename = "knee_energy_split_J")]
+    #[serde(skip_serializing_if = "Option::is_none", default)]
     pub knee_energy_split_j: Option<KneeEnergyReport>,
 }
 
@@ -147,6 +148,7 @@ pub struct BaselineOut {
     pub terms: CostTerms,
     /// Why the closed loop failed, if it did (an FSM that never leaves
     /// swing is a failure).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
     pub failure: Option<String>,
     /// Integrated again with ROS2 after ROS34PW2 failed (`Tolerances::ros2_fallback`).
     pub fell_back_to_ros2: bool,
@@ -239,6 +241,7 @@ pub struct ControllerOut {
     /// Its settings.
     pub physics: LoopPhysics,
     /// The knee drive of [`PhysicsChoice::Limited`] (`None` otherwise).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
     pub knee_drive: Option<crate::chapter5::KneeDrive>,
 }
 
@@ -290,5 +293,6 @@ pub struct IntegrationRow {
     /// Wall time (s).
     pub wall_time_s: f64,
     /// Why it failed, if it did.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
     pub failure: Option<String>,
 }
