@@ -159,3 +159,47 @@ fn failed_run_leaves_no_current_looking_summary() {
     assert!(out.join("summary.json").exists() && !out.join("previous-summary.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Chapter V's outputs are staged like the other chapters': a failed run
+/// into a folder that holds a good one leaves no `summary.json`; its BBO
+/// checkpoints live beside the output folder, so a later run that replaces
+/// the outputs keeps them.
+#[test]
+fn a_failed_chapter5_run_leaves_no_current_looking_summary_and_keeps_checkpoints() {
+    let dir = std::env::temp_dir().join(format!("regen-leg-stale5-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_reproduce"))
+            .args(args)
+            .env("REGEN_LEG_REPRODUCE_DIR", &dir)
+            .env_remove("REGEN_LEG_DATA_DIR")
+            .output()
+            .expect("run reproduce")
+    };
+    let tiny = ["chapter5", "--trials", "1", "--generations", "1", "--population", "3"];
+    let good = run(&tiny);
+    assert!(good.status.success(), "{}", String::from_utf8_lossy(&good.stderr));
+    let out = dir.join("chapter5");
+    let checkpoints = dir.join("chapter5-checkpoints");
+    let count = |d: &std::path::Path| std::fs::read_dir(d).map_or(0, |r| r.count());
+    assert!(out.join("summary.json").exists());
+    assert_eq!(count(&checkpoints), 1, "one trial, one checkpoint");
+
+    let bad = dir.join("bad.txt");
+    std::fs::write(&bad, "TimeStamp\tRLEK.PosX\n").expect("write");
+    let failed = run(&["chapter5", "--input", bad.to_str().unwrap(), "--mass", "70"]);
+    assert_eq!(failed.status.code(), Some(1));
+    assert!(!out.join("summary.json").exists(), "a failed run left summary.json");
+    assert!(out.join("previous-summary.json").exists());
+    let status: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("status.json")).expect("status"))
+            .expect("json");
+    assert_eq!(status["status"], "failed");
+
+    let again = run(&tiny);
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(out.join("summary.json").exists() && !out.join("previous-summary.json").exists());
+    assert_eq!(count(&checkpoints), 1, "the checkpoint was kept and resumed");
+    let _ = std::fs::remove_dir_all(&dir);
+}

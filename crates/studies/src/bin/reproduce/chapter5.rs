@@ -10,7 +10,9 @@
 //! [--check-integration] [--no-heel-leveling] [--friction-smoothing V]
 //! [--mass-scale S] [--physics as-built|chapter5|limited] [--controller-rate HZ]`. Defaults are the thesis' (bundled trial, first
 //! stride, 5 trials, 50 x 200). Each trial checkpoints to
-//! `target/reproduce/chapter5/` and resumes from there.
+//! `target/reproduce/chapter5-checkpoints/` and resumes from there; the
+//! outputs go to `target/reproduce/chapter5/`, replaced whole only when a
+//! run succeeds.
 
 use std::error::Error;
 use std::path::PathBuf;
@@ -96,15 +98,34 @@ fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
 pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let mut config = parse(args).map_err(crate::usage)?;
     let out_dir = output_dir("chapter5");
-    std::fs::create_dir_all(&out_dir)?;
-    config.checkpoint_dir = Some(out_dir.clone());
+    // Checkpoints outlive a run's outputs, which a run replaces whole: they
+    // are kept beside the output folder.
+    let checkpoints = out_dir.with_file_name("chapter5-checkpoints");
+    std::fs::create_dir_all(&checkpoints)?;
+    config.checkpoint_dir = Some(checkpoints);
     config.previous_summary = Some(out_dir.join("summary.json"));
-    let report = studies::chapter5::run(&config)?;
-    report.write(&out_dir)?;
-    print!("{}", report.tables_md);
-    if let Some(summary) = &report.summary {
-        studies::diagnostic::print_all("chapter5", &summary.diagnostics);
-        println!("wrote {} ({:.1} s)", out_dir.display(), summary.wall_time_s);
+    if config.check_integration {
+        // The check writes beside the run it checks (no summary of its own).
+        std::fs::create_dir_all(&out_dir)?;
+        let report = studies::chapter5::run(&config)?;
+        report.write(&out_dir)?;
+        print_table(&report.tables_md);
+        return Ok(());
     }
-    Ok(())
+    let inputs = crate::input_files(args, Some(config.trial.resolved_path()));
+    crate::staged_run("chapter5", args, &inputs, |dir, shown| {
+        let report = studies::chapter5::run(&config)?;
+        report.write(dir)?;
+        let mut table = report.tables_md.clone();
+        if let Some(summary) = &report.summary {
+            studies::diagnostic::print_all("chapter5", &summary.diagnostics);
+            table.push_str(&format!("wrote {} ({:.1} s)\n", shown.display(), summary.wall_time_s));
+        }
+        Ok(table)
+    })
+}
+
+#[expect(clippy::print_stdout, reason = "the integration check prints its table")]
+fn print_table(table: &str) {
+    print!("{table}");
 }
