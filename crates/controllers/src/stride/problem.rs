@@ -117,7 +117,8 @@ impl Problem for GainProblem<'_> {
 
     /// `chapter5-gains {hash}`: an [`evo_opt::TagHasher`] hash over
     /// everything the cost (5.21) reads, so that a checkpoint of another
-    /// stride or setting is refused: the reference samples (times,
+    /// stride, setting or version of this crate is refused: the crate's
+    /// version, the reference samples (times,
     /// positions, velocities, accelerations), the measured GRF, the
     /// reference energy (the E3 target), the plant and nominal models, the
     /// contact parameters, friction (coefficient, belt speed, smoothing),
@@ -130,6 +131,9 @@ impl Problem for GainProblem<'_> {
     fn tag(&self) -> String {
         let s = self.setup;
         let mut h = evo_opt::TagHasher::new();
+        // The program: a checkpoint of another version of this crate (whose
+        // closed loop may compute another cost) is refused too.
+        h.write_str(concat!("controllers ", env!("CARGO_PKG_VERSION")));
         let r = &s.reference;
         h.write_f64s(r.time_s());
         for j in 0..r.joints() {
