@@ -18,6 +18,27 @@ pub struct SampledReference {
     q: Vec<Vec<f64>>,
     qd: Vec<Vec<f64>>,
     qdd: Vec<Vec<f64>>,
+    /// Per segment `k` and joint `j` (at `k * joints + j`), the quintic's
+    /// coefficients in the segment's normalized time `s = (t - t_k) / h_k`:
+    /// `q = sum_i c_i s^i` (see [`hermite_coefficients`]).
+    coefficients: Vec<[f64; 6]>,
+}
+
+/// The coefficients `c_0..c_5` of the quintic Hermite polynomial in
+/// `s` in `[0, 1]` with `q(0) = p0`, `q'(0) = v0`, `q''(0) = a0` and the
+/// same at `s = 1` (derivatives per unit `s`, i.e. already multiplied by
+/// `h` and `h^2`): the basis `1 - 10s^3 + 15s^4 - 6s^5`, `s - 6s^3 + 8s^4 -
+/// 3s^5`, `(s^2 - 3s^3 + 3s^4 - s^5) / 2`, `(s^3 - 2s^4 + s^5) / 2`, `-4s^3
+/// + 7s^4 - 3s^5`, `10s^3 - 15s^4 + 6s^5` collected by power.
+fn hermite_coefficients(p0: f64, v0: f64, a0: f64, p1: f64, v1: f64, a1: f64) -> [f64; 6] {
+    [
+        p0,
+        v0,
+        0.5 * a0,
+        -10.0 * p0 - 6.0 * v0 - 1.5 * a0 + 0.5 * a1 - 4.0 * v1 + 10.0 * p1,
+        15.0 * p0 + 8.0 * v0 + 1.5 * a0 - a1 + 7.0 * v1 - 15.0 * p1,
+        -6.0 * p0 - 3.0 * v0 - 0.5 * a0 + 0.5 * a1 - 3.0 * v1 + 6.0 * p1,
+    ]
 }
 
 impl SampledReference {
@@ -65,7 +86,22 @@ impl SampledReference {
                 }
             }
         }
-        Ok(Self { time_s, q, qd, qdd })
+        let joints = q.len();
+        let mut coefficients = Vec::with_capacity((n - 1) * joints);
+        for k in 0..n - 1 {
+            let h = time_s[k + 1] - time_s[k];
+            for j in 0..joints {
+                coefficients.push(hermite_coefficients(
+                    q[j][k],
+                    qd[j][k] * h,
+                    qdd[j][k] * h * h,
+                    q[j][k + 1],
+                    qd[j][k + 1] * h,
+                    qdd[j][k + 1] * h * h,
+                ));
+            }
+        }
+        Ok(Self { time_s, q, qd, qdd, coefficients })
     }
 
     /// Samples a 4-joint reference given in closed form, `f(t) = [q, q', q'']`,
@@ -146,49 +182,13 @@ impl Reference for SampledReference {
         let (t0, t1) = (self.time_s[k], self.time_s[k + 1]);
         let h = t1 - t0;
         let s = (t_s - t0) / h;
-        let (s2, s3) = (s * s, s * s * s);
-        let (s4, s5) = (s3 * s, s3 * s2);
-        // Quintic Hermite basis on [0, 1] and its first two derivatives.
-        let h0 = [
-            1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5,
-            -30.0 * s2 + 60.0 * s3 - 30.0 * s4,
-            -60.0 * s + 180.0 * s2 - 120.0 * s3,
-        ];
-        let h1 = [
-            s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5,
-            1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
-            -36.0 * s + 96.0 * s2 - 60.0 * s3,
-        ];
-        let h2 = [
-            0.5 * (s2 - 3.0 * s3 + 3.0 * s4 - s5),
-            0.5 * (2.0 * s - 9.0 * s2 + 12.0 * s3 - 5.0 * s4),
-            0.5 * (2.0 - 18.0 * s + 36.0 * s2 - 20.0 * s3),
-        ];
-        let h3 = [
-            0.5 * (s3 - 2.0 * s4 + s5),
-            0.5 * (3.0 * s2 - 8.0 * s3 + 5.0 * s4),
-            0.5 * (6.0 * s - 24.0 * s2 + 20.0 * s3),
-        ];
-        let h4 = [
-            -4.0 * s3 + 7.0 * s4 - 3.0 * s5,
-            -12.0 * s2 + 28.0 * s3 - 15.0 * s4,
-            -24.0 * s + 84.0 * s2 - 60.0 * s3,
-        ];
-        let h5 = [
-            10.0 * s3 - 15.0 * s4 + 6.0 * s5,
-            30.0 * s2 - 60.0 * s3 + 30.0 * s4,
-            60.0 * s - 180.0 * s2 + 120.0 * s3,
-        ];
-        for j in 0..self.q.len() {
-            let (p0, p1) = (self.q[j][k], self.q[j][k + 1]);
-            let (v0, v1) = (self.qd[j][k] * h, self.qd[j][k + 1] * h);
-            let (a0, a1) = (self.qdd[j][k] * h * h, self.qdd[j][k + 1] * h * h);
-            let f = |d: usize| {
-                p0 * h0[d] + v0 * h1[d] + a0 * h2[d] + a1 * h3[d] + v1 * h4[d] + p1 * h5[d]
-            };
-            q[j] = f(0);
-            qd[j] = f(1) / h;
-            qdd[j] = f(2) / (h * h);
+        let joints = self.q.len();
+        for (j, c) in self.coefficients[k * joints..(k + 1) * joints].iter().enumerate() {
+            q[j] = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))));
+            let d1 = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * (4.0 * c[4] + s * 5.0 * c[5])));
+            let d2 = 2.0 * c[2] + s * (6.0 * c[3] + s * (12.0 * c[4] + s * 20.0 * c[5]));
+            qd[j] = d1 / h;
+            qdd[j] = d2 / (h * h);
         }
     }
 }
