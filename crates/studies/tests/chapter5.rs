@@ -1,6 +1,7 @@
 //! Chapter V through the library: the set-up on any trial
-//! (`stride_from_trial`), the study's failure diagnostics, and the ROS2
-//! fallback of the error-controlled integration.
+//! (`stride_from_trial`), the study's failure diagnostics, the mass-scaled
+//! study against an independent ROS2 run, and a summary of failed strides
+//! without `null`.
 
 use std::path::PathBuf;
 
@@ -101,8 +102,8 @@ fn chapter5_sets_up_an_overground_stride() {
 /// inertias x 0.9 and the gains of
 /// `tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json` (as-built
 /// loop) gives the cost of an independent ROS2 run to 2e-3, with ROS34PW2
-/// and no fallback (the stride where a dwell end one rounding from a record
-/// time once underflowed ROS34PW2's step; see `chapter5_physics.rs`).
+/// and no fallback (a stride whose dwell end meets a record time; see
+/// `chapter5_physics.rs`).
 #[test]
 fn the_mass_scaled_study_matches_ros2_without_a_fallback() {
     let evaluate = |config: Config| {

@@ -126,14 +126,14 @@ fn gains_file(name: &str) -> SwitchedGains {
     SwitchedGains::from_vector(&gains, TABLE_XV_HIP).unwrap()
 }
 
-/// The stride where ROS34PW2 once "could not pass middle stance": the gains
-/// of `tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json` (the seed-5
+/// A stride whose FSM dwell end meets a record time: the gains of
+/// `tests/data/chapter5_ros34pw2_fails_at_mass_0.9_gains.json` (the seed-5
 /// optimum of a ROS34PW2 BBO run) on the plant with masses and inertias x
-/// 0.9, on the as-built loop. Its step-size underflow at t = 8.51 s was an
-/// FSM dwell end (switch at 8.47 s + 40 ms) one rounding away from the
-/// record time 8.51 s, not the friction: on the stride's own clock ROS34PW2
-/// passes it. Asserted: no failure, no ROS2 fallback, and the cost of an
-/// independent ROS2 run at `Tolerances::ros2` x 0.1 to 2e-3.
+/// 0.9, on the as-built loop, switch into middle stance at 8.47 s, so the
+/// 40 ms dwell ends at the record time 8.51 s (the two computed apart by a
+/// rounding on the trial's clock, an underflowing 1e-15 s step for an
+/// integrator on it). Asserted: no failure, no ROS2 fallback, and the cost
+/// of an independent ROS2 run at `Tolerances::ros2` x 0.1 to 2e-3.
 #[test]
 fn the_stride_whose_dwell_end_met_a_record_time_passes_with_ros34pw2() {
     use controllers::hip::{Integration, Tolerances};

@@ -37,9 +37,9 @@ fn a_stride_shifted_in_time_gives_the_same_cost() {
     for gains in &gain_sets {
         let base = setup.simulate(gains).unwrap();
         assert!(base.failure.is_none(), "{:?}", base.failure);
-        // Offsets at which a dwell end falls 1e-15 s from a record time (an
-        // integrator on the trial's clock underflowed there), and the stride
-        // moved to start at 0.
+        // Offsets at which a dwell end falls 1e-15 s from a record time on
+        // the trial's clock (a step no arithmetic represents), and the
+        // stride moved to start at 0.
         for offset_s in [1e-3, 0.03, 0.1, 3.7, 10.0, -t0] {
             let run = shifted(&setup, offset_s).simulate(gains).unwrap();
             assert!(run.failure.is_none(), "offset {offset_s} s: {:?}", run.failure);
