@@ -342,6 +342,7 @@ pub enum ControllerTiming {
     /// (the anti-windup hold included): exact for the compensator's own
     /// linear dynamics with its inputs held, and stable for every `A < 0`,
     /// so an unstable sampled loop is the loop's, not the filter's.
+    /// Integrate it with [`crate::hip::Tolerances::sampled`].
     Sampled {
         /// Samples per second (Hz).
         rate_hz: f64,

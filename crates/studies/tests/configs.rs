@@ -33,3 +33,22 @@ fn configs_round_trip_through_json() {
     assert_eq!(Config::default().stride, StrideSource::Auto);
     assert_eq!((Config::default().quick, Config::default().seed), (false, 1));
 }
+
+/// A sampled controller is integrated at `Tolerances::sampled` (the
+/// continuous default's tolerances x 0.01), scaled by `--tolerance-scale`
+/// like the continuous one.
+#[test]
+fn a_sampled_run_integrates_at_the_sampled_tolerances() {
+    use controllers::hip::{Integration, Tolerances};
+    let rtol = |c: &studies::chapter5::Config| match c.integration() {
+        Integration::Adaptive(t) => t.rtol,
+        other => panic!("{other:?}"),
+    };
+    let continuous = studies::chapter5::Config::default();
+    let sampled =
+        studies::chapter5::Config { controller_rate_hz: Some(1000.0), ..continuous.clone() };
+    approx::assert_relative_eq!(rtol(&continuous), Tolerances::chapter5().rtol);
+    approx::assert_relative_eq!(rtol(&sampled), 0.01 * Tolerances::chapter5().rtol);
+    let scaled = studies::chapter5::Config { tolerance_scale: 10.0, ..sampled };
+    approx::assert_relative_eq!(rtol(&scaled), 0.1 * Tolerances::chapter5().rtol);
+}

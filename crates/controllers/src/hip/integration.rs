@@ -115,6 +115,21 @@ impl Tolerances {
         }
     }
 
+    /// The default for a sampled-data controller
+    /// ([`crate::physics::ControllerTiming::Sampled`]): [`Tolerances::chapter5`]
+    /// at a hundredth of its tolerances.
+    ///
+    /// Why: the held loop carries a state error from one sample's command
+    /// to the next, so the stride's error is far above what each step's
+    /// tolerance suggests. On the bundled stride's 1 kHz BBO optimum ΔE3 is
+    /// 10.281 J at [`Tolerances::chapter5`], 9.618 J at a tenth and 9.557 J
+    /// at a hundredth of it, against 9.553 J for ROS2 at a hundredth
+    /// (`docs/chapter5.md`, "Sampled-data controller"), at about four times
+    /// the steps.
+    pub fn sampled() -> Self {
+        Self::chapter5().scaled(0.01)
+    }
+
     /// The ROS2 setting, the base [`Tolerances::chapter5`] and
     /// [`Tolerances::ros2_fallback`] are scaled from: q 1e-6 (m, rad), q'
     /// 1e-4, knee work 1e-4 J, other energies 1e-3 J, auxiliary states 1e-4,

@@ -114,8 +114,9 @@ pub struct Config {
     /// as-built loop (see [`PhysicsChoice`]).
     pub physics: PhysicsChoice,
     /// Runs the controller sampled at this rate (Hz), its command held
-    /// between samples (`controllers::physics::ControllerTiming::Sampled`);
-    /// `None`: in continuous time, as in the thesis.
+    /// between samples (`controllers::physics::ControllerTiming::Sampled`),
+    /// integrated at `Tolerances::sampled`; `None`: in continuous time, as
+    /// in the thesis.
     pub controller_rate_hz: Option<f64>,
 }
 
@@ -290,16 +291,20 @@ impl Config {
         Ok(())
     }
 
-    /// The integration setting the options name.
+    /// The integration setting the options name: ROS34PW2 at
+    /// `Tolerances::chapter5` (or `Tolerances::sampled` with
+    /// `--controller-rate`) times `--tolerance-scale`, unless another method
+    /// or fixed steps are asked for.
     pub fn integration(&self) -> Integration {
         match self.fixed_substeps {
             Some(substeps) => {
                 Integration::Fixed { substeps, jacobian_every: self.jacobian_every.unwrap_or(1) }
             }
             None => {
-                let base = match self.method {
-                    Method::Ros34pw2 => Tolerances::chapter5(),
-                    Method::Ros2 => Tolerances::ros2(),
+                let base = match (self.method, self.controller_rate_hz) {
+                    (Method::Ros34pw2, Some(_)) => Tolerances::sampled(),
+                    (Method::Ros34pw2, None) => Tolerances::chapter5(),
+                    (Method::Ros2, _) => Tolerances::ros2(),
                 };
                 let tol = base.scaled(self.tolerance_scale);
                 Integration::Adaptive(Tolerances {
