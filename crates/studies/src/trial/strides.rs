@@ -1,0 +1,229 @@
+//! Selected strides of a trial of any length: the record scanned without
+//! its markers, then only the parts around the asked-for strides read.
+
+use super::*;
+
+/// Time read on each side of a stride selected by [`load_strides`] (s), at
+/// least one stride's length: the record around a stride that its
+/// processing sees. The 6 Hz inverse-dynamics filter of the knee stride
+/// forgets the part's edges within it (a second-order Butterworth, run
+/// forward and back, decays as exp(-26 t/s)), the contact fit's 0.3 s
+/// filter lead-in and the next toe off of a toe-off stride lie inside it,
+/// and the not-a-knot spline that fills a short gap sees the same
+/// neighbours. What still depends on the frames read: the segments'
+/// inertias of the inverse dynamics (from their mean length, `leg2d`'s
+/// model) and the subject dimensions of the IK (medians over the frames).
+pub const STRIDE_WINDOW_MARGIN_S: f64 = 2.0;
+
+/// The heel-strike strides a study asked for ([`load_strides`]), each in
+/// the part of the record read around it.
+#[derive(Debug, Clone)]
+pub struct SelectedStrides {
+    /// The parts of the record read: each selected stride with
+    /// [`STRIDE_WINDOW_MARGIN_S`] on each side, overlapping parts merged;
+    /// each read, checked and gap-filled as [`load`] does the whole record,
+    /// with [`LoadedTrial::window`] set.
+    pub windows: Vec<LoadedTrial>,
+    /// The selected strides, in the record's order.
+    pub strides: Vec<SelectedStride>,
+    /// The record's gait events (record frames), from its whole force plate.
+    pub events: GaitEvents,
+    /// Frames of the whole record.
+    pub record_frames: usize,
+}
+
+/// One stride of [`SelectedStrides`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SelectedStride {
+    /// Its number among the record's heel-strike strides (from 1).
+    pub number: usize,
+    /// Index of its part in [`SelectedStrides::windows`].
+    pub window: usize,
+    /// The stride at the frames of its part.
+    pub stride: Stride,
+    /// The stride at the record's frames.
+    pub record_stride: Stride,
+}
+
+/// `e` moved by `-by` frames.
+pub(super) fn shift_event(e: GaitEvent, by: usize) -> GaitEvent {
+    GaitEvent { index: e.index - by, ..e }
+}
+
+/// `s` moved by `-by` frames.
+pub(super) fn shift_stride(s: Stride, by: usize) -> Stride {
+    Stride {
+        start: shift_event(s.start, by),
+        end: shift_event(s.end, by),
+        inner: s.inner.map(|e| shift_event(e, by)),
+    }
+}
+
+/// Reads only the heel-strike strides `numbers` (from 1, the record's
+/// numbering) of the trial of `spec`, each with [`STRIDE_WINDOW_MARGIN_S`]
+/// of record on each side, so that a trial of any length costs what its
+/// selected strides cost. A CSU or `.trc` file is first read without its
+/// markers ([`gait_data::readers::scan_trial2d`]: every row checked; the
+/// sampling rate and the force plate of the whole record checked, its
+/// events detected on the whole plate, [`gait_events`]), then only the
+/// selected parts' rows are read
+/// ([`gait_data::readers::read_trial2d_windows`]) and each part goes
+/// through the checks and the gap filling of [`load`] (the marker checks
+/// and warnings, then, cover the parts read). A C3D file or Winter's
+/// Appendix A trial is read whole.
+///
+/// # Errors
+/// The reader's and [`load`]'s errors; [`StudyError::Option`] naming
+/// `--strides` for an empty selection, a trial without force plate, a
+/// stride number the record does not have, or a stride left out for a
+/// marker gap (with the reason).
+///
+/// # Example
+/// ```
+/// use studies::trial::{TrialSpec, load_strides};
+/// let selected = load_strides(&TrialSpec::bundled(), &[2])?;
+/// let s = &selected.strides[0];
+/// assert_eq!(s.number, 2);
+/// let part = &selected.windows[s.window];
+/// assert_eq!(part.first_frame() + s.stride.start.index, s.record_stride.start.index);
+/// # Ok::<(), studies::StudyError>(())
+/// ```
+pub fn load_strides(spec: &TrialSpec, numbers: &[usize]) -> Result<SelectedStrides, StudyError> {
+    spec.validate()?;
+    let bad = |reason: String| StudyError::Option { option: "--strides", reason };
+    if numbers.is_empty() {
+        return Err(bad("names no stride".into()));
+    }
+    let no_plate = || bad("the trial has no force plate, so no strides to select".into());
+    let mut numbers = numbers.to_vec();
+    numbers.sort_unstable();
+    numbers.dedup();
+    let path = spec.resolved_path();
+    let winter =
+        path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("winter_A1"));
+    let record = if is_c3d(&path) || winter {
+        None
+    } else {
+        refuse_c3d_options(spec, &path)?;
+        gait_data::readers::scan_trial2d(&path, spec.body_mass_kg)?
+    };
+    let Some(record) = record else {
+        // Read whole: one part, the record.
+        let mut loaded = load(spec)?;
+        let events = gait_events(&loaded)?.ok_or_else(no_plate)?;
+        let n = loaded.trial.len();
+        let windows = [Range { start: 0, end: n }];
+        check_numbers(&events, &numbers, &bad)?;
+        loaded.window = Some(record_window(&events, 0..n, n));
+        return select(vec![loaded], &windows, events, n, &numbers, &bad);
+    };
+    gait_data::plausibility::check_sampling_rate(&record)?;
+    gait_data::plausibility::check_force_plate(&record)?;
+    let fp = record.force_plate.as_ref().ok_or_else(no_plate)?;
+    let events = detect_events(&path, &record.time_s, &fp.fy_n, &EventConfig::default_50n())?;
+    let all = check_numbers(&events, &numbers, &bad)?;
+    let n = record.len();
+    let rate = 1.0 / record.median_step_s()?;
+    let margin = ((STRIDE_WINDOW_MARGIN_S * rate).ceil() as usize).max(spec.max_gap_frames + 1);
+    let mut windows: Vec<Range<usize>> = Vec::new();
+    for &k in &numbers {
+        let w = all[k - 1].samples();
+        let m = margin.max(w.len());
+        let part = w.start.saturating_sub(m)..(w.end + m).min(n);
+        match windows.last_mut() {
+            Some(last) if part.start <= last.end => last.end = last.end.max(part.end),
+            _ => windows.push(part),
+        }
+    }
+    let trials = gait_data::readers::read_trial2d_windows(&path, spec.body_mass_kg, &windows)?;
+    let mut parts = Vec::with_capacity(trials.len());
+    for (w, trial) in windows.iter().zip(trials) {
+        if trial.time_s[..] != record.time_s[w.clone()] {
+            return Err(StudyError::Trial {
+                path: path.clone(),
+                reason: format!(
+                    "frames {}..{} read a second time differ from the first reading: the file changed while it was read",
+                    w.start, w.end
+                ),
+            });
+        }
+        let names = leg_marker_names(spec, &trial)?;
+        let window = record_window(&events, w.clone(), n);
+        parts.push(finish_load(spec, path.clone(), trial, None, Vec::new(), names, Some(window))?);
+    }
+    select(parts, &windows, events, n, &numbers, &bad)
+}
+
+/// The record's heel-strike strides, with every number of `numbers` one of
+/// them.
+pub(super) fn check_numbers(
+    events: &GaitEvents,
+    numbers: &[usize],
+    bad: &dyn Fn(String) -> StudyError,
+) -> Result<Vec<Stride>, StudyError> {
+    let all = strides(events, StrideBoundary::HeelStrike);
+    if let Some(k) = numbers.iter().find(|&&k| k == 0 || k > all.len()) {
+        return Err(bad(format!(
+            "stride {k}: the trial has {} heel-strike strides (counted from 1)",
+            all.len()
+        )));
+    }
+    Ok(all)
+}
+
+/// Where the frames `w` sit in a record of `n` frames with `events`.
+pub(super) fn record_window(events: &GaitEvents, w: Range<usize>, n: usize) -> RecordWindow {
+    let before = |kind: GaitEventKind| {
+        events.events.iter().filter(|e| e.kind == kind && e.index < w.start).count()
+    };
+    RecordWindow {
+        first_frame: w.start,
+        record_frames: n,
+        events: GaitEvents {
+            events: events
+                .events
+                .iter()
+                .filter(|e| w.contains(&e.index))
+                .map(|e| shift_event(*e, w.start))
+                .collect(),
+        },
+        heel_strikes_before: before(GaitEventKind::HeelStrike),
+        toe_offs_before: before(GaitEventKind::ToeOff),
+        record_heel_strike_strides: strides(events, StrideBoundary::HeelStrike).len(),
+    }
+}
+
+/// The selected strides in their parts, each kept by [`usable_strides`]
+/// (or the `--strides` error naming why it was left out).
+pub(super) fn select(
+    parts: Vec<LoadedTrial>,
+    windows: &[Range<usize>],
+    events: GaitEvents,
+    record_frames: usize,
+    numbers: &[usize],
+    bad: &dyn Fn(String) -> StudyError,
+) -> Result<SelectedStrides, StudyError> {
+    let all = strides(&events, StrideBoundary::HeelStrike);
+    let mut chosen = Vec::with_capacity(numbers.len());
+    for &k in numbers {
+        let record_stride = all[k - 1];
+        let window = windows
+            .iter()
+            .position(|w| w.start <= record_stride.start.index && record_stride.end.index < w.end)
+            .ok_or_else(|| bad(format!("stride {k}: in no part of the record read")))?;
+        let part = &parts[window];
+        let stride = shift_stride(record_stride, windows[window].start);
+        let part_events =
+            gait_events(part)?.ok_or_else(|| bad(format!("stride {k}: no events")))?;
+        let (kept, excluded) = usable_strides(part, &part_events);
+        if !kept.contains(&stride) {
+            let why = excluded
+                .iter()
+                .find(|d| d.message.contains(&format!("stride {k} (")))
+                .map_or_else(|| "left out for a marker gap".to_owned(), |d| d.message.clone());
+            return Err(bad(format!("stride {k}: {why}")));
+        }
+        chosen.push(SelectedStride { number: k, window, stride, record_stride });
+    }
+    Ok(SelectedStrides { windows: parts, strides: chosen, events, record_frames })
+}
