@@ -105,6 +105,17 @@ fn bad_inputs_corpus() {
     );
 }
 
+/// The reproduce binary run with `args`, its outputs under `dir`, without
+/// the shared data.
+fn reproduce_into(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_reproduce"))
+        .args(args)
+        .env("REGEN_LEG_REPRODUCE_DIR", dir)
+        .env_remove("REGEN_LEG_DATA_DIR")
+        .output()
+        .expect("run reproduce")
+}
+
 /// A failed run into a folder that holds a good run leaves no
 /// `summary.json`: the good run's becomes `previous-summary.json` and
 /// `status.json` says `failed` with the error; a good run's folder has a
@@ -114,14 +125,7 @@ fn failed_run_leaves_no_current_looking_summary() {
     let dir = std::env::temp_dir().join(format!("regen-leg-stale-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
-    let run = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_reproduce"))
-            .args(args)
-            .env("REGEN_LEG_REPRODUCE_DIR", &dir)
-            .env_remove("REGEN_LEG_DATA_DIR")
-            .output()
-            .expect("run reproduce")
-    };
+    let run = |args: &[&str]| reproduce_into(&dir, args);
     let out = dir.join("chapter2");
     assert!(run(&["chapter2"]).status.success());
     let summary: serde_json::Value =
@@ -169,14 +173,7 @@ fn a_failed_chapter5_run_leaves_no_current_looking_summary_and_keeps_checkpoints
     let dir = std::env::temp_dir().join(format!("regen-leg-stale5-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
-    let run = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_reproduce"))
-            .args(args)
-            .env("REGEN_LEG_REPRODUCE_DIR", &dir)
-            .env_remove("REGEN_LEG_DATA_DIR")
-            .output()
-            .expect("run reproduce")
-    };
+    let run = |args: &[&str]| reproduce_into(&dir, args);
     let tiny = ["chapter5", "--trials", "1", "--generations", "1", "--population", "3"];
     let good = run(&tiny);
     assert!(good.status.success(), "{}", String::from_utf8_lossy(&good.stderr));
