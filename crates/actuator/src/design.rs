@@ -220,12 +220,14 @@ impl Problem for DesignProblem {
         Ok(self.design_cost(param))
     }
 
-    /// `actuator-design {hash}`: the hash covers the reference stride, the
-    /// fixed parameters, the friction model and the screw sizing (their
-    /// `Debug` forms, which print every `f64` in shortest round-trip form),
-    /// so a checkpoint of another stride or model is refused.
+    /// `actuator-design {hash}`: the hash covers this crate's version (a
+    /// changed model changes the cost), the reference stride, the fixed
+    /// parameters, the friction model and the screw sizing (their `Debug`
+    /// forms, which print every `f64` in shortest round-trip form), so a
+    /// checkpoint of another stride, model or program version is refused.
     fn tag(&self) -> String {
         let mut h = evo_opt::TagHasher::new();
+        h.write_str(concat!("actuator ", env!("CARGO_PKG_VERSION")));
         h.write_str(&format!(
             "{:?} {:?} {:?} {}",
             self.reference, self.fixed, self.friction, self.size_screw

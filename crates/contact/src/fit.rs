@@ -558,12 +558,14 @@ impl evo_opt::Problem for ContactFitProblem {
         Ok(self.stride.cost(param))
     }
 
-    /// `contact-fit {variant} {hash}`: the hash covers everything the cost
-    /// reads (heights, filtered penetration rates, measured force, cost
-    /// window) and the box, so a checkpoint of another stride, filter or
-    /// variant is refused.
+    /// `contact-fit {variant} {hash}`: the hash covers this crate's version
+    /// (a changed model changes the cost), everything the cost reads
+    /// (heights, filtered penetration rates, measured force, cost window) and
+    /// the box, so a checkpoint of another stride, filter, variant or program
+    /// version is refused.
     fn tag(&self) -> String {
         let mut h = evo_opt::TagHasher::new();
+        h.write_str(concat!("contact ", env!("CARGO_PKG_VERSION")));
         h.write_str(self.variant.name());
         let s = &self.stride;
         for series in [&s.heel_height_m, &s.toe_height_m, &s.heel_rate, &s.toe_rate, &s.measured_n]

@@ -536,6 +536,39 @@ pub fn stride_from_trial(
     })
 }
 
+/// The Chapter V stride `options.stride` of the trial of `spec`, on a trial
+/// of any length: [`crate::trial::load_toe_off_stride`] reads only the
+/// record around it, then [`stride_from_trial`] builds the set-up there.
+/// Returns the stride (numbered as in the record) and the part of the
+/// record it was built on. A record no longer than the stride and
+/// [`crate::trial::TOE_OFF_STRIDE_MARGIN_S`] on each side is read whole,
+/// so the set-up is then that of [`stride_from_trial`] on [`load`]`(spec)`.
+///
+/// [`load`]: crate::trial::load
+///
+/// # Errors
+/// As [`crate::trial::load_toe_off_stride`] and [`stride_from_trial`]; a
+/// stride number in an error is the record's.
+pub fn trial_stride(
+    spec: &TrialSpec,
+    options: &StrideOptions,
+) -> Result<(TrialStride, LoadedTrial), StudyError> {
+    let part = crate::trial::load_toe_off_stride(spec, options.stride)?;
+    let in_part = StrideOptions { stride: part.stride_in_part, ..options.clone() };
+    let renumber = |e: StudyError| match e {
+        StudyError::Setup(SetupError::StrideHasGap { start_s, end_s, .. }) => {
+            SetupError::StrideHasGap { stride: options.stride, start_s, end_s }.into()
+        }
+        StudyError::Setup(SetupError::NoPlateStance { start_s, end_s, .. }) => {
+            SetupError::NoPlateStance { stride: options.stride, start_s, end_s }.into()
+        }
+        other => other,
+    };
+    let mut stride = stride_from_trial(&part.loaded, &in_part).map_err(renumber)?;
+    stride.stride = part.record_stride;
+    Ok((stride, part.loaded))
+}
+
 /// Time stamps rounded to the millisecond (Winter's Appendix A: 69.9
 /// frames/s written as steps of 0.014 and 0.015 s) are put back on their
 /// uniform frame clock (least squares), which the closed loop's sampled reference needs,

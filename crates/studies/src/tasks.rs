@@ -23,7 +23,7 @@ use actuator::simulate::{StrideSimulation, simulate_stride};
 use controllers::stride::StrideRun;
 use controllers::switched::SwitchedGains;
 
-use crate::chapter5::{StrideOptions, TrialStride, stride_from_trial};
+use crate::chapter5::{StrideOptions, TrialStride, trial_stride};
 use crate::knee_stride::{KneeStride, knee_stride_from_trial};
 use crate::pipeline::{RobotReference, robot_reference_of};
 use crate::trial::{TrialSpec, load};
@@ -87,13 +87,14 @@ pub fn charge_of_design(
 /// Chapter IV/V: the novel contact model fitted to the trial's toe-off to
 /// toe-off stride (Table VII PSO, seeds polished by Nelder-Mead, heel
 /// leveling per `options`), with everything else of the Chapter V set-up
-/// ([`stride_from_trial`]): `contact_params`, `contact_cost_n` (RMS
+/// ([`trial_stride`], which reads only the record around the stride):
+/// `contact_params`, `contact_cost_n` (RMS
 /// vertical-GRF error, N), `heel_offset_m`, `belt_surface_velocity_m_per_s`.
 ///
 /// # Errors
-/// As [`stride_from_trial`].
+/// As [`trial_stride`].
 pub fn contact_fit(trial: &TrialSpec, options: &StrideOptions) -> Result<TrialStride, StudyError> {
-    stride_from_trial(&load(trial)?, options)
+    Ok(trial_stride(trial, options)?.0)
 }
 
 /// Chapter V: the closed-loop stride of the trial (plant, fitted contact,
@@ -101,13 +102,13 @@ pub fn contact_fit(trial: &TrialSpec, options: &StrideOptions) -> Result<TrialSt
 /// switches, cost (5.21) terms and failure, if any.
 ///
 /// # Errors
-/// As [`stride_from_trial`]; the controller's set-up errors.
+/// As [`trial_stride`]; the controller's set-up errors.
 pub fn closed_loop_stride(
     trial: &TrialSpec,
     options: &StrideOptions,
     gains: &SwitchedGains,
 ) -> Result<(TrialStride, StrideRun), StudyError> {
-    let stride = stride_from_trial(&load(trial)?, options)?;
+    let (stride, _) = trial_stride(trial, options)?;
     let run = stride.setup.simulate(gains)?;
     Ok((stride, run))
 }

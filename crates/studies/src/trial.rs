@@ -42,10 +42,12 @@ use crate::{Diagnostic, Severity, StudyError};
 
 mod c3d;
 mod strides;
+mod toe_off;
 
 pub use c3d::is_c3d;
 use c3d::load_c3d;
 pub use strides::{STRIDE_WINDOW_MARGIN_S, SelectedStride, SelectedStrides, load_strides};
+pub use toe_off::{TOE_OFF_STRIDE_MARGIN_S, ToeOffStridePart, load_toe_off_stride};
 
 /// Body masses a study accepts (kg): a human subject.
 pub const BODY_MASS_RANGE_KG: (f64, f64) = (20.0, 300.0);

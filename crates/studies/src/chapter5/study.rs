@@ -26,7 +26,7 @@ use evo_opt::{Bbo, BboSettings, MultiStartOptions, ProgressLog, TrialCheckpoints
 use hiprobot_dynamics::RobotModel;
 use serde::{Deserialize, Serialize};
 
-use super::{StrideOptions, TrialStride, stride_from_trial};
+use super::{StrideOptions, TrialStride};
 use crate::StudyError;
 use crate::report::{CsvTable, write_atomic, write_index_html, write_summary_json_marking};
 use crate::trial::TrialSpec;
@@ -352,12 +352,20 @@ fn scaled_plant(setup: &StrideSetup, scale: f64) -> Result<StrideSetup, StudyErr
 pub fn run(config: &Config) -> Result<Report, StudyError> {
     config.validate()?;
     eprintln!("chapter5: loading the trial, IK, inverse dynamics, contact fit ...");
-    let loaded = crate::trial::load(&config.trial)?;
-    let r = stride_from_trial(&loaded, &config.stride)?;
+    let (r, loaded) = super::trial_stride(&config.trial, &config.stride)?;
+    if let Some(w) = &loaded.window {
+        eprintln!(
+            "chapter5: read frames {}..{} of {} around stride {} (--stride)",
+            w.first_frame,
+            w.first_frame + loaded.trial.len(),
+            w.record_frames,
+            r.stride
+        );
+    }
     run_on_stride(config, r, &loaded.path, &loaded.side_label)
 }
 
-/// The study on a stride already built (by [`stride_from_trial`] or by
+/// The study on a stride already built (by [`super::trial_stride`] or by
 /// hand); `path` and `side` name the trial in the summary.
 ///
 /// # Errors
