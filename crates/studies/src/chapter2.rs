@@ -51,6 +51,7 @@ use crate::report::{CsvTable, Figure, LinePlot};
 use crate::trial::{LoadedTrial, SelectedStrides, TrialSpec, load, load_strides};
 use crate::{Diagnostic, StudyError};
 
+mod blocks;
 mod files;
 mod ik;
 mod selection;
@@ -60,7 +61,8 @@ use files::cc_stride;
 use ik::{ik_residual_diagnostics, knee_range_diagnostic, run_solver};
 use selection::{Plan, check_decimation, plan, select_strides};
 
-pub use summary::{SolverRun, Summary};
+pub use blocks::{WHOLE_RECORD_BLOCK_STRIDES, Written, run_into};
+pub use summary::{BlockOut, SolverRun, Summary};
 
 /// Fewest samples of a stride (or of a segment without force plate) after
 /// the §2.2.4 decimation: fewer make the spline reference a near-straight
@@ -201,6 +203,19 @@ fn whole_record(loaded: LoadedTrial) -> Result<Selection, StudyError> {
 /// ([`load_strides`]): each selected stride's closed window, adjacent
 /// windows as one range, cut from the part of the record read around it.
 fn selected_strides(selected: SelectedStrides) -> Result<Selection, StudyError> {
+    selected_strides_reaching(selected, [false, false])
+}
+
+/// [`selected_strides`], with the first range reaching back to the
+/// record's first frame (`to_record_edges[0]`) and the last range on to
+/// its last frame (`to_record_edges[1]`) where the part read holds those
+/// frames and no unfilled gap lies between: the first and last blocks of a
+/// whole-record run in blocks process the record's edges as a run at once
+/// does.
+fn selected_strides_reaching(
+    selected: SelectedStrides,
+    to_record_edges: [bool; 2],
+) -> Result<Selection, StudyError> {
     let mut diagnostics = Vec::new();
     let mut gaps = gait_data::gaps::GapReport {
         method: GapPolicy::default_for_markers().method,
@@ -215,7 +230,28 @@ fn selected_strides(selected: SelectedStrides) -> Result<Selection, StudyError> 
         gaps.unfilled.extend(part.gaps.unfilled.iter().cloned());
     }
     let used: Vec<Stride> = selected.strides.iter().map(|s| s.record_stride).collect();
-    let ranges = select_strides(&used);
+    let mut ranges = select_strides(&used);
+    // The complete segment of the part holding record frame `k`, in record frames.
+    let segment_at = |k: usize| {
+        selected.windows.iter().find_map(|p| {
+            let at = p.first_frame();
+            crate::trial::complete_segments(p)
+                .into_iter()
+                .map(|g| g.start + at..g.end + at)
+                .find(|g| g.start <= k && k < g.end)
+        })
+    };
+    if let (true, Some(first)) = (to_record_edges[0], ranges.first_mut())
+        && segment_at(first.start).is_some_and(|g| g.start == 0)
+    {
+        first.start = 0;
+    }
+    let record_end = selected.record_frames;
+    if let (true, Some(last)) = (to_record_edges[1], ranges.last_mut())
+        && segment_at(last.end - 1).is_some_and(|g| g.end == record_end)
+    {
+        last.end = record_end;
+    }
     let mut trials = Vec::with_capacity(ranges.len());
     for r in &ranges {
         let part = selected
@@ -242,11 +278,20 @@ fn selected_strides(selected: SelectedStrides) -> Result<Selection, StudyError> 
 pub fn run(config: &Config) -> Result<Report, StudyError> {
     let spec = &config.trial;
     eprintln!("chapter2: reading {}", spec.resolved_path().display());
-    let Selection { loaded, ranges, events, used, mut diagnostics, trials } = match &config.strides
-    {
+    let selection = match &config.strides {
         None => whole_record(load(spec)?)?,
         Some(numbers) => selected_strides(load_strides(spec, numbers)?)?,
     };
+    run_selection(config, selection, true)
+}
+
+/// Chapter II on what `selection` holds; the CC stride too when `with_cc`.
+fn run_selection(
+    config: &Config,
+    selection: Selection,
+    with_cc: bool,
+) -> Result<Report, StudyError> {
+    let Selection { loaded, ranges, events, used, mut diagnostics, trials } = selection;
     check_decimation(&loaded.path, config.decimation, &ranges, &used)?;
     crate::diagnostic::print_all("chapter2", &diagnostics);
     let input = loaded.path.canonicalize().unwrap_or_else(|_| loaded.path.clone());
@@ -544,6 +589,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
 
     // §2.1: the CC stride (Figure 3), when the shared data is there.
     let cc = match shared_data_dir_checked()? {
+        _ if !with_cc => None,
         Some(dir) => Some(cc_stride(&dir)?),
         None => {
             eprintln!("chapter2: REGEN_LEG_DATA_DIR not set: the CC stride (Figure 3) is skipped");
@@ -596,6 +642,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
         knee_net_work_per_stride_j_per_kg: knee_work,
         cc_stride_processed: cc.is_some(),
         diagnostics,
+        blocks: Vec::new(),
     };
     Ok(Report {
         summary,

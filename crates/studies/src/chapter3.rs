@@ -52,7 +52,7 @@ use gait_data::data_dirs::shared_data_dir_checked;
 use gait_data::readers::orthotrak::read_cc_knee_stride;
 use serde::{Deserialize, Serialize};
 
-use crate::knee_stride::{KneeStride, knee_stride_from_trial, read_user_csv};
+use crate::knee_stride::{KneeStride, knee_stride_from_trial, knee_stride_of_trial, read_user_csv};
 use crate::trial::{TrialSpec, load};
 use crate::{Diagnostic, Severity, StudyError};
 
@@ -163,7 +163,7 @@ pub fn load_stride(source: &StrideSource) -> Result<(KneeStride, Vec<Diagnostic>
             })?;
             Ok((cc(&dir)?, Vec::new()))
         }
-        StrideSource::Trial { trial, stride } => knee_stride_from_trial(&load(trial)?, *stride),
+        StrideSource::Trial { trial, stride } => knee_stride_of_trial(trial, *stride),
         StrideSource::Auto => match shared_data_dir_checked()? {
             Some(dir) => Ok((cc(&dir)?, Vec::new())),
             None => knee_stride_from_trial(&load(&TrialSpec::bundled())?, None),

@@ -56,7 +56,8 @@ use fit::{FitCurves, contact_diagnostics, fit_stride, pso_settings_out};
 
 pub use datasets::is_treadmill;
 pub use summary::{
-    DatasetOut, EventOut, FitOut, ParamsOut, PolishedOut, PsoOut, SpuriousOut, Summary, VariantOut,
+    DatasetOut, EventOut, FitOut, FitsFile, ParamsOut, PolishedOut, PsoOut, SpuriousOut, Summary,
+    VariantOut,
 };
 
 /// A modelled event farther than this from the measured one is "not
@@ -97,11 +98,22 @@ pub struct Config {
     /// fitted as its HS-HS window and as the TO-TO window that starts at its
     /// toe off.
     pub strides: Option<Vec<usize>>,
+    /// Heel-strike strides per block when [`run_into`] reads a long
+    /// record whole ([`WHOLE_RECORD_BLOCK_STRIDES`] by default): memory
+    /// grows with it, the results do not depend on it but through the
+    /// parts' IK (their subject dimensions and segment lengths).
+    pub whole_record_block_strides: usize,
 }
 
 impl Default for Config {
     fn default() -> Self {
-        Self { trial: None, seeds: DEFAULT_SEEDS, printed_threshold_range: false, strides: None }
+        Self {
+            trial: None,
+            seeds: DEFAULT_SEEDS,
+            printed_threshold_range: false,
+            strides: None,
+            whole_record_block_strides: WHOLE_RECORD_BLOCK_STRIDES,
+        }
     }
 }
 
@@ -118,12 +130,183 @@ pub struct Report {
     curves: Vec<FitCurves>,
 }
 
-/// Runs Chapter IV.
+/// Heel-strike strides fitted per block when [`run_into`] runs on the
+/// whole record of a long trial: a CSU or `.trc` record with more
+/// heel-strike strides than this is read and fitted block by block
+/// ([`crate::trial::load_stride_block`]), each block's fits written before
+/// the next block is read, so that memory stays that of one block (about
+/// 12,000 frames at 100 Hz) whatever the record's length.
+pub const WHOLE_RECORD_BLOCK_STRIDES: usize = 100;
+
+/// Runs Chapter IV, holding every fit's time series for [`Report::write`].
 ///
 /// # Errors
 /// [`StudyError`] from reading the data or fitting; [`StudyError::Trial`]
 /// when no stride is left to fit.
 pub fn run(config: &Config) -> Result<Report, StudyError> {
+    let mut curves = Vec::new();
+    let summary = fit_all(config, vec![None], &mut |fit, c, fits| {
+        fits.push(fit);
+        curves.push(c);
+        Ok(())
+    })?;
+    Ok(Report { summary, curves })
+}
+
+/// Runs Chapter IV and writes every output under `dir` as it goes (the
+/// files of [`Report::write`]): each fit's time series is appended to the
+/// CSVs when it is fitted, and the whole record of a long trial is read and
+/// fitted in blocks of [`Config::whole_record_block_strides`] heel-strike
+/// strides, so memory is bounded whatever the trial's length. On a record
+/// of up to that many strides, or with [`Config::strides`], the
+/// files are those of [`run`] then [`Report::write`]. In blocks, each
+/// block's part of the record (the block's strides with
+/// [`crate::trial::STRIDE_WINDOW_MARGIN_S`] on each side) goes through the
+/// IK pipeline on its own, as with [`Config::strides`]; a stride left out
+/// for a marker gap is a diagnostic, and a toe-off to toe-off window is
+/// fitted when it starts inside one of the record's heel-strike strides.
+///
+/// # Errors
+/// As [`run`]; [`StudyError::Report`] when a file cannot be written.
+pub fn run_into(config: &Config, dir: &Path) -> Result<Summary, StudyError> {
+    let mut files = CurveFiles::create(dir)?;
+    let blocks = blocks(config)?;
+    let mut stream = if blocks.len() > 1 { Some(FitLines::create(dir)?) } else { None };
+    let mut summary = fit_all(config, blocks, &mut |fit, c, fits| {
+        files.add(&c)?;
+        match &mut stream {
+            Some(lines) => lines.add(&fit),
+            None => {
+                fits.push(fit);
+                Ok(())
+            }
+        }
+    })?;
+    files.finish()?;
+    match stream {
+        Some(lines) => {
+            summary.fits_file = Some(lines.finish()?);
+            crate::report::write_summary_json(&dir.join("summary.json"), &summary)?;
+            write_index_html(dir, "Chapter IV: contact model fits (Table IX)")?;
+        }
+        None => write_tables(dir, &summary)?,
+    }
+    Ok(summary)
+}
+
+/// Where [`fit_all`] sends each fit: its summary (to keep in the summary's
+/// list, the third argument, or to write elsewhere) and its time series.
+type FitSink<'a> = dyn FnMut(FitOut, FitCurves, &mut Vec<FitOut>) -> Result<(), StudyError> + 'a;
+
+/// The fits of a run in blocks, written as they come: `fits.jsonl` (one
+/// [`FitOut`] per line), `table_ix.csv` and `table_ix.md`, each renamed
+/// into place when complete.
+struct FitLines {
+    files: [(std::path::PathBuf, std::path::PathBuf, std::io::BufWriter<std::fs::File>); 3],
+    costs: Vec<(f64, f64)>,
+    flagged: usize,
+}
+
+/// The file of [`FitsFile`].
+const FITS_JSONL: &str = "fits.jsonl";
+
+impl FitLines {
+    fn create(dir: &Path) -> Result<Self, StudyError> {
+        let open = |name: &str| -> Result<_, StudyError> {
+            let path = dir.join(name);
+            let partial = dir.join(format!("{name}.partial-{}", std::process::id()));
+            let io = |source| crate::report::ReportError::Io { path: path.clone(), source };
+            std::fs::create_dir_all(dir).map_err(io)?;
+            let file = std::fs::File::create(&partial).map_err(io)?;
+            Ok((path.clone(), partial, std::io::BufWriter::new(file)))
+        };
+        let mut lines = Self {
+            files: [open(FITS_JSONL)?, open("table_ix.csv")?, open("table_ix.md")?],
+            costs: Vec::new(),
+            flagged: 0,
+        };
+        let (md, csv) = table_ix(&[]);
+        lines.write(1, &csv)?;
+        lines.write(2, &md)?;
+        Ok(lines)
+    }
+
+    fn write(&mut self, k: usize, text: &str) -> Result<(), StudyError> {
+        use std::io::Write as _;
+        let (path, _, out) = &mut self.files[k];
+        out.write_all(text.as_bytes())
+            .map_err(|source| crate::report::ReportError::Io { path: path.clone(), source })?;
+        Ok(())
+    }
+
+    fn add(&mut self, fit: &FitOut) -> Result<(), StudyError> {
+        let line = serde_json::to_string(fit).map_err(|e| StudyError::Trial {
+            path: self.files[0].0.clone(),
+            reason: format!("a fit does not serialize: {e}"),
+        })?;
+        self.write(0, &format!("{line}\n"))?;
+        let (md, csv) = table_ix(std::slice::from_ref(fit));
+        let rows = |text: &str, header_lines: usize| -> String {
+            text.lines().skip(header_lines).flat_map(|l| [l, "\n"]).collect()
+        };
+        self.write(1, &rows(&csv, 1))?;
+        self.write(2, &rows(&md, 2))?;
+        self.costs.push((fit.cost_n, fit.polished.cost_n));
+        self.flagged += usize::from(fit.flagged_above_15_percent_bw);
+        Ok(())
+    }
+
+    fn finish(self) -> Result<FitsFile, StudyError> {
+        for (path, partial, out) in self.files {
+            let io = |source| crate::report::ReportError::Io { path: path.clone(), source };
+            let file = out.into_inner().map_err(|e| io(e.into_error()))?;
+            file.sync_all().map_err(io)?;
+            std::fs::rename(&partial, &path).map_err(io)?;
+        }
+        let median = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            let n = v.len();
+            if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+        };
+        Ok(FitsFile {
+            file: FITS_JSONL,
+            fits: self.costs.len(),
+            median_cost_n: median(self.costs.iter().map(|c| c.0).collect()),
+            median_polished_cost_n: median(self.costs.iter().map(|c| c.1).collect()),
+            flagged: self.flagged,
+        })
+    }
+}
+
+/// The blocks of heel-strike strides a run reads one after the other:
+/// `[None]` for one reading of what [`Config`] asks for.
+fn blocks(config: &Config) -> Result<Vec<Option<Vec<usize>>>, StudyError> {
+    if config.whole_record_block_strides == 0 {
+        return Err(StudyError::Option {
+            option: "whole_record_block_strides",
+            reason: "must be at least 1".into(),
+        });
+    }
+    let (Some(spec), None) = (&config.trial, &config.strides) else {
+        return Ok(vec![None]);
+    };
+    match crate::trial::heel_strike_strides_of_record(spec)? {
+        Some(n) if n > config.whole_record_block_strides => {
+            let all: Vec<usize> = (1..=n).collect();
+            Ok(all.chunks(config.whole_record_block_strides).map(|c| Some(c.to_vec())).collect())
+        }
+        _ => Ok(vec![None]),
+    }
+}
+
+/// The fits of [`run`] / [`run_into`]: every dataset's strides fitted in
+/// order, block after block ([`blocks`]; `[None]` reads what `config`
+/// asks for at once), each fit handed to `sink`.
+fn fit_all(
+    config: &Config,
+    blocks: Vec<Option<Vec<usize>>>,
+    sink: &mut FitSink<'_>,
+) -> Result<Summary, StudyError> {
     let started = Instant::now();
     if config.seeds == 0 {
         return Err(StudyError::Option { option: "--seeds", reason: "must be at least 1".into() });
@@ -136,17 +319,85 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
                     .into(),
         });
     }
-    let (datasets, skipped) = load_datasets(config)?;
-    for s in &skipped {
-        eprintln!("chapter4: skipped {s}");
-    }
-    let mut diagnostics: Vec<Diagnostic> =
-        datasets.first().map(|d| d.trial_diagnostics.clone()).unwrap_or_default();
-    let filter = DerivativeFilter::thesis();
+    let mut diagnostics: Vec<Diagnostic> = Vec::new();
+    let mut all_skipped = Vec::new();
     let mut fits = Vec::new();
-    let mut curves = Vec::new();
+    let mut fitted = 0;
     let mut dataset_out = Vec::new();
-    for ds in &datasets {
+    let mut source = None;
+    for (b, block) in blocks.iter().enumerate() {
+        if let Some(numbers) = block {
+            eprintln!(
+                "chapter4: block {}/{}: heel-strike strides {}-{}",
+                b + 1,
+                blocks.len(),
+                numbers[0],
+                numbers[numbers.len() - 1]
+            );
+        }
+        let (datasets, skipped, left_out) = load_datasets(config, block.as_deref())?;
+        for s in &skipped {
+            eprintln!("chapter4: skipped {s}");
+        }
+        all_skipped.extend(skipped);
+        diagnostics
+            .extend(datasets.first().map(|d| d.trial_diagnostics.clone()).unwrap_or_default());
+        diagnostics.extend(left_out);
+        source = source.or_else(|| datasets.first().map(|d| d.source.clone()));
+        fit_datasets(
+            &datasets,
+            config,
+            sink,
+            &mut fits,
+            &mut fitted,
+            &mut dataset_out,
+            &mut diagnostics,
+        )?;
+    }
+    if fitted > MAX_FIT_FIGURES {
+        diagnostics.push(Diagnostic::new(
+            crate::Severity::Note,
+            "fit_figures_limited",
+            format!(
+                "{} fits: the SVG figures under fits/ are drawn for the first {MAX_FIT_FIGURES}; fit_curves.csv and fit_convergence.csv hold every fit (--strides fits chosen strides only)",
+                fitted
+            ),
+        ));
+    }
+    if fitted == 0 {
+        return Err(StudyError::Trial {
+            path: source.map(Into::into).unwrap_or_default(),
+            reason: "no complete stride (two toe-offs or two heel strikes without a missing sample) in any dataset".into(),
+        });
+    }
+    Ok(Summary {
+        fits,
+        fits_file: None,
+        datasets: dataset_out,
+        skipped: all_skipped,
+        pso: pso_settings_out(),
+        seeds_per_fit: config.seeds,
+        event_level_n: EVENT_LEVEL_N,
+        flag_fraction_of_body_weight: FLAG_FRACTION_OF_BODY_WEIGHT,
+        wall_time_s: started.elapsed().as_secs_f64(),
+        diagnostics,
+    })
+}
+
+/// Fits every wanted stride of `datasets` (TO-TO then HS-HS windows, in the
+/// record's order), each fit's summary pushed to `fits` and its time series
+/// handed to `sink`.
+fn fit_datasets(
+    datasets: &[datasets::Dataset],
+    config: &Config,
+    sink: &mut FitSink<'_>,
+    fits: &mut Vec<FitOut>,
+    fitted: &mut usize,
+    dataset_out: &mut Vec<DatasetOut>,
+    diagnostics: &mut Vec<Diagnostic>,
+) -> Result<(), StudyError> {
+    let filter = DerivativeFilter::thesis();
+    for ds in datasets {
         let events = match &ds.labelled_events {
             Some(e) => e.clone(),
             None => grf_events(Path::new(&ds.source), &ds.time_s, &ds.grf_vertical_n)?,
@@ -193,47 +444,84 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
                 }
                 let (fit, c) = fit_stride(ds, &s, filter, config)?;
                 diagnostics.extend(contact_diagnostics(&fit, &c));
-                fits.push(fit);
-                curves.push(c);
+                *fitted += 1;
+                sink(fit, c, fits)?;
             }
         }
     }
-    if fits.len() > MAX_FIT_FIGURES {
-        diagnostics.push(Diagnostic::new(
-            crate::Severity::Note,
-            "fit_figures_limited",
-            format!(
-                "{} fits: the SVG figures under fits/ are drawn for the first {MAX_FIT_FIGURES}; fit_curves.csv and fit_convergence.csv hold every fit (--strides fits chosen strides only)",
-                fits.len()
-            ),
-        ));
-    }
-    if fits.is_empty() {
-        return Err(StudyError::Trial {
-            path: datasets.first().map(|d| d.source.clone().into()).unwrap_or_default(),
-            reason: "no complete stride (two toe-offs or two heel strikes without a missing sample) in any dataset".into(),
-        });
-    }
-    let summary = Summary {
-        fits,
-        datasets: dataset_out,
-        skipped,
-        pso: pso_settings_out(),
-        seeds_per_fit: config.seeds,
-        event_level_n: EVENT_LEVEL_N,
-        flag_fraction_of_body_weight: FLAG_FRACTION_OF_BODY_WEIGHT,
-        wall_time_s: started.elapsed().as_secs_f64(),
-        diagnostics,
-    };
-    Ok(Report { summary, curves })
+    Ok(())
 }
 
-impl Report {
+/// The per-fit files of a run: `fit_curves.csv` and `fit_convergence.csv`
+/// (one row per sample or generation, led by the fit's id, dataset, window
+/// and stride), and the SVG figures of the first [`MAX_FIT_FIGURES`] fits
+/// under `fits/` (emptied first, so that no stale figure of an earlier run
+/// is left beside this run's).
+struct CurveFiles {
+    dir: std::path::PathBuf,
+    fits_dir: std::path::PathBuf,
+    files: Option<(CsvRows, CsvRows)>,
+    written: usize,
+}
+
+impl CurveFiles {
+    fn create(dir: &Path) -> Result<Self, StudyError> {
+        let fits_dir = dir.join("fits");
+        let io = |source| crate::report::ReportError::Io { path: fits_dir.clone(), source };
+        if fits_dir.is_dir() {
+            std::fs::remove_dir_all(&fits_dir).map_err(io)?;
+        }
+        std::fs::create_dir_all(&fits_dir).map_err(io)?;
+        Ok(Self { dir: dir.to_owned(), fits_dir, files: None, written: 0 })
+    }
+
+    fn add(&mut self, c: &FitCurves) -> Result<(), StudyError> {
+        let labels = ["fit", "dataset", "window", "stride"];
+        let (curves, convergence) = (c.table()?, c.convergence_table()?);
+        let (curves_csv, convergence_csv) = match &mut self.files {
+            Some(f) => f,
+            None => self.files.insert((
+                CsvRows::create_like(&self.dir.join("fit_curves.csv"), &labels, &curves)?,
+                CsvRows::create_like(&self.dir.join("fit_convergence.csv"), &labels, &convergence)?,
+            )),
+        };
+        let stride = c.stride.to_string();
+        let lead = [c.id.as_str(), c.dataset.as_str(), c.window, stride.as_str()];
+        curves_csv.append(&lead, &curves)?;
+        convergence_csv.append(&lead, &convergence)?;
+        if self.written < MAX_FIT_FIGURES {
+            c.write_figures(&self.fits_dir)?;
+        }
+        self.written += 1;
+        Ok(())
+    }
+
+    fn finish(self) -> Result<(), StudyError> {
+        if let Some((a, b)) = self.files {
+            a.finish()?;
+            b.finish()?;
+        }
+        write_index_html(&self.fits_dir, "Chapter IV: contact model fits, per stride")?;
+        Ok(())
+    }
+}
+
+/// `table_ix.csv` / `.md`, `summary.json` and the top `index.html`.
+fn write_tables(dir: &Path, summary: &Summary) -> Result<(), StudyError> {
+    let (table, csv) = table_ix(&summary.fits);
+    write_atomic(&dir.join("table_ix.csv"), csv.as_bytes())?;
+    write_atomic(&dir.join("table_ix.md"), table.as_bytes())?;
+    crate::report::write_summary_json(&dir.join("summary.json"), summary)?;
+    write_index_html(dir, "Chapter IV: contact model fits (Table IX)")?;
+    Ok(())
+}
+
+impl Summary {
     /// Table IX-shaped markdown and CSV: one row per fit and method (the
     /// thesis' PSO, and PSO + Nelder-Mead polish), with the initial model's
     /// cost beside.
     pub fn table_ix(&self) -> (String, String) {
-        table_ix(&self.summary.fits)
+        table_ix(&self.fits)
     }
 
     /// Event timing of every fit, model - measured, one line each.
@@ -251,8 +539,7 @@ impl Report {
             }
             parts.join(", ")
         };
-        self.summary
-            .fits
+        self.fits
             .iter()
             .map(|f| {
                 format!(
@@ -266,6 +553,18 @@ impl Report {
             })
             .collect()
     }
+}
+
+impl Report {
+    /// [`Summary::table_ix`].
+    pub fn table_ix(&self) -> (String, String) {
+        self.summary.table_ix()
+    }
+
+    /// [`Summary::event_lines`].
+    pub fn event_lines(&self) -> Vec<String> {
+        self.summary.event_lines()
+    }
 
     /// Writes every output under `dir`: `table_ix.csv` / `.md`,
     /// `summary.json`, every fit's time series in `fit_curves.csv` and its
@@ -278,42 +577,12 @@ impl Report {
     /// # Errors
     /// [`StudyError::Report`] when a file cannot be written.
     pub fn write(&self, dir: &Path) -> Result<(), StudyError> {
-        let io = |source| crate::report::ReportError::Io { path: dir.join("fits"), source };
-        let fits_dir = dir.join("fits");
-        if fits_dir.is_dir() {
-            std::fs::remove_dir_all(&fits_dir).map_err(io)?;
+        let mut files = CurveFiles::create(dir)?;
+        for c in &self.curves {
+            files.add(c)?;
         }
-        std::fs::create_dir_all(&fits_dir).map_err(io)?;
-        let labels = ["fit", "dataset", "window", "stride"];
-        let mut files: Option<(CsvRows, CsvRows)> = None;
-        for (k, c) in self.curves.iter().enumerate() {
-            let (curves, convergence) = (c.table()?, c.convergence_table()?);
-            let (curves_csv, convergence_csv) = match &mut files {
-                Some(f) => f,
-                None => files.insert((
-                    CsvRows::create_like(&dir.join("fit_curves.csv"), &labels, &curves)?,
-                    CsvRows::create_like(&dir.join("fit_convergence.csv"), &labels, &convergence)?,
-                )),
-            };
-            let stride = c.stride.to_string();
-            let lead = [c.id.as_str(), c.dataset.as_str(), c.window, stride.as_str()];
-            curves_csv.append(&lead, &curves)?;
-            convergence_csv.append(&lead, &convergence)?;
-            if k < MAX_FIT_FIGURES {
-                c.write_figures(&fits_dir)?;
-            }
-        }
-        if let Some((a, b)) = files {
-            a.finish()?;
-            b.finish()?;
-        }
-        let (table, csv) = self.table_ix();
-        write_atomic(&dir.join("table_ix.csv"), csv.as_bytes())?;
-        write_atomic(&dir.join("table_ix.md"), table.as_bytes())?;
-        crate::report::write_summary_json(&dir.join("summary.json"), &self.summary)?;
-        write_index_html(&fits_dir, "Chapter IV: contact model fits, per stride")?;
-        write_index_html(dir, "Chapter IV: contact model fits (Table IX)")?;
-        Ok(())
+        files.finish()?;
+        write_tables(dir, &self.summary)
     }
 }
 

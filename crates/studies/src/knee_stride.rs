@@ -384,6 +384,30 @@ fn check_uniform(path: &Path, time_s: &[f64], lines: &[usize]) -> Result<(), Kne
     Ok(())
 }
 
+/// The knee stride `stride` (or the first usable one) of the trial of
+/// `spec`, on a trial of any length: only the record around it is read
+/// ([`crate::trial::load_heel_strike_stride`]), then
+/// [`knee_stride_from_trial`] on that part. Without `stride`, when none of
+/// the first [`crate::trial::FIRST_STRIDES_READ`] strides is usable, the
+/// whole record is read and its first usable stride taken. A record no
+/// longer than the part is read whole, so the stride is then that of
+/// [`knee_stride_from_trial`] on [`crate::trial::load`]`(spec)`.
+///
+/// # Errors
+/// As [`crate::trial::load_heel_strike_stride`] and [`knee_stride_from_trial`].
+pub fn knee_stride_of_trial(
+    spec: &crate::trial::TrialSpec,
+    stride: Option<usize>,
+) -> Result<(KneeStride, Vec<Diagnostic>), StudyError> {
+    let part = crate::trial::load_heel_strike_stride(spec, stride)?;
+    match knee_stride_from_trial(&part, stride) {
+        Err(StudyError::NoCompleteStride { .. }) if stride.is_none() && part.window.is_some() => {
+            knee_stride_from_trial(&crate::trial::load(spec)?, None)
+        }
+        other => other,
+    }
+}
+
 /// The knee stride of one heel-strike stride of a trial, by its 2-D inverse
 /// dynamics (`leg2d`'s model, [`LEG2D_CUTOFF_HZ`] low-pass, the trial's body
 /// mass): the stride's closed sample window

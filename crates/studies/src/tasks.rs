@@ -24,7 +24,7 @@ use controllers::stride::StrideRun;
 use controllers::switched::SwitchedGains;
 
 use crate::chapter5::{StrideOptions, TrialStride, trial_stride};
-use crate::knee_stride::{KneeStride, knee_stride_from_trial};
+use crate::knee_stride::{KneeStride, knee_stride_of_trial};
 use crate::pipeline::{RobotReference, robot_reference_of};
 use crate::trial::{TrialSpec, load};
 use crate::{Diagnostic, StudyError};
@@ -62,14 +62,14 @@ pub struct ChargeOfDesign {
 /// `actuator`'s open-loop simulation on it (u-inversion, energy accounting).
 ///
 /// # Errors
-/// As [`knee_stride_from_trial`]; the actuator's infeasibility or
+/// As [`knee_stride_of_trial`]; the actuator's infeasibility or
 /// integration errors.
 pub fn charge_of_design(
     trial: &TrialSpec,
     stride: Option<usize>,
     actuator: &Actuator,
 ) -> Result<ChargeOfDesign, StudyError> {
-    let (stride, mut diagnostics) = knee_stride_from_trial(&load(trial)?, stride)?;
+    let (stride, mut diagnostics) = knee_stride_of_trial(trial, stride)?;
     let simulation = simulate_stride(actuator, &stride.reference(CHARGE_SUBSTEPS)?)?;
     if simulation.summary.charge_gain_c <= 0.0 {
         diagnostics.push(Diagnostic::new(

@@ -15,7 +15,7 @@ fn bundled(printed_threshold_range: bool) -> studies::chapter4::Report {
         trial: Some(TrialSpec::bundled()),
         seeds: 1,
         printed_threshold_range,
-        strides: None,
+        ..Config::default()
     };
     run(&config).expect("chapter 4 runs on the bundled trial")
 }

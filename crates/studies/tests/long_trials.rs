@@ -197,3 +197,165 @@ fn chapter3_runs_on_each_selected_stride() {
     assert!(dir.join("bbo_histories.csv").is_file() && dir.join("summary.json").is_file());
     std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
 }
+
+#[test]
+fn chapter4_on_a_whole_long_record_in_blocks_fits_what_the_whole_record_fits() {
+    let path = common::repeated_stride_trial("ch4-blocks", 12);
+    let config = studies::chapter4::Config {
+        trial: Some(spec(&path)),
+        seeds: 1,
+        whole_record_block_strides: 4,
+        ..studies::chapter4::Config::default()
+    };
+    let whole = studies::chapter4::run(&config).expect("the whole record at once").summary;
+    let dir = path.parent().unwrap().join("out-blocks");
+    let blocks = studies::chapter4::run_into(&config, &dir).expect("the record in blocks");
+    // Three or more blocks, each an IK and a marker dataset of its part.
+    assert!(blocks.datasets.len() >= 6, "{} datasets", blocks.datasets.len());
+    assert!(blocks.datasets.iter().all(|d| d.frames.is_some()), "parts of the record");
+    // The fits are written one per line as they come, not held.
+    assert!(blocks.fits.is_empty());
+    let file = blocks.fits_file.as_ref().expect("the fits' file");
+    let text = std::fs::read_to_string(dir.join(file.file)).unwrap();
+    let lines: Vec<serde_json::Value> =
+        text.lines().map(|l| serde_json::from_str(l).expect("one fit per line")).collect();
+    assert_eq!(lines.len(), file.fits);
+    let key = |f: &serde_json::Value| {
+        (
+            f["dataset"].as_str().unwrap().to_owned(),
+            f["window"].as_str().unwrap().to_owned(),
+            f["stride"].as_u64().unwrap() as usize,
+        )
+    };
+    let mut a: Vec<_> =
+        whole.fits.iter().map(|f| (f.dataset.clone(), f.window.to_owned(), f.stride)).collect();
+    let mut b: Vec<_> = lines.iter().map(key).collect();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b, "the same fits, with the record's numbers");
+    for f in &lines {
+        let (dataset, window, stride) = key(f);
+        let w = whole
+            .fits
+            .iter()
+            .find(|w| w.dataset == dataset && w.window == window && w.stride == stride)
+            .unwrap();
+        assert_eq!(
+            f["start_s"].as_f64().unwrap().to_bits(),
+            w.start_s.to_bits(),
+            "the record's times"
+        );
+        let polished = f["polished"]["cost_N"].as_f64().unwrap();
+        let rel = (polished - w.polished.cost_n).abs() / w.polished.cost_n;
+        if dataset.ends_with("-markers") {
+            // Measured markers: the same data in a part as in the record.
+            assert!(
+                rel < 1e-9,
+                "{dataset} {window} {stride}: {polished} vs {} N",
+                w.polished.cost_n
+            );
+        } else {
+            // IK heel and toe: the part's subject dimensions.
+            assert!(
+                rel < 1e-2,
+                "{dataset} {window} {stride}: {polished} vs {} N",
+                w.polished.cost_n
+            );
+        }
+    }
+    let (_, rows) = csv_rows(&dir.join("fit_curves.csv"));
+    assert_eq!(
+        rows.len(),
+        lines.iter().map(|f| f["samples"].as_u64().unwrap() as usize).sum::<usize>()
+    );
+    let (_, table_rows) = csv_rows(&dir.join("table_ix.csv"));
+    assert_eq!(table_rows.len(), 2 * file.fits, "a PSO and a PSO+NM row per fit");
+    assert!(dir.join("summary.json").is_file());
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+}
+
+/// Column `name` of a CSV file written by a study (empty cells: NaN).
+fn csv_column(path: &std::path::Path, name: &str) -> Vec<f64> {
+    let (header, rows) = csv_rows(path);
+    let k = header.split(',').position(|h| h == name).unwrap_or_else(|| panic!("{name}"));
+    rows.iter().map(|r| r[k].parse().unwrap_or(f64::NAN)).collect()
+}
+
+#[test]
+fn chapter2_on_a_whole_long_record_in_blocks_writes_what_the_whole_record_gives() {
+    let path = common::repeated_stride_trial("ch2-blocks", 12);
+    let config =
+        studies::chapter2::Config { trial: spec(&path), ..studies::chapter2::Config::bundled() };
+    let at_once = path.parent().unwrap().join("at-once");
+    let in_blocks = path.parent().unwrap().join("in-blocks");
+    let whole = studies::chapter2::run(&config).expect("the whole record at once");
+    whole.write(&at_once).expect("written");
+    let blocks = studies::chapter2::run_into(&config, &in_blocks, 4).expect("in blocks").summary;
+    let whole = whole.summary;
+    assert!(blocks.blocks.len() >= 3, "{} blocks", blocks.blocks.len());
+    assert!(whole.blocks.is_empty());
+    assert_eq!(blocks.strides_used, whole.strides_used);
+    assert_eq!(blocks.frames, whole.frames);
+    assert_eq!(blocks.strides_toe_off_to_toe_off, whole.strides_toe_off_to_toe_off);
+    // Each stride's kinetics far from the block edges: the neighbour strides
+    // read around each block carry the filters' edges.
+    for (a, b) in blocks
+        .knee_net_work_per_stride_j_per_kg
+        .iter()
+        .zip(&whole.knee_net_work_per_stride_j_per_kg)
+    {
+        assert!((a - b).abs() < 1e-4, "knee work {a} vs {b} J/kg");
+    }
+    assert!((blocks.ik_rms_residual_m - whole.ik_rms_residual_m).abs() < 1e-5);
+    for (file, column, tolerance) in [
+        ("reference_trajectories.csv", "q3_knee_angle_rad", 1e-3),
+        ("kinetics.csv", "knee_moment_flexion_positive_N_m", 1e-2),
+    ] {
+        let (ta, tb) = (
+            csv_column(&at_once.join(file), "time_s"),
+            csv_column(&in_blocks.join(file), "time_s"),
+        );
+        assert_eq!(ta, tb, "{file}: every row once, in order");
+        let (a, b) =
+            (csv_column(&at_once.join(file), column), csv_column(&in_blocks.join(file), column));
+        let worst = a
+            .iter()
+            .zip(&b)
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < tolerance, "{file} {column}: {worst:.2e}");
+    }
+    assert!(blocks.diagnostics.iter().any(|d| d.code == "whole_record_in_blocks"));
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+}
+
+#[test]
+fn chapter3s_one_stride_of_a_long_record_is_read_alone() {
+    let path = common::repeated_stride_trial("ch3-one", REPEATS);
+    let whole = load(&spec(&path)).expect("the whole record");
+    for stride in [Some(30), None] {
+        let part = studies::trial::load_heel_strike_stride(&spec(&path), stride).expect("a part");
+        assert!(part.window.is_some(), "{stride:?}: a part of the record");
+        assert!(part.trial.len() < whole.trial.len() / 3, "{} frames read", part.trial.len());
+        let (alone, _) =
+            studies::knee_stride::knee_stride_of_trial(&spec(&path), stride).expect("its stride");
+        let (in_whole, _) = knee_stride_from_trial(&whole, stride).expect("the same");
+        assert_eq!(alone.time_s, in_whole.time_s, "{stride:?}: the record's stride and times");
+        let peak = in_whole.knee_moment_nm.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let worst = alone
+            .knee_moment_nm
+            .iter()
+            .zip(&in_whole.knee_moment_nm)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-3 * peak, "{stride:?}: knee moment differs by {worst} of {peak} N m");
+    }
+    match studies::knee_stride::knee_stride_of_trial(&spec(&path), Some(10_000)) {
+        Err(studies::StudyError::KneeStride(
+            studies::knee_stride::KneeStrideError::NoSuchStride { available, .. },
+        )) => assert!(available >= REPEATS - 2, "the record's {available} strides"),
+        other => panic!("expected NoSuchStride, got {other:?}"),
+    }
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+}

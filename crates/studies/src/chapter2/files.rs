@@ -96,64 +96,73 @@ impl Report {
     /// The summary table `reproduce chapter2` prints (and writes to
     /// `table.txt`), naming `dir` as where the outputs are.
     pub fn table(&self, dir: &Path) -> String {
-        use std::fmt::Write as _;
-        let s = &self.summary;
-        let mut o = String::new();
-        let _ = writeln!(
-            o,
-            "chapter2: {} ({} frames, {} leg, walking {:?})",
-            s.input, s.frames, s.side, s.walking_direction
-        );
-        let _ = writeln!(o, "  complete strides (HS->HS)   {}", s.strides);
-        let _ = writeln!(o, "  strides (TO->TO)            {}", s.strides_toe_off_to_toe_off);
-        let _ = writeln!(o, "  marker samples gap-filled   {}", s.gap_samples_filled);
-        if s.strides_excluded > 0 || s.gap_samples_unfilled > 0 {
-            let _ = writeln!(o, "  marker samples left missing {}", s.gap_samples_unfilled);
-            let _ = writeln!(o, "  strides left out (gaps)     {}", s.strides_excluded);
-        }
-        let _ = writeln!(o, "  subject dimensions (median over walking, MAD, IQR):");
-        for (name, d) in DIMENSION_NAMES.iter().zip(&self.spread) {
-            let _ = writeln!(
-                o,
-                "    {name:<3} {:>7.4} m   MAD {:.4} m   IQR {:.4} m",
-                d.median_m, d.mad_m, d.iqr_m
-            );
-        }
-        let _ = writeln!(o, "  IK RMS residual             {:.4} m", s.ik_rms_residual_m);
-        for (m, r) in MARKER_NAMES.iter().zip(s.ik_rms_per_marker_m) {
-            let _ = writeln!(o, "    {m:<4} {r:.4} m");
-        }
-        let _ = writeln!(
-            o,
-            "  IK solvers                  RMS (m)   evaluations   time (s)   max |dq| vs LM"
-        );
-        for r in &self.solvers {
-            let dq = r.max_abs_difference_from_lm.iter().copied().fold(0.0, f64::max);
-            let _ = writeln!(
-                o,
-                "    {:<36} {:.6}  {:>10}   {:>8.4}   {:.2e}",
-                r.method, r.rms_residual_m, r.total_evaluations, r.wall_time_s, dq
-            );
-        }
-        let _ = writeln!(
-            o,
-            "  knee flexion range          {:.1} .. {:.1} deg",
-            s.knee_angle_range_deg[0], s.knee_angle_range_deg[1]
-        );
-        if let Some(p) = s.knee_peak_extensor_moment_n_m_per_kg {
-            let _ = writeln!(o, "  knee peak extensor moment   {p:.3} N m/kg");
-        }
-        if let Some(d) = s.knee_angle_rms_difference_ik_vs_leg2d_deg {
-            let _ = writeln!(o, "  knee angle, IK vs leg2d     {d:.2} deg RMS");
-        }
-        for (k, w) in s.knee_net_work_per_stride_j_per_kg.iter().enumerate() {
-            let number = s.strides_used.get(k).copied().unwrap_or(k + 1);
-            let _ = writeln!(o, "  knee net work, stride {number}     {w:.3} J/kg");
-        }
-        for d in &s.diagnostics {
-            let _ = writeln!(o, "  {d}");
-        }
-        let _ = writeln!(o, "  outputs in {}", dir.display());
-        o
+        table_text(&self.summary, &self.solvers, &self.spread, dir)
     }
+}
+
+/// The text table of [`Report::table`].
+pub(super) fn table_text(
+    s: &super::Summary,
+    solvers: &[super::SolverRun; 3],
+    spread: &[gait_data::subject::DimensionSpread; 6],
+    dir: &Path,
+) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "chapter2: {} ({} frames, {} leg, walking {:?})",
+        s.input, s.frames, s.side, s.walking_direction
+    );
+    let _ = writeln!(o, "  complete strides (HS->HS)   {}", s.strides);
+    let _ = writeln!(o, "  strides (TO->TO)            {}", s.strides_toe_off_to_toe_off);
+    let _ = writeln!(o, "  marker samples gap-filled   {}", s.gap_samples_filled);
+    if s.strides_excluded > 0 || s.gap_samples_unfilled > 0 {
+        let _ = writeln!(o, "  marker samples left missing {}", s.gap_samples_unfilled);
+        let _ = writeln!(o, "  strides left out (gaps)     {}", s.strides_excluded);
+    }
+    let _ = writeln!(o, "  subject dimensions (median over walking, MAD, IQR):");
+    for (name, d) in DIMENSION_NAMES.iter().zip(spread) {
+        let _ = writeln!(
+            o,
+            "    {name:<3} {:>7.4} m   MAD {:.4} m   IQR {:.4} m",
+            d.median_m, d.mad_m, d.iqr_m
+        );
+    }
+    let _ = writeln!(o, "  IK RMS residual             {:.4} m", s.ik_rms_residual_m);
+    for (m, r) in MARKER_NAMES.iter().zip(s.ik_rms_per_marker_m) {
+        let _ = writeln!(o, "    {m:<4} {r:.4} m");
+    }
+    let _ = writeln!(
+        o,
+        "  IK solvers                  RMS (m)   evaluations   time (s)   max |dq| vs LM"
+    );
+    for r in solvers {
+        let dq = r.max_abs_difference_from_lm.iter().copied().fold(0.0, f64::max);
+        let _ = writeln!(
+            o,
+            "    {:<36} {:.6}  {:>10}   {:>8.4}   {:.2e}",
+            r.method, r.rms_residual_m, r.total_evaluations, r.wall_time_s, dq
+        );
+    }
+    let _ = writeln!(
+        o,
+        "  knee flexion range          {:.1} .. {:.1} deg",
+        s.knee_angle_range_deg[0], s.knee_angle_range_deg[1]
+    );
+    if let Some(p) = s.knee_peak_extensor_moment_n_m_per_kg {
+        let _ = writeln!(o, "  knee peak extensor moment   {p:.3} N m/kg");
+    }
+    if let Some(d) = s.knee_angle_rms_difference_ik_vs_leg2d_deg {
+        let _ = writeln!(o, "  knee angle, IK vs leg2d     {d:.2} deg RMS");
+    }
+    for (k, w) in s.knee_net_work_per_stride_j_per_kg.iter().enumerate() {
+        let number = s.strides_used.get(k).copied().unwrap_or(k + 1);
+        let _ = writeln!(o, "  knee net work, stride {number}     {w:.3} J/kg");
+    }
+    for d in &s.diagnostics {
+        let _ = writeln!(o, "  {d}");
+    }
+    let _ = writeln!(o, "  outputs in {}", dir.display());
+    o
 }

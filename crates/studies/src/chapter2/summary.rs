@@ -82,4 +82,26 @@ pub struct Summary {
     pub cc_stride_processed: bool,
     /// What the run left out or found doubtful.
     pub diagnostics: Vec<Diagnostic>,
+    /// The blocks of a whole-record run of a long trial
+    /// ([`super::run_into`]), each processed on its own; empty (and left
+    /// out of `summary.json`) for a run at once.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub blocks: Vec<BlockOut>,
+}
+
+/// One block of a whole-record run in blocks ([`super::run_into`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BlockOut {
+    /// First and last heel-strike stride of the block (the record's
+    /// numbers, from 1).
+    pub strides: [usize; 2],
+    /// Strides of the block processed.
+    pub strides_processed: usize,
+    /// The record's frames `[start, end)` its IK ran on (first and last
+    /// segment).
+    pub frames: [usize; 2],
+    /// The block's subject dimensions (medians over its frames).
+    pub dimensions: SubjectDimensions,
+    /// Its IK RMS residual (m).
+    pub ik_rms_residual_m: f64,
 }

@@ -53,6 +53,10 @@ pub(super) struct StrideNumbers {
     /// The heel-strike strides selected (number, start and end time, s);
     /// `None`: every stride.
     selected: Option<Vec<(usize, f64, f64)>>,
+    /// Whether a selection holding the record's first heel-strike stride
+    /// also fits the toe-off window that starts before it (a block of a
+    /// whole-record run, which fits what the whole record fits).
+    leading_toe_off: bool,
     /// The record's frames of the part read (`None`: the whole record).
     pub(super) frames: Option<[usize; 2]>,
 }
@@ -60,17 +64,27 @@ pub(super) struct StrideNumbers {
 impl StrideNumbers {
     /// Every stride of a whole record.
     pub(super) fn all() -> Self {
-        Self { first_toe_off: 1, first_heel_strike: 1, selected: None, frames: None }
+        Self {
+            first_toe_off: 1,
+            first_heel_strike: 1,
+            selected: None,
+            leading_toe_off: false,
+            frames: None,
+        }
     }
 
     /// Whether the stride is fitted: with a selection, a selected
     /// heel-strike stride's HS-HS window, and the TO-TO window that starts
-    /// at its toe off.
+    /// at its toe off (and, with [`Self::leading_toe_off`], the one before
+    /// the record's first heel strike).
     pub(super) fn wanted(&self, s: &StrideSpec) -> bool {
         let Some(selected) = &self.selected else { return true };
+        let t = s.start.time_s;
         match s.window {
             "HS-HS" => selected.iter().any(|(k, _, _)| *k == s.stride),
-            _ => selected.iter().any(|(_, a, b)| *a < s.start.time_s && s.start.time_s < *b),
+            _ => selected
+                .iter()
+                .any(|(k, a, b)| (*a < t && t < *b) || (self.leading_toe_off && *k == 1 && t < *a)),
         }
     }
 }
@@ -173,23 +187,38 @@ pub fn is_treadmill(path: &Path) -> bool {
     !(name.starts_with("winter_A1") || ext == "c3d")
 }
 
-pub(super) fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String>), StudyError> {
+/// What [`load_datasets`] returns: the datasets, the data left out (one
+/// line each) and the strides left out for a marker gap.
+pub(super) type LoadedDatasets = (Vec<Dataset>, Vec<String>, Vec<Diagnostic>);
+
+/// The datasets of a run, the data left out (one line each) and the
+/// strides of a `block` left out for a marker gap. With `block` (a block of
+/// a whole-record run) only the record around those heel-strike strides is
+/// read, as with [`Config::strides`], but a stride left out is a diagnostic
+/// rather than an error.
+pub(super) fn load_datasets(
+    config: &Config,
+    block: Option<&[usize]>,
+) -> Result<LoadedDatasets, StudyError> {
     let mut skipped = Vec::new();
     if let Some(spec) = &config.trial {
-        let Some(numbers) = &config.strides else {
-            let loaded = crate::trial::load(spec)?;
-            let labelled = match &loaded.c3d {
-                // A C3D leg: plate events on the plates, the file's or the
-                // markers' events off them; strides whose GRF is unknown
-                // anywhere (a stance off the plates) are left out as holding a
-                // missing sample, so the fits are on clean plate stances.
-                Some(c3d) => Some(c3d.events.clone()),
-                None => labelled_events(&loaded.trial)?,
-            };
-            let (ik, markers) = trial_datasets(&loaded, labelled)?;
-            return Ok((vec![ik, markers], skipped));
+        let (selected, left_out) = match (block, &config.strides) {
+            (Some(numbers), _) => crate::trial::load_stride_block(spec, numbers)?,
+            (None, Some(numbers)) => (crate::trial::load_strides(spec, numbers)?, Vec::new()),
+            (None, None) => {
+                let loaded = crate::trial::load(spec)?;
+                let labelled = match &loaded.c3d {
+                    // A C3D leg: plate events on the plates, the file's or the
+                    // markers' events off them; strides whose GRF is unknown
+                    // anywhere (a stance off the plates) are left out as holding a
+                    // missing sample, so the fits are on clean plate stances.
+                    Some(c3d) => Some(c3d.events.clone()),
+                    None => labelled_events(&loaded.trial)?,
+                };
+                let (ik, markers) = trial_datasets(&loaded, labelled)?;
+                return Ok((vec![ik, markers], skipped, Vec::new()));
+            }
         };
-        let selected = crate::trial::load_strides(spec, numbers)?;
         let mut out = Vec::with_capacity(2 * selected.windows.len());
         for (w, part) in selected.windows.iter().enumerate() {
             let numbers = StrideNumbers {
@@ -203,6 +232,7 @@ pub(super) fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String
                         .map(|s| (s.number, s.stride.start.time_s, s.stride.end.time_s))
                         .collect(),
                 ),
+                leading_toe_off: block.is_some(),
                 frames: Some([part.first_frame(), part.first_frame() + part.trial.len()]),
             };
             // The record's events, detected on its whole force plate.
@@ -211,7 +241,7 @@ pub(super) fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String
             markers.numbers = numbers;
             out.extend([ik, markers]);
         }
-        return Ok((out, skipped));
+        return Ok((out, skipped, left_out));
     }
     let spec = TrialSpec::bundled();
     let bundled = spec.resolved_path();
@@ -277,7 +307,7 @@ pub(super) fn load_datasets(config: &Config) -> Result<(Vec<Dataset>, Vec<String
             skipped.push("csu-leg2d/example_vertical_grf.csv: no markers".into());
         }
     }
-    Ok((datasets, skipped))
+    Ok((datasets, skipped, Vec::new()))
 }
 
 /// The two datasets of a user's trial: heel and toe from the IK pipeline

@@ -230,11 +230,32 @@ pub struct PsoOut {
     pub kappa: f64,
 }
 
+/// Where the fits of a whole-record run in blocks are
+/// ([`super::run_into`]): one JSON object per line, each a [`FitOut`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FitsFile {
+    /// The file, beside `summary.json`.
+    pub file: &'static str,
+    /// Fits in it.
+    pub fits: usize,
+    /// Median RMS cost of the PSO fits (N).
+    pub median_cost_n: f64,
+    /// Median RMS cost after the Nelder-Mead polish (N).
+    pub median_polished_cost_n: f64,
+    /// Fits flagged above [`super::FLAG_FRACTION_OF_BODY_WEIGHT`].
+    pub flagged: usize,
+}
+
 /// What `summary.json` holds.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
-    /// Every fit.
+    /// Every fit (empty when they are in [`Summary::fits_file`]).
     pub fits: Vec<FitOut>,
+    /// The fits of a whole-record run in blocks, written one per line
+    /// beside `summary.json` as they are fitted instead of held in
+    /// [`Summary::fits`]; left out of `summary.json` otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fits_file: Option<FitsFile>,
     /// Every dataset.
     pub datasets: Vec<DatasetOut>,
     /// Data sets not fitted and why.

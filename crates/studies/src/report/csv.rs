@@ -45,6 +45,23 @@ impl CsvTable {
         self.columns.first().map_or(0, Vec::len)
     }
 
+    /// The values of the column `header`, if the table has it.
+    pub fn values(&self, header: &str) -> Option<&[f64]> {
+        self.headers.iter().position(|h| h == header).map(|k| self.columns[k].as_slice())
+    }
+
+    /// The rows whose value in the column `header` satisfies `keep` (the
+    /// table unchanged when it has no such column).
+    #[must_use]
+    pub fn rows_where(&self, header: &str, keep: impl Fn(f64) -> bool) -> Self {
+        let Some(key) = self.values(header) else { return self.clone() };
+        let rows: Vec<usize> = (0..key.len()).filter(|&k| keep(key[k])).collect();
+        Self {
+            headers: self.headers.clone(),
+            columns: self.columns.iter().map(|c| rows.iter().map(|&k| c[k]).collect()).collect(),
+        }
+    }
+
     /// The CSV text: one header line, then one line per row; numbers in
     /// Rust's shortest round-trip form, so no precision is lost.
     pub fn to_csv_string(&self) -> String {
@@ -183,8 +200,9 @@ impl CsvRows {
         for row in 0..table.rows() {
             text.clear();
             text.push_str(&lead);
-            for column in &table.columns {
-                let _ = write!(text, ",{}", column[row]);
+            for (k, column) in table.columns.iter().enumerate() {
+                let separator = if k == 0 && lead.is_empty() { "" } else { "," };
+                let _ = write!(text, "{separator}{}", column[row]);
             }
             self.line(&text)?;
             self.rows += 1;
@@ -206,5 +224,44 @@ impl CsvRows {
         let file = self.out.into_inner().map_err(|e| io(e.into_error()))?;
         file.sync_all().map_err(io)?;
         std::fs::rename(&self.partial, &self.path).map_err(io)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_without_labels_append_to_the_text_of_one_table() {
+        let a =
+            CsvTable::new().column("time_s", &[0.0, 0.01]).unwrap().column("q_rad", &[1.5, -2.0]);
+        let b = CsvTable::new().column("time_s", &[0.02]).unwrap().column("q_rad", &[0.25]);
+        let whole = CsvTable::new()
+            .column("time_s", &[0.0, 0.01, 0.02])
+            .unwrap()
+            .column("q_rad", &[1.5, -2.0, 0.25])
+            .unwrap();
+        let dir = std::env::temp_dir().join(format!("regen-leg-csvrows-{}", std::process::id()));
+        let path = dir.join("rows.csv");
+        let (a, b) = (a.unwrap(), b.unwrap());
+        let mut rows = CsvRows::create_like(&path, &[], &a).unwrap();
+        rows.append(&[], &a).unwrap();
+        rows.append(&[], &b).unwrap();
+        assert_eq!(rows.rows(), 3);
+        rows.finish().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), whole.to_csv_string());
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn rows_where_keeps_the_rows_whose_key_passes() {
+        let t = CsvTable::new()
+            .column("time_s", &[0.0, 0.5, 1.0])
+            .unwrap()
+            .column("x_m", &[1.0, 2.0, 3.0])
+            .unwrap();
+        let kept = t.rows_where("time_s", |s| s >= 0.5);
+        assert_eq!(kept.values("x_m"), Some(&[2.0, 3.0][..]));
+        assert_eq!(t.rows_where("no such column", |_| false), t);
     }
 }

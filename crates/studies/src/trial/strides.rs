@@ -89,6 +89,143 @@ pub(super) fn shift_stride(s: Stride, by: usize) -> Stride {
 /// # Ok::<(), studies::StudyError>(())
 /// ```
 pub fn load_strides(spec: &TrialSpec, numbers: &[usize]) -> Result<SelectedStrides, StudyError> {
+    load_strides_keeping(spec, numbers, Excluded::Refuse).map(|(selected, _)| selected)
+}
+
+/// [`load_strides`] for a block of a whole-record run: a stride left out
+/// for a marker gap is not an error but a [`Diagnostic`] (the one
+/// [`usable_strides`] gives, with the record's stride number), and the
+/// other strides of the block are kept. A block may so keep no stride.
+///
+/// # Errors
+/// As [`load_strides`], but for the strides left out.
+pub fn load_stride_block(
+    spec: &TrialSpec,
+    numbers: &[usize],
+) -> Result<(SelectedStrides, Vec<Diagnostic>), StudyError> {
+    load_strides_keeping(spec, numbers, Excluded::Report)
+}
+
+/// The number of heel-strike strides of the trial of `spec`, from its
+/// force plate, for a CSU or `.trc` file read without its markers
+/// ([`gait_data::readers::scan_trial2d`]); `None` for a file read whole (a
+/// C3D file, Winter's Appendix A trial) or a record without force plate.
+///
+/// # Errors
+/// The reader's errors, the sampling-rate and force-plate checks, and the
+/// event detection's.
+pub fn heel_strike_strides_of_record(spec: &TrialSpec) -> Result<Option<usize>, StudyError> {
+    spec.validate()?;
+    let path = spec.resolved_path();
+    let winter =
+        path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("winter_A1"));
+    if is_c3d(&path) || winter {
+        return Ok(None);
+    }
+    let Some(record) = gait_data::readers::scan_trial2d(&path, spec.body_mass_kg)? else {
+        return Ok(None);
+    };
+    gait_data::plausibility::check_sampling_rate(&record)?;
+    gait_data::plausibility::check_force_plate(&record)?;
+    let Some(fp) = record.force_plate.as_ref() else { return Ok(None) };
+    let events = detect_events(&path, &record.time_s, &fp.fy_n, &EventConfig::default_50n())?;
+    Ok(Some(strides(&events, StrideBoundary::HeelStrike).len()))
+}
+
+/// Heel-strike strides read from the record's start when no stride is
+/// named ([`load_heel_strike_stride`] with `None`): the first usable one is
+/// looked for among them.
+pub const FIRST_STRIDES_READ: usize = 8;
+
+/// The part of the trial of `spec` around its heel-strike stride `stride`
+/// (from 1, the record's numbering), [`STRIDE_WINDOW_MARGIN_S`] on each
+/// side, for a study of one stride on a trial of any length (Chapter III's
+/// knee stride); with `None` the record's start through its first
+/// [`FIRST_STRIDES_READ`] strides. A CSU or `.trc` file is first read
+/// without its markers (events from its whole force plate, as
+/// [`load_strides`] finds them), then only the part; a C3D file, Winter's
+/// Appendix A trial, a record without force plate and a record no longer
+/// than the part are read whole ([`load`]). A stride number the record
+/// lacks reads the part around its last stride, so that the study names
+/// the record's count.
+///
+/// # Errors
+/// The reader's and [`load`]'s errors.
+pub fn load_heel_strike_stride(
+    spec: &TrialSpec,
+    stride: Option<usize>,
+) -> Result<LoadedTrial, StudyError> {
+    spec.validate()?;
+    let path = spec.resolved_path();
+    let winter =
+        path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("winter_A1"));
+    if is_c3d(&path) || winter {
+        return load(spec);
+    }
+    refuse_c3d_options(spec, &path)?;
+    let Some(record) = gait_data::readers::scan_trial2d(&path, spec.body_mass_kg)? else {
+        return load(spec);
+    };
+    gait_data::plausibility::check_sampling_rate(&record)?;
+    gait_data::plausibility::check_force_plate(&record)?;
+    let Some(fp) = record.force_plate.as_ref() else { return load(spec) };
+    let events = detect_events(&path, &record.time_s, &fp.fy_n, &EventConfig::default_50n())?;
+    let all = strides(&events, StrideBoundary::HeelStrike);
+    let n = record.len();
+    if all.is_empty() {
+        return load(spec);
+    }
+    let rate = 1.0 / record.median_step_s()?;
+    let margin = ((STRIDE_WINDOW_MARGIN_S * rate).ceil() as usize).max(spec.max_gap_frames + 1);
+    let part = match stride {
+        Some(k) => {
+            let w = all[k.clamp(1, all.len()) - 1].samples();
+            let m = margin.max(w.len());
+            w.start.saturating_sub(m)..(w.end + m).min(n)
+        }
+        None => 0..(all[FIRST_STRIDES_READ.min(all.len()) - 1].samples().end + margin).min(n),
+    };
+    if part == (0..n) {
+        return load(spec);
+    }
+    let trial = gait_data::readers::read_trial2d_windows(
+        &path,
+        spec.body_mass_kg,
+        std::slice::from_ref(&part),
+    )?
+    .pop()
+    .ok_or_else(|| StudyError::Trial {
+        path: path.clone(),
+        reason: format!("frames {}..{} were not read", part.start, part.end),
+    })?;
+    if trial.time_s[..] != record.time_s[part.clone()] {
+        return Err(StudyError::Trial {
+            path: path.clone(),
+            reason: format!(
+                "frames {}..{} read a second time differ from the first reading: the file changed while it was read",
+                part.start, part.end
+            ),
+        });
+    }
+    let names = leg_marker_names(spec, &trial)?;
+    let window = record_window(&events, part, n);
+    finish_load(spec, path, trial, None, Vec::new(), names, Some(window))
+}
+
+/// What [`select`] does with a selected stride left out for a marker gap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Excluded {
+    /// An `--strides` error naming it.
+    Refuse,
+    /// A diagnostic; the stride is dropped.
+    Report,
+}
+
+fn load_strides_keeping(
+    spec: &TrialSpec,
+    numbers: &[usize],
+    excluded: Excluded,
+) -> Result<(SelectedStrides, Vec<Diagnostic>), StudyError> {
     spec.validate()?;
     let bad = |reason: String| StudyError::Option { option: "--strides", reason };
     if numbers.is_empty() {
@@ -115,7 +252,7 @@ pub fn load_strides(spec: &TrialSpec, numbers: &[usize]) -> Result<SelectedStrid
         let windows = [Range { start: 0, end: n }];
         check_numbers(&events, &numbers, &bad)?;
         loaded.window = Some(record_window(&events, 0..n, n));
-        return select(vec![loaded], &windows, events, n, &numbers, &bad);
+        return select(vec![loaded], &windows, events, n, &numbers, &bad, excluded);
     };
     gait_data::plausibility::check_sampling_rate(&record)?;
     gait_data::plausibility::check_force_plate(&record)?;
@@ -151,7 +288,7 @@ pub fn load_strides(spec: &TrialSpec, numbers: &[usize]) -> Result<SelectedStrid
         let window = record_window(&events, w.clone(), n);
         parts.push(finish_load(spec, path.clone(), trial, None, Vec::new(), names, Some(window))?);
     }
-    select(parts, &windows, events, n, &numbers, &bad)
+    select(parts, &windows, events, n, &numbers, &bad, excluded)
 }
 
 /// The record's heel-strike strides, with every number of `numbers` one of
@@ -202,9 +339,11 @@ pub(super) fn select(
     record_frames: usize,
     numbers: &[usize],
     bad: &dyn Fn(String) -> StudyError,
-) -> Result<SelectedStrides, StudyError> {
+    excluded_strides: Excluded,
+) -> Result<(SelectedStrides, Vec<Diagnostic>), StudyError> {
     let all = strides(&events, StrideBoundary::HeelStrike);
     let mut chosen = Vec::with_capacity(numbers.len());
+    let mut left_out = Vec::new();
     for &k in numbers {
         let record_stride = all[k - 1];
         let window = windows
@@ -217,13 +356,22 @@ pub(super) fn select(
             gait_events(part)?.ok_or_else(|| bad(format!("stride {k}: no events")))?;
         let (kept, excluded) = usable_strides(part, &part_events);
         if !kept.contains(&stride) {
-            let why = excluded
-                .iter()
-                .find(|d| d.message.contains(&format!("stride {k} (")))
+            let diagnostic = excluded.iter().find(|d| d.message.contains(&format!("stride {k} (")));
+            if excluded_strides == Excluded::Report {
+                left_out.push(diagnostic.cloned().unwrap_or_else(|| {
+                    Diagnostic::new(
+                        Severity::Excluded,
+                        "stride_excluded_gap",
+                        format!("stride {k}: left out for a marker gap"),
+                    )
+                }));
+                continue;
+            }
+            let why = diagnostic
                 .map_or_else(|| "left out for a marker gap".to_owned(), |d| d.message.clone());
             return Err(bad(format!("stride {k}: {why}")));
         }
         chosen.push(SelectedStride { number: k, window, stride, record_stride });
     }
-    Ok(SelectedStrides { windows: parts, strides: chosen, events, record_frames })
+    Ok((SelectedStrides { windows: parts, strides: chosen, events, record_frames }, left_out))
 }

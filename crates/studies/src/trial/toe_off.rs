@@ -90,8 +90,11 @@ pub fn load_toe_off_stride(
     if part == (0..n) {
         return whole(load(spec)?);
     }
-    let mut trials =
-        gait_data::readers::read_trial2d_windows(&path, spec.body_mass_kg, &[part.clone()])?;
+    let mut trials = gait_data::readers::read_trial2d_windows(
+        &path,
+        spec.body_mass_kg,
+        std::slice::from_ref(&part),
+    )?;
     let trial = trials.pop().ok_or_else(|| StudyError::Trial {
         path: path.clone(),
         reason: format!("frames {}..{} were not read", part.start, part.end),

@@ -14,7 +14,7 @@
 
 use std::error::Error;
 
-use studies::chapter2::{Config, run as run_study};
+use studies::chapter2::{Config, WHOLE_RECORD_BLOCK_STRIDES, run_into};
 
 const USAGE: &str = "usage: reproduce chapter2 [--input FILE --mass KG] [--side R|L | --markers GTRO,LEK,LM,HEE,MT5[,SHO]] [--decimation N] [--strides LIST] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]";
 
@@ -48,8 +48,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let config = parse_args(args).map_err(crate::usage)?;
     let inputs = crate::input_files(args, Some(config.trial.resolved_path()));
     crate::staged_run("chapter2", args, &inputs, |dir, shown| {
-        let report = run_study(&config)?;
-        report.write(dir)?;
-        Ok(report.table(shown))
+        let written = run_into(&config, dir, WHOLE_RECORD_BLOCK_STRIDES)?;
+        Ok(written.table(shown))
     })
 }

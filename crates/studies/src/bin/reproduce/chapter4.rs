@@ -114,24 +114,36 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
     let bundled = config.trial.is_none().then(gait_data::data_dirs::bundled_csu_trial);
     let inputs = crate::input_files(args, bundled);
     crate::staged_run("chapter4", args, &inputs, |out_dir, shown| {
-        let report = studies::chapter4::run(&config)?;
-        report.write(out_dir)?;
+        let report = studies::chapter4::run_into(&config, out_dir)?;
         let mut o = String::new();
         let _ = writeln!(
             o,
             "Chapter 4: contact model fits (Table IX shape; z up, stiffness signs per Table VIII)"
         );
-        o.push_str(&report.table_ix().0);
-        let _ = writeln!(
-            o,
-            "Event timing, model - measured ({} N level on the total vertical force):",
-            studies::events::EVENT_LEVEL_N
-        );
-        for line in report.event_lines() {
-            let _ = writeln!(o, "  {line}");
+        if let Some(f) = &report.fits_file {
+            let _ = writeln!(
+                o,
+                "{} fits of the whole record in blocks, one per line of {} (table_ix.csv / .md beside it): median cost {:.1} N (PSO), {:.1} N (PSO+NM); {} flagged above {:.0} % of body weight",
+                f.fits,
+                f.file,
+                f.median_cost_n,
+                f.median_polished_cost_n,
+                f.flagged,
+                100.0 * studies::chapter4::FLAG_FRACTION_OF_BODY_WEIGHT
+            );
+        } else {
+            o.push_str(&report.table_ix().0);
+            let _ = writeln!(
+                o,
+                "Event timing, model - measured ({} N level on the total vertical force):",
+                studies::events::EVENT_LEVEL_N
+            );
+            for line in report.event_lines() {
+                let _ = writeln!(o, "  {line}");
+            }
         }
-        studies::diagnostic::print_all("chapter4", &report.summary.diagnostics);
-        let _ = writeln!(o, "wrote {} ({:.2} s)", shown.display(), report.summary.wall_time_s);
+        studies::diagnostic::print_all("chapter4", &report.diagnostics);
+        let _ = writeln!(o, "wrote {} ({:.2} s)", shown.display(), report.wall_time_s);
         Ok(o)
     })
 }
