@@ -28,6 +28,11 @@ fn csv_rows(path: &std::path::Path) -> (String, Vec<Vec<String>>) {
     (header, lines.map(|l| l.split(',').map(str::to_owned).collect()).collect())
 }
 
+/// Largest |a - b| over two series.
+fn largest_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
 #[test]
 fn a_selected_stride_is_the_whole_records_stride() {
     let path = common::repeated_stride_trial("select", REPEATS);
@@ -56,12 +61,7 @@ fn a_selected_stride_is_the_whole_records_stride() {
         let (alone, _) = knee_stride_from_trial(part, Some(s.number)).expect("its knee stride");
         let (in_whole, _) = knee_stride_from_trial(&whole, Some(s.number)).expect("the same");
         assert_eq!(alone.time_s, in_whole.time_s);
-        let worst = alone
-            .knee_moment_nm
-            .iter()
-            .zip(&in_whole.knee_moment_nm)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let worst = largest_difference(&alone.knee_moment_nm, &in_whole.knee_moment_nm);
         // The segments' inertias use their mean length over the frames
         // the inverse dynamics sees (leg2d's model): the part's, not the
         // record's, which moves the moment by a few 1e-5 of its peak.
@@ -343,12 +343,7 @@ fn chapter3s_one_stride_of_a_long_record_is_read_alone() {
         let (in_whole, _) = knee_stride_from_trial(&whole, stride).expect("the same");
         assert_eq!(alone.time_s, in_whole.time_s, "{stride:?}: the record's stride and times");
         let peak = in_whole.knee_moment_nm.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        let worst = alone
-            .knee_moment_nm
-            .iter()
-            .zip(&in_whole.knee_moment_nm)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let worst = largest_difference(&alone.knee_moment_nm, &in_whole.knee_moment_nm);
         assert!(worst < 1e-3 * peak, "{stride:?}: knee moment differs by {worst} of {peak} N m");
     }
     match studies::knee_stride::knee_stride_of_trial(&spec(&path), Some(10_000)) {

@@ -2,6 +2,7 @@
 //! its markers, then only the parts around the asked-for strides read.
 
 use super::*;
+use gait_data::table::Trial2d;
 
 /// Time read on each side of a stride selected by [`load_strides`] (s), at
 /// least one stride's length: the record around a stride that its
@@ -56,6 +57,108 @@ pub(super) fn shift_stride(s: Stride, by: usize) -> Stride {
         start: shift_event(s.start, by),
         end: shift_event(s.end, by),
         inner: s.inner.map(|e| shift_event(e, by)),
+    }
+}
+
+/// A CSU or `.trc` record read without its markers
+/// ([`gait_data::readers::scan_trial2d`]), with its sampling rate and force
+/// plate checked and its gait events found on the whole plate.
+pub(super) struct ScannedRecord {
+    /// The trial file.
+    pub(super) path: PathBuf,
+    /// Time, file line and force plate of every frame.
+    pub(super) record: Trial2d,
+    /// The record's events (record frames).
+    pub(super) events: GaitEvents,
+}
+
+/// The record of `spec` scanned ([`ScannedRecord`]); `None` for a file a
+/// study reads whole: a C3D file, Winter's Appendix A trial, a format
+/// without a scanning reader, a record without force plate.
+pub(super) fn scan_record(spec: &TrialSpec) -> Result<Option<ScannedRecord>, StudyError> {
+    spec.validate()?;
+    let path = spec.resolved_path();
+    let winter =
+        path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("winter_A1"));
+    if is_c3d(&path) || winter {
+        return Ok(None);
+    }
+    refuse_c3d_options(spec, &path)?;
+    let Some(record) = gait_data::readers::scan_trial2d(&path, spec.body_mass_kg)? else {
+        return Ok(None);
+    };
+    gait_data::plausibility::check_sampling_rate(&record)?;
+    gait_data::plausibility::check_force_plate(&record)?;
+    let Some(fp) = record.force_plate.as_ref() else { return Ok(None) };
+    let events = detect_events(&path, &record.time_s, &fp.fy_n, &EventConfig::default_50n())?;
+    Ok(Some(ScannedRecord { path, record, events }))
+}
+
+impl ScannedRecord {
+    /// Frames of the record.
+    pub(super) fn len(&self) -> usize {
+        self.record.len()
+    }
+
+    /// Frames read on each side of a part: `seconds` at the record's rate,
+    /// and more than a fillable gap.
+    pub(super) fn margin_frames(
+        &self,
+        spec: &TrialSpec,
+        seconds: f64,
+    ) -> Result<usize, StudyError> {
+        let rate = 1.0 / self.record.median_step_s()?;
+        Ok(((seconds * rate).ceil() as usize).max(spec.max_gap_frames + 1))
+    }
+
+    /// The record's frames `parts` (sorted, disjoint, non-empty) read a
+    /// second time, with their markers, each checked and gap-filled as
+    /// [`load`] does the whole record, with [`LoadedTrial::window`] set.
+    ///
+    /// # Errors
+    /// The reader's and [`load`]'s errors; [`StudyError::Trial`] when the
+    /// frames read differ from the first reading (the file changed).
+    pub(super) fn read_parts(
+        &self,
+        spec: &TrialSpec,
+        parts: &[Range<usize>],
+    ) -> Result<Vec<LoadedTrial>, StudyError> {
+        let path = &self.path;
+        let trials = gait_data::readers::read_trial2d_windows(path, spec.body_mass_kg, parts)?;
+        if trials.len() != parts.len() {
+            return Err(StudyError::Trial {
+                path: path.clone(),
+                reason: format!(
+                    "{} of {} parts of the record were read",
+                    trials.len(),
+                    parts.len()
+                ),
+            });
+        }
+        let mut out = Vec::with_capacity(parts.len());
+        for (w, trial) in parts.iter().zip(trials) {
+            if trial.time_s[..] != self.record.time_s[w.clone()] {
+                return Err(StudyError::Trial {
+                    path: path.clone(),
+                    reason: format!(
+                        "frames {}..{} read a second time differ from the first reading: the file changed while it was read",
+                        w.start, w.end
+                    ),
+                });
+            }
+            let names = leg_marker_names(spec, &trial)?;
+            let window = record_window(&self.events, w.clone(), self.len());
+            out.push(finish_load(
+                spec,
+                path.clone(),
+                trial,
+                None,
+                Vec::new(),
+                names,
+                Some(window),
+            )?);
+        }
+        Ok(out)
     }
 }
 
@@ -115,21 +218,7 @@ pub fn load_stride_block(
 /// The reader's errors, the sampling-rate and force-plate checks, and the
 /// event detection's.
 pub fn heel_strike_strides_of_record(spec: &TrialSpec) -> Result<Option<usize>, StudyError> {
-    spec.validate()?;
-    let path = spec.resolved_path();
-    let winter =
-        path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("winter_A1"));
-    if is_c3d(&path) || winter {
-        return Ok(None);
-    }
-    let Some(record) = gait_data::readers::scan_trial2d(&path, spec.body_mass_kg)? else {
-        return Ok(None);
-    };
-    gait_data::plausibility::check_sampling_rate(&record)?;
-    gait_data::plausibility::check_force_plate(&record)?;
-    let Some(fp) = record.force_plate.as_ref() else { return Ok(None) };
-    let events = detect_events(&path, &record.time_s, &fp.fy_n, &EventConfig::default_50n())?;
-    Ok(Some(strides(&events, StrideBoundary::HeelStrike).len()))
+    Ok(scan_record(spec)?.map(|r| strides(&r.events, StrideBoundary::HeelStrike).len()))
 }
 
 /// Heel-strike strides read from the record's start when no stride is
@@ -155,28 +244,13 @@ pub fn load_heel_strike_stride(
     spec: &TrialSpec,
     stride: Option<usize>,
 ) -> Result<LoadedTrial, StudyError> {
-    spec.validate()?;
-    let path = spec.resolved_path();
-    let winter =
-        path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("winter_A1"));
-    if is_c3d(&path) || winter {
-        return load(spec);
-    }
-    refuse_c3d_options(spec, &path)?;
-    let Some(record) = gait_data::readers::scan_trial2d(&path, spec.body_mass_kg)? else {
-        return load(spec);
-    };
-    gait_data::plausibility::check_sampling_rate(&record)?;
-    gait_data::plausibility::check_force_plate(&record)?;
-    let Some(fp) = record.force_plate.as_ref() else { return load(spec) };
-    let events = detect_events(&path, &record.time_s, &fp.fy_n, &EventConfig::default_50n())?;
-    let all = strides(&events, StrideBoundary::HeelStrike);
-    let n = record.len();
+    let Some(scanned) = scan_record(spec)? else { return load(spec) };
+    let all = strides(&scanned.events, StrideBoundary::HeelStrike);
     if all.is_empty() {
         return load(spec);
     }
-    let rate = 1.0 / record.median_step_s()?;
-    let margin = ((STRIDE_WINDOW_MARGIN_S * rate).ceil() as usize).max(spec.max_gap_frames + 1);
+    let n = scanned.len();
+    let margin = scanned.margin_frames(spec, STRIDE_WINDOW_MARGIN_S)?;
     let part = match stride {
         Some(k) => {
             let w = all[k.clamp(1, all.len()) - 1].samples();
@@ -188,28 +262,11 @@ pub fn load_heel_strike_stride(
     if part == (0..n) {
         return load(spec);
     }
-    let trial = gait_data::readers::read_trial2d_windows(
-        &path,
-        spec.body_mass_kg,
-        std::slice::from_ref(&part),
-    )?
-    .pop()
-    .ok_or_else(|| StudyError::Trial {
-        path: path.clone(),
+    let mut parts = scanned.read_parts(spec, std::slice::from_ref(&part))?;
+    parts.pop().ok_or_else(|| StudyError::Trial {
+        path: scanned.path.clone(),
         reason: format!("frames {}..{} were not read", part.start, part.end),
-    })?;
-    if trial.time_s[..] != record.time_s[part.clone()] {
-        return Err(StudyError::Trial {
-            path: path.clone(),
-            reason: format!(
-                "frames {}..{} read a second time differ from the first reading: the file changed while it was read",
-                part.start, part.end
-            ),
-        });
-    }
-    let names = leg_marker_names(spec, &trial)?;
-    let window = record_window(&events, part, n);
-    finish_load(spec, path, trial, None, Vec::new(), names, Some(window))
+    })
 }
 
 /// What [`select`] does with a selected stride left out for a marker gap.
@@ -235,16 +292,7 @@ fn load_strides_keeping(
     let mut numbers = numbers.to_vec();
     numbers.sort_unstable();
     numbers.dedup();
-    let path = spec.resolved_path();
-    let winter =
-        path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("winter_A1"));
-    let record = if is_c3d(&path) || winter {
-        None
-    } else {
-        refuse_c3d_options(spec, &path)?;
-        gait_data::readers::scan_trial2d(&path, spec.body_mass_kg)?
-    };
-    let Some(record) = record else {
+    let Some(scanned) = scan_record(spec)? else {
         // Read whole: one part, the record.
         let mut loaded = load(spec)?;
         let events = gait_events(&loaded)?.ok_or_else(no_plate)?;
@@ -254,14 +302,9 @@ fn load_strides_keeping(
         loaded.window = Some(record_window(&events, 0..n, n));
         return select(vec![loaded], &windows, events, n, &numbers, &bad, excluded);
     };
-    gait_data::plausibility::check_sampling_rate(&record)?;
-    gait_data::plausibility::check_force_plate(&record)?;
-    let fp = record.force_plate.as_ref().ok_or_else(no_plate)?;
-    let events = detect_events(&path, &record.time_s, &fp.fy_n, &EventConfig::default_50n())?;
-    let all = check_numbers(&events, &numbers, &bad)?;
-    let n = record.len();
-    let rate = 1.0 / record.median_step_s()?;
-    let margin = ((STRIDE_WINDOW_MARGIN_S * rate).ceil() as usize).max(spec.max_gap_frames + 1);
+    let all = check_numbers(&scanned.events, &numbers, &bad)?;
+    let n = scanned.len();
+    let margin = scanned.margin_frames(spec, STRIDE_WINDOW_MARGIN_S)?;
     let mut windows: Vec<Range<usize>> = Vec::new();
     for &k in &numbers {
         let w = all[k - 1].samples();
@@ -272,23 +315,8 @@ fn load_strides_keeping(
             _ => windows.push(part),
         }
     }
-    let trials = gait_data::readers::read_trial2d_windows(&path, spec.body_mass_kg, &windows)?;
-    let mut parts = Vec::with_capacity(trials.len());
-    for (w, trial) in windows.iter().zip(trials) {
-        if trial.time_s[..] != record.time_s[w.clone()] {
-            return Err(StudyError::Trial {
-                path: path.clone(),
-                reason: format!(
-                    "frames {}..{} read a second time differ from the first reading: the file changed while it was read",
-                    w.start, w.end
-                ),
-            });
-        }
-        let names = leg_marker_names(spec, &trial)?;
-        let window = record_window(&events, w.clone(), n);
-        parts.push(finish_load(spec, path.clone(), trial, None, Vec::new(), names, Some(window))?);
-    }
-    select(parts, &windows, events, n, &numbers, &bad, excluded)
+    let parts = scanned.read_parts(spec, &windows)?;
+    select(parts, &windows, scanned.events, n, &numbers, &bad, excluded)
 }
 
 /// The record's heel-strike strides, with every number of `numbers` one of

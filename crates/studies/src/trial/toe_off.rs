@@ -2,7 +2,7 @@
 //! stride): the record scanned without its markers, then only the part
 //! around the stride read.
 
-use super::strides::record_window;
+use super::strides::scan_record;
 use super::*;
 use crate::chapter5::toe_off_stride;
 use crate::events::grf_events;
@@ -62,59 +62,29 @@ pub fn load_toe_off_stride(
     spec: &TrialSpec,
     stride: usize,
 ) -> Result<ToeOffStridePart, StudyError> {
-    spec.validate()?;
     let whole =
         |loaded| Ok(ToeOffStridePart { loaded, stride_in_part: stride, record_stride: stride });
-    let path = spec.resolved_path();
-    let winter =
-        path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("winter_A1"));
-    if is_c3d(&path) || winter {
-        return whole(load(spec)?);
-    }
-    refuse_c3d_options(spec, &path)?;
-    let Some(record) = gait_data::readers::scan_trial2d(&path, spec.body_mass_kg)? else {
-        return whole(load(spec)?);
-    };
-    gait_data::plausibility::check_sampling_rate(&record)?;
-    gait_data::plausibility::check_force_plate(&record)?;
-    let Some(fp) = record.force_plate.as_ref() else {
-        // No plate: the set-up names the missing force plate.
-        return whole(load(spec)?);
-    };
-    let events = grf_events(&path, &record.time_s, &fp.fy_n)?;
-    let samples = toe_off_stride(&path, &record.time_s, &fp.fy_n, &events, stride)?;
-    let n = record.len();
-    let rate = 1.0 / record.median_step_s()?;
-    let margin = ((TOE_OFF_STRIDE_MARGIN_S * rate).ceil() as usize).max(spec.max_gap_frames + 1);
+    let Some(scanned) = scan_record(spec)? else { return whole(load(spec)?) };
+    let path = &scanned.path;
+    let plate = scanned.record.force_plate()?;
+    let samples =
+        toe_off_stride(path, &scanned.record.time_s, &plate.fy_n, &scanned.events, stride)?;
+    let n = scanned.len();
+    let margin = scanned.margin_frames(spec, TOE_OFF_STRIDE_MARGIN_S)?;
     let part = samples.start.saturating_sub(margin)..(samples.end + margin).min(n);
     if part == (0..n) {
         return whole(load(spec)?);
     }
-    let mut trials = gait_data::readers::read_trial2d_windows(
-        &path,
-        spec.body_mass_kg,
-        std::slice::from_ref(&part),
-    )?;
-    let trial = trials.pop().ok_or_else(|| StudyError::Trial {
-        path: path.clone(),
-        reason: format!("frames {}..{} were not read", part.start, part.end),
-    })?;
-    if trial.time_s[..] != record.time_s[part.clone()] {
-        return Err(StudyError::Trial {
+    let loaded = scanned.read_parts(spec, std::slice::from_ref(&part))?.pop().ok_or_else(|| {
+        StudyError::Trial {
             path: path.clone(),
-            reason: format!(
-                "frames {}..{} read a second time differ from the first reading: the file changed while it was read",
-                part.start, part.end
-            ),
-        });
-    }
-    let names = leg_marker_names(spec, &trial)?;
-    let window = record_window(&events, part.clone(), n);
-    let loaded = finish_load(spec, path.clone(), trial, None, Vec::new(), names, Some(window))?;
+            reason: format!("frames {}..{} were not read", part.start, part.end),
+        }
+    })?;
     // The stride among the part's own toe offs, found on the part's plate
     // as the set-up will find them.
     let part_plate = loaded.trial.force_plate()?;
-    let part_events = grf_events(&path, &loaded.trial.time_s, &part_plate.fy_n)?;
+    let part_events = grf_events(path, &loaded.trial.time_s, &part_plate.fy_n)?;
     let to = part_events.toe_offs();
     let (first, last) = (samples.start - part.start, samples.end - 1 - part.start);
     let stride_in_part = to
