@@ -145,7 +145,8 @@ pub const WHOLE_RECORD_BLOCK_STRIDES: usize = 100;
 /// when no stride is left to fit.
 pub fn run(config: &Config) -> Result<Report, StudyError> {
     let mut curves = Vec::new();
-    let summary = fit_all(config, vec![None], &mut |fit, c, fits| {
+    let at_once = Blocks { record: None, strides: vec![None] };
+    let summary = fit_all(config, at_once, &mut |fit, c, fits| {
         fits.push(fit);
         curves.push(c);
         Ok(())
@@ -171,7 +172,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
 pub fn run_into(config: &Config, dir: &Path) -> Result<Summary, StudyError> {
     let mut files = CurveFiles::create(dir)?;
     let blocks = blocks(config)?;
-    let mut stream = if blocks.len() > 1 { Some(FitLines::create(dir)?) } else { None };
+    let mut stream = if blocks.strides.len() > 1 { Some(FitLines::create(dir)?) } else { None };
     let mut summary = fit_all(config, blocks, &mut |fit, c, fits| {
         files.add(&c)?;
         match &mut stream {
@@ -278,35 +279,40 @@ impl FitLines {
     }
 }
 
-/// The blocks of heel-strike strides a run reads one after the other:
-/// `[None]` for one reading of what [`Config`] asks for.
-fn blocks(config: &Config) -> Result<Vec<Option<Vec<usize>>>, StudyError> {
+/// The blocks of [`run_into`] ([`Blocks`]).
+fn blocks(config: &Config) -> Result<Blocks, StudyError> {
     if config.whole_record_block_strides == 0 {
         return Err(StudyError::Option {
             option: "whole_record_block_strides",
             reason: "must be at least 1".into(),
         });
     }
-    let (Some(spec), None) = (&config.trial, &config.strides) else {
-        return Ok(vec![None]);
-    };
-    match crate::trial::heel_strike_strides_of_record(spec)? {
-        Some(n) if n > config.whole_record_block_strides => {
-            let all: Vec<usize> = (1..=n).collect();
-            Ok(all.chunks(config.whole_record_block_strides).map(|c| Some(c.to_vec())).collect())
-        }
-        _ => Ok(vec![None]),
+    let at_once = Blocks { record: None, strides: vec![None] };
+    let (Some(spec), None) = (&config.trial, &config.strides) else { return Ok(at_once) };
+    let Some(record) = crate::trial::scan_record(spec)? else { return Ok(at_once) };
+    let n =
+        gait_data::events::strides(&record.events, gait_data::events::StrideBoundary::HeelStrike)
+            .len();
+    if n <= config.whole_record_block_strides {
+        return Ok(at_once);
     }
+    let all: Vec<usize> = (1..=n).collect();
+    let strides = all.chunks(config.whole_record_block_strides).map(|c| Some(c.to_vec())).collect();
+    Ok(Blocks { record: Some(record), strides })
+}
+
+/// The blocks of heel-strike strides a run reads one after the other, and
+/// the record scanned once for all of them.
+struct Blocks {
+    record: Option<crate::trial::ScannedRecord>,
+    /// `[None]`: one reading of what [`Config`] asks for.
+    strides: Vec<Option<Vec<usize>>>,
 }
 
 /// The fits of [`run`] / [`run_into`]: every dataset's strides fitted in
 /// order, block after block ([`blocks`]; `[None]` reads what `config`
 /// asks for at once), each fit handed to `sink`.
-fn fit_all(
-    config: &Config,
-    blocks: Vec<Option<Vec<usize>>>,
-    sink: &mut FitSink<'_>,
-) -> Result<Summary, StudyError> {
+fn fit_all(config: &Config, blocks: Blocks, sink: &mut FitSink<'_>) -> Result<Summary, StudyError> {
     let started = Instant::now();
     if config.seeds == 0 {
         return Err(StudyError::Option { option: "--seeds", reason: "must be at least 1".into() });
@@ -325,17 +331,19 @@ fn fit_all(
     let mut fitted = 0;
     let mut dataset_out = Vec::new();
     let mut source = None;
-    for (b, block) in blocks.iter().enumerate() {
+    let count = blocks.strides.len();
+    for (b, block) in blocks.strides.iter().enumerate() {
         if let Some(numbers) = block {
             eprintln!(
                 "chapter4: block {}/{}: heel-strike strides {}-{}",
                 b + 1,
-                blocks.len(),
+                count,
                 numbers[0],
                 numbers[numbers.len() - 1]
             );
         }
-        let (datasets, skipped, left_out) = load_datasets(config, block.as_deref())?;
+        let in_record = blocks.record.as_ref().zip(block.as_deref());
+        let (datasets, skipped, left_out) = load_datasets(config, in_record)?;
         for s in &skipped {
             eprintln!("chapter4: skipped {s}");
         }

@@ -47,8 +47,9 @@ mod toe_off;
 pub use c3d::is_c3d;
 use c3d::load_c3d;
 pub use strides::{
-    FIRST_STRIDES_READ, STRIDE_WINDOW_MARGIN_S, SelectedStride, SelectedStrides,
+    FIRST_STRIDES_READ, STRIDE_WINDOW_MARGIN_S, ScannedRecord, SelectedStride, SelectedStrides,
     heel_strike_strides_of_record, load_heel_strike_stride, load_stride_block, load_strides,
+    scan_record,
 };
 pub use toe_off::{TOE_OFF_STRIDE_MARGIN_S, ToeOffStridePart, load_toe_off_stride};
 

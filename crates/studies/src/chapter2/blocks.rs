@@ -13,7 +13,7 @@ use gait_data::subject::MARKER_NAMES;
 
 use super::{Config, Report, SolverRun, Summary, run, run_selection, selected_strides_reaching};
 use crate::report::{CsvRows, CsvTable, final_dir, write_json};
-use crate::trial::{heel_strike_strides_of_record, load_stride_block};
+use crate::trial::{ScannedRecord, scan_record};
 use crate::{Diagnostic, Severity, StudyError};
 
 /// Heel-strike strides per block when [`run_into`] runs on the whole record
@@ -65,11 +65,14 @@ pub fn run_into(config: &Config, dir: &Path, block_strides: usize) -> Result<Wri
             reason: "must be at least 1".into(),
         });
     }
-    let record_strides = match &config.strides {
-        None => heel_strike_strides_of_record(&config.trial)?,
+    let scanned = match &config.strides {
+        None => scan_record(&config.trial)?,
         Some(_) => None,
     };
-    let Some(n) = record_strides.filter(|&n| n > block_strides) else {
+    let count_of = |r: &ScannedRecord| strides(&r.events, StrideBoundary::HeelStrike).len();
+    let Some((scanned, n)) =
+        scanned.map(|r| (count_of(&r), r)).filter(|&(n, _)| n > block_strides).map(|(n, r)| (r, n))
+    else {
         let report = run(config)?;
         report.write(dir)?;
         let Report { summary, solvers, spread, .. } = report;
@@ -91,7 +94,7 @@ pub fn run_into(config: &Config, dir: &Path, block_strides: usize) -> Result<Wri
         // The block with one neighbour stride on each side, so that the
         // filters' and splines' edges fall on strides another block reports.
         let read: Vec<usize> = (first.saturating_sub(1).max(1)..=(last + 1).min(n)).collect();
-        let (selected, left_out) = load_stride_block(&config.trial, &read)?;
+        let (selected, left_out) = scanned.load_stride_block(&config.trial, &read)?;
         let own =
             |d: &Diagnostic| numbers.iter().any(|k| d.message.contains(&format!("stride {k} (")));
         left_out_total.extend(left_out.iter().filter(|d| own(d)).cloned());

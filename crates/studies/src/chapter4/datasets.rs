@@ -193,17 +193,17 @@ pub(super) type LoadedDatasets = (Vec<Dataset>, Vec<String>, Vec<Diagnostic>);
 
 /// The datasets of a run, the data left out (one line each) and the
 /// strides of a `block` left out for a marker gap. With `block` (a block of
-/// a whole-record run) only the record around those heel-strike strides is
-/// read, as with [`Config::strides`], but a stride left out is a diagnostic
+/// a whole-record run, on its record scanned once) only the record around
+/// those heel-strike strides is read, as with [`Config::strides`], but a stride left out is a diagnostic
 /// rather than an error.
 pub(super) fn load_datasets(
     config: &Config,
-    block: Option<&[usize]>,
+    block: Option<(&crate::trial::ScannedRecord, &[usize])>,
 ) -> Result<LoadedDatasets, StudyError> {
     let mut skipped = Vec::new();
     if let Some(spec) = &config.trial {
         let (selected, left_out) = match (block, &config.strides) {
-            (Some(numbers), _) => crate::trial::load_stride_block(spec, numbers)?,
+            (Some((record, numbers)), _) => record.load_stride_block(spec, numbers)?,
             (None, Some(numbers)) => (crate::trial::load_strides(spec, numbers)?, Vec::new()),
             (None, None) => {
                 let loaded = crate::trial::load(spec)?;

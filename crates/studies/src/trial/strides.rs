@@ -63,19 +63,23 @@ pub(super) fn shift_stride(s: Stride, by: usize) -> Stride {
 /// A CSU or `.trc` record read without its markers
 /// ([`gait_data::readers::scan_trial2d`]), with its sampling rate and force
 /// plate checked and its gait events found on the whole plate.
-pub(super) struct ScannedRecord {
+pub struct ScannedRecord {
     /// The trial file.
-    pub(super) path: PathBuf,
+    pub path: PathBuf,
     /// Time, file line and force plate of every frame.
-    pub(super) record: Trial2d,
+    pub record: Trial2d,
     /// The record's events (record frames).
-    pub(super) events: GaitEvents,
+    pub events: GaitEvents,
 }
 
 /// The record of `spec` scanned ([`ScannedRecord`]); `None` for a file a
 /// study reads whole: a C3D file, Winter's Appendix A trial, a format
 /// without a scanning reader, a record without force plate.
-pub(super) fn scan_record(spec: &TrialSpec) -> Result<Option<ScannedRecord>, StudyError> {
+///
+/// # Errors
+/// The options' and reader's errors, the sampling-rate and force-plate
+/// checks, the event detection's.
+pub fn scan_record(spec: &TrialSpec) -> Result<Option<ScannedRecord>, StudyError> {
     spec.validate()?;
     let path = spec.resolved_path();
     let winter =
@@ -96,7 +100,7 @@ pub(super) fn scan_record(spec: &TrialSpec) -> Result<Option<ScannedRecord>, Stu
 
 impl ScannedRecord {
     /// Frames of the record.
-    pub(super) fn len(&self) -> usize {
+    pub fn frames(&self) -> usize {
         self.record.len()
     }
 
@@ -147,7 +151,7 @@ impl ScannedRecord {
                 });
             }
             let names = leg_marker_names(spec, &trial)?;
-            let window = record_window(&self.events, w.clone(), self.len());
+            let window = record_window(&self.events, w.clone(), self.frames());
             out.push(finish_load(
                 spec,
                 path.clone(),
@@ -192,7 +196,7 @@ impl ScannedRecord {
 /// # Ok::<(), studies::StudyError>(())
 /// ```
 pub fn load_strides(spec: &TrialSpec, numbers: &[usize]) -> Result<SelectedStrides, StudyError> {
-    load_strides_keeping(spec, numbers, Excluded::Refuse).map(|(selected, _)| selected)
+    load_strides_keeping(spec, numbers, Excluded::Refuse, None).map(|(selected, _)| selected)
 }
 
 /// [`load_strides`] for a block of a whole-record run: a stride left out
@@ -206,7 +210,22 @@ pub fn load_stride_block(
     spec: &TrialSpec,
     numbers: &[usize],
 ) -> Result<(SelectedStrides, Vec<Diagnostic>), StudyError> {
-    load_strides_keeping(spec, numbers, Excluded::Report)
+    load_strides_keeping(spec, numbers, Excluded::Report, None)
+}
+
+impl ScannedRecord {
+    /// [`load_stride_block`] on this record, scanned once for every block
+    /// of a run (`spec` is the trial it was scanned from).
+    ///
+    /// # Errors
+    /// As [`load_stride_block`].
+    pub fn load_stride_block(
+        &self,
+        spec: &TrialSpec,
+        numbers: &[usize],
+    ) -> Result<(SelectedStrides, Vec<Diagnostic>), StudyError> {
+        load_strides_keeping(spec, numbers, Excluded::Report, Some(self))
+    }
 }
 
 /// The number of heel-strike strides of the trial of `spec`, from its
@@ -249,7 +268,7 @@ pub fn load_heel_strike_stride(
     if all.is_empty() {
         return load(spec);
     }
-    let n = scanned.len();
+    let n = scanned.frames();
     let margin = scanned.margin_frames(spec, STRIDE_WINDOW_MARGIN_S)?;
     let part = match stride {
         Some(k) => {
@@ -278,10 +297,13 @@ pub(super) enum Excluded {
     Report,
 }
 
+/// [`load_strides`] with what to do with a stride left out, on `scanned`
+/// when the record was scanned already.
 fn load_strides_keeping(
     spec: &TrialSpec,
     numbers: &[usize],
     excluded: Excluded,
+    scanned: Option<&ScannedRecord>,
 ) -> Result<(SelectedStrides, Vec<Diagnostic>), StudyError> {
     spec.validate()?;
     let bad = |reason: String| StudyError::Option { option: "--strides", reason };
@@ -292,7 +314,15 @@ fn load_strides_keeping(
     let mut numbers = numbers.to_vec();
     numbers.sort_unstable();
     numbers.dedup();
-    let Some(scanned) = scan_record(spec)? else {
+    let scanned_here;
+    let scanned = match scanned {
+        Some(r) => Some(r),
+        None => {
+            scanned_here = scan_record(spec)?;
+            scanned_here.as_ref()
+        }
+    };
+    let Some(scanned) = scanned else {
         // Read whole: one part, the record.
         let mut loaded = load(spec)?;
         let events = gait_events(&loaded)?.ok_or_else(no_plate)?;
@@ -303,7 +333,7 @@ fn load_strides_keeping(
         return select(vec![loaded], &windows, events, n, &numbers, &bad, excluded);
     };
     let all = check_numbers(&scanned.events, &numbers, &bad)?;
-    let n = scanned.len();
+    let n = scanned.frames();
     let margin = scanned.margin_frames(spec, STRIDE_WINDOW_MARGIN_S)?;
     let mut windows: Vec<Range<usize>> = Vec::new();
     for &k in &numbers {
@@ -316,7 +346,7 @@ fn load_strides_keeping(
         }
     }
     let parts = scanned.read_parts(spec, &windows)?;
-    select(parts, &windows, scanned.events, n, &numbers, &bad, excluded)
+    select(parts, &windows, scanned.events.clone(), n, &numbers, &bad, excluded)
 }
 
 /// The record's heel-strike strides, with every number of `numbers` one of

@@ -69,7 +69,7 @@ pub fn load_toe_off_stride(
     let plate = scanned.record.force_plate()?;
     let samples =
         toe_off_stride(path, &scanned.record.time_s, &plate.fy_n, &scanned.events, stride)?;
-    let n = scanned.len();
+    let n = scanned.frames();
     let margin = scanned.margin_frames(spec, TOE_OFF_STRIDE_MARGIN_S)?;
     let part = samples.start.saturating_sub(margin)..(samples.end + margin).min(n);
     if part == (0..n) {
