@@ -44,7 +44,7 @@ impl Written {
 /// [`Report::write`]). A whole-record run on a CSU or `.trc` record with
 /// more than `block_strides` heel-strike strides (a long treadmill trial)
 /// runs block by block: each block of `block_strides` strides is read with
-/// the record around it ([`load_stride_block`]) and processed as a
+/// the record around it ([`ScannedRecord::load_stride_block`]) and processed as a
 /// `--strides` run of those strides ([`Config::strides`]), its rows
 /// appended to the CSV files. What differs from one run at once: each
 /// block has its own subject dimensions and IK (listed per block in
