@@ -15,7 +15,7 @@ use evo_opt::{Bbo, BboSettings, FnProblem, MultiStartOptions, multi_start};
 use serde::Serialize;
 
 use crate::StudyError;
-use crate::report::{CsvTable, write_index_html, write_json};
+use crate::report::{CsvTable, write_index_html};
 use crate::report_heatmap::HeatMap;
 use crate::sensitivity::{KneeStrideData, Model};
 
@@ -70,7 +70,9 @@ pub struct DesignRow {
     pub designed_for: String,
     /// Design (Table III order, problem units).
     pub design: Vec<f64>,
-    /// Charge gain (C) on each stride of [`STRIDES`]; `None`: infeasible.
+    /// Charge gain (C) on each stride of [`STRIDES`]; `None`: infeasible
+    /// (`"not computed: ..."` in `summary.json`).
+    #[serde(serialize_with = "crate::report::each_none_if_infeasible")]
     pub gains_c: Vec<Option<f64>>,
     /// The best cost of each seed of its multi-start (C, `-gain` or the
     /// aggregate's cost).
@@ -186,7 +188,7 @@ impl Report {
     pub fn write(&self, dir: &Path) -> Result<(), StudyError> {
         std::fs::create_dir_all(dir)
             .map_err(|source| crate::report::ReportError::Io { path: dir.to_owned(), source })?;
-        write_json(&dir.join("summary.json"), self)?;
+        crate::report::write_summary_json(&dir.join("summary.json"), self)?;
         let mut csv = CsvTable::new().column(
             "stride_index",
             &(0..self.strides.len()).map(|i| i as f64).collect::<Vec<_>>(),

@@ -223,6 +223,28 @@ pub fn none_if_infeasible<S: serde::Serializer>(v: &Option<f64>, s: S) -> Result
     }
 }
 
+/// `serialize_with` for a list of optional numbers of a summary, each
+/// `None` when the design it belongs to is infeasible there.
+///
+/// # Errors
+/// The serializer's.
+pub fn each_none_if_infeasible<S: serde::Serializer>(
+    v: &[Option<f64>],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq as _;
+    let mut seq = s.serialize_seq(Some(v.len()))?;
+    for x in v {
+        match x {
+            Some(x) => seq.serialize_element(x)?,
+            None => {
+                seq.serialize_element(&not_computed("the design is infeasible on this stride"))?
+            }
+        }
+    }
+    seq.end()
+}
+
 /// Prefix and infix of a staging folder's name: `<parent>/.<name>.staging-<pid>`
 /// is where a run into `<parent>/<name>` writes before it is renamed into place.
 const STAGING_INFIX: &str = ".staging-";

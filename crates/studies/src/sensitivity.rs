@@ -47,7 +47,7 @@ use gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG;
 use serde::Serialize;
 
 use crate::StudyError;
-use crate::report::{CsvTable, write_index_html, write_json};
+use crate::report::{CsvTable, write_index_html};
 use crate::report_heatmap::{Bar, BarChart};
 
 /// A knee stride (time, angle flexion positive, internal moment extensor
@@ -172,7 +172,10 @@ impl Model {
 /// Settings of the study.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Config {
-    /// Shared data folder (`REGEN_LEG_DATA_DIR`); `None`: the bundled CSU stride.
+    /// Shared data folder (`REGEN_LEG_DATA_DIR`); `None`: the bundled CSU
+    /// stride (left out of `summary.json`, whose `stride_source` names the
+    /// stride).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub data_dir: Option<PathBuf>,
     /// RK4 steps per data interval (8, as the Chapter III BBO).
     pub substeps: usize,
@@ -245,13 +248,17 @@ pub struct CapacitanceRow {
     /// Factor applied to `C` of `x*`.
     pub scale: f64,
     /// Gain (C) with `q_C0` held; `None` if infeasible.
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub gain_q0_held_c: Option<f64>,
     /// Gain (C) with `V0 = q_C0 / C` held; `None` if infeasible.
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub gain_v0_held_c: Option<f64>,
     /// Energy stored over the stride with `q_C0` held,
     /// `((q_C0 + dq)^2 - q_C0^2) / (2 C)` (J).
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub energy_q0_held_j: Option<f64>,
     /// The same with `V0` held (J).
+    #[serde(serialize_with = "crate::report::none_if_infeasible")]
     pub energy_v0_held_j: Option<f64>,
 }
 
@@ -576,7 +583,7 @@ impl Report {
     pub fn write(&self, dir: &Path) -> Result<(), StudyError> {
         std::fs::create_dir_all(dir)
             .map_err(|source| crate::report::ReportError::Io { path: dir.to_owned(), source })?;
-        write_json(&dir.join("summary.json"), self)?;
+        crate::report::write_summary_json(&dir.join("summary.json"), self)?;
         for m in &self.models {
             let n = m.model.name();
             for (tag, title, r) in [
