@@ -12,6 +12,8 @@
 //! - [`cost`]: the stride cost (5.21) and divergence rules of §5.5.
 //! - [`physics`]: switching rule, T_IC rows, drive limits, knee energy split.
 //! - [`hip`]: the hip robot + treadmill contact + switched controller closed loop.
+//! - [`knee_drive`]: the Chapter III actuator as the loop's knee drive, the
+//!   powered ankle and the battery on its supercapacitor.
 //! - [`stride`]: one closed-loop stride, its cost, and the 50-gain BBO problem.
 //! - [`sim`]: a fixed-gain closed loop of any plant as an ODE system.
 
@@ -24,6 +26,7 @@ pub mod cost;
 mod error;
 pub mod fsm;
 pub mod hip;
+pub mod knee_drive;
 pub mod physics;
 pub mod plant;
 pub mod reference;

@@ -9,10 +9,9 @@ use nalgebra::Vector4;
 
 use crate::fsm::GaitState;
 
-use super::controller::{
-    CONTROLLER_STATES, KNEE_SPLIT_START, SwitchedController, UNCONTROLLED_ATOL,
-};
+use super::controller::{SwitchedController, UNCONTROLLED_ATOL};
 use super::integration::{Integration, Tolerances};
+use crate::knee_drive::DriveSample;
 
 /// One recorded instant of [`simulate_closed_loop`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -36,6 +35,9 @@ pub struct LoopSample {
     /// The controller's knee energy split accumulators (J): robot dynamics,
     /// vertical ground force, horizontal ground force, switching windows.
     pub knee_split_j: [f64; 4],
+    /// What the knee drive did (`None` with the ideal torque source).
+    #[serde(default)]
+    pub drive: Option<DriveSample>,
 }
 
 /// Integration and recording settings of [`simulate_closed_loop`].
@@ -112,7 +114,7 @@ pub fn simulate_closed_loop<C: GroundContact>(
         ));
     }
     let sampled = controller.physics().timing.period_s().is_some();
-    let mut run = LoopRun::new(model, contact, layout, settings, sampled);
+    let mut run = LoopRun::new(model, contact, layout, settings, sampled, controller);
     // A sampled controller's first tick is at t0.
     let first = if sampled { Update::Sample } else { Update::None };
     if let (Some(s), _) = run.observe(t0_s, &y, controller, first, true) {
@@ -178,6 +180,10 @@ struct LoopRun<'a, C: GroundContact> {
     layout: StateLayout,
     /// The controller's knee-split accumulators (empty without the split).
     split: Range<usize>,
+    /// The knee drive's states (empty without a drive).
+    drive: Range<usize>,
+    /// States outside the error norm: the knee-split accumulators.
+    uncontrolled: Range<usize>,
     /// Jacobian columns evaluated: states that feed back.
     columns: Vec<bool>,
     scratch: Vec<f64>,
@@ -191,13 +197,24 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
         layout: StateLayout,
         settings: &'a LoopSettings,
         sampled: bool,
+        controller: &SwitchedController<'_>,
     ) -> Self {
-        // The controller's knee-split accumulators feed nothing back either.
-        let split = if layout.controller_len == CONTROLLER_STATES {
-            layout.controller_start + KNEE_SPLIT_START..layout.dim()
-        } else {
-            layout.dim()..layout.dim()
+        let at = |r: Range<usize>| {
+            if r.is_empty() {
+                layout.dim()..layout.dim()
+            } else {
+                layout.controller_start + r.start..layout.controller_start + r.end
+            }
         };
+        // The controller's knee-split accumulators feed nothing back either;
+        // of the drive's states only the charge does. The split stays out of
+        // the error norm; the drive's states are in it (its energy ledger
+        // closes to the integrator's tolerance).
+        let split = at(controller.knee_split_states());
+        let drive = at(controller.knee_drive_states());
+        let uncontrolled = split.clone();
+        let drive_outputs =
+            if drive.is_empty() { drive.clone() } else { drive.start + 1..drive.end };
         // A sampled controller's states feed nothing back between samples.
         let sampled_controller = if sampled {
             layout.controller_start..layout.dim()
@@ -206,7 +223,10 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
         };
         let columns: Vec<bool> = (0..layout.dim())
             .map(|i| {
-                layout.feeds_back(i) && !split.contains(&i) && !sampled_controller.contains(&i)
+                layout.feeds_back(i)
+                    && !split.contains(&i)
+                    && !drive_outputs.contains(&i)
+                    && !sampled_controller.contains(&i)
             })
             .collect();
         Self {
@@ -215,6 +235,8 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
             settings,
             layout,
             split,
+            drive,
+            uncontrolled,
             columns,
             scratch: vec![0.0; layout.contact_len.max(layout.controller_len)],
             out: Vec::with_capacity(settings.records + 1),
@@ -271,11 +293,16 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
                 toe_vertical_n: forces.toe.vertical_n,
                 actuator_work_j: [y[w], y[w + 1], y[w + 2], y[w + 3]],
                 state: controller.fsm().state(),
-                knee_split_j: if layout.controller_len == CONTROLLER_STATES {
-                    let a = ce + KNEE_SPLIT_START;
-                    [y[a], y[a + 1], y[a + 2], y[a + 3]]
-                } else {
+                knee_split_j: if self.split.is_empty() {
                     [0.0; 4]
+                } else {
+                    let a = self.split.start;
+                    [y[a], y[a + 1], y[a + 2], y[a + 3]]
+                },
+                drive: if self.drive.is_empty() {
+                    None
+                } else {
+                    controller.knee_drive_sample(&input, &y[ce..ke])
                 },
             }
         });
@@ -349,10 +376,10 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
     /// and the step sequence, what they give without them.
     fn adaptive_options(&self, tol: &Tolerances) -> ode::RosenbrockOptions {
         let layout = &self.layout;
-        let controlled = layout.dim() - self.split.len();
+        let controlled = layout.dim() - self.uncontrolled.len();
         let norm_scale = (controlled as f64 / layout.dim() as f64).sqrt();
         let atol: Vec<f64> = tol
-            .atol(layout)
+            .atol(layout, &self.uncontrolled)
             .into_iter()
             .map(|a| if a < UNCONTROLLED_ATOL { a * norm_scale } else { a })
             .collect();

@@ -8,6 +8,7 @@ use hiprobot_dynamics::simulate::{ControlInput, ControlLaw};
 use nalgebra::Vector4;
 
 use crate::fsm::{GaitState, GaitStateMachine, TransitionTable};
+use crate::knee_drive::{DRIVE_STATES, DriveSample, KneeActuatorDrive};
 use crate::physics::{
     ANTI_WINDUP_RAMP, AntiWindup, ControllerTiming, LimitQuantity, LimitViolation, LoopPhysics,
     SwitchRecord,
@@ -64,6 +65,9 @@ pub struct SwitchedController<'a> {
     /// The command held since the last sample (sampled timing only).
     held_u: Vector4<f64>,
     work: RefCell<(LawWork, [f64; 12])>,
+    /// The Chapter III actuator realizing the knee command (`None`: the
+    /// knee command is applied as given, an ideal torque source).
+    knee_drive: Option<Box<KneeActuatorDrive>>,
 }
 
 impl<'a> SwitchedController<'a> {
@@ -115,6 +119,7 @@ impl<'a> SwitchedController<'a> {
             violation: None,
             held_u: Vector4::zeros(),
             work: RefCell::new((LawWork::new(4, 12), [0.0; 12])),
+            knee_drive: None,
         })
     }
 
@@ -128,6 +133,59 @@ impl<'a> SwitchedController<'a> {
         self.law = self.law.with_compensation(physics.compensation);
         self.physics = physics;
         Ok(self)
+    }
+
+    /// The same controller with its knee command realized by `drive`
+    /// ([`crate::knee_drive`]): the drive's [`DRIVE_STATES`] states are
+    /// appended to the controller's.
+    ///
+    /// # Errors
+    /// As [`KneeActuatorDrive::validate`].
+    pub fn with_knee_drive(
+        mut self,
+        drive: KneeActuatorDrive,
+    ) -> Result<Self, crate::ControlError> {
+        drive.validate()?;
+        self.knee_drive = Some(Box::new(drive));
+        Ok(self)
+    }
+
+    /// The knee drive, if any.
+    pub fn knee_drive(&self) -> Option<&KneeActuatorDrive> {
+        self.knee_drive.as_deref()
+    }
+
+    /// The knee energy split's accumulators among the controller's states
+    /// (empty without [`LoopPhysics::knee_energy_split`]).
+    pub fn knee_split_states(&self) -> std::ops::Range<usize> {
+        if self.physics.knee_energy_split {
+            KNEE_SPLIT_START..CONTROLLER_STATES
+        } else {
+            KNEE_SPLIT_START..KNEE_SPLIT_START
+        }
+    }
+
+    /// The knee drive's states among the controller's (empty without one).
+    pub fn knee_drive_states(&self) -> std::ops::Range<usize> {
+        let start = self.knee_split_states().end;
+        start..start + if self.knee_drive.is_some() { DRIVE_STATES } else { 0 }
+    }
+
+    /// What the knee drive does at `input` with the controller's `state`
+    /// (`None` without a drive or where the actuator cannot follow).
+    pub fn knee_drive_sample(
+        &self,
+        input: &ControlInput<'_>,
+        state: &[f64],
+    ) -> Option<DriveSample> {
+        let drive = self.knee_drive.as_deref()?;
+        let u = if self.physics.timing == ControllerTiming::Continuous {
+            let mut z_dot = [0.0; 2];
+            self.delivered(input, state, &mut z_dot)
+        } else {
+            self.held_u
+        };
+        drive.sample(input, &u, &state[self.knee_drive_states()])
     }
 
     /// The state machine (its switch history after a run).
@@ -264,7 +322,7 @@ impl<'a> SwitchedController<'a> {
 
 impl ControlLaw for SwitchedController<'_> {
     fn state_dim(&self) -> usize {
-        if self.physics.knee_energy_split { CONTROLLER_STATES } else { KNEE_SPLIT_START }
+        self.knee_drive_states().end
     }
 
     /// `z` on the impedance manifold `r = 0` for the initial error; the
@@ -279,6 +337,9 @@ impl ControlLaw for SwitchedController<'_> {
                 - self.z_offset[j];
         }
         state[KNEE_SPLIT_START..].fill(0.0);
+        if let Some(drive) = &self.knee_drive {
+            drive.initial_state(&mut state[self.knee_drive_states()]);
+        }
     }
 
     fn torque(
@@ -287,12 +348,16 @@ impl ControlLaw for SwitchedController<'_> {
         state: &[f64],
         state_dot: &mut [f64],
     ) -> Vector4<f64> {
-        let u = if self.physics.timing == ControllerTiming::Continuous {
+        let mut u = if self.physics.timing == ControllerTiming::Continuous {
             self.delivered(input, state, &mut state_dot[..2])
         } else {
             state_dot[..2].fill(0.0);
             self.held_u
         };
+        if let Some(drive) = &self.knee_drive {
+            let range = self.knee_drive_states();
+            u[2] = drive.rates(input, &u, &state[range.clone()], &mut state_dot[range]);
+        }
         if !self.physics.knee_energy_split {
             return u;
         }
@@ -436,7 +501,7 @@ impl SwitchedController<'_> {
             self.window_until_s = t + self.physics.transient_window_s;
             self.in_window = self.physics.transient_window_s > 0.0;
             let mut acc = [0.0; 4];
-            if state.len() == CONTROLLER_STATES {
+            if self.physics.knee_energy_split {
                 acc.copy_from_slice(&state[KNEE_SPLIT_START..CONTROLLER_STATES]);
             }
             self.switch_log.push(SwitchRecord {

@@ -1,6 +1,6 @@
 //! How the closed loop is integrated: fixed ROS2 steps or error control.
 
-use super::controller::{CONTROLLER_STATES, KNEE_SPLIT_START, UNCONTROLLED_ATOL};
+use super::controller::UNCONTROLLED_ATOL;
 
 /// How [`simulate_closed_loop`](super::simulate_closed_loop) integrates: ROS2 ([`ode::Ros2`]) with fixed
 /// steps, or error-controlled ([`ode::AdaptiveRosenbrock`] with ROS2 or
@@ -188,7 +188,13 @@ impl Tolerances {
     }
 
     /// The per-state absolute tolerances for a closed loop of `layout`.
-    pub(super) fn atol(&self, layout: &hiprobot_dynamics::simulate::StateLayout) -> Vec<f64> {
+    /// `uncontrolled`: the states outside the error norm (the knee-split
+    /// accumulators).
+    pub(super) fn atol(
+        &self,
+        layout: &hiprobot_dynamics::simulate::StateLayout,
+        uncontrolled: &std::ops::Range<usize>,
+    ) -> Vec<f64> {
         use hiprobot_dynamics::simulate::StateLayout;
         (0..layout.dim())
             .map(|i| match i {
@@ -200,11 +206,7 @@ impl Tolerances {
                 // their parts (the fed-forward ground load in the robot-dynamics
                 // and friction parts) vary much faster than their sum, the
                 // knee work, which is controlled; they follow its steps.
-                i if layout.controller_len == CONTROLLER_STATES
-                    && i >= layout.controller_start + KNEE_SPLIT_START =>
-                {
-                    UNCONTROLLED_ATOL
-                }
+                i if uncontrolled.contains(&i) => UNCONTROLLED_ATOL,
                 _ => self.auxiliary,
             })
             .collect()

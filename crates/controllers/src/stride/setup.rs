@@ -13,6 +13,7 @@ use crate::hip::{
     HipSensing, Integration, LoopSettings, LoopStats, SwitchedController, TreadmillContact,
     simulate_closed_loop,
 };
+use crate::knee_drive::{DriveSample, KneeActuatorDrive};
 use crate::physics::{LimitViolation, LoopPhysics, SwitchRecord};
 use crate::reference::SampledReference;
 use crate::robust::{RobustControlLaw, RobustTerm};
@@ -181,7 +182,30 @@ impl StrideSetup {
     /// # Errors
     /// Only for an invalid setup (see [`StrideSetup::validate`]).
     pub fn simulate(&self, gains: &SwitchedGains) -> Result<StrideRun, ControlError> {
-        let (first, failure) = self.simulate_with(gains, self.integration)?;
+        Ok(self.simulate_driven(gains, None)?.0)
+    }
+
+    /// [`Self::simulate`] with the knee command realized by `drive`
+    /// ([`crate::knee_drive`]); also what the drive did at every recorded
+    /// sample (empty for a failed run).
+    ///
+    /// # Errors
+    /// As [`Self::simulate`] and [`KneeActuatorDrive::validate`].
+    pub fn simulate_with_knee_drive(
+        &self,
+        gains: &SwitchedGains,
+        drive: &KneeActuatorDrive,
+    ) -> Result<(StrideRun, Vec<DriveSample>), ControlError> {
+        self.simulate_driven(gains, Some(drive))
+    }
+
+    /// [`Self::simulate`] with an optional knee drive.
+    fn simulate_driven(
+        &self,
+        gains: &SwitchedGains,
+        drive: Option<&KneeActuatorDrive>,
+    ) -> Result<(StrideRun, Vec<DriveSample>), ControlError> {
+        let (first, samples, failure) = self.simulate_with(gains, self.integration, drive)?;
         let fallback = match (failure, self.integration) {
             (Some(ode::OdeError::StepSizeTooSmall { .. }), Integration::Adaptive(tol)) => {
                 tol.ros2_fallback()
@@ -190,21 +214,25 @@ impl StrideSetup {
         };
         match fallback {
             Some(tol) => {
-                let (mut run, _) = self.simulate_with(gains, Integration::Adaptive(tol))?;
+                let (mut run, samples, _) =
+                    self.simulate_with(gains, Integration::Adaptive(tol), drive)?;
                 run.stats.fell_back_to_ros2 = true;
-                Ok(run)
+                Ok((run, samples))
             }
-            None => Ok(first),
+            None => Ok((first, samples)),
         }
     }
 
     /// [`Self::simulate`] with `integration`, without the ROS2 fallback;
-    /// also the integrator's error if that is why the run failed.
+    /// also the drive's samples and the integrator's error if that is why
+    /// the run failed.
+    #[allow(clippy::type_complexity, reason = "a private triple")]
     fn simulate_with(
         &self,
         gains: &SwitchedGains,
         integration: Integration,
-    ) -> Result<(StrideRun, Option<ode::OdeError>), ControlError> {
+        drive: Option<&KneeActuatorDrive>,
+    ) -> Result<(StrideRun, Vec<DriveSample>, Option<ode::OdeError>), ControlError> {
         let dt = self.validate()?;
         let t = self.reference.time_s();
         let n = t.len();
@@ -230,6 +258,9 @@ impl StrideSetup {
             0.0,
         )?
         .with_physics(self.physics)?;
+        if let Some(d) = drive {
+            controller = controller.with_knee_drive(d.clone())?;
+        }
         let (mut q0, mut qd0, mut qdd0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
         local_reference.sample(0.0, &mut q0, &mut qd0, &mut qdd0);
         let settings = LoopSettings {
@@ -268,7 +299,7 @@ impl StrideSetup {
                 run.switch_log = switch_log;
                 run.peak_torque_nm = controller.peak_abs_u();
                 run.peak_limit_use = controller.peak_limit_use();
-                return Ok((run, None));
+                return Ok((run, Vec::new(), None));
             }
             Ok((r, _)) => {
                 return Err(ControlError::InvalidReference {
@@ -277,7 +308,8 @@ impl StrideSetup {
             }
             Err(ControlError::Simulation { t_s, source }) => {
                 let why = StrideFailure::from_ode(&source, t_s).shifted(t0);
-                return Ok((self.failed_run(LoopStats::default(), switches, why), Some(source)));
+                let run = self.failed_run(LoopStats::default(), switches, why);
+                return Ok((run, Vec::new(), Some(source)));
             }
             Err(e) => return Err(e),
         };
@@ -288,7 +320,12 @@ impl StrideSetup {
         let mut grf = Vec::with_capacity(n);
         let mut absorbed = Vec::with_capacity(n);
         let mut state = Vec::with_capacity(n);
+        let mut drive_samples = Vec::new();
         for s in &record {
+            if let Some(mut d) = s.drive {
+                d.t_s += t0;
+                drive_samples.push(d);
+            }
             for j in 0..4 {
                 q[j].push(s.q[j]);
                 u[j].push(s.u[j]);
@@ -355,7 +392,7 @@ impl StrideSetup {
             switch_log,
             knee_energy,
         };
-        Ok((run, None))
+        Ok((run, drive_samples, None))
     }
 
     /// The same setup with the E3 target of (5.21) set to `target`;

@@ -25,24 +25,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::StudyError;
 
-/// The hip robot's knee angle `q3` (rad) of a knee flexion angle `φ_k`.
-#[inline]
-pub fn robot_knee_angle_rad(knee_flexion_rad: f64) -> f64 {
-    -knee_flexion_rad
-}
-
-/// The knee flexion angle `φ_k` (rad) of the hip robot's `q3`.
-#[inline]
-pub fn knee_flexion_of_robot_rad(robot_knee_angle_rad: f64) -> f64 {
-    -robot_knee_angle_rad
-}
-
-/// The torque on the hip robot's `q3` (N m) that matches an internal knee
-/// moment `M_k` (N m, extensor positive) in power.
-#[inline]
-pub fn robot_knee_torque_nm(knee_moment_extensor_nm: f64) -> f64 {
-    knee_moment_extensor_nm
-}
+/// The knee conventions' one mapping lives with the loop's knee drive.
+pub use controllers::knee_drive::convention::{
+    knee_flexion_of_robot_rad, robot_knee_angle_rad, robot_knee_torque_nm,
+};
 
 /// Maxon RE 65 (thesis Table I, the Chapter III knee motor): the speed limit
 /// taken as 5000 rpm (rad/s). A catalogue value as stated here, not checked
