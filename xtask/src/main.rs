@@ -15,7 +15,7 @@ const HELP: &str = "\
 cargo xtask <command>
 
 Commands:
-  reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front|all> [ARGS...]
+  reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front|system|all> [ARGS...]
       Rerun a thesis chapter end to end on the bundled data; results go to
       target/reproduce/<chapter>/. Extra ARGS are passed through
       (e.g. --input FILE --mass KG).
@@ -68,7 +68,7 @@ fn reproduce(args: &[String]) -> Result<(), Box<dyn Error>> {
             ]
         }
         c @ ("chapter2" | "chapter3" | "chapter4" | "chapter5" | "sensitivity" | "robustness"
-        | "chapter3-front") => {
+        | "chapter3-front" | "system") => {
             vec![(c, extra.to_vec())]
         }
         other => return Err(format!("unknown chapter `{other}`\n\n{HELP}").into()),

@@ -154,8 +154,12 @@ pub struct DriveSample {
     pub modulus_wanted_u: f64,
     /// Knee flexion `φ_k` (rad).
     pub knee_flexion_rad: f64,
+    /// Knee flexion rate `φ_k'` (rad/s).
+    pub knee_velocity_rad_per_s: f64,
     /// Motor speed `θ_m'` (rad/s).
     pub motor_speed_rad_per_s: f64,
+    /// Motor acceleration `θ_m''` from the plant's knee acceleration (rad/s^2).
+    pub motor_acceleration_rad_per_s2: f64,
     /// Ballnut speed along the screw `l θ_m'` (m/s).
     pub ballnut_speed_m_per_s: f64,
     /// Capacitor voltage `q_C / C` (V).
@@ -272,8 +276,10 @@ impl KneeActuatorDrive {
         let theta = self.plant.theta();
         let terms =
             DynamicTerms::from_trig(theta, self.plant.gravity_z_m_s2(), input.trig, input.qd);
+        // Every generalized force but the knee drive's: the ground's and the
+        // other drives'.
         let mut force = generalized_contact_force(input.jacobians, input.forces) + u;
-        force[2] = 0.0;
+        force[2] -= u[2];
         let motor_accel = |qdd3: f64| (-qdd3 - phid * phid * dg / g) / gl;
         let commanded = u[2];
         let qdd3 = self.knee_acceleration(input, &terms, &force, commanded);
@@ -433,7 +439,9 @@ impl KneeActuatorDrive {
             modulus_u: r.u,
             modulus_wanted_u: r.wanted_u,
             knee_flexion_rad: phi,
+            knee_velocity_rad_per_s: phid,
             motor_speed_rad_per_s: omega,
+            motor_acceleration_rad_per_s2: r.motor_acceleration,
             ballnut_speed_m_per_s: l * omega,
             capacitor_voltage_v: voltage,
             knee_stored_j: 0.5 * design.spring_stiffness_nm_per_rad * phi * phi

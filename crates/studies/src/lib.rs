@@ -22,6 +22,7 @@ pub mod pipeline;
 pub mod report;
 pub mod report_heatmap;
 pub mod sensitivity;
+pub mod system;
 pub mod tasks;
 pub mod trial;
 

@@ -1,0 +1,63 @@
+//! The whole-prosthesis study (`studies::system`) on the bundled trial in
+//! its quick mode: the energy balance of the whole system over the strides,
+//! `|u|` within its bound, the summary without `null`, the files written.
+
+use studies::system::{Config, run};
+
+fn has_null(v: &serde_json::Value) -> bool {
+    match v {
+        serde_json::Value::Null => true,
+        serde_json::Value::Array(a) => a.iter().any(has_null),
+        serde_json::Value::Object(o) => o.values().any(has_null),
+        _ => false,
+    }
+}
+
+#[test]
+fn the_whole_system_balances_over_the_strides_and_reports_without_null() {
+    let config = Config { quick: true, ..Config::default() };
+    let report = run(&config).unwrap();
+    assert!(report.strides.len() >= 2, "{:?}", report.summary.diagnostics);
+    let (mut residual, mut moved) = (0.0, 0.0);
+    for s in &report.strides {
+        residual += s.ledger.residual_j();
+        moved += s.ledger.moved_j;
+        // The ledger's parts are what the capacitor saw.
+        let capacitor = s.ledger.knee_regenerated_j - s.ledger.ankle_demand_j + s.ledger.battery_j;
+        assert!((capacitor - s.ledger.capacitor_change_j).abs() <= 1e-6 * s.ledger.moved_j);
+        assert!(s.ledger.knee_armature_j > 0.0 && s.ledger.knee_friction_j > 0.0);
+        assert!(s.ledger.ankle_demand_j > 0.0);
+    }
+    assert!(residual.abs() <= 1e-6 * moved, "residual {residual} J of {moved} J moved");
+    // Consecutive strides carry the charge: each starts where the last ended.
+    for w in report.strides.windows(2) {
+        assert!((w[1].voltage_start_v - w[0].voltage_end_v).abs() < 1e-9);
+    }
+    for s in &report.last_samples {
+        assert!(s.modulus_u.abs() <= config.u_max, "{s:?}");
+    }
+    let dir = std::env::temp_dir().join(format!("regen-leg-system-{}", std::process::id()));
+    report.write(&dir).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert!(!has_null(&summary), "{summary}");
+    for key in [
+        "strides",
+        "knee_regenerated_J_per_stride",
+        "ankle_demand_J_per_stride",
+        "autonomy_fraction",
+        "capacitor_voltage_V",
+        "upper_bound_J",
+        "fraction_of_bound",
+        "battery_J_per_stride",
+    ] {
+        assert!(summary.get(key).is_some(), "{key} missing");
+    }
+    let a = summary["autonomy_fraction"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&a));
+    for f in ["capacitor_voltage.svg", "energy_per_element.svg", "modulus_u.svg", "knee_torque.svg"]
+    {
+        assert!(std::fs::read_to_string(dir.join(f)).unwrap().contains("<svg"), "{f}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
