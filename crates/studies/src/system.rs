@@ -28,6 +28,7 @@ use crate::{Diagnostic, Severity, StudyError};
 
 pub mod bound;
 mod output;
+pub mod winter;
 
 pub use output::{Summary, THESIS_COMPLEX_SHARE_OF_ANKLE};
 

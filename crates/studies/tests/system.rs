@@ -61,3 +61,23 @@ fn the_whole_system_balances_over_the_strides_and_reports_without_null() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Winter's Appendix A ankle (with the shared data only): heel contact to
+/// heel contact, 0.987 s; its positive and net ankle work as integrated
+/// independently (trapezoid of `M (ω_foot - ω_leg)` over frames 28-97):
+/// 24.1376 J and 19.2798 J; the drive needs more than the positive work.
+#[test]
+fn winter_s_ankle_work_on_its_stride() {
+    let Ok(Some(dir)) = gait_data::data_dirs::shared_data_dir_checked() else {
+        return;
+    };
+    let w = studies::system::winter::winter_ankle(
+        &dir.join("winter"),
+        studies::system::MOTOR_MAX_SPEED_RAD_PER_S,
+    )
+    .unwrap();
+    assert!((w.stride_s - 0.987).abs() < 1e-9, "{w:?}");
+    assert!((w.positive_work_j - 24.1376325).abs() < 1e-6, "{w:?}");
+    assert!((w.net_work_j - 19.279766).abs() < 1e-6, "{w:?}");
+    assert!(w.drive_demand_j > w.positive_work_j, "{w:?}");
+}

@@ -252,7 +252,26 @@ pub(super) fn chapter3_designs(quick: bool) -> Result<Value, StudyError> {
             (Err(e), _) => json!({ "design": design, "regenerated_j": not_computed(&format!("infeasible on this stride: {e}")) }),
         })
         .collect();
+    let winter = match gait_data::data_dirs::shared_data_dir_checked()? {
+        Some(dir) => {
+            match super::winter::winter_ankle(&dir.join("winter"), super::MOTOR_MAX_SPEED_RAD_PER_S)
+            {
+                Ok(w) => {
+                    let complex =
+                        rows.get(1).and_then(|r| r.get("regenerated_j")).and_then(Value::as_f64);
+                    json!({
+                        "ankle": w,
+                        "complex_regenerated_over_ankle_positive_work": complex.map_or(json!(not_computed("the complex design did not run")), |c| json!(c / w.positive_work_j)),
+                        "complex_regenerated_over_ankle_drive_demand": complex.map_or(json!(not_computed("the complex design did not run")), |c| json!(c / w.drive_demand_j)),
+                    })
+                }
+                Err(e) => json!(not_computed(&format!("Winter's stride: {e}"))),
+            }
+        }
+        None => json!(not_computed("Winter's data need REGEN_LEG_DATA_DIR")),
+    };
     Ok(json!({
+        "winter_appendix_a": winter,
         "stride": stride.source,
         "comparable_with_thesis": stride.comparable_with_thesis,
         "bounds": bound.map_or(json!(not_computed("stride too short")), |b| json!(b)),
