@@ -343,6 +343,7 @@ impl Report {
             .column("u", &field(&|x| x.modulus_u))?
             .column("u_wanted", &field(&|x| x.modulus_wanted_u))?
             .column("motor_speed_rad_per_s", &field(&|x| x.motor_speed_rad_per_s))?
+            .column("motor_acceleration_rad_per_s2", &field(&|x| x.motor_acceleration_rad_per_s2))?
             .column("ballnut_speed_m_per_s", &field(&|x| x.ballnut_speed_m_per_s))?
             .column("capacitor_voltage_V", &field(&|x| x.capacitor_voltage_v))?
             .column("ankle_from_capacitor_W", &field(&|x| x.ankle_from_capacitor_w))?
