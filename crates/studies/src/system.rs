@@ -27,6 +27,7 @@ use crate::trial::{TrialSpec, load};
 use crate::{Diagnostic, Severity, StudyError};
 
 pub mod bound;
+mod codesign;
 mod output;
 pub mod winter;
 
@@ -84,6 +85,8 @@ pub struct Config {
     /// Also report the Chapter III designs on the CC stride (or the bundled
     /// knee stride without the shared data).
     pub chapter3_designs: bool,
+    /// Also run the co-design BBO on the closed-loop knee (`docs/system.md`).
+    pub co_design: bool,
     /// Fewer strides and a coarser Chapter III grid (a smoke test).
     pub quick: bool,
 }
@@ -101,6 +104,7 @@ impl Default for Config {
             max_strides: 20,
             settle_relative: 1e-6,
             chapter3_designs: true,
+            co_design: false,
             quick: false,
         }
     }
@@ -258,7 +262,12 @@ pub fn run_on_stride(stride: &TrialStride, config: &Config) -> Result<Report, St
     }
     let chapter3 =
         if config.chapter3_designs { Some(output::chapter3_designs(config.quick)?) } else { None };
-    let summary = output::summarize(&output::SummaryInput {
+    let co_design = if config.co_design {
+        codesign::co_design(stride, setup, &gains, &ideal, config)?
+    } else {
+        serde_json::json!(crate::report::not_computed("not asked for (--co-design)"))
+    };
+    let mut summary = output::summarize(&output::SummaryInput {
         stride,
         config,
         ideal: &ideal,
@@ -271,6 +280,7 @@ pub fn run_on_stride(stride: &TrialStride, config: &Config) -> Result<Report, St
         chapter3,
         diagnostics,
     });
+    summary.co_design = co_design;
     Ok(Report { summary, strides, last_run, last_samples, voltage_trace })
 }
 

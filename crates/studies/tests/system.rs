@@ -81,3 +81,23 @@ fn winter_s_ankle_work_on_its_stride() {
     assert!((w.net_work_j - 19.279766).abs() < 1e-6, "{w:?}");
     assert!(w.drive_demand_j > w.positive_work_j, "{w:?}");
 }
+
+/// Co-design in quick mode: the BBO over the design on the closed-loop
+/// knee starts from the thesis' Table V trial 1 design and keeps its
+/// elites, so its optimum charges at least as much on that knee.
+#[test]
+fn the_design_optimized_on_the_closed_loop_knee_beats_the_thesis_design_there() {
+    let config = Config {
+        quick: true,
+        co_design: true,
+        chapter3_designs: false,
+        max_strides: 1,
+        ..Config::default()
+    };
+    let report = run(&config).unwrap();
+    let c = &report.summary.co_design;
+    let optimum = c["optimum_charge_gain_C"]["closed_loop_knee"].as_f64().unwrap();
+    let thesis = c["table_v_trial_1_charge_gain_C"]["closed_loop_knee"].as_f64().unwrap();
+    assert!(optimum >= thesis, "{c}");
+    assert!(c["optimum_in_the_loop"]["knee_regenerated_J"].as_f64().is_some(), "{c}");
+}

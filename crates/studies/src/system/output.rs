@@ -71,6 +71,8 @@ pub struct Summary {
     /// The Chapter III designs on the Chapter III stride against its bound,
     /// and the thesis' 26 % claim.
     pub chapter3: Value,
+    /// The actuator designed on the closed-loop knee (`system::codesign`).
+    pub co_design: Value,
     /// What the run found doubtful.
     pub diagnostics: Vec<Diagnostic>,
 }
@@ -203,6 +205,7 @@ pub(super) fn summarize(input: &SummaryInput<'_>) -> Summary {
             "capacitor_voltage_limits_V": input.storage.map_or(missing("no storage limits"), |s| json!([s.min_voltage_v, s.max_voltage_v])),
         }),
         chapter3: input.chapter3.clone().unwrap_or_else(|| missing("not asked for")),
+        co_design: missing("not asked for"),
         diagnostics: input.diagnostics.clone(),
     }
 }
