@@ -239,7 +239,25 @@ pub fn run_on_stride(stride: &TrialStride, config: &Config) -> Result<Report, St
             ));
             break;
         }
-        let (first, last) = (samples[0], samples[samples.len() - 1]);
+        let (Some(&first), Some(&last)) = (samples.first(), samples.last()) else {
+            diagnostics.push(Diagnostic::new(
+                Severity::Warning,
+                "system_no_drive_samples",
+                format!("stride {k}: the drive recorded no sample"),
+            ));
+            break;
+        };
+        if samples.len() != run.time_s.len() {
+            diagnostics.push(Diagnostic::new(
+                Severity::Warning,
+                "system_drive_samples_missing",
+                format!(
+                    "stride {k}: the actuator could not follow the knee at {} of {} samples",
+                    run.time_s.len() - samples.len(),
+                    run.time_s.len()
+                ),
+            ));
+        }
         for s in &samples {
             voltage_trace.push(((k - 1) as f64 * period + s.t_s - t[0], s.capacitor_voltage_v));
         }

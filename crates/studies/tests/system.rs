@@ -50,6 +50,9 @@ fn the_whole_system_balances_over_the_strides_and_reports_without_null() {
         "upper_bound_J",
         "fraction_of_bound",
         "battery_J_per_stride",
+        "q3_rms_rad",
+        "q4_rms_rad",
+        "grf_rms_N",
     ] {
         assert!(summary.get(key).is_some(), "{key} missing");
     }

@@ -61,6 +61,13 @@ pub struct Summary {
     pub bounds: Value,
     /// The whole system's energy balance over all strides.
     pub energy_balance: Value,
+    /// q3 tracking RMS with the actuator in the loop, last stride (rad).
+    pub q3_rms_rad: Value,
+    /// q4 tracking RMS with the actuator in the loop, last stride (rad).
+    pub q4_rms_rad: Value,
+    /// Vertical GRF RMS with the actuator in the loop, last stride (N).
+    #[serde(rename = "grf_rms_N")]
+    pub grf_rms_n: Value,
     /// The loop with the actuator: q3, q4 and GRF RMS, and the same loop
     /// with the ideal torque source.
     pub tracking: Value,
@@ -188,6 +195,9 @@ pub(super) fn summarize(input: &SummaryInput<'_>) -> Summary {
             "moved_J": moved,
             "residual_over_moved": num(residual / moved, "no energy moved"),
         }),
+        q3_rms_rad: input.last_run.map_or(missing(failed), |r| json!(r.cost.q3_rms_rad)),
+        q4_rms_rad: input.last_run.map_or(missing(failed), |r| json!(r.cost.q4_rms_rad)),
+        grf_rms_n: input.last_run.map_or(missing(failed), |r| json!(r.cost.grf_rms_n)),
         tracking: json!({
             "with_actuator": tracking(input.last_run),
             "ideal_torque_source": tracking(Some(input.ideal)),
