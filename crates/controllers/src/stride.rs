@@ -22,7 +22,7 @@ mod setup;
 pub use demo::{demo_setup, demo_trajectory};
 pub use problem::GainProblem;
 pub use run::{StrideFailure, StrideRun};
-pub use setup::{E3Target, StrideSetup};
+pub use setup::{DrivenRun, E3Target, LoopStart, StrideSetup};
 
 #[cfg(test)]
 mod integration_tests;

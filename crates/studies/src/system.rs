@@ -6,10 +6,12 @@
 //! settles, and the upper bound on what the knee can regenerate
 //! ([`bound`]), on any trial.
 //!
-//! Strides: the trial's closed-loop stride is run again and again; each
-//! stride starts the mechanics from the reference's first sample (as every
-//! Chapter V stride does) and the electrical side from where the previous
-//! stride left it (the capacitor's charge carried over). The run stops when
+//! Strides: the trial's closed-loop stride (its reference, toe off to toe
+//! off) is run again and again; each stride starts where the previous one
+//! ended: joint positions and velocities, FSM state and the capacitor's
+//! charge ([`Config::continuous_mechanics`]; the compensator `z` and the
+//! contact's filter state start afresh, as at any stride's start). The
+//! first stride starts at the reference's first sample. The run stops when
 //! the capacitor's energy change of a stride differs from the previous
 //! stride's by less than [`Config::settle_relative`] of the energy moved.
 
@@ -85,6 +87,10 @@ pub struct Config {
     /// Also report the Chapter III designs on the CC stride (or the bundled
     /// knee stride without the shared data).
     pub chapter3_designs: bool,
+    /// Each stride starts where the last ended (joint positions, velocities
+    /// and FSM state); `false`: every stride starts the mechanics from the
+    /// reference's first sample. The charge is carried over either way.
+    pub continuous_mechanics: bool,
     /// Also run the co-design BBO on the closed-loop knee (`docs/system.md`).
     pub co_design: bool,
     /// Fewer strides and a coarser Chapter III grid (a smoke test).
@@ -104,6 +110,7 @@ impl Default for Config {
             max_strides: 20,
             settle_relative: 1e-6,
             chapter3_designs: true,
+            continuous_mechanics: true,
             co_design: false,
             quick: false,
         }
@@ -229,8 +236,13 @@ pub fn run_on_stride(stride: &TrialStride, config: &Config) -> Result<Report, St
     let max_strides = if config.quick { config.max_strides.min(3) } else { config.max_strides };
     let t = setup.reference.time_s();
     let period = t[t.len() - 1] - t[0];
+    let mut start = None;
     for k in 1..=max_strides {
-        let (run, samples) = setup.simulate_with_knee_drive(&gains, &drive)?;
+        let (run, driven) = setup.simulate_knee_drive_from(&gains, &drive, start.as_ref())?;
+        let samples = driven.samples;
+        if config.continuous_mechanics {
+            start = driven.end;
+        }
         if let Some(why) = &run.failure {
             diagnostics.push(Diagnostic::new(
                 Severity::Warning,

@@ -168,3 +168,25 @@ fn the_battery_holds_the_voltage_limits() {
     assert_eq!(s.battery_current_a(10.0, 2.0), 0.0);
     assert!(StorageLimits { band_v: 20.0, ..s }.validate().is_err());
 }
+
+/// A stride started where the last one ended begins at its end state and
+/// FSM state, and carries the charge it is given.
+#[test]
+fn a_stride_continues_from_where_the_last_ended() {
+    let setup = demo_setup(None).unwrap();
+    let mut drive =
+        KneeActuatorDrive::new(Actuator::basic(DesignParams::table_iv()).unwrap(), setup.plant);
+    let (first, driven) = setup.simulate_knee_drive_from(&gains(), &drive, None).unwrap();
+    assert!(first.failure.is_none(), "{:?}", first.failure);
+    let end = driven.end.unwrap();
+    let last = driven.samples.last().unwrap();
+    drive.initial_charge_c = last.state(super::DriveState::Charge);
+    let (second, next) = setup.simulate_knee_drive_from(&gains(), &drive, Some(&end)).unwrap();
+    assert!(second.failure.is_none(), "{:?}", second.failure);
+    for j in 0..4 {
+        assert_eq!(second.q[j][0], end.q[j]);
+        assert_eq!(first.q[j].last().copied(), Some(end.q[j]));
+    }
+    assert_eq!(second.switches[0].1, end.state);
+    assert_eq!(next.samples[0].capacitor_voltage_v, last.capacitor_voltage_v);
+}

@@ -70,6 +70,28 @@ pub struct StrideSetup {
     pub physics: LoopPhysics,
 }
 
+/// Where a stride starts: joint positions and velocities and the FSM state
+/// (the controller's `z` starts on its manifold, the contact's states from
+/// the foot's kinematics, as at every stride's start).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoopStart {
+    /// q1..q4 (m, rad, rad, rad).
+    pub q: [f64; 4],
+    /// q1'..q4'.
+    pub qd: [f64; 4],
+    /// FSM state.
+    pub state: GaitState,
+}
+
+/// What a run with a knee drive recorded besides its [`StrideRun`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DrivenRun {
+    /// The drive at every recorded sample (empty for a failed run).
+    pub samples: Vec<DriveSample>,
+    /// Where the stride ended (`None` for a failed run).
+    pub end: Option<LoopStart>,
+}
+
 /// What the knee energy term of (5.21) is compared with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum E3Target {
@@ -182,7 +204,7 @@ impl StrideSetup {
     /// # Errors
     /// Only for an invalid setup (see [`StrideSetup::validate`]).
     pub fn simulate(&self, gains: &SwitchedGains) -> Result<StrideRun, ControlError> {
-        Ok(self.simulate_driven(gains, None)?.0)
+        Ok(self.simulate_driven(gains, None, None)?.0)
     }
 
     /// [`Self::simulate`] with the knee command realized by `drive`
@@ -196,7 +218,24 @@ impl StrideSetup {
         gains: &SwitchedGains,
         drive: &KneeActuatorDrive,
     ) -> Result<(StrideRun, Vec<DriveSample>), ControlError> {
-        self.simulate_driven(gains, Some(drive))
+        let (run, driven) = self.simulate_driven(gains, Some(drive), None)?;
+        Ok((run, driven.samples))
+    }
+
+    /// [`Self::simulate_with_knee_drive`] from `start` instead of the
+    /// reference's first sample and the classified FSM state (`None`: from
+    /// there), so that consecutive strides continue one another; also where
+    /// the stride ended.
+    ///
+    /// # Errors
+    /// As [`Self::simulate_with_knee_drive`].
+    pub fn simulate_knee_drive_from(
+        &self,
+        gains: &SwitchedGains,
+        drive: &KneeActuatorDrive,
+        start: Option<&LoopStart>,
+    ) -> Result<(StrideRun, DrivenRun), ControlError> {
+        self.simulate_driven(gains, Some(drive), start)
     }
 
     /// [`Self::simulate`] with an optional knee drive.
@@ -204,8 +243,10 @@ impl StrideSetup {
         &self,
         gains: &SwitchedGains,
         drive: Option<&KneeActuatorDrive>,
-    ) -> Result<(StrideRun, Vec<DriveSample>), ControlError> {
-        let (first, samples, failure) = self.simulate_with(gains, self.integration, drive)?;
+        start: Option<&LoopStart>,
+    ) -> Result<(StrideRun, DrivenRun), ControlError> {
+        let (first, samples, failure) =
+            self.simulate_with(gains, self.integration, drive, start)?;
         let fallback = match (failure, self.integration) {
             (Some(ode::OdeError::StepSizeTooSmall { .. }), Integration::Adaptive(tol)) => {
                 tol.ros2_fallback()
@@ -215,7 +256,7 @@ impl StrideSetup {
         match fallback {
             Some(tol) => {
                 let (mut run, samples, _) =
-                    self.simulate_with(gains, Integration::Adaptive(tol), drive)?;
+                    self.simulate_with(gains, Integration::Adaptive(tol), drive, start)?;
                 run.stats.fell_back_to_ros2 = true;
                 Ok((run, samples))
             }
@@ -232,12 +273,16 @@ impl StrideSetup {
         gains: &SwitchedGains,
         integration: Integration,
         drive: Option<&KneeActuatorDrive>,
-    ) -> Result<(StrideRun, Vec<DriveSample>, Option<ode::OdeError>), ControlError> {
+        start: Option<&LoopStart>,
+    ) -> Result<(StrideRun, DrivenRun, Option<ode::OdeError>), ControlError> {
         let dt = self.validate()?;
         let t = self.reference.time_s();
         let n = t.len();
         let t0 = t[0];
-        let initial = self.initial_state.unwrap_or_else(|| self.classify_first_sample());
+        let initial = match start {
+            Some(s) => s.state,
+            None => self.initial_state.unwrap_or_else(|| self.classify_first_sample()),
+        };
         // The loop runs on the stride's own clock: sample k at k dt, dt
         // rounded to the nanosecond. Its arithmetic (step ends, record and
         // dwell times, reference lookups) is then the same bits wherever the
@@ -263,6 +308,9 @@ impl StrideSetup {
         }
         let (mut q0, mut qd0, mut qdd0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
         local_reference.sample(0.0, &mut q0, &mut qd0, &mut qdd0);
+        if let Some(s) = start {
+            (q0, qd0) = (s.q, s.qd);
+        }
         let settings = LoopSettings {
             record_interval_s: dt,
             records: n - 1,
@@ -299,7 +347,7 @@ impl StrideSetup {
                 run.switch_log = switch_log;
                 run.peak_torque_nm = controller.peak_abs_u();
                 run.peak_limit_use = controller.peak_limit_use();
-                return Ok((run, Vec::new(), None));
+                return Ok((run, DrivenRun::default(), None));
             }
             Ok((r, _)) => {
                 return Err(ControlError::InvalidReference {
@@ -309,7 +357,7 @@ impl StrideSetup {
             Err(ControlError::Simulation { t_s, source }) => {
                 let why = StrideFailure::from_ode(&source, t_s).shifted(t0);
                 let run = self.failed_run(LoopStats::default(), switches, why);
-                return Ok((run, Vec::new(), Some(source)));
+                return Ok((run, DrivenRun::default(), Some(source)));
             }
             Err(e) => return Err(e),
         };
@@ -392,7 +440,8 @@ impl StrideSetup {
             switch_log,
             knee_energy,
         };
-        Ok((run, drive_samples, None))
+        let end = record.last().map(|s| LoopStart { q: s.q, qd: s.qd, state: s.state });
+        Ok((run, DrivenRun { samples: drive_samples, end }, None))
     }
 
     /// The same setup with the E3 target of (5.21) set to `target`;

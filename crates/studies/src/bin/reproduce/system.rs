@@ -7,13 +7,14 @@ use std::error::Error;
 use studies::system::{Config, DriveModel};
 
 /// Usage of `reproduce system`.
-const USAGE: &str = "usage: reproduce system [TRIAL OPTIONS] [--model basic|complex|generalized] [--strides N] [--u-max U] [--gains 0|1] [--no-chapter3] [--co-design] [--quick]
+const USAGE: &str = "usage: reproduce system [TRIAL OPTIONS] [--model basic|complex|generalized] [--strides N] [--u-max U] [--gains 0|1] [--no-chapter3] [--co-design] [--restart-mechanics] [--quick]
   TRIAL OPTIONS   --input FILE --mass KG, --side R|L, ... as for chapter5 (default: the bundled CSU trial)
   --model M       the knee actuator's Chapter III model (default generalized, Table IV design)
   --strides N     most strides (default 20; stops earlier when the capacitor settles)
   --u-max U       largest |u| of the DC-DC stage (default 1)
   --gains K       Table XIV candidate for the knee and ankle gains (default 1)
   --no-chapter3   skip the Chapter III designs on the CC stride
+  --restart-mechanics  start every stride's mechanics from the reference (default: where the last ended)
   --co-design     BBO (Table II) over the actuator design on the closed-loop knee, the optimum back in the loop
   --quick         at most 3 strides and a coarser Chapter III grid (a smoke test)";
 
@@ -69,6 +70,7 @@ fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
             }
             "--no-chapter3" => config.chapter3_designs = false,
             "--co-design" => config.co_design = true,
+            "--restart-mechanics" => config.continuous_mechanics = false,
             "--quick" => config.quick = true,
             other => return Err(bad(format!("unknown argument `{other}`"))),
         }
