@@ -222,7 +222,9 @@ impl KneeActuatorDrive {
         if let Some(s) = &self.storage {
             s.validate()?;
             let v0 = self.initial_charge_c / self.actuator.design().capacitance_f;
-            if !(s.min_voltage_v..=s.max_voltage_v).contains(&v0) {
+            // A band's width of slack: a run that ends at a limit may have
+            // crossed it by the integration error.
+            if !(s.min_voltage_v - s.band_v..=s.max_voltage_v + s.band_v).contains(&v0) {
                 return Err(ControlError::InvalidParameter {
                     parameter: "knee_drive.initial_charge_c".into(),
                     value: self.initial_charge_c,
