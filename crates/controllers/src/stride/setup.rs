@@ -13,6 +13,7 @@ use crate::hip::{
     HipSensing, Integration, LoopSettings, LoopStats, SwitchedController, TreadmillContact,
     simulate_closed_loop,
 };
+use crate::knee_drive::{DriveSample, KneeActuatorDrive};
 use crate::physics::{LimitViolation, LoopPhysics, SwitchRecord};
 use crate::reference::SampledReference;
 use crate::robust::{RobustControlLaw, RobustTerm};
@@ -67,6 +68,28 @@ pub struct StrideSetup {
     /// [`LoopPhysics::chapter5`]; [`LoopPhysics::as_built`] is the as-built
     /// loop).
     pub physics: LoopPhysics,
+}
+
+/// Where a stride starts: joint positions and velocities and the FSM state
+/// (the controller's `z` starts on its manifold, the contact's states from
+/// the foot's kinematics, as at every stride's start).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoopStart {
+    /// q1..q4 (m, rad, rad, rad).
+    pub q: [f64; 4],
+    /// q1'..q4'.
+    pub qd: [f64; 4],
+    /// FSM state.
+    pub state: GaitState,
+}
+
+/// What a run with a knee drive recorded besides its [`StrideRun`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DrivenRun {
+    /// The drive at every recorded sample (empty for a failed run).
+    pub samples: Vec<DriveSample>,
+    /// Where the stride ended (`None` for a failed run).
+    pub end: Option<LoopStart>,
 }
 
 /// What the knee energy term of (5.21) is compared with.
@@ -181,7 +204,49 @@ impl StrideSetup {
     /// # Errors
     /// Only for an invalid setup (see [`StrideSetup::validate`]).
     pub fn simulate(&self, gains: &SwitchedGains) -> Result<StrideRun, ControlError> {
-        let (first, failure) = self.simulate_with(gains, self.integration)?;
+        Ok(self.simulate_driven(gains, None, None)?.0)
+    }
+
+    /// [`Self::simulate`] with the knee command realized by `drive`
+    /// ([`crate::knee_drive`]); also what the drive did at every recorded
+    /// sample (empty for a failed run).
+    ///
+    /// # Errors
+    /// As [`Self::simulate`] and [`KneeActuatorDrive::validate`].
+    pub fn simulate_with_knee_drive(
+        &self,
+        gains: &SwitchedGains,
+        drive: &KneeActuatorDrive,
+    ) -> Result<(StrideRun, Vec<DriveSample>), ControlError> {
+        let (run, driven) = self.simulate_driven(gains, Some(drive), None)?;
+        Ok((run, driven.samples))
+    }
+
+    /// [`Self::simulate_with_knee_drive`] from `start` instead of the
+    /// reference's first sample and the classified FSM state (`None`: from
+    /// there), so that consecutive strides continue one another; also where
+    /// the stride ended.
+    ///
+    /// # Errors
+    /// As [`Self::simulate_with_knee_drive`].
+    pub fn simulate_knee_drive_from(
+        &self,
+        gains: &SwitchedGains,
+        drive: &KneeActuatorDrive,
+        start: Option<&LoopStart>,
+    ) -> Result<(StrideRun, DrivenRun), ControlError> {
+        self.simulate_driven(gains, Some(drive), start)
+    }
+
+    /// [`Self::simulate`] with an optional knee drive.
+    fn simulate_driven(
+        &self,
+        gains: &SwitchedGains,
+        drive: Option<&KneeActuatorDrive>,
+        start: Option<&LoopStart>,
+    ) -> Result<(StrideRun, DrivenRun), ControlError> {
+        let (first, samples, failure) =
+            self.simulate_with(gains, self.integration, drive, start)?;
         let fallback = match (failure, self.integration) {
             (Some(ode::OdeError::StepSizeTooSmall { .. }), Integration::Adaptive(tol)) => {
                 tol.ros2_fallback()
@@ -190,26 +255,34 @@ impl StrideSetup {
         };
         match fallback {
             Some(tol) => {
-                let (mut run, _) = self.simulate_with(gains, Integration::Adaptive(tol))?;
+                let (mut run, samples, _) =
+                    self.simulate_with(gains, Integration::Adaptive(tol), drive, start)?;
                 run.stats.fell_back_to_ros2 = true;
-                Ok(run)
+                Ok((run, samples))
             }
-            None => Ok(first),
+            None => Ok((first, samples)),
         }
     }
 
     /// [`Self::simulate`] with `integration`, without the ROS2 fallback;
-    /// also the integrator's error if that is why the run failed.
+    /// also the drive's samples and the integrator's error if that is why
+    /// the run failed.
+    #[allow(clippy::type_complexity, reason = "a private triple")]
     fn simulate_with(
         &self,
         gains: &SwitchedGains,
         integration: Integration,
-    ) -> Result<(StrideRun, Option<ode::OdeError>), ControlError> {
+        drive: Option<&KneeActuatorDrive>,
+        start: Option<&LoopStart>,
+    ) -> Result<(StrideRun, DrivenRun, Option<ode::OdeError>), ControlError> {
         let dt = self.validate()?;
         let t = self.reference.time_s();
         let n = t.len();
         let t0 = t[0];
-        let initial = self.initial_state.unwrap_or_else(|| self.classify_first_sample());
+        let initial = match start {
+            Some(s) => s.state,
+            None => self.initial_state.unwrap_or_else(|| self.classify_first_sample()),
+        };
         // The loop runs on the stride's own clock: sample k at k dt, dt
         // rounded to the nanosecond. Its arithmetic (step ends, record and
         // dwell times, reference lookups) is then the same bits wherever the
@@ -230,8 +303,14 @@ impl StrideSetup {
             0.0,
         )?
         .with_physics(self.physics)?;
+        if let Some(d) = drive {
+            controller = controller.with_knee_drive(d.clone())?;
+        }
         let (mut q0, mut qd0, mut qdd0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
         local_reference.sample(0.0, &mut q0, &mut qd0, &mut qdd0);
+        if let Some(s) = start {
+            (q0, qd0) = (s.q, s.qd);
+        }
         let settings = LoopSettings {
             record_interval_s: dt,
             records: n - 1,
@@ -268,7 +347,7 @@ impl StrideSetup {
                 run.switch_log = switch_log;
                 run.peak_torque_nm = controller.peak_abs_u();
                 run.peak_limit_use = controller.peak_limit_use();
-                return Ok((run, None));
+                return Ok((run, DrivenRun::default(), None));
             }
             Ok((r, _)) => {
                 return Err(ControlError::InvalidReference {
@@ -277,7 +356,8 @@ impl StrideSetup {
             }
             Err(ControlError::Simulation { t_s, source }) => {
                 let why = StrideFailure::from_ode(&source, t_s).shifted(t0);
-                return Ok((self.failed_run(LoopStats::default(), switches, why), Some(source)));
+                let run = self.failed_run(LoopStats::default(), switches, why);
+                return Ok((run, DrivenRun::default(), Some(source)));
             }
             Err(e) => return Err(e),
         };
@@ -288,7 +368,12 @@ impl StrideSetup {
         let mut grf = Vec::with_capacity(n);
         let mut absorbed = Vec::with_capacity(n);
         let mut state = Vec::with_capacity(n);
+        let mut drive_samples = Vec::new();
         for s in &record {
+            if let Some(mut d) = s.drive {
+                d.t_s += t0;
+                drive_samples.push(d);
+            }
             for j in 0..4 {
                 q[j].push(s.q[j]);
                 u[j].push(s.u[j]);
@@ -355,7 +440,8 @@ impl StrideSetup {
             switch_log,
             knee_energy,
         };
-        Ok((run, None))
+        let end = record.last().map(|s| LoopStart { q: s.q, qd: s.qd, state: s.state });
+        Ok((run, DrivenRun { samples: drive_samples, end }, None))
     }
 
     /// The same setup with the E3 target of (5.21) set to `target`;
