@@ -24,8 +24,8 @@ use controllers::stride::StrideRun;
 use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
 use serde::Serialize;
 
-use crate::chapter5::{StrideOptions, TrialStride, stride_from_trial};
-use crate::trial::{TrialSpec, load};
+use crate::chapter5::{StrideOptions, TrialStride, trial_stride};
+use crate::trial::TrialSpec;
 use crate::{Diagnostic, Severity, StudyError};
 
 pub mod bound;
@@ -187,10 +187,11 @@ fn knee_actuator(
 /// The run on the configured trial.
 ///
 /// # Errors
-/// Reading the trial, building its stride ([`stride_from_trial`]), the
-/// drive's parameters, the Chapter III stride.
+/// Reading the trial, building its stride ([`trial_stride`], which reads
+/// only the record around it), the drive's parameters, the Chapter III
+/// stride.
 pub fn run(config: &Config) -> Result<Report, StudyError> {
-    let stride = stride_from_trial(&load(&config.trial)?, &config.stride)?;
+    let (stride, _) = trial_stride(&config.trial, &config.stride)?;
     run_on_stride(&stride, config)
 }
 
