@@ -114,8 +114,14 @@ impl<F: Fn(f64, &[f64], &mut [f64])> OdeSystem for FnSystem<F> {
 /// The smallest step (s) distinguishable from rounding at time `t_s`,
 /// `16 eps max(|t|, 1)`: a step this short is an underflow, and an end time
 /// this close is already reached (two event times computed differently that
-/// mean the same instant).
-fn roundoff_s(t_s: f64) -> f64 {
+/// mean the same instant). Drivers that stop at their own event times use
+/// it to tell "reached" from "still ahead" as the steppers do.
+///
+/// ```
+/// assert!(ode::roundoff_s(10.0) > 0.0);
+/// assert_eq!(ode::roundoff_s(0.5), ode::roundoff_s(1.0));
+/// ```
+pub fn roundoff_s(t_s: f64) -> f64 {
     16.0 * f64::EPSILON * t_s.abs().max(1.0)
 }
 

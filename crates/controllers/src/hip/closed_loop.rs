@@ -457,7 +457,7 @@ impl<'a, C: GroundContact> LoopRun<'a, C> {
                 // A tick when the step ended on the sample instant (or
                 // within rounding of it: it may coincide with a record time).
                 let update = match t_sample {
-                    Some(ts) if ros.t() >= ts - 16.0 * f64::EPSILON * ts.abs().max(1.0) => {
+                    Some(ts) if ros.t() >= ts - ode::roundoff_s(ts) => {
                         next_sample += 1;
                         Update::Sample
                     }

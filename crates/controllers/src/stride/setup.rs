@@ -14,7 +14,7 @@ use crate::hip::{
     simulate_closed_loop,
 };
 use crate::knee_drive::{DriveSample, KneeActuatorDrive};
-use crate::physics::{LimitViolation, LoopPhysics, SwitchRecord};
+use crate::physics::{LoopPhysics, SwitchRecord};
 use crate::reference::SampledReference;
 use crate::robust::{RobustControlLaw, RobustTerm};
 use crate::sim::Reference;
@@ -336,13 +336,12 @@ impl StrideSetup {
         let (record, stats) = match result {
             Ok((r, stats)) if r.len() == n => (r, stats),
             Ok((r, stats)) if r.len() < n => {
-                let t_s = t0 + r.last().map_or(0.0, |s| s.t_s);
+                let t_s = r.last().map_or(0.0, |s| s.t_s);
                 let why = match controller.violation() {
-                    Some(v) => {
-                        StrideFailure::LimitExceeded(LimitViolation { t_s: t0 + v.t_s, ..v })
-                    }
+                    Some(v) => StrideFailure::LimitExceeded(v),
                     None => StrideFailure::AnkleJump { t_s },
-                };
+                }
+                .shifted(t0);
                 let mut run = self.failed_run(stats, switches, why);
                 run.switch_log = switch_log;
                 run.peak_torque_nm = controller.peak_abs_u();

@@ -423,6 +423,7 @@ pub fn run_on_stride(
     // same capped for its rate: the BBO's seeds then) and the thesis' own
     // optimized gains.
     let mut baselines = Vec::new();
+    let mut stuck = Vec::new();
     let seed_rows = bbo_seed_rows(setup)?;
     let mut named: Vec<(String, [f64; 10])> = TABLE_XIV_CANDIDATES
         .iter()
@@ -449,6 +450,7 @@ pub fn run_on_stride(
         );
         let mut b = baseline(name, &run);
         b.physics.knee_energy_split_j = energy_split(setup, &g)?;
+        stuck.extend(stuck_diagnostic(&b.name, &b.fsm, b.terms.cost, run.failure.as_ref()));
         baselines.push(b);
     }
     for (k, trial) in TABLE_XVII.iter().enumerate() {
@@ -459,6 +461,7 @@ pub fn run_on_stride(
         eprintln!("chapter5:   FSM {:?} entered at {:.3?} s", f.sequence, f.entered_at_s);
         let mut b = baseline(&format!("Table XVII trial {} gains", k + 1), &run);
         b.physics.knee_energy_split_j = energy_split(setup, &g)?;
+        stuck.extend(stuck_diagnostic(&b.name, &b.fsm, b.terms.cost, run.failure.as_ref()));
         baselines.push(b);
     }
     for (name, g) in &extra_gains {
@@ -480,11 +483,10 @@ pub fn run_on_stride(
         );
         let mut b = baseline(&format!("gains from {name}"), &run);
         b.physics.knee_energy_split_j = energy_split(setup, g)?;
+        stuck.extend(stuck_diagnostic(&b.name, &b.fsm, b.terms.cost, run.failure.as_ref()));
         baselines.push(b);
     }
-    for b in &baselines {
-        diagnostics.extend(stuck_diagnostic(&b.name, &b.fsm, b.terms.cost, b.failure.as_deref()));
-    }
+    diagnostics.extend(stuck);
     let problem = GainProblem::new(setup)?;
     let settings = BboSettings {
         population_size: config.population,
@@ -541,12 +543,11 @@ pub fn run_on_stride(
                 c.delta_e3_j
             );
             let fsm = fsm_check(&run);
-            let failure = run.failure.as_ref().map(|f| f.to_string());
             diagnostics.extend(stuck_diagnostic(
                 &format!("BBO trial {} (seed {seed})", k + 1),
                 &fsm,
                 c.cost,
-                failure.as_deref(),
+                run.failure.as_ref(),
             ));
             trials.push(TrialOut {
                 seed,

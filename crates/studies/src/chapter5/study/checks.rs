@@ -59,10 +59,9 @@ pub(super) fn stuck_diagnostic(
     what: &str,
     fsm: &FsmCheck,
     cost: f64,
-    failure: Option<&str>,
+    failure: Option<&StrideFailure>,
 ) -> Option<Diagnostic> {
-    let never_left = StrideFailure::NeverLeftSwing.to_string();
-    let other_failure = failure.is_some_and(|f| f != never_left);
+    let other_failure = failure.is_some_and(|f| *f != StrideFailure::NeverLeftSwing);
     (fsm.stuck_in_swing() && !other_failure).then(|| {
         Diagnostic::new(
             Severity::Warning,
