@@ -13,6 +13,7 @@ pub mod chapter3;
 pub mod chapter3_front;
 pub mod chapter4;
 pub mod chapter5;
+pub mod chapter5_front;
 pub mod cross_strides;
 pub mod diagnostic;
 pub mod error;

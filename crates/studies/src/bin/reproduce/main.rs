@@ -15,7 +15,7 @@ mod chapter5;
 mod studies_extra;
 
 /// The top-level usage, printed by `reproduce --help`.
-const USAGE: &str = "usage: reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front> [ARGS...]
+const USAGE: &str = "usage: reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front|chapter5-front> [ARGS...]
        reproduce <chapter> --help   (the chapter's options)
 exit codes: 0 success, 1 the run failed (bad data, a study error), 2 a usage error (unknown or malformed option, option out of range)";
 
@@ -306,6 +306,7 @@ fn try_main() -> Result<(), Box<dyn Error>> {
         "sensitivity" => studies_extra::run_sensitivity(rest),
         "robustness" => studies_extra::run_robustness(rest),
         "chapter3-front" => studies_extra::run_chapter3_front(rest),
+        "chapter5-front" => studies_extra::run_chapter5_front(rest),
         other => Err(Box::new(Usage(format!("unknown chapter `{other}`; {USAGE}")))),
     }
 }

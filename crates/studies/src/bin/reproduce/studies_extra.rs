@@ -1,11 +1,12 @@
 //! `reproduce sensitivity` (Chapter III global sensitivity, the capacitance
 //! question, reduced vs full BBO) and `reproduce robustness` (Chapter III
 //! designs across the nine Cleveland Clinic strides): `docs/sensitivity.md`;
-//! `reproduce chapter3-front` (the Chapter III Pareto fronts): `docs/front3.md`.
+//! `reproduce chapter3-front` (the Chapter III Pareto fronts): `docs/front3.md`;
+//! `reproduce chapter5-front` (the Chapter V front of the 50 gains): `docs/front5.md`.
 
 use std::error::Error;
 
-use studies::{chapter3_front, cross_strides, sensitivity};
+use studies::{chapter3_front, chapter5_front, cross_strides, sensitivity};
 
 /// Usage of `reproduce chapter3-front`.
 const CHAPTER3_FRONT_USAGE: &str = "usage: reproduce chapter3-front [--seed N] [--quick]
@@ -97,5 +98,66 @@ pub(crate) fn run_robustness(args: &[String]) -> Result<(), Box<dyn Error>> {
         report.write(out)?;
         eprintln!("robustness: -> {}", shown.display());
         Ok(String::new())
+    })
+}
+
+/// Usage of `reproduce chapter5-front`.
+const CHAPTER5_FRONT_USAGE: &str = "usage: reproduce chapter5-front [--quick] [--seed N] [--population N] [--generations N] [--compare-generations N] [--morris-trajectories R]
+  --quick                    NSGA-II 12 x 2, weighted runs of 16 evaluations, Morris r = 2 (a smoke test, not a result)
+  --seed N                   seed of the NSGA-II run and of the weighted run from the front (default 1)
+  --population N             NSGA-II population (a multiple of 4; default 100)
+  --generations N            NSGA-II generations (default 100)
+  --compare-generations N    BBO generations of the CMA-ES comparison (population 50; default 100), CMA-ES gets the same evaluations
+  --morris-trajectories R    Morris trajectories (default 12; 0: no Morris)
+The stride: the bundled CSU trial's first stride, as-built loop (docs/front5.md).
+Checkpoints: target/reproduce/chapter5-front-checkpoints/ (resumed when present).";
+
+/// `reproduce chapter5-front`: the NSGA-II front of the 50 Chapter V gains,
+/// CMA-ES beside BBO and the Morris effects.
+pub(crate) fn run_chapter5_front(args: &[String]) -> Result<(), Box<dyn Error>> {
+    let mut config = chapter5_front::Config::default();
+    let mut it = args.iter();
+    let number = |name: &str, v: Option<&String>| -> Result<usize, Box<dyn Error>> {
+        let v = v.ok_or_else(|| {
+            crate::Usage(format!("`{name}` needs a value; {CHAPTER5_FRONT_USAGE}"))
+        })?;
+        Ok(v.parse()
+            .map_err(|_| crate::Usage(format!("{name}: `{v}` is not a whole number >= 0")))?)
+    };
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "-h" | "--help" => return Err(Box::new(crate::Help(CHAPTER5_FRONT_USAGE))),
+            "--quick" => {
+                let seed = config.seed;
+                config = chapter5_front::Config { seed, ..chapter5_front::Config::quick() };
+            }
+            "--seed" => config.seed = number("--seed", it.next())? as u64,
+            "--population" => config.nsga2.population_size = number("--population", it.next())?,
+            "--generations" => config.nsga2.generations = number("--generations", it.next())?,
+            "--compare-generations" => {
+                config.comparison_bbo.generations = number("--compare-generations", it.next())?;
+            }
+            "--morris-trajectories" => {
+                config.morris.trajectories = number("--morris-trajectories", it.next())?;
+            }
+            other => {
+                return Err(Box::new(crate::Usage(format!(
+                    "unknown argument `{other}`; {CHAPTER5_FRONT_USAGE}"
+                ))));
+            }
+        }
+    }
+    let checkpoints = studies::report::output_dir("chapter5-front-checkpoints");
+    config.checkpoint_dir = Some(checkpoints);
+    crate::staged_run("chapter5-front", args, &[], |dir, shown| {
+        let start = std::time::Instant::now();
+        let report = chapter5_front::run(&config)?;
+        report.write(dir)?;
+        eprintln!(
+            "chapter5-front: -> {} ({:.1} s)",
+            shown.display(),
+            start.elapsed().as_secs_f64()
+        );
+        Ok(report.table())
     })
 }
