@@ -15,7 +15,7 @@ const HELP: &str = "\
 cargo xtask <command>
 
 Commands:
-  reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front|all> [ARGS...]
+  reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front|chapter5-front|all> [ARGS...]
       Rerun a thesis chapter end to end on the bundled data; results go to
       target/reproduce/<chapter>/. Extra ARGS are passed through
       (e.g. --input FILE --mass KG).
@@ -23,6 +23,9 @@ Commands:
       (`chapter5 --evaluate-only`, seconds); the full chapter-5 optimization
       (five 50 x 200 BBO trials, tens of minutes on 2 cores, checkpointed and
       resumable) is `reproduce chapter5`. `all --full` runs it too.
+      `chapter5-front` (the NSGA-II front of the 50 Chapter V gains, CMA-ES
+      beside BBO, Morris; about an hour on 2 cores, checkpointed; `--quick`
+      is a smoke test) is not part of `all`, like `chapter3-front`.
 ";
 
 fn main() -> ExitCode {
@@ -68,7 +71,7 @@ fn reproduce(args: &[String]) -> Result<(), Box<dyn Error>> {
             ]
         }
         c @ ("chapter2" | "chapter3" | "chapter4" | "chapter5" | "sensitivity" | "robustness"
-        | "chapter3-front") => {
+        | "chapter3-front" | "chapter5-front") => {
             vec![(c, extra.to_vec())]
         }
         other => return Err(format!("unknown chapter `{other}`\n\n{HELP}").into()),

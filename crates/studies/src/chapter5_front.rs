@@ -212,6 +212,9 @@ pub struct Config {
     /// The weighted BBO run seeded with the front's best weighted point
     /// (`generations == 0`: not run).
     pub weighted_bbo: BboSettings,
+    /// The BBO of the GRF term alone, seeded with the lowest-GRF front point
+    /// and placed gains (`generations == 0`: not run).
+    pub grf_bbo: BboSettings,
     /// BBO of the CMA-ES comparison (its budget is
     /// `population (generations + 1)` evaluations, which CMA-ES gets too).
     pub comparison_bbo: BboSettings,
@@ -238,9 +241,11 @@ pub struct Config {
 impl Default for Config {
     /// The stated full budget: NSGA-II 100 x 100 (10,100 strides, Deb et
     /// al. 2002 settings), a weighted BBO of 50 x 50 from the front's best
-    /// point (2,550), CMA-ES and BBO at 50 x 100 = 5,050 evaluations each
-    /// (seed 1), Morris with r = 12 trajectories on 4 levels (612), 1000
-    /// bootstrap resamples.
+    /// point (2,550), a BBO of the GRF term alone of 50 x 50 (2,550),
+    /// CMA-ES and BBO at 3,050 evaluations each (BBO 50 x 60, seed 1; CMA-ES
+    /// 15 x 203 = 3,045), Morris with r = 12 trajectories on 4 levels over
+    /// the Table XIII box and the local box (2 x 612), 1000 bootstrap
+    /// resamples.
     fn default() -> Self {
         Self {
             trial: TrialSpec::bundled(),
@@ -250,7 +255,8 @@ impl Default for Config {
             seed: 1,
             reference_point: [0.05, 100.0, 10.0],
             weighted_bbo: BboSettings { generations: 50, ..BboSettings::thesis_controller() },
-            comparison_bbo: BboSettings { generations: 100, ..BboSettings::thesis_controller() },
+            grf_bbo: BboSettings { generations: 50, ..BboSettings::thesis_controller() },
+            comparison_bbo: BboSettings { generations: 60, ..BboSettings::thesis_controller() },
             cmaes_population: 15,
             comparison_seeds: vec![1],
             morris: MorrisSettings { trajectories: 12, levels: 4, parallel: true },
@@ -264,14 +270,19 @@ impl Default for Config {
 }
 
 impl Config {
-    /// The smoke-test budget: NSGA-II 12 x 2, weighted BBO 8 x 1, CMA-ES and
-    /// BBO at 8 x 1 = 16 evaluations (seed 1), Morris r = 2 (102 strides),
-    /// 200 resamples. Not a result.
+    /// The smoke-test budget: NSGA-II 12 x 2, weighted and GRF BBO 8 x 1,
+    /// CMA-ES and BBO at 8 x 1 = 16 evaluations (seed 1), Morris r = 2
+    /// (2 x 102 strides), 200 resamples. Not a result.
     #[must_use]
     pub fn quick() -> Self {
         Self {
             nsga2: Nsga2Settings::deb2002(12, 2),
             weighted_bbo: BboSettings {
+                population_size: 8,
+                generations: 1,
+                ..BboSettings::thesis_controller()
+            },
+            grf_bbo: BboSettings {
                 population_size: 8,
                 generations: 1,
                 ..BboSettings::thesis_controller()

@@ -18,6 +18,7 @@ fn tiny() -> Config {
     Config {
         nsga2: Nsga2Settings::deb2002(8, 2),
         weighted_bbo: BboSettings { generations: 0, ..BboSettings::thesis_controller() },
+        grf_bbo: BboSettings { generations: 0, ..BboSettings::thesis_controller() },
         comparison_seeds: Vec::new(),
         morris: MorrisSettings { trajectories: 0, levels: 4, parallel: true },
         ..Config::default()
@@ -207,4 +208,21 @@ fn morris_effects_of_the_weighted_cost_are_the_weighted_effects_of_its_terms() {
             assert!((g.mu_star_sum - sum).abs() <= 1e-12 * sum.abs().max(1e-300), "{}", g.group);
         }
     }
+}
+
+#[test]
+fn the_command_names_its_options_and_refuses_unknown_ones() {
+    let exe = env!("CARGO_BIN_EXE_reproduce");
+    let help = std::process::Command::new(exe).args(["chapter5-front", "--help"]).output().unwrap();
+    assert!(help.status.success());
+    let text = String::from_utf8_lossy(&help.stdout);
+    for option in ["--quick", "--seed", "--population", "--generations", "--compare-generations"] {
+        assert!(text.contains(option), "{option}: {text}");
+    }
+    let bad = std::process::Command::new(exe).args(["chapter5-front", "--bogus"]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown argument `--bogus`"));
+    let missing =
+        std::process::Command::new(exe).args(["chapter5-front", "--seed"]).output().unwrap();
+    assert_eq!(missing.status.code(), Some(2));
 }

@@ -1,11 +1,15 @@
 //! Single-objective runs on the weighted cost (5.21): BBO and CMA-ES at one
-//! budget, and the BBO seeded with the front's best weighted point.
+//! budget, the BBO seeded with the front's best weighted point, and the BBO
+//! of the GRF term alone.
 
 use std::path::Path;
 use std::time::Instant;
 
-use controllers::stride::GainProblem;
-use evo_opt::{Bbo, BboSettings, Checkpoint, Cmaes, CmaesSettings, OptimizationResult, RunOptions};
+use controllers::stride::{GainProblem, StrideSetup};
+use evo_opt::{
+    Bbo, BboSettings, Checkpoint, Cmaes, CmaesSettings, OptimizationResult, Problem, RunOptions,
+    SearchSpace,
+};
 
 use super::output::{RunOut, TermsOut};
 use super::{Config, evaluate_gains, short_hash};
@@ -58,15 +62,15 @@ pub(crate) fn process_cpu_s() -> Option<f64> {
 /// its first population, checkpointed under `config.checkpoint_dir` (file
 /// keyed by the problem's tag, the optimizer's settings, the seed and the
 /// initial candidates).
-pub(crate) fn weighted_run(
+pub(crate) fn weighted_run<P: Problem<Param = Vec<f64>> + Sync>(
     config: &Config,
-    problem: &GainProblem<'_>,
+    setup: &StrideSetup,
+    problem: &P,
     label: &str,
     optimizer: &Optimizer,
     seed: u64,
     initial: &[Vec<f64>],
 ) -> Result<RunOut, StudyError> {
-    use evo_opt::Problem as _;
     let checkpoint = config.checkpoint_dir.as_ref().map(|dir| {
         let initial_text = format!("{initial:?}");
         let key = short_hash(&[&problem.tag(), &optimizer.settings_text(), &initial_text]);
@@ -96,7 +100,7 @@ pub(crate) fn weighted_run(
         (Some(a), Some(b)) => Some(b - a),
         _ => None,
     };
-    let terms = evaluate_gains(problem.setup(), &result.best_values)?;
+    let terms = evaluate_gains(setup, &result.best_values)?;
     eprintln!(
         "chapter5-front: {label} seed {seed}: best {:.4} after {} evaluations ({:.0} s)",
         result.best_cost,
@@ -126,4 +130,32 @@ pub(crate) fn create_dir(dir: &Path) -> Result<(), StudyError> {
     std::fs::create_dir_all(dir)
         .map_err(|source| crate::report::ReportError::Io { path: dir.to_owned(), source })?;
     Ok(())
+}
+
+/// The GRF RMS error alone (N) over the gain problem's space: the weighted
+/// cost (5.21) is at least `GRF RMS / 200`, so this run's minimum bounds
+/// what any weighted optimum can reach. A failed stride is `+inf`.
+pub(crate) struct GrfProblem<'a> {
+    pub(crate) gains: &'a GainProblem<'a>,
+}
+
+impl Problem for GrfProblem<'_> {
+    type Param = Vec<f64>;
+    type Error = StudyError;
+
+    fn space(&self) -> &SearchSpace {
+        self.gains.space()
+    }
+
+    fn param(&self, values: &[f64]) -> Vec<f64> {
+        values.to_vec()
+    }
+
+    fn cost(&self, values: &Vec<f64>) -> Result<f64, StudyError> {
+        Ok(evaluate_gains(self.gains.setup(), values)?.map_or(f64::INFINITY, |t| t.grf_rms_n))
+    }
+
+    fn tag(&self) -> String {
+        format!("chapter5-front GRF RMS alone, {}", self.gains.tag())
+    }
 }

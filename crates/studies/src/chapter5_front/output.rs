@@ -258,6 +258,9 @@ pub struct Summary {
     pub floor: FloorOut,
     /// The weighted run from the front's best point.
     pub weighted_from_front: Option<WeightedRunOut>,
+    /// The BBO of the GRF term alone (its best GRF bounds the weighted
+    /// cost from below by `GRF / 200`).
+    pub grf_only: Option<WeightedRunOut>,
     /// CMA-ES beside BBO.
     pub comparison: ComparisonOut,
     /// Morris: over the Table XIII box, then around the best placed point.
@@ -273,7 +276,7 @@ fn null_text(pointer: &str) -> String {
         crate::report::not_computed("the closed-loop stride failed or diverged; its cost is +inf")
     } else if pointer.contains("cpu_time") {
         crate::report::not_computed("no /proc/self/stat on this system")
-    } else if pointer.starts_with("/weighted_from_front") {
+    } else if pointer.starts_with("/weighted_from_front") || pointer.starts_with("/grf_only") {
         crate::report::not_computed("not run (no generations, or no feasible front point)")
     } else if pointer.starts_with("/morris") {
         crate::report::not_computed("not run (no trajectories), or no feasible effect")
@@ -335,6 +338,7 @@ impl Report {
                 ("as-built BBO", Marker::Circle),
                 ("BBO seeded", Marker::Cross),
                 ("BBO seed", Marker::Cross),
+                ("BBO of the GRF", Marker::Cross),
                 ("CMA-ES", Marker::Cross),
             ]
             .into_iter()
@@ -504,7 +508,12 @@ impl Report {
             "| run | seed | best cost | q3 | q4 | GRF | E3 | evaluations | infeasible | CPU (s) | wall (s) |"
         );
         let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|");
-        for r in s.comparison.runs.iter().chain(s.weighted_from_front.iter().map(|w| &w.run)) {
+        for r in s
+            .comparison
+            .runs
+            .iter()
+            .chain(s.weighted_from_front.iter().chain(&s.grf_only).map(|w| &w.run))
+        {
             let _ = writeln!(
                 t,
                 "| {} | {} | {:.4} | {:.6} | {:.6} | {:.2} | {:.4} | {} | {} | {} | {:.0} |",

@@ -10,7 +10,7 @@ use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
 use evo_opt::{Checkpoint, FrontRecord, MultiObjectiveOptions, Nsga2, Nsga2Settings, hypervolume};
 use serde::{Deserialize, Serialize};
 
-use super::compare::{Optimizer, create_dir, process_cpu_s, weighted_run};
+use super::compare::{GrfProblem, Optimizer, create_dir, process_cpu_s, weighted_run};
 use super::front::{canonical, dominates, extremes, ideal, non_dominated};
 use super::output::{
     ComparisonOut, FloorOut, FrontOut, HistoryRow, PlacedOut, Summary, TermsOut, WeightedRunOut,
@@ -194,6 +194,7 @@ pub fn run_on_stride(config: &Config, stride: &TrialStride) -> Result<Report, St
             }
             let run = weighted_run(
                 config,
+                setup,
                 &gain_problem,
                 "weighted_from_front",
                 &Optimizer::Bbo(config.weighted_bbo.clone()),
@@ -213,6 +214,38 @@ pub fn run_on_stride(config: &Config, stride: &TrialStride) -> Result<Report, St
             })
         }
         _ => None,
+    };
+
+    // The GRF term alone, from the lowest-GRF front point and placed gains.
+    let grf_only = if config.grf_bbo.generations > 0 {
+        let mut seeds: Vec<Vec<f64>> = Vec::new();
+        if let Some(p) = front.iter().min_by(|a, b| a.objectives[1].total_cmp(&b.objectives[1])) {
+            seeds.push(p.gains.clone());
+        }
+        if let Some(p) = placed
+            .iter()
+            .filter(|p| !p.terms.failed)
+            .min_by(|a, b| a.terms.grf_rms_n.total_cmp(&b.terms.grf_rms_n))
+        {
+            seeds.push(p.gains.clone());
+        }
+        let grf = GrfProblem { gains: &gain_problem };
+        let run = weighted_run(
+            config,
+            setup,
+            &grf,
+            "grf_only",
+            &Optimizer::Bbo(config.grf_bbo.clone()),
+            config.seed,
+            &seeds,
+        )?;
+        placed.push(place(setup, &front, "BBO of the GRF term alone", run.gains.clone())?);
+        Some(WeightedRunOut {
+            seeded_with: "the front's lowest-GRF point and the lowest-GRF placed gains".into(),
+            run,
+        })
+    } else {
+        None
     };
 
     let mut morris = Vec::new();
@@ -246,6 +279,7 @@ pub fn run_on_stride(config: &Config, stride: &TrialStride) -> Result<Report, St
     for &seed in &config.comparison_seeds {
         let bbo = weighted_run(
             config,
+            setup,
             &gain_problem,
             "bbo",
             &Optimizer::Bbo(config.comparison_bbo.clone()),
@@ -254,6 +288,7 @@ pub fn run_on_stride(config: &Config, stride: &TrialStride) -> Result<Report, St
         )?;
         let cmaes = weighted_run(
             config,
+            setup,
             &gain_problem,
             "cmaes",
             &Optimizer::Cmaes(config.comparison_cmaes()),
@@ -339,6 +374,7 @@ pub fn run_on_stride(config: &Config, stride: &TrialStride) -> Result<Report, St
         placed,
         floor,
         weighted_from_front: weighted,
+        grf_only,
         comparison: ComparisonOut { budget: config.comparison_budget(), runs: comparison },
         morris,
         wall_time_s: started.elapsed().as_secs_f64(),

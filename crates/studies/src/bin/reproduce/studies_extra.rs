@@ -107,7 +107,7 @@ const CHAPTER5_FRONT_USAGE: &str = "usage: reproduce chapter5-front [--quick] [-
   --seed N                   seed of the NSGA-II run and of the weighted run from the front (default 1)
   --population N             NSGA-II population (a multiple of 4; default 100)
   --generations N            NSGA-II generations (default 100)
-  --compare-generations N    BBO generations of the CMA-ES comparison (population 50; default 100), CMA-ES gets the same evaluations
+  --compare-generations N    BBO generations of the CMA-ES comparison (population 50; default 60), CMA-ES gets the same evaluations
   --morris-trajectories R    Morris trajectories (default 12; 0: no Morris)
 The stride: the bundled CSU trial's first stride, as-built loop (docs/front5.md).
 Checkpoints: target/reproduce/chapter5-front-checkpoints/ (resumed when present).";
