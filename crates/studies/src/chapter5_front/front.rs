@@ -30,7 +30,7 @@ pub(crate) fn canonical(points: &mut Vec<FrontPoint>) {
 }
 
 /// The points of `points` that no other dominates, in the canonical order
-/// ([`canonical`]: sorted by objectives, each gain vector once); it depends
+/// (sorted by objectives, then gains, each gain vector once); it depends
 /// only on the set of points.
 #[must_use]
 pub fn non_dominated(mut points: Vec<FrontPoint>) -> Vec<FrontPoint> {
