@@ -324,7 +324,7 @@ pub fn run_on_stride(config: &Config, stride: &TrialStride) -> Result<Report, St
             )
         } else {
             format!(
-                "not by any of the {} strides evaluated: the lowest weighted cost is {:.4} ({}); the lowest GRF RMS of any evaluated point is {:.2} N, whose GRF term alone is {:.4}",
+                "not by any of the {} feasible points kept (the NSGA-II archive and the placed gains, the optima of every weighted run among them): the lowest weighted cost is {:.4} ({}); the lowest GRF RMS of any of them is {:.2} N, whose GRF term alone is {:.4}",
                 floor.evaluated_points,
                 floor.min_weighted_cost_evaluated,
                 floor.min_weighted_cost_point,
