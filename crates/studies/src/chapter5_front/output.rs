@@ -313,10 +313,20 @@ fn gain_names() -> Vec<String> {
 
 impl Report {
     /// The figure of the three 2-D projections of the front with the placed
-    /// gains, and the hypervolume per generation.
+    /// gains, and the hypervolume per generation. `zoom`: only the placed
+    /// gains within 1.25 times the front's largest value of each objective
+    /// (the others are in the full figure), so that the front is resolved.
     #[must_use]
-    pub fn projections(&self) -> ScatterFigure {
+    pub fn projections(&self, zoom: bool) -> ScatterFigure {
         let pairs = [(1usize, 0usize), (1, 2), (0, 2)];
+        let mut upper = [f64::INFINITY; 3];
+        if zoom {
+            for (k, u) in upper.iter_mut().enumerate() {
+                let m = self.front.iter().map(|p| p.objectives[k]).fold(0.0, f64::max);
+                *u = 1.25 * m;
+            }
+        }
+        let inside = |o: &[f64; 3]| o.iter().zip(&upper).all(|(v, u)| v <= u);
         let mut panels = Vec::new();
         for (x, y) in pairs {
             let mut plot = ScatterPlot::new(
@@ -353,6 +363,7 @@ impl Report {
                             || (label == "BBO seeded" && p.name.starts_with("weighted BBO"))
                     })
                     .filter_map(|p| p.terms.objectives())
+                    .filter(|o| inside(o))
                     .collect();
                 if pts.is_empty() {
                     continue;
@@ -364,7 +375,8 @@ impl Report {
             if (x, y) == (1, 0) {
                 // cost (5.21) = threshold with a zero energy term.
                 let g_max = THESIS_BEST_COST * 200.0;
-                let g_min = g_max * 0.8;
+                let top = if zoom { upper[0] } else { 0.2 * THESIS_BEST_COST };
+                let g_min = g_max - 200.0 * top.min(THESIS_BEST_COST);
                 let gx = [g_min, g_max];
                 let gy = [THESIS_BEST_COST - g_min / 200.0, 0.0];
                 plot = plot.with(
@@ -564,7 +576,7 @@ impl Report {
 
     /// Writes `summary.json` (no `null`), `front.csv` (objectives, terms and
     /// gains), `archive.csv` (objectives and terms of every feasible point),
-    /// `front.svg`, `morris_*.svg`, `table.txt` and `index.html` under `dir`.
+    /// `front.svg` and `front_zoom.svg`, `morris_*.svg`, `table.txt` and `index.html` under `dir`.
     ///
     /// # Errors
     /// [`StudyError::Report`] when a file cannot be written.
@@ -573,7 +585,8 @@ impl Report {
             .map_err(|source| crate::report::ReportError::Io { path: dir.to_owned(), source })?;
         points_csv(&self.front, true)?.write(&dir.join("front.csv"))?;
         points_csv(&self.archive, false)?.write(&dir.join("archive.csv"))?;
-        self.projections().write(&dir.join("front.svg"))?;
+        self.projections(false).write(&dir.join("front.svg"))?;
+        self.projections(true).write(&dir.join("front_zoom.svg"))?;
         for (name, chart) in self.morris_charts() {
             chart.write(&dir.join(name))?;
         }
