@@ -116,10 +116,10 @@ pub(crate) fn weighted_run<P: Problem<Param = Vec<f64>> + Sync>(
         terms: TermsOut::from(terms),
         evaluations: result.evaluations,
         infeasible_evaluations: result.infeasible_evaluations(),
-        wall_time_s: started.elapsed().as_secs_f64(),
+        wall_time_s: result.elapsed_s,
         cpu_time_s: cpu_s,
         resumed_note:
-            "a run resumed from a checkpoint reports the CPU and wall time of its last session only"
+            "the wall time is summed over the sessions of a resumed run, the CPU time is its last session's"
                 .into(),
         gains: result.best_values,
         history,

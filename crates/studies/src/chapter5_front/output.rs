@@ -197,9 +197,9 @@ pub struct RunOut {
     pub evaluations: usize,
     /// Failed strides among them.
     pub infeasible_evaluations: usize,
-    /// Wall time (s).
+    /// Wall time, summed over the sessions of a resumed run (s).
     pub wall_time_s: f64,
-    /// CPU time, all threads (s).
+    /// CPU time of the last session, all threads (s).
     pub cpu_time_s: Option<f64>,
     /// About the times of a resumed run.
     pub resumed_note: String,
