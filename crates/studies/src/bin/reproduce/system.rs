@@ -7,10 +7,10 @@ use std::error::Error;
 use studies::system::{Config, DriveModel};
 
 /// Usage of `reproduce system`.
-const USAGE: &str = "usage: reproduce system [TRIAL OPTIONS] [--model basic|complex|generalized] [--strides N] [--u-max U] [--gains 0|1] [--no-chapter3] [--co-design] [--restart-mechanics] [--quick]
+const USAGE: &str = "usage: reproduce system [TRIAL OPTIONS] [--model basic|complex|generalized] [--max-strides N] [--u-max U] [--gains 0|1] [--no-chapter3] [--co-design] [--restart-mechanics] [--quick]
   TRIAL OPTIONS   --input FILE --mass KG, --side R|L, ... as for chapter5 (default: the bundled CSU trial)
   --model M       the knee actuator's Chapter III model (default generalized, Table IV design)
-  --strides N     most strides (default 20; stops earlier when the capacitor settles)
+  --max-strides N most strides (default 20; stops earlier when the capacitor settles)
   --u-max U       largest |u| of the DC-DC stage (default 1)
   --gains K       Table XIV candidate for the knee and ankle gains (default 1)
   --no-chapter3   skip the Chapter III designs on the CC stride
@@ -45,12 +45,11 @@ fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
                     }
                 }
             }
-            "--strides" => {
-                let v = value("--strides")?;
-                config.max_strides =
-                    v.parse().ok().filter(|&n| n >= 1).ok_or_else(|| {
-                        bad(format!("--strides: `{v}` is not a whole number >= 1"))
-                    })?;
+            "--max-strides" => {
+                let v = value("--max-strides")?;
+                config.max_strides = v.parse().ok().filter(|&n| n >= 1).ok_or_else(|| {
+                    bad(format!("--max-strides: `{v}` is not a whole number >= 1"))
+                })?;
             }
             "--u-max" => {
                 let v = value("--u-max")?;
