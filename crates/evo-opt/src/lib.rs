@@ -110,7 +110,7 @@ pub use pso::{Pso, PsoSettings};
 pub use rng::Rng;
 pub use run::{GenerationRecord, Observer, OptimizationResult, ProgressLog, RunOptions};
 pub use sensitivity::{
-    MorrisIndex, MorrisResult, MorrisSettings, SobolIndex, SobolResult, SobolSettings, morris,
-    sobol,
+    MorrisIndex, MorrisResult, MorrisSettings, MorrisTrajectory, SobolIndex, SobolResult,
+    SobolSettings, morris, morris_trajectories, sobol,
 };
 pub use space::{SearchSpace, Variable};

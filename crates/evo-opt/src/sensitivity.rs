@@ -183,6 +183,58 @@ impl MorrisResult {
     }
 }
 
+/// One trajectory of a Morris design, in normalised units (`[0, 1]` per
+/// factor): its `k + 1` points and, for each move from one point to the
+/// next, the factor moved and its signed step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MorrisTrajectory {
+    /// The points, the start first.
+    pub points: Vec<Vec<f64>>,
+    /// Per move `(factor, signed step)`; the elementary effect of the move
+    /// is `(f(points[s + 1]) - f(points[s])) / step`.
+    pub moves: Vec<(usize, f64)>,
+}
+
+/// The trajectories [`morris`] evaluates for `k` factors with `settings`
+/// and `seed` (the same random draws, in the same order), for a caller
+/// that evaluates them itself (per-trajectory effects, bootstrap intervals,
+/// several cost terms from one simulation). `settings` is taken as valid
+/// ([`morris`] checks it): an even `levels >= 2`.
+pub fn morris_trajectories(
+    k: usize,
+    settings: &MorrisSettings,
+    seed: u64,
+) -> Vec<MorrisTrajectory> {
+    let p = settings.levels.max(2);
+    let grid = (p - 1) as f64;
+    let delta_levels = p / 2; // Delta = p / (2 (p - 1)) is p/2 grid steps.
+    let delta = delta_levels as f64 / grid;
+    let mut rng = Rng::seed_from_u64(seed);
+    (0..settings.trajectories)
+        .map(|_| {
+            let base: Vec<usize> = (0..k).map(|_| rng.below(p - delta_levels)).collect();
+            let up: Vec<bool> = (0..k).map(|_| rng.next_u64() & 1 == 1).collect();
+            let mut order: Vec<usize> = (0..k).collect();
+            for i in (1..k).rev() {
+                let j = rng.below(i + 1);
+                order.swap(i, j);
+            }
+            let mut x: Vec<f64> = (0..k)
+                .map(|i| (base[i] + if up[i] { 0 } else { delta_levels }) as f64 / grid)
+                .collect();
+            let mut points = Vec::with_capacity(k + 1);
+            points.push(x.clone());
+            let mut moves = Vec::with_capacity(k);
+            for &i in &order {
+                x[i] = (base[i] + if up[i] { delta_levels } else { 0 }) as f64 / grid;
+                points.push(x.clone());
+                moves.push((i, if up[i] { delta } else { -delta }));
+            }
+            MorrisTrajectory { points, moves }
+        })
+        .collect()
+}
+
 /// Morris elementary-effects screening (Morris 1991, with the `mu*` of
 /// Campolongo et al. 2007) of `problem`'s cost over its whole search space.
 ///
@@ -217,34 +269,9 @@ pub fn morris<P: Problem>(
     }
     let space = problem.space();
     let k = space.dim();
-    let p = settings.levels;
-    let grid = (p - 1) as f64;
-    let delta_levels = p / 2; // Delta = p / (2 (p - 1)) is p/2 grid steps.
-    let delta = delta_levels as f64 / grid;
-    let mut rng = Rng::seed_from_u64(seed);
-
-    // Points and, per trajectory step, (factor, signed step).
-    let mut points = Vec::with_capacity(settings.trajectories * (k + 1));
-    let mut moves = Vec::with_capacity(settings.trajectories * k);
-    for _ in 0..settings.trajectories {
-        let base: Vec<usize> = (0..k).map(|_| rng.below(p - delta_levels)).collect();
-        let up: Vec<bool> = (0..k).map(|_| rng.next_u64() & 1 == 1).collect();
-        let mut order: Vec<usize> = (0..k).collect();
-        for i in (1..k).rev() {
-            let j = rng.below(i + 1);
-            order.swap(i, j);
-        }
-        let mut x: Vec<f64> = (0..k)
-            .map(|i| (base[i] + if up[i] { 0 } else { delta_levels }) as f64 / grid)
-            .collect();
-        points.push(x.clone());
-        for &i in &order {
-            let step = if up[i] { delta } else { -delta };
-            x[i] = (base[i] + if up[i] { delta_levels } else { 0 }) as f64 / grid;
-            points.push(x.clone());
-            moves.push((i, step));
-        }
-    }
+    let plan = morris_trajectories(k, settings, seed);
+    let points: Vec<Vec<f64>> = plan.iter().flat_map(|t| t.points.iter().cloned()).collect();
+    let moves: Vec<(usize, f64)> = plan.iter().flat_map(|t| t.moves.iter().copied()).collect();
     let (costs, nan) = evaluate(problem, &points, true, settings.parallel)?;
 
     let mut effects: Vec<Vec<f64>> = vec![Vec::new(); k];
@@ -539,6 +566,30 @@ mod tests {
         let v13 = B * B * PI.powi(8) * (1.0 / 18.0 - 1.0 / 50.0);
         let v = v1 + v2 + v13;
         ([v1 / v, v2 / v, 0.0], [(v1 + v13) / v, v2 / v, v13 / v])
+    }
+
+    #[test]
+    fn the_published_trajectories_are_the_ones_morris_evaluates() {
+        let problem = ishigami();
+        let settings = MorrisSettings { trajectories: 6, levels: 4, parallel: false };
+        let result = morris(&problem, &settings, 11).unwrap();
+        let plan = morris_trajectories(3, &settings, 11);
+        assert_eq!(plan.len(), 6);
+        let mut sums = [0.0; 3];
+        for t in &plan {
+            assert_eq!((t.points.len(), t.moves.len()), (4, 3));
+            for (s, &(i, step)) in t.moves.iter().enumerate() {
+                let f = |u: &[f64]| {
+                    let x: Vec<f64> = u.iter().map(|u| -PI + u * 2.0 * PI).collect();
+                    x[0].sin() + A * x[1].sin().powi(2) + B * x[2].powi(4) * x[0].sin()
+                };
+                sums[i] += ((f(&t.points[s + 1]) - f(&t.points[s])) / step).abs();
+            }
+        }
+        for (i, index) in result.indices.iter().enumerate() {
+            let by_hand = sums[i] / 6.0;
+            assert!((index.mu_star - by_hand).abs() <= 1e-12 * by_hand.abs().max(1.0), "{i}");
+        }
     }
 
     #[test]

@@ -156,38 +156,6 @@ pub struct MorrisOut {
     pub terms: Vec<TermMorris>,
 }
 
-/// The crate's Morris design (the construction of
-/// `evo_opt::sensitivity::morris`, same random draws): per trajectory its
-/// `k + 1` unit points and the `(variable, signed step)` of each move.
-fn design(k: usize, trajectories: usize, p: usize, seed: u64) -> Vec<Trajectory> {
-    let grid = (p - 1) as f64;
-    let delta_levels = p / 2;
-    let delta = delta_levels as f64 / grid;
-    let mut rng = Rng::seed_from_u64(seed);
-    (0..trajectories)
-        .map(|_| {
-            let base: Vec<usize> = (0..k).map(|_| rng.below(p - delta_levels)).collect();
-            let up: Vec<bool> = (0..k).map(|_| rng.next_u64() & 1 == 1).collect();
-            let mut order: Vec<usize> = (0..k).collect();
-            for i in (1..k).rev() {
-                let j = rng.below(i + 1);
-                order.swap(i, j);
-            }
-            let mut x: Vec<f64> = (0..k)
-                .map(|i| (base[i] + if up[i] { 0 } else { delta_levels }) as f64 / grid)
-                .collect();
-            let mut points = vec![x.clone()];
-            let mut moves = Vec::with_capacity(k);
-            for &i in &order {
-                x[i] = (base[i] + if up[i] { delta_levels } else { 0 }) as f64 / grid;
-                points.push(x.clone());
-                moves.push((i, if up[i] { delta } else { -delta }));
-            }
-            (points, moves)
-        })
-        .collect()
-}
-
 fn to_values(space: &SearchSpace, unit: &[f64]) -> Vec<f64> {
     space
         .variables()
@@ -245,7 +213,11 @@ pub(crate) fn analyse(
         results.push(morris(&lookup, &settings, config.morris_seed)?);
     }
     let k = space.dim();
-    let plan = design(k, settings.trajectories, settings.levels, config.morris_seed);
+    // The trajectories `morris` evaluated, to bootstrap their effects.
+    let plan: Vec<Trajectory> = evo_opt::morris_trajectories(k, &settings, config.morris_seed)
+        .into_iter()
+        .map(|t| (t.points, t.moves))
+        .collect();
     let mut rng = Rng::seed_from_u64(config.morris_seed.wrapping_add(0x9e37_79b9));
     let resamples: Vec<Vec<usize>> = (0..config.bootstrap_resamples)
         .map(|_| (0..plan.len()).map(|_| rng.below(plan.len())).collect())
