@@ -111,6 +111,6 @@ pub use rng::Rng;
 pub use run::{GenerationRecord, Observer, OptimizationResult, ProgressLog, RunOptions};
 pub use sensitivity::{
     MorrisIndex, MorrisResult, MorrisSettings, MorrisTrajectory, SobolIndex, SobolResult,
-    SobolSettings, morris, morris_trajectories, sobol,
+    SobolSettings, morris, morris_point_values, morris_trajectories, sobol,
 };
 pub use space::{SearchSpace, Variable};

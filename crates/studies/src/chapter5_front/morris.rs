@@ -156,24 +156,6 @@ pub struct MorrisOut {
     pub terms: Vec<TermMorris>,
 }
 
-fn to_values(space: &SearchSpace, unit: &[f64]) -> Vec<f64> {
-    space
-        .variables()
-        .iter()
-        .zip(unit)
-        .map(|(v, &u)| match v {
-            Variable::Continuous { lower, upper, .. } => {
-                (lower + u * (upper - lower)).clamp(*lower, *upper)
-            }
-            Variable::Discrete { values, .. } => {
-                values[((u * (values.len() - 1) as f64).round() as usize).min(values.len() - 1)]
-            }
-            // The gain problem's variables are continuous.
-            _ => f64::NAN,
-        })
-        .collect()
-}
-
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
@@ -230,9 +212,12 @@ pub(crate) fn analyse(
         for (t, (points, moves)) in plan.iter().enumerate() {
             let value = |u: &[f64]| -> Result<f64, StudyError> {
                 let v =
-                    cache.get(&key(&to_values(space, u))).ok_or_else(|| StudyError::Option {
-                        option: "morris",
-                        reason: "a rebuilt design point was not sampled by evo_opt::morris".into(),
+                    cache.get(&key(&evo_opt::morris_point_values(space, u))).ok_or_else(|| {
+                        StudyError::Option {
+                            option: "morris",
+                            reason: "a rebuilt design point was not sampled by evo_opt::morris"
+                                .into(),
+                        }
                     })?;
                 Ok(v.map_or(f64::INFINITY, |t| term_value(&t, term)))
             };
