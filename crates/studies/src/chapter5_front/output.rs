@@ -113,9 +113,10 @@ pub struct FrontOut {
     pub reference_point: [f64; 3],
     /// The front's extremes.
     pub minima: Vec<ExtremeOut>,
-    /// Wall time of the NSGA-II run, this session (s).
+    /// Wall time of the NSGA-II run in this process (s): after a resume,
+    /// the part run before the checkpoint is not counted.
     pub wall_time_s: f64,
-    /// CPU time of the NSGA-II run, this session (s).
+    /// CPU time of the NSGA-II run in this process (s), as the wall time.
     pub cpu_time_s: Option<f64>,
 }
 
@@ -265,9 +266,10 @@ pub struct Summary {
     pub comparison: ComparisonOut,
     /// Morris: over the Table XIII box, then around the best placed point.
     pub morris: Vec<MorrisOut>,
-    /// Wall time of the study, this session (s).
+    /// Wall time of the study in this process (s): after a resume, the
+    /// part run before the checkpoints is not counted.
     pub wall_time_s: f64,
-    /// CPU time of the study, this session (s).
+    /// CPU time of the study in this process (s), as the wall time.
     pub cpu_time_s: Option<f64>,
 }
 
