@@ -116,6 +116,26 @@ fn reproduce_into(dir: &std::path::Path, args: &[&str]) -> std::process::Output 
         .expect("run reproduce")
 }
 
+/// Runs `chapter` on a trial without data rows into `dir`, whose
+/// `<chapter>` folder holds a good run, and asserts what a failed run
+/// leaves: exit code 1, no `summary.json`, the good run's summary as
+/// `previous-summary.json`, `status.json` saying `failed`. Returns the
+/// status.
+fn fail_on_a_bad_trial(dir: &std::path::Path, chapter: &str) -> serde_json::Value {
+    let out = dir.join(chapter);
+    let bad = dir.join("bad.txt");
+    std::fs::write(&bad, "TimeStamp\tRLEK.PosX\n").expect("write");
+    let failed = reproduce_into(dir, &[chapter, "--input", bad.to_str().unwrap(), "--mass", "70"]);
+    assert_eq!(failed.status.code(), Some(1));
+    assert!(!out.join("summary.json").exists(), "a failed run left summary.json");
+    assert!(out.join("previous-summary.json").exists());
+    let status: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("status.json")).expect("status"))
+            .expect("json");
+    assert_eq!(status["status"], "failed");
+    status
+}
+
 /// A failed run into a folder that holds a good run leaves no
 /// `summary.json`: the good run's becomes `previous-summary.json` and
 /// `status.json` says `failed` with the error; a good run's folder has a
@@ -140,16 +160,7 @@ fn failed_run_leaves_no_current_looking_summary() {
             .expect("json");
     assert_eq!(status["status"], "ok");
 
-    let bad = dir.join("bad.txt");
-    std::fs::write(&bad, "TimeStamp\tRLEK.PosX\n").expect("write");
-    let failed = run(&["chapter2", "--input", bad.to_str().unwrap(), "--mass", "70"]);
-    assert_eq!(failed.status.code(), Some(1));
-    assert!(!out.join("summary.json").exists(), "a failed run left summary.json");
-    assert!(out.join("previous-summary.json").exists());
-    let status: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("status.json")).expect("status"))
-            .expect("json");
-    assert_eq!(status["status"], "failed");
+    let status = fail_on_a_bad_trial(&dir, "chapter2");
     assert!(status["error"].as_str().is_some_and(|e| e.contains("bad.txt")), "{status}");
     let leftovers: Vec<String> = std::fs::read_dir(&dir)
         .expect("list")
@@ -183,16 +194,7 @@ fn a_failed_chapter5_run_leaves_no_current_looking_summary_and_keeps_checkpoints
     assert!(out.join("summary.json").exists());
     assert_eq!(count(&checkpoints), 1, "one trial, one checkpoint");
 
-    let bad = dir.join("bad.txt");
-    std::fs::write(&bad, "TimeStamp\tRLEK.PosX\n").expect("write");
-    let failed = run(&["chapter5", "--input", bad.to_str().unwrap(), "--mass", "70"]);
-    assert_eq!(failed.status.code(), Some(1));
-    assert!(!out.join("summary.json").exists(), "a failed run left summary.json");
-    assert!(out.join("previous-summary.json").exists());
-    let status: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("status.json")).expect("status"))
-            .expect("json");
-    assert_eq!(status["status"], "failed");
+    fail_on_a_bad_trial(&dir, "chapter5");
 
     let again = run(&tiny);
     assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
