@@ -4,7 +4,10 @@
 //! - `docs/ARCHITECTURE.md` has a `### <crate>` section for every crate;
 //! - the dependency invariants of `docs/ARCHITECTURE.md` hold: `evo-opt` and
 //!   `ode` depend on no workspace crate, `bondgraph` only on `ode`, and
-//!   `contact` not on `hiprobot-dynamics`.
+//!   `contact` not on `hiprobot-dynamics`;
+//! - the code's shape and references ([`code`]).
+
+mod code;
 
 #[cfg(test)]
 mod tests {

@@ -23,7 +23,7 @@
 //! Also prints the five Table V parameter sets simulated by our model, and
 //! trials 2-4 with `a`, `d`, `phi_l`, `K` varied within their printed digits.
 //!
-//! `REGEN_LEG_DATA_DIR=/work/shared/data cargo run --release -p actuator
+//! `REGEN_LEG_DATA_DIR=path/to/data cargo run --release -p actuator
 //! --example bbo_variants -- [first_seed] [last_seed] [variant,...]`
 
 #[path = "../tests/common/mod.rs"]

@@ -238,7 +238,7 @@ impl Problem for DesignProblem {
 
 /// Result of [`DesignProblem::polish`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Polished {
+pub struct PolishedDesign {
     /// The refined design (same lead as the start).
     pub design: DesignParams,
     /// Its cost (3.23) (C).
@@ -253,7 +253,7 @@ impl DesignProblem {
     /// Table III in problem units with the lead frozen, `+inf` outside the
     /// Table III ranges, `TolX = 1e-9`, `TolFun = 1e-7` C, one round of at
     /// most `max_evaluations` simplex evaluations (plus the evaluation of the
-    /// start, counted in [`Polished::evaluations`]). BBO finds the basin; the
+    /// start, counted in [`PolishedDesign::evaluations`]). BBO finds the basin; the
     /// optimum lies on the `|u| <= 1` boundary along a narrow ridge
     /// (`q_C0 / C` just above the voltage the stride needs), which migration
     /// and 2 % mutation approach slowly.
@@ -266,13 +266,13 @@ impl DesignProblem {
         &self,
         start: &DesignParams,
         max_evaluations: usize,
-    ) -> Result<Polished, EvoOptError> {
+    ) -> Result<PolishedDesign, EvoOptError> {
         let p = evo_opt::polish(
             self,
             &values_from_design(start),
             &Self::polish_options(max_evaluations),
         )?;
-        Ok(Polished {
+        Ok(PolishedDesign {
             design: design_from_values(&p.values),
             cost: p.cost,
             evaluations: p.evaluations,

@@ -40,7 +40,7 @@ pub struct CrankSlider {
 
 /// The modulus and its knee-angle derivative at one knee angle.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Modulus {
+pub struct CrankSliderModulus {
     /// Screw length b (m), (3.4).
     pub screw_length_m: f64,
     /// G = d(phi_k)/db (rad/m), (3.6).
@@ -122,7 +122,7 @@ impl CrankSlider {
     /// `dG/dtheta2 = sgn(sin) (a d sin^2 / sqrt(S) - sqrt(S) cos) / (a d sin^2)`
     /// and `dG/dphi_k = -dG/dtheta2` by (3.1).
     #[inline]
-    pub fn modulus(&self, knee_angle_rad: f64) -> Result<Modulus, Infeasibility> {
+    pub fn modulus(&self, knee_angle_rad: f64) -> Result<CrankSliderModulus, Infeasibility> {
         let theta2 = self.theta2_of_knee_angle(knee_angle_rad);
         let (sn, cs) = theta2.sin_cos();
         let (a, c, d) = (self.a_m, self.c_m, self.d_m);
@@ -140,7 +140,7 @@ impl CrankSlider {
         let root = s.sqrt();
         let g = root / (ad * sn.abs());
         let dg_dtheta2 = sn.signum() * (ad * sin2 / root - root * cs) / (ad * sin2);
-        Ok(Modulus {
+        Ok(CrankSliderModulus {
             screw_length_m: root - c * self.gamma_rad.cos(),
             g_rad_per_m: g,
             dg_dphi_per_m: -dg_dtheta2,

@@ -49,6 +49,10 @@
 //! - [`design`]: the BBO design problem (Tables II, III, cost (3.23)).
 //! - [`bond_graph`]: the models as bond graphs (Figures 13, 15, 48).
 //! - [`error`]: [`ActuatorError`] and [`Infeasibility`].
+#![warn(
+    clippy::print_stdout,
+    reason = "a library reports through its return values and stderr progress, never stdout"
+)]
 
 pub mod bond_graph;
 pub mod design;

@@ -39,7 +39,7 @@
 //! the sign of the reference power through the TF, which is known.
 
 use crate::error::{ActuatorError, Infeasibility};
-use crate::geometry::{CrankSlider, Modulus};
+use crate::geometry::{CrankSlider, CrankSliderModulus};
 use crate::params::{ComplexFrictionParams, DesignParams, FixedParams};
 
 mod anchor;
@@ -101,7 +101,7 @@ pub struct ActuatorState {
 
 /// State derivative and the efforts and flows behind it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Evaluation {
+pub struct ModelEvaluation {
     /// phi_k' (rad/s).
     pub knee_velocity_rad_per_s: f64,
     /// theta_m'' (rad/s^2).
@@ -375,7 +375,7 @@ impl Actuator {
 
     /// Crank-slider modulus at a knee angle, with feasibility.
     #[inline]
-    pub fn modulus(&self, knee_angle_rad: f64) -> Result<Modulus, Infeasibility> {
+    pub fn modulus(&self, knee_angle_rad: f64) -> Result<CrankSliderModulus, Infeasibility> {
         self.geometry.modulus(knee_angle_rad)
     }
 
@@ -469,7 +469,7 @@ impl Actuator {
         state: &ActuatorState,
         knee_moment_nm: f64,
         u: f64,
-    ) -> Result<Evaluation, Infeasibility> {
+    ) -> Result<ModelEvaluation, Infeasibility> {
         self.evaluate_on_branch(state, knee_moment_nm, u, None, None)
     }
 
@@ -489,7 +489,7 @@ impl Actuator {
         u: f64,
         branch: Option<bool>,
         anchor: Option<&Anchor>,
-    ) -> Result<Evaluation, Infeasibility> {
+    ) -> Result<ModelEvaluation, Infeasibility> {
         let k = &self.k;
         let phi = state.knee_angle_rad;
         let omega = state.motor_speed_rad_per_s;
@@ -510,7 +510,7 @@ impl Actuator {
         // (3.8) / (3.13) / (3.21):
         let accel = (eta * k.l * axial + electrical) * inv_j;
         let armature = (k.alpha * omega - u * q * k.inv_c) * k.inv_r;
-        Ok(Evaluation {
+        Ok(ModelEvaluation {
             knee_velocity_rad_per_s: g * k.l * omega, // (3.7)
             motor_acceleration_rad_per_s2: accel,
             capacitor_current_a: u * armature, // (3.9) = alpha u w/R - u^2 q/(R C)

@@ -56,6 +56,10 @@
 //!   algebraic loops).
 //! - The thesis, Ch. III §3.1.2 (Figures 13, 15, eqs. (3.7)-(3.22)) and
 //!   Appendices A, B, D, E.
+#![warn(
+    clippy::print_stdout,
+    reason = "a library reports through its return values and stderr progress, never stdout"
+)]
 
 pub mod causality;
 mod dot;

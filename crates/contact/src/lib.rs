@@ -51,6 +51,10 @@
 //! # References
 //! Thesis Ch. IV, §4.1 (models), §4.2 (optimization), Tables VI-IX;
 //! `docs/thesis-reading.md` (frames, signs of k, `b_knee` = `b_toe`).
+#![warn(
+    clippy::print_stdout,
+    reason = "a library reports through its return values and stderr progress, never stdout"
+)]
 
 pub mod error;
 pub mod filter;

@@ -16,7 +16,10 @@
 //!   powered ankle and the battery on its supercapacitor.
 //! - [`stride`]: one closed-loop stride, its cost, and the 50-gain BBO problem.
 //! - [`sim`]: a fixed-gain closed loop of any plant as an ODE system.
-
+#![warn(
+    clippy::print_stdout,
+    reason = "a library reports through its return values and stderr progress, never stdout"
+)]
 #![allow(
     clippy::needless_range_loop,
     reason = "index loops mirror the matrix equations of the thesis"

@@ -8,6 +8,10 @@
 //! Without `--write` the table is printed to standard output; with it, the
 //! text between the `BEGIN TABLE` and `END TABLE` markers of the file is
 //! replaced (written atomically through a temporary file and a rename).
+#![allow(
+    clippy::disallowed_methods,
+    reason = "the example rewrites its own tables in the docs through a temporary file and a rename"
+)]
 
 use std::error::Error;
 use std::f64::consts::{E, PI};

@@ -62,6 +62,10 @@ pub(crate) fn save<T: Serialize>(cp: &Checkpoint, state: &T) -> Result<(), EvoOp
     let mut tmp_name = cp.path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
     tmp_name.push(format!(".tmp{}", std::process::id()));
     let tmp = cp.path.with_file_name(tmp_name);
+    #[expect(
+        clippy::disallowed_methods,
+        reason = "the temporary file of the atomic checkpoint writer"
+    )]
     std::fs::write(&tmp, &bytes).map_err(|e| error(cp, format!("write {}: {e}", tmp.display())))?;
     std::fs::rename(&tmp, &cp.path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);

@@ -64,6 +64,10 @@
 //!   [`pareto`]: dominance, non-dominated sorting, crowding distance.
 //! - [`sensitivity`]: Morris and Sobol global sensitivity.
 //! - [`space`], [`problem`], [`run`], [`checkpoint`], [`rng`], [`error`].
+#![warn(
+    clippy::print_stdout,
+    reason = "a library reports through its return values and stderr progress, never stdout"
+)]
 
 pub mod bbo;
 pub mod checkpoint;

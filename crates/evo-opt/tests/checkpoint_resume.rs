@@ -3,6 +3,10 @@
 //! uninterrupted run with the same seed, for BBO, PSO and CMA-ES. A resumed
 //! run that drew even one random number differently, or lost one bit of a
 //! cost or position in the JSON round trip, would differ in its history.
+#![allow(
+    clippy::disallowed_methods,
+    reason = "the tests plant damaged and foreign checkpoints for the reader to refuse"
+)]
 
 use std::ops::ControlFlow;
 use std::path::PathBuf;

@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-/// Environment variable naming the shared data folder (`../shared/data` in CI).
+/// Environment variable naming the shared data folder (set by `.ci/run` in CI).
 pub const SHARED_DATA_ENV: &str = "REGEN_LEG_DATA_DIR";
 
 /// The repository's `fixtures/` folder (data bundled with the code).

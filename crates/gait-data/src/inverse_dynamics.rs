@@ -51,7 +51,7 @@
 
 use crate::error::{GaitDataError, Result};
 use crate::filter::filtfilt_rt;
-use crate::readers::orthotrak::KneeStride;
+use crate::readers::orthotrak::KneeStrideRecord;
 use crate::table::Trial2d;
 
 /// Winter's anthropometric parameters of one segment.
@@ -190,7 +190,7 @@ pub struct InverseDynamics {
 }
 
 impl InverseDynamics {
-    /// The knee of frames `frames` as a [`KneeStride`] in the convention of
+    /// The knee of frames `frames` as a [`KneeStrideRecord`] in the convention of
     /// the thesis' CC stride (what Chapters III and V consume): time from the
     /// first frame (s), knee flexion angle (rad, flexion positive), knee moment
     /// M_k in N m **extensor positive** (= −flexion moment × mass), and knee
@@ -223,7 +223,7 @@ impl InverseDynamics {
         frames: std::ops::Range<usize>,
         body_mass_kg: f64,
         source: &std::path::Path,
-    ) -> Result<KneeStride> {
+    ) -> Result<KneeStrideRecord> {
         crate::readers::csu::check_mass(body_mass_kg)?;
         if frames.is_empty() || frames.end > self.time_s.len() {
             return Err(GaitDataError::InvalidParameter {
@@ -233,7 +233,7 @@ impl InverseDynamics {
             });
         }
         let t0 = self.time_s[frames.start];
-        Ok(KneeStride {
+        Ok(KneeStrideRecord {
             source: source.to_owned(),
             time_s: self.time_s[frames.clone()].iter().map(|t| t - t0).collect(),
             knee_angle_rad: self.knee.angle_rad[frames.clone()].to_vec(),

@@ -47,6 +47,10 @@
 //! assert_eq!(strides(&events, StrideBoundary::HeelStrike).len(), 2);
 //! # Ok::<(), gait_data::error::GaitDataError>(())
 //! ```
+#![warn(
+    clippy::print_stdout,
+    reason = "a library reports through its return values and stderr progress, never stdout"
+)]
 
 pub mod c3d;
 pub mod data_dirs;

@@ -1,6 +1,7 @@
 //! C3D reader, projection, marker sets and overground GRF on the c3d.org
 //! samples (`$REGEN_LEG_DATA_DIR/c3d-org-samples`), and a round trip of the
 //! bundled CSU trial through a C3D file.
+#![allow(clippy::disallowed_methods, reason = "the tests write their own input files")]
 
 use std::path::{Path, PathBuf};
 

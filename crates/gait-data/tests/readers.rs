@@ -1,6 +1,7 @@
 //! Reader tests: the bundled CSU trial, every real file in the shared data
 //! folder that a reader claims to read (gated by `shared_data_dir_or_skip`),
 //! and one small bad input per error kind, written to a temporary folder.
+#![allow(clippy::disallowed_methods, reason = "the tests write their own input files")]
 
 use std::path::{Path, PathBuf};
 

@@ -42,6 +42,10 @@
 //!   Appendix I (M, C, G, R, Theta); Table X (parameters); §2.2.5 eqs.
 //!   (2.19)-(2.22) (foot kinematics); docs/thesis-reading.md (z up, signed gravity,
 //!   M(3,3), C(1,3), the sign of `T_e`, `sign()` at zero velocity).
+#![warn(
+    clippy::print_stdout,
+    reason = "a library reports through its return values and stderr progress, never stdout"
+)]
 
 pub mod appendix_i;
 pub mod dynamics;

@@ -50,6 +50,10 @@
 //! - J. Rang, L. Angermann, "New Rosenbrock W-methods of order 3 for partial
 //!   differential algebraic equations of index 1", BIT Numer. Math. 45,
 //!   2005 (ROS34PW2).
+#![warn(
+    clippy::print_stdout,
+    reason = "a library reports through its return values and stderr progress, never stdout"
+)]
 
 mod dopri5;
 mod error;

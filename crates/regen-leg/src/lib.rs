@@ -14,6 +14,10 @@
 //! assert_eq!(robot.heel_z_m.len(), robot.reference.time_s.len());
 //! # Ok::<(), regen_leg::Error>(())
 //! ```
+#![warn(
+    clippy::print_stdout,
+    reason = "a library reports through its return values and stderr progress, never stdout"
+)]
 
 pub use actuator;
 pub use bondgraph;

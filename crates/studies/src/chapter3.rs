@@ -42,7 +42,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use actuator::ActuatorError;
-use actuator::design::{DesignProblem, Polished};
+use actuator::design::{DesignProblem, PolishedDesign};
 use actuator::model::{Actuator, Friction, GENERALIZED_SCREW_EFFICIENCY};
 use actuator::params::{ComplexFrictionParams, DesignParams};
 use actuator::reference::StrideReference;
@@ -192,7 +192,7 @@ struct Trial {
     run: OptimizationResult,
     best: DesignParams,
     secs: f64,
-    polished: Option<Polished>,
+    polished: Option<PolishedDesign>,
 }
 
 /// A polished BBO trial with its simulations at the report step.
@@ -203,7 +203,7 @@ struct PolishedTrial {
     best: DesignParams,
     sim: StrideSimulation,
     secs: f64,
-    polished: Polished,
+    polished: PolishedDesign,
     polished_sim: StrideSimulation,
 }
 
@@ -275,7 +275,7 @@ fn bbo_trials(jobs: &[TrialJob<'_>], settings: &BboSettings) -> Result<Vec<Trial
             ..MultiStartOptions::with_seeds(group.iter().map(|j| j.seed).collect())
         };
         let runs = evo_opt::multi_start(&bbo, group[0].problem, &options)?;
-        let polished: Vec<Result<(Option<Polished>, f64), StudyError>> =
+        let polished: Vec<Result<(Option<PolishedDesign>, f64), StudyError>> =
             std::thread::scope(|scope| {
                 let handles: Vec<_> = group
                     .iter()

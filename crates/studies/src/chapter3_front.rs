@@ -101,7 +101,7 @@ use crate::report::{
     CsvTable, Marker, ScatterFigure, ScatterPlot, ScatterSeries, write_index_html,
     write_summary_json,
 };
-use crate::sensitivity::Model;
+use crate::sensitivity::ActuatorModel;
 use crate::{Diagnostic, Severity, StudyError};
 
 mod front;
@@ -131,7 +131,7 @@ pub struct Config {
     #[serde(skip)]
     pub stride: StrideSource,
     /// The models.
-    pub models: Vec<Model>,
+    pub models: Vec<ActuatorModel>,
     /// RK4 steps per data interval of every evaluation.
     pub substeps: usize,
     /// NSGA-II settings; the run sets `reference_point` to
@@ -161,7 +161,7 @@ impl Default for Config {
     fn default() -> Self {
         Self {
             stride: StrideSource::Auto,
-            models: vec![Model::Basic, Model::Generalized],
+            models: vec![ActuatorModel::Basic, ActuatorModel::Generalized],
             substeps: BBO_SUBSTEPS,
             nsga2: Nsga2Settings::deb2002(POPULATION, GENERATIONS),
             seed: 1,
@@ -335,7 +335,7 @@ pub const MARGINS: [f64; 5] = [0.01, 0.05, 0.1, 0.2, 0.5];
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModelFront {
     /// Which model.
-    pub model: Model,
+    pub model: ActuatorModel,
     /// The three-objective front.
     pub three_objectives: RunFront,
     /// Its design of largest charge gain.
@@ -465,10 +465,10 @@ fn place(
 
 /// The thesis' own BBO optima of a model: Table IV (basic), Table V
 /// trials 1-5 (generalized).
-fn thesis_designs(model: Model) -> Vec<(String, DesignParams)> {
+fn thesis_designs(model: ActuatorModel) -> Vec<(String, DesignParams)> {
     match model {
-        Model::Basic => vec![("thesis Table IV".into(), DesignParams::table_iv())],
-        Model::Generalized => (1..=5)
+        ActuatorModel::Basic => vec![("thesis Table IV".into(), DesignParams::table_iv())],
+        ActuatorModel::Generalized => (1..=5)
             .filter_map(|k| {
                 DesignParams::table_v_trial(k).map(|d| (format!("thesis Table V trial {k}"), d))
             })

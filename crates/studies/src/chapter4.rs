@@ -203,7 +203,7 @@ type FitSink<'a> = dyn FnMut(FitOut, FitCurves, &mut Vec<FitOut>) -> Result<(), 
 /// [`FitOut`] per line), `table_ix.csv` and `table_ix.md`, each renamed
 /// into place when complete.
 struct FitLines {
-    files: [(std::path::PathBuf, std::path::PathBuf, std::io::BufWriter<std::fs::File>); 3],
+    files: [crate::report::StreamedFile; 3],
     costs: Vec<(f64, f64)>,
     flagged: usize,
 }
@@ -213,56 +213,38 @@ const FITS_JSONL: &str = "fits.jsonl";
 
 impl FitLines {
     fn create(dir: &Path) -> Result<Self, StudyError> {
-        let open = |name: &str| -> Result<_, StudyError> {
-            let path = dir.join(name);
-            let partial = dir.join(format!("{name}.partial-{}", std::process::id()));
-            let io = |source| crate::report::ReportError::Io { path: path.clone(), source };
-            std::fs::create_dir_all(dir).map_err(io)?;
-            let file = std::fs::File::create(&partial).map_err(io)?;
-            Ok((path.clone(), partial, std::io::BufWriter::new(file)))
-        };
+        let open = |name: &str| crate::report::StreamedFile::create(&dir.join(name));
         let mut lines = Self {
             files: [open(FITS_JSONL)?, open("table_ix.csv")?, open("table_ix.md")?],
             costs: Vec::new(),
             flagged: 0,
         };
         let (md, csv) = table_ix(&[]);
-        lines.write(1, &csv)?;
-        lines.write(2, &md)?;
+        lines.files[1].write_str(&csv)?;
+        lines.files[2].write_str(&md)?;
         Ok(lines)
-    }
-
-    fn write(&mut self, k: usize, text: &str) -> Result<(), StudyError> {
-        use std::io::Write as _;
-        let (path, _, out) = &mut self.files[k];
-        out.write_all(text.as_bytes())
-            .map_err(|source| crate::report::ReportError::Io { path: path.clone(), source })?;
-        Ok(())
     }
 
     fn add(&mut self, fit: &FitOut) -> Result<(), StudyError> {
         let line = serde_json::to_string(fit).map_err(|e| StudyError::Trial {
-            path: self.files[0].0.clone(),
+            path: self.files[0].path().to_owned(),
             reason: format!("a fit does not serialize: {e}"),
         })?;
-        self.write(0, &format!("{line}\n"))?;
+        self.files[0].write_str(&format!("{line}\n"))?;
         let (md, csv) = table_ix(std::slice::from_ref(fit));
         let rows = |text: &str, header_lines: usize| -> String {
             text.lines().skip(header_lines).flat_map(|l| [l, "\n"]).collect()
         };
-        self.write(1, &rows(&csv, 1))?;
-        self.write(2, &rows(&md, 2))?;
+        self.files[1].write_str(&rows(&csv, 1))?;
+        self.files[2].write_str(&rows(&md, 2))?;
         self.costs.push((fit.cost_n, fit.polished.cost_n));
         self.flagged += usize::from(fit.flagged_above_15_percent_bw);
         Ok(())
     }
 
     fn finish(self) -> Result<FitsFile, StudyError> {
-        for (path, partial, out) in self.files {
-            let io = |source| crate::report::ReportError::Io { path: path.clone(), source };
-            let file = out.into_inner().map_err(|e| io(e.into_error()))?;
-            file.sync_all().map_err(io)?;
-            std::fs::rename(&partial, &path).map_err(io)?;
+        for file in self.files {
+            file.finish()?;
         }
         let median = |mut v: Vec<f64>| {
             v.sort_by(f64::total_cmp);

@@ -17,7 +17,7 @@ use serde::Serialize;
 use crate::StudyError;
 use crate::report::{CsvTable, write_index_html};
 use crate::report_heatmap::HeatMap;
-use crate::sensitivity::{KneeStrideData, Model};
+use crate::sensitivity::{ActuatorModel, KneeStrideData};
 
 /// The nine strides, `(subject, speed)`, in table order.
 pub const STRIDES: [(u8, &str); 9] = [
@@ -38,7 +38,7 @@ pub struct Config {
     /// Shared data folder (`REGEN_LEG_DATA_DIR`), holding `ccf-orthotrak/`.
     pub data_dir: PathBuf,
     /// The model (generalized friction by default).
-    pub model: Model,
+    pub model: ActuatorModel,
     /// RK4 steps per data interval.
     pub substeps: usize,
     /// BBO settings of every design (budget `population_size * generations`
@@ -55,7 +55,7 @@ impl Config {
     pub fn new(data_dir: PathBuf) -> Self {
         Self {
             data_dir,
-            model: Model::Generalized,
+            model: ActuatorModel::Generalized,
             substeps: 8,
             bbo: BboSettings::thesis_actuator(),
             seeds: vec![1, 2, 3],

@@ -198,7 +198,7 @@ impl KneeStride {
     /// A stride read by `gait-data` (the CC stride, an inverse-dynamics
     /// stride), with a description of its source.
     pub fn from_gait_data(
-        stride: gait_data::readers::orthotrak::KneeStride,
+        stride: gait_data::readers::orthotrak::KneeStrideRecord,
         source: impl Into<String>,
         comparable_with_thesis: bool,
     ) -> Self {

@@ -7,6 +7,10 @@
 //! the Chapter V closed-loop stride; [`report`] writes results (atomic
 //! files, CSV, JSON, SVG plots). The `reproduce` binary behind
 //! `cargo xtask reproduce chapterN` is argument parsing on top of them.
+#![warn(
+    clippy::print_stdout,
+    reason = "a library reports through its return values and stderr progress, never stdout"
+)]
 
 pub mod chapter2;
 pub mod chapter3;

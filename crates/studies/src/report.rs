@@ -23,10 +23,12 @@ use std::path::{Path, PathBuf};
 
 mod csv;
 mod scatter;
+mod streamed;
 mod svg;
 
 pub use csv::{CsvRows, CsvTable};
 pub use scatter::{Marker, ScatterFigure, ScatterPlot, ScatterSeries};
+pub use streamed::StreamedFile;
 use svg::escape;
 pub use svg::{Figure, LinePlot, Series};
 
@@ -84,6 +86,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     tmp.push(format!(".tmp-{}", std::process::id()));
     let tmp = PathBuf::from(tmp);
     let result = (|| {
+        #[expect(clippy::disallowed_methods, reason = "the temporary file of the atomic writer")]
         let mut file = std::fs::File::create(&tmp)?;
         file.write_all(bytes)?;
         file.sync_all()?;

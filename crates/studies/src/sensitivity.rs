@@ -142,14 +142,14 @@ impl KneeStrideData {
 
 /// Which Chapter III model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum Model {
+pub enum ActuatorModel {
     /// Basic model (Figure 13), ideal screw.
     Basic,
     /// Generalized friction (Appendix E), screw efficiency 0.9.
     Generalized,
 }
 
-impl Model {
+impl ActuatorModel {
     /// The model's friction.
     #[must_use]
     pub fn friction(self) -> Friction {
@@ -180,7 +180,7 @@ pub struct Config {
     /// RK4 steps per data interval (8, as the Chapter III BBO).
     pub substeps: usize,
     /// Models to analyse.
-    pub models: Vec<Model>,
+    pub models: Vec<ActuatorModel>,
     /// BBO settings of the full and the reduced runs (budget
     /// `population_size * generations` evaluations per seed).
     pub bbo: BboSettings,
@@ -210,7 +210,7 @@ impl Default for Config {
         Self {
             data_dir: gait_data::data_dirs::shared_data_dir_checked().ok().flatten(),
             substeps: 8,
-            models: vec![Model::Basic, Model::Generalized],
+            models: vec![ActuatorModel::Basic, ActuatorModel::Generalized],
             bbo: BboSettings::thesis_actuator(),
             seeds: vec![1, 2, 3],
             sobol: SobolSettings {
@@ -271,7 +271,7 @@ fn stored_energy_j(capacitance_f: f64, q0_c: f64, dq_c: f64) -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModelReport {
     /// Which model.
-    pub model: Model,
+    pub model: ActuatorModel,
     /// The full BBO.
     pub full_bbo: BboSummary,
     /// Sobol indices of infeasibility over Table III.
@@ -627,7 +627,7 @@ mod tests {
     fn small() -> Config {
         Config {
             data_dir: None,
-            models: vec![Model::Basic],
+            models: vec![ActuatorModel::Basic],
             bbo: BboSettings {
                 population_size: 20,
                 generations: 5,

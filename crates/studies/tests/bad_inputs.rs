@@ -3,6 +3,7 @@
 //! binary. For every case: no panic, the expected exit code (0 success or
 //! warning, 1 a failed run, 2 a usage error) and the expected error text or
 //! warning code on stderr.
+#![allow(clippy::disallowed_methods, reason = "the tests write their own input files")]
 
 use std::process::Command;
 

@@ -2,6 +2,7 @@
 //! written as a user would (UTF-8 BOM, CRLF line ends, an extra column) reads
 //! back exactly, and each kind of bad input is a typed error naming the
 //! file, line and column.
+#![allow(clippy::disallowed_methods, reason = "the tests write their own input files")]
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

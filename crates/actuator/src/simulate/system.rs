@@ -8,7 +8,7 @@ use std::cell::Cell;
 use ode::{OdeSystem, Rk4};
 
 use crate::error::{ActuatorError, Infeasibility};
-use crate::model::{Actuator, ActuatorState, Anchor, Evaluation, ModelKind, ReferenceTerms};
+use crate::model::{Actuator, ActuatorState, Anchor, ModelEvaluation, ModelKind, ReferenceTerms};
 use crate::reference::StrideReference;
 
 /// Which states to integrate.
@@ -333,7 +333,11 @@ impl<'a> StrideSystem<'a> {
     ///
     /// # Errors
     /// [`Infeasibility`] from the inversion or the geometry.
-    pub fn evaluate(&self, t: f64, y: &[f64]) -> Result<(f64, Evaluation, f64), Infeasibility> {
+    pub fn evaluate(
+        &self,
+        t: f64,
+        y: &[f64],
+    ) -> Result<(f64, ModelEvaluation, f64), Infeasibility> {
         self.branch.set(None);
         let (u, _) = self.control(t, self.reference.grid_index(t), y[3])?;
         let m_k = self.reference.at(t).knee_moment_nm;
@@ -356,7 +360,7 @@ impl StrideSystem<'_> {
         t: f64,
         grid: Option<usize>,
         y: &[f64],
-    ) -> Result<(f64, f64, f64, Evaluation), Infeasibility> {
+    ) -> Result<(f64, f64, f64, ModelEvaluation), Infeasibility> {
         let (u, rate) = self.control(t, grid, y[3])?;
         let (m_k, anchor) = match grid {
             Some(j) => {
@@ -488,7 +492,7 @@ impl OdeSystem for InversionQuadrature<'_, '_> {
 /// model, `(1 - eta) e6 l w` for the generalized model (>= 0 on both
 /// branches of eta), zero for the basic model.
 #[inline]
-pub(super) fn friction_power(actuator: &Actuator, omega: f64, e: &Evaluation) -> f64 {
+pub(super) fn friction_power(actuator: &Actuator, omega: f64, e: &ModelEvaluation) -> f64 {
     match actuator.kind() {
         ModelKind::Basic => 0.0,
         ModelKind::ComplexFriction => e.friction_torque_nm * omega,

@@ -5,7 +5,7 @@
 //! | CSU / Motek D-Flow tab-separated (`RLEK.PosX`, `FP2.ForY`, ...) | [`csu::read_csu_table`], [`csu::read_csu_trial`] | [`TimeSeriesTable`], [`Trial2d`] |
 //! | plain CSV with a header (or headerless with given names) | [`csv::read_csv_table`], [`csv::read_csv_records`] | [`TimeSeriesTable`] |
 //! | Winter's Appendix A and ensemble CSVs | [`winter::read_winter_trial`], [`winter::read_winter_table`], [`winter::read_winter_normal`] | [`Trial2d`], [`TimeSeriesTable`] |
-//! | Cleveland Clinic Orthotrak CSVs | [`orthotrak::read_orthotrak_table`], [`orthotrak::read_cc_knee_stride`] | [`TimeSeriesTable`], [`orthotrak::KneeStride`] |
+//! | Cleveland Clinic Orthotrak CSVs | [`orthotrak::read_orthotrak_table`], [`orthotrak::read_cc_knee_stride`] | [`TimeSeriesTable`], [`orthotrak::KneeStrideRecord`] |
 //! | OpenSim `.trc` markers (mm → m) | [`trc::read_trc`], [`trc::trc_to_trial2d`] | [`trc::TrcData`], [`Trial2d`] |
 //! | OpenSim `.mot` / `.sto` | [`mot::read_mot`], [`mot::grf_to_force_plate2d`] | [`mot::MotData`], [`crate::table::ForcePlate2d`] |
 //! | C3D (`.c3d`, markers, TYPE-2/4 plates, events) | [`crate::c3d::read_c3d`], [`crate::c3d::read_c3d_trial2d`] | [`crate::c3d::C3dTrial`], [`Trial2d`] |

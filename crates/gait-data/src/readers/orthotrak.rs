@@ -119,9 +119,10 @@ pub fn read_orthotrak_table(path: &Path) -> Result<TimeSeriesTable> {
     read_csv_table(path, &CsvOptions::with_header("time_s"))
 }
 
-/// A knee stride in SI units: what Chapter III's actuator model consumes.
+/// A knee stride as a record holds it (its file, the power column, the body
+/// mass), in SI units; the studies build the stride Chapter III consumes from it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct KneeStride {
+pub struct KneeStrideRecord {
     /// Stride file.
     pub source: PathBuf,
     /// Time from heel strike (s).
@@ -145,7 +146,10 @@ pub struct KneeStride {
 /// [`GaitDataError::Malformed`] when the summary has no row for the file or
 /// its frame count differs; [`GaitDataError::UnitMismatch`] if the angle is
 /// not in degrees; [`GaitDataError::MissingSample`] for a NaN sample.
-pub fn read_orthotrak_knee_stride(stride_path: &Path, summary_path: &Path) -> Result<KneeStride> {
+pub fn read_orthotrak_knee_stride(
+    stride_path: &Path,
+    summary_path: &Path,
+) -> Result<KneeStrideRecord> {
     let summary = read_orthotrak_summary(summary_path)?;
     let file_name = stride_path.file_name().and_then(|s| s.to_str()).unwrap_or("");
     let info = summary.iter().find(|i| i.file_name() == file_name).ok_or_else(|| {
@@ -170,7 +174,7 @@ pub fn read_orthotrak_knee_stride(stride_path: &Path, summary_path: &Path) -> Re
         let v = table.values_in(name, &unit)?;
         Ok(v.iter().map(|m| m * info.mass_kg).collect())
     };
-    let stride = KneeStride {
+    let stride = KneeStrideRecord {
         source: stride_path.to_owned(),
         time_s: table.time_s().to_vec(),
         knee_angle_rad,
@@ -200,7 +204,7 @@ pub fn read_orthotrak_knee_stride(stride_path: &Path, summary_path: &Path) -> Re
 ///
 /// # Errors
 /// Those of [`read_orthotrak_knee_stride`].
-pub fn read_cc_knee_stride(data_dir: &Path) -> Result<KneeStride> {
+pub fn read_cc_knee_stride(data_dir: &Path) -> Result<KneeStrideRecord> {
     let dir = data_dir.join("ccf-orthotrak");
     read_orthotrak_knee_stride(
         &dir.join("orthotrak_sub1_fast_walk.csv"),

@@ -26,7 +26,7 @@ fn point(q: f64, f: f64, u: f64) -> FrontPoint {
 fn small() -> Config {
     Config {
         stride: StrideSource::Trial { trial: TrialSpec::bundled(), stride: None },
-        models: vec![Model::Basic],
+        models: vec![ActuatorModel::Basic],
         nsga2: Nsga2Settings::deb2002(24, 6),
         bbo: BboSettings { population_size: 20, generations: 5, ..BboSettings::thesis_actuator() },
         bbo_seeds: vec![1],
@@ -128,7 +128,7 @@ fn front_points_reevaluate_and_no_bbo_optimum_dominates_them() {
     let (stride, _) = load_stride(&config.stride).unwrap();
     let reference = stride.reference(config.substeps).unwrap();
     let fine = stride.reference(2 * config.substeps).unwrap();
-    let problem = DesignProblem::new(reference.clone(), Model::Basic.friction()).unwrap();
+    let problem = DesignProblem::new(reference.clone(), ActuatorModel::Basic.friction()).unwrap();
     let points: Vec<&FrontPoint> =
         m.three_objectives.front.iter().chain(&m.charge_force_front).collect();
     assert!(points.len() > 10, "{}", points.len());

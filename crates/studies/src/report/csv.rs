@@ -2,9 +2,9 @@
 //! back exactly.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use super::{ReportError, write_atomic};
+use super::{ReportError, StreamedFile, write_atomic};
 
 /// A table of numeric columns written as CSV; headers carry the unit
 /// (`knee_angle_rad`, `grf_vertical_N`).
@@ -102,9 +102,7 @@ impl CsvTable {
 /// to `path.partial-<pid>` and renamed into place by [`CsvRows::finish`].
 #[derive(Debug)]
 pub struct CsvRows {
-    path: PathBuf,
-    partial: PathBuf,
-    out: std::io::BufWriter<std::fs::File>,
+    file: StreamedFile,
     labels: usize,
     headers: Vec<String>,
     rows: usize,
@@ -127,18 +125,8 @@ impl CsvRows {
     /// # Errors
     /// [`ReportError::Io`].
     pub fn create(path: &Path, labels: &[&str], headers: &[&str]) -> Result<Self, ReportError> {
-        let io = |source| ReportError::Io { path: path.to_owned(), source };
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(io)?;
-        }
-        let mut partial = path.as_os_str().to_owned();
-        partial.push(format!(".partial-{}", std::process::id()));
-        let partial = PathBuf::from(partial);
-        let file = std::fs::File::create(&partial).map_err(io)?;
         let mut rows = Self {
-            path: path.to_owned(),
-            partial,
-            out: std::io::BufWriter::new(file),
+            file: StreamedFile::create(path)?,
             labels: labels.len(),
             headers: headers.iter().map(|h| (*h).to_owned()).collect(),
             rows: 0,
@@ -159,9 +147,8 @@ impl CsvRows {
     }
 
     fn line(&mut self, text: &str) -> Result<(), ReportError> {
-        use std::io::Write as _;
-        writeln!(self.out, "{text}")
-            .map_err(|source| ReportError::Io { path: self.path.clone(), source })
+        self.file.write_str(text)?;
+        self.file.write_str("\n")
     }
 
     /// Appends every row of `table`, led by `labels`; the table's headers
@@ -173,7 +160,7 @@ impl CsvRows {
     pub fn append(&mut self, labels: &[&str], table: &CsvTable) -> Result<(), ReportError> {
         if labels.len() != self.labels {
             return Err(ReportError::ColumnLength {
-                column: format!("labels of {}", self.path.display()),
+                column: format!("labels of {}", self.file.path().display()),
                 expected: self.labels,
                 found: labels.len(),
             });
@@ -182,14 +169,18 @@ impl CsvRows {
             table.headers.iter().enumerate().find(|(k, h)| self.headers.get(*k) != Some(h))
         {
             return Err(ReportError::ColumnLength {
-                column: format!("{h} (column {} of {})", self.labels + k + 1, self.path.display()),
+                column: format!(
+                    "{h} (column {} of {})",
+                    self.labels + k + 1,
+                    self.file.path().display()
+                ),
                 expected: self.headers.len(),
                 found: table.headers.len(),
             });
         }
         if table.headers.len() != self.headers.len() {
             return Err(ReportError::ColumnLength {
-                column: format!("columns of {}", self.path.display()),
+                column: format!("columns of {}", self.file.path().display()),
                 expected: self.headers.len(),
                 found: table.headers.len(),
             });
@@ -220,10 +211,7 @@ impl CsvRows {
     /// # Errors
     /// [`ReportError::Io`].
     pub fn finish(self) -> Result<(), ReportError> {
-        let io = |source| ReportError::Io { path: self.path.clone(), source };
-        let file = self.out.into_inner().map_err(|e| io(e.into_error()))?;
-        file.sync_all().map_err(io)?;
-        std::fs::rename(&self.partial, &self.path).map_err(io)
+        self.file.finish()
     }
 }
 

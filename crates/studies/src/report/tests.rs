@@ -1,5 +1,9 @@
 //! Tests of the report writers: atomic and staged writes, CSV, SVG and the
 //! index page.
+#![allow(
+    clippy::disallowed_methods,
+    reason = "the tests plant stale and hand-made files for the writers to meet"
+)]
 
 use super::svg::ticks;
 use super::*;

@@ -32,6 +32,7 @@ pub(crate) fn trial_with_hip_gap(tag: &str, gaps: &[(usize, usize)]) -> PathBuf 
     let dir = std::env::temp_dir().join(format!("regen-leg-gaps-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("rawdata.txt");
+    #[allow(clippy::disallowed_methods, reason = "the test writes its own input file")]
     std::fs::write(&path, out).unwrap();
     path
 }
@@ -67,6 +68,7 @@ pub(crate) fn repeated_stride_trial(tag: &str, repeats: usize) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("regen-leg-long-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("long.txt");
+    #[allow(clippy::disallowed_methods, reason = "the test writes its own input file")]
     std::fs::write(&path, out).unwrap();
     path
 }
