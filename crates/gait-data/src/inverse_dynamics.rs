@@ -26,7 +26,11 @@
 //!    ankle = θ_shank − θ_foot (the foot axis is heel → MT5, so the ankle sits
 //!    near −90° at neutral); moments with the same signs as the angles: **hip
 //!    flexion, knee flexion, ankle plantarflexion positive**, internal; joint
-//!    power = moment × angular velocity (W/kg, positive = generation).
+//!    power = moment × angular velocity (W/kg, positive = generation). Angles
+//!    and moments are measured in the walker's frame: for a subject walking
+//!    toward −x (the heel → toe axis pointing along −x on average) they are
+//!    mirrored back, so the conventions hold whichever way the lab's x points;
+//!    the joint forces stay in the lab frame.
 //!
 //! **Known properties, kept for fidelity to `leg2d.m`.**
 //! * The filter starts from rest at the first sample (ẏ = 0), so the first
@@ -496,6 +500,13 @@ pub fn inverse_dynamics_2d(
         })
         .collect();
 
+    let walking_sign = walking_direction_sign(
+        trial,
+        &config.foot,
+        fm(&config.foot.proximal_marker),
+        fm(&config.foot.distal_marker),
+    )?;
+
     // Newton–Euler from the foot up. `prox` holds the proximal load of the
     // segment below (F_Px, F_Py, M_P).
     let g = config.gravity_m_per_s2;
@@ -522,8 +533,11 @@ pub fn inverse_dynamics_2d(
             fy[f] = m * k.com_ydd[f] - fdy + m * g;
             mp[f] = inertia * k.alpha[f] - md - (dx * fdy - dy * fdx) - (px * fy[f] - py * fx[f]);
         }
-        // Joint angle sign: +1 for the hip (thigh vs trunk), −1 for knee and ankle.
-        let (sign, upper) = if i == 0 { (1.0, &trunk) } else { (-1.0, &kin[i - 1]) };
+        // Joint angle sign: +1 for the hip (thigh vs trunk), −1 for knee and
+        // ankle, times the walking direction so that a walker toward −x has
+        // the same conventions as one toward +x.
+        let (sign, upper) =
+            if i == 0 { (walking_sign, &trunk) } else { (-walking_sign, &kin[i - 1]) };
         let j = &mut joints[i];
         j.angle_rad = (0..n).map(|f| sign * (k.angle[f] - upper.angle[f])).collect();
         j.velocity_rad_per_s = (0..n).map(|f| sign * (k.omega[f] - upper.omega[f])).collect();
@@ -542,6 +556,42 @@ pub fn inverse_dynamics_2d(
         ankle,
         segment_lengths: [trunk.length, kin[0].length, kin[1].length, kin[2].length],
     })
+}
+
+/// `+1` for a subject walking toward the lab's +x, `-1` toward −x: the sign of
+/// the foot axis' (heel → toe marker) mean x component over the trial. The
+/// sagittal angles and moments are measured counter-clockwise in the lab's
+/// x-y plane, so a walk toward −x mirrors them; multiplying by this sign keeps
+/// hip and knee flexion and ankle plantarflexion positive either way (the
+/// joint power, a product of two mirrored values, does not change).
+///
+/// A foot axis whose mean x component is under 2 cm cannot tell the direction
+/// (a foot is 15-20 cm long and mostly level over a stride): an error naming
+/// the foot's markers, not a guess.
+fn walking_direction_sign(
+    trial: &Trial2d,
+    foot: &SegmentDefinition,
+    heel: &FilteredMarker,
+    toe: &FilteredMarker,
+) -> Result<f64> {
+    const MIN_MEAN_FOOT_X_M: f64 = 0.02;
+    let n = heel.x[0].len();
+    let mean_foot_x_m = (0..n).map(|f| toe.x[0][f] - heel.x[0][f]).sum::<f64>() / n as f64;
+    if mean_foot_x_m.abs() >= MIN_MEAN_FOOT_X_M {
+        Ok(mean_foot_x_m.signum())
+    } else {
+        Err(GaitDataError::Implausible {
+            path: trial.source.clone(),
+            line: 0,
+            column: format!("{} - {} (x)", foot.distal_marker, foot.proximal_marker),
+            value: mean_foot_x_m,
+            detail: format!(
+                "mean foot axis x component {mean_foot_x_m:.4} m: under {MIN_MEAN_FOOT_X_M} m in \
+                 magnitude, so the walking direction along x cannot be told (is the lab's \
+                 walking axis y, or are the foot markers swapped?)"
+            ),
+        })
+    }
 }
 
 #[cfg(test)]

@@ -407,3 +407,39 @@ fn matches_legacy_refresults_with_4hz_and_old_inertia_bug() {
         assert_equal_to_printed_digits(name, ours, r);
     }
 }
+
+/// The bundled trial mirrored `x -> -x` (every marker's x, the plate's Fx and
+/// its moment about the out-of-plane axis negated) is the same walk seen from
+/// a lab whose x axis points the other way: angles, velocities, moments and
+/// powers in the walker's frame are unchanged, the joint forces' x flips. A
+/// foot axis with no x extent is a typed error, not a guessed direction.
+#[test]
+fn a_walk_toward_minus_x_has_the_same_joint_angles_and_moments() {
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
+    let config = InverseDynamicsConfig::leg2d_csu_right(LEG2D_CUTOFF_HZ);
+    let mut mirrored = trial.clone();
+    for marker in mirrored.markers.values_mut() {
+        marker.x_m.iter_mut().for_each(|x| *x = -*x);
+    }
+    let plate = mirrored.force_plate.as_mut().unwrap();
+    plate.fx_n.iter_mut().for_each(|f| *f = -*f);
+    plate.mz_nm.iter_mut().for_each(|m| *m = -*m);
+    let forward = inverse_dynamics_2d(&trial, &config).unwrap();
+    let backward = inverse_dynamics_2d(&mirrored, &config).unwrap();
+    assert!(forward.knee.angle_rad.iter().any(|a| *a > 0.5), "the knee flexes in swing");
+    for ((name, f), (_, b)) in columns(&forward).into_iter().zip(columns(&backward)) {
+        let sign = if name.contains("force_x") { -1.0 } else { 1.0 };
+        let flipped: Vec<f64> = b.iter().map(|v| sign * v).collect();
+        let worst = max_abs(f, &flipped);
+        let scale = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(worst <= 1e-9 * scale.max(1.0), "{name}: mirrored differs by {worst}");
+    }
+
+    let mut no_extent = trial.clone();
+    let heel_x = no_extent.markers["RHEE"].x_m.clone();
+    no_extent.markers.get_mut("RMT5").unwrap().x_m = heel_x;
+    assert!(matches!(
+        inverse_dynamics_2d(&no_extent, &config),
+        Err(GaitDataError::Implausible { column, .. }) if column.contains("RMT5")
+    ));
+}
