@@ -72,19 +72,7 @@ fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
             "--friction-smoothing" => c.stride.friction_smoothing_m_per_s = parsed(flag, value()?)?,
             "--mass-scale" => c.mass_scale = Some(parsed(flag, value()?)?),
             "--controller-rate" => c.controller_rate_hz = Some(parsed(flag, value()?)?),
-            "--physics" => {
-                c.physics = match value()?.as_str() {
-                    "as-built" => PhysicsChoice::AsBuilt,
-                    "chapter5" => PhysicsChoice::Chapter5,
-                    "limited" => PhysicsChoice::Limited,
-                    other => {
-                        return Err(format!(
-                            "--physics: `{other}` is not as-built, chapter5 or limited"
-                        )
-                        .into());
-                    }
-                }
-            }
+            "--physics" => c.physics = parse_physics(&value()?)?,
             "-h" | "--help" => return Err(Box::new(crate::Help(USAGE))),
             other => return Err(format!("unknown argument `{other}`; {USAGE}").into()),
         }
@@ -128,4 +116,17 @@ pub(crate) fn run(args: &[String]) -> Result<(), Box<dyn Error>> {
 #[expect(clippy::print_stdout, reason = "the integration check prints its table")]
 fn print_table(table: &str) {
     print!("{table}");
+}
+
+/// The `--physics` value of the Chapter V commands: `as-built`, `chapter5`
+/// or `limited`.
+pub(crate) fn parse_physics(value: &str) -> Result<PhysicsChoice, crate::Usage> {
+    match value {
+        "as-built" => Ok(PhysicsChoice::AsBuilt),
+        "chapter5" => Ok(PhysicsChoice::Chapter5),
+        "limited" => Ok(PhysicsChoice::Limited),
+        other => {
+            Err(crate::Usage(format!("--physics: `{other}` is not as-built, chapter5 or limited")))
+        }
+    }
 }

@@ -102,14 +102,16 @@ pub(crate) fn run_robustness(args: &[String]) -> Result<(), Box<dyn Error>> {
 }
 
 /// Usage of `reproduce chapter5-front`.
-const CHAPTER5_FRONT_USAGE: &str = "usage: reproduce chapter5-front [--quick] [--seed N] [--population N] [--generations N] [--compare-generations N] [--morris-trajectories R]
+const CHAPTER5_FRONT_USAGE: &str = "usage: reproduce chapter5-front [--quick] [--physics as-built|chapter5|limited] [--seed N] [--population N] [--generations N] [--compare-generations N] [--compare-seeds LIST] [--morris-trajectories R]
   --quick                    NSGA-II 12 x 2, weighted runs of 16 evaluations, Morris r = 2 (a smoke test, not a result)
+  --physics P                the closed loop's physics (default as-built: the loop of the weighted 50 x 200 optima the front is compared with)
   --seed N                   seed of the NSGA-II run and of the weighted run from the front (default 1)
   --population N             NSGA-II population (a multiple of 4; default 100)
   --generations N            NSGA-II generations (default 100)
   --compare-generations N    BBO generations of the CMA-ES comparison (population 50; default 60), CMA-ES gets the same evaluations
+  --compare-seeds LIST       seeds of the CMA-ES vs BBO comparison, each running both (e.g. 1-3,7; default 1)
   --morris-trajectories R    Morris trajectories (default 12; 0: no Morris)
-The stride: the bundled CSU trial's first stride, as-built loop (docs/front5.md).
+The stride: the bundled CSU trial's first stride (docs/front5.md).
 Checkpoints: target/reproduce/chapter5-front-checkpoints/ (resumed when present).";
 
 /// `reproduce chapter5-front`: the NSGA-II front of the 50 Chapter V gains,
@@ -128,8 +130,31 @@ pub(crate) fn run_chapter5_front(args: &[String]) -> Result<(), Box<dyn Error>> 
         match a.as_str() {
             "-h" | "--help" => return Err(Box::new(crate::Help(CHAPTER5_FRONT_USAGE))),
             "--quick" => {
-                let seed = config.seed;
-                config = chapter5_front::Config { seed, ..chapter5_front::Config::quick() };
+                let (seed, physics, comparison_seeds) =
+                    (config.seed, config.physics, config.comparison_seeds.clone());
+                config = chapter5_front::Config {
+                    seed,
+                    physics,
+                    comparison_seeds,
+                    ..chapter5_front::Config::quick()
+                };
+            }
+            "--physics" => {
+                let v = it.next().ok_or_else(|| {
+                    crate::Usage(format!("`--physics` needs a value; {CHAPTER5_FRONT_USAGE}"))
+                })?;
+                config.physics = crate::chapter5::parse_physics(v)?;
+            }
+            "--compare-seeds" => {
+                let v = it.next().ok_or_else(|| {
+                    crate::Usage(format!("`--compare-seeds` needs a value; {CHAPTER5_FRONT_USAGE}"))
+                })?;
+                let seeds = crate::parse_stride_list(v).map_err(|_| {
+                    crate::Usage(format!(
+                        "--compare-seeds: `{v}` is not a list of seeds like 1-3,7"
+                    ))
+                })?;
+                config.comparison_seeds = seeds.into_iter().map(|s| s as u64).collect();
             }
             "--seed" => config.seed = number("--seed", it.next())? as u64,
             "--population" => config.nsga2.population_size = number("--population", it.next())?,
