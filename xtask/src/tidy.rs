@@ -103,6 +103,11 @@ mod tests {
             "evo-opt knows nothing of legs"
         );
         assert_eq!(workspace_deps("ode"), Vec::<String>::new(), "ode is a leaf");
+        assert_eq!(
+            workspace_deps("leg-geometry"),
+            Vec::<String>::new(),
+            "leg-geometry is the shared vocabulary, a leaf"
+        );
         assert_eq!(workspace_deps("bondgraph"), vec!["ode".to_owned()], "bondgraph needs only ode");
         assert!(
             !workspace_deps("contact").iter().any(|d| d == "hiprobot-dynamics"),

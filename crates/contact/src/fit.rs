@@ -19,7 +19,7 @@ use std::ops::Range;
 use crate::error::ContactError;
 use crate::filter::DerivativeFilter;
 use crate::model::{
-    BeltFriction, ContactForces, ContactPoint, NovelModel, NovelParams, PointKinematics,
+    BeltFriction, ContactPoint, FootForces, NovelModel, NovelParams, PointKinematics,
     vertical_force_raw,
 };
 
@@ -63,7 +63,7 @@ pub struct StrideForces {
     /// Sample times (s).
     pub time_s: Vec<f64>,
     /// Forces at heel and toe per sample.
-    pub forces: Vec<ContactForces>,
+    pub forces: Vec<FootForces>,
     /// Filtered heel penetration rate (m/s), eq. (4.7).
     pub heel_filtered_rate_m_per_s: Vec<f64>,
     /// Filtered toe penetration rate (m/s).
@@ -196,16 +196,18 @@ impl PreparedStride {
         let forces = (0..self.time_s.len())
             .map(|i| {
                 let heel = PointKinematics {
-                    height_m: self.heel_height_m[i],
-                    vertical_velocity_m_per_s: 0.0,
-                    horizontal_velocity_m_per_s: self.heel_vx[i],
+                    x_m: 0.0,
+                    z_m: self.heel_height_m[i],
+                    vz_m_per_s: 0.0,
+                    vx_m_per_s: self.heel_vx[i],
                 };
                 let toe = PointKinematics {
-                    height_m: self.toe_height_m[i],
-                    vertical_velocity_m_per_s: 0.0,
-                    horizontal_velocity_m_per_s: self.toe_vx[i],
+                    x_m: 0.0,
+                    z_m: self.toe_height_m[i],
+                    vz_m_per_s: 0.0,
+                    vx_m_per_s: self.toe_vx[i],
                 };
-                ContactForces {
+                FootForces {
                     heel: model.point_force(ContactPoint::Heel, &heel, self.heel_rate[i]),
                     toe: model.point_force(ContactPoint::Toe, &toe, self.toe_rate[i]),
                 }

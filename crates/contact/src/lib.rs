@@ -59,6 +59,7 @@
 pub mod error;
 pub mod filter;
 pub mod fit;
+pub mod ground;
 pub mod model;
 
 pub use error::ContactError;

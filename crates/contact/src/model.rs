@@ -55,46 +55,12 @@ pub enum ContactPoint {
     Toe,
 }
 
-/// Kinematics of one contact point at one instant (z up).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PointKinematics {
-    /// Height of the point (m, z up) in the frame the threshold refers to.
-    pub height_m: f64,
-    /// Vertical velocity of the point (m/s, up positive).
-    pub vertical_velocity_m_per_s: f64,
-    /// Horizontal velocity of the point (m/s), same axis as the belt velocity.
-    pub horizontal_velocity_m_per_s: f64,
-}
-
-/// Force of the ground on the foot at one contact point.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PointForce {
-    /// Vertical force (N, up positive, >= 0).
-    pub vertical_n: f64,
-    /// Horizontal force (N, along the horizontal velocity axis).
-    pub horizontal_n: f64,
-}
-
-/// Forces at both contact points.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ContactForces {
-    /// Force at the heel.
-    pub heel: PointForce,
-    /// Force at the toe.
-    pub toe: PointForce,
-}
-
-impl ContactForces {
-    /// Total vertical force, heel plus toe (N) — the fitted output of Ch. IV.
-    pub fn total_vertical_n(&self) -> f64 {
-        self.heel.vertical_n + self.toe.vertical_n
-    }
-
-    /// Total horizontal force, heel plus toe (N).
-    pub fn total_horizontal_n(&self) -> f64 {
-        self.heel.horizontal_n + self.toe.horizontal_n
-    }
-}
+/// The contact point's kinematics and the forces on it are the shared
+/// vocabulary of `leg-geometry`: the model reads a point's height `z_m`
+/// (z up, in the frame the threshold refers to), its vertical velocity
+/// `vz_m_per_s` (up positive) and its horizontal velocity `vx_m_per_s`
+/// (the belt's axis); `x_m` does not enter it.
+pub use leg_geometry::{FootForces, PointForce, PointKinematics};
 
 fn check_finite(parameter: &'static str, value: f64) -> Result<(), ContactError> {
     if value.is_finite() {
@@ -412,12 +378,10 @@ impl NovelModel {
         kinematics: &PointKinematics,
         filtered_rate_m_per_s: f64,
     ) -> PointForce {
-        let vertical_n = self.vertical_force(point, kinematics.height_m, filtered_rate_m_per_s);
+        let vertical_n = self.vertical_force(point, kinematics.z_m, filtered_rate_m_per_s);
         PointForce {
             vertical_n,
-            horizontal_n: self
-                .friction
-                .horizontal_force(vertical_n, kinematics.horizontal_velocity_m_per_s),
+            horizontal_n: self.friction.horizontal_force(vertical_n, kinematics.vx_m_per_s),
         }
     }
 
@@ -427,8 +391,8 @@ impl NovelModel {
         state: &FilterState,
         heel: &PointKinematics,
         toe: &PointKinematics,
-    ) -> ContactForces {
-        ContactForces {
+    ) -> FootForces {
+        FootForces {
             heel: self.point_force(ContactPoint::Heel, heel, state.heel_m_per_s),
             toe: self.point_force(ContactPoint::Toe, toe, state.toe_m_per_s),
         }
@@ -443,22 +407,15 @@ impl NovelModel {
         toe: &PointKinematics,
     ) -> FilterState {
         FilterState {
-            heel_m_per_s: self
-                .filter
-                .state_derivative(state.heel_m_per_s, -heel.vertical_velocity_m_per_s),
-            toe_m_per_s: self
-                .filter
-                .state_derivative(state.toe_m_per_s, -toe.vertical_velocity_m_per_s),
+            heel_m_per_s: self.filter.state_derivative(state.heel_m_per_s, -heel.vz_m_per_s),
+            toe_m_per_s: self.filter.state_derivative(state.toe_m_per_s, -toe.vz_m_per_s),
         }
     }
 
     /// Steady-state filter state for the current velocities (use as the
     /// initial state when a simulation starts from a steady motion).
     pub fn steady_state(heel: &PointKinematics, toe: &PointKinematics) -> FilterState {
-        FilterState {
-            heel_m_per_s: -heel.vertical_velocity_m_per_s,
-            toe_m_per_s: -toe.vertical_velocity_m_per_s,
-        }
+        FilterState { heel_m_per_s: -heel.vz_m_per_s, toe_m_per_s: -toe.vz_m_per_s }
     }
 }
 
@@ -651,11 +608,8 @@ mod tests {
                 for &z in &extremes {
                     for &v in &extremes {
                         for &r in &extremes {
-                            let kin = PointKinematics {
-                                height_m: z,
-                                vertical_velocity_m_per_s: v,
-                                horizontal_velocity_m_per_s: v,
-                            };
+                            let kin =
+                                PointKinematics { x_m: 0.0, z_m: z, vz_m_per_s: v, vx_m_per_s: v };
                             let state = FilterState { heel_m_per_s: r, toe_m_per_s: r };
                             let f = m.forces(&state, &kin, &kin);
                             assert!(

@@ -27,7 +27,7 @@ fn toe(t: f64) -> (f64, f64) {
 }
 
 fn kin((z, v): (f64, f64)) -> PointKinematics {
-    PointKinematics { height_m: z, vertical_velocity_m_per_s: v, horizontal_velocity_m_per_s: 0.3 }
+    PointKinematics { x_m: 0.0, z_m: z, vz_m_per_s: v, vx_m_per_s: 0.3 }
 }
 
 #[test]

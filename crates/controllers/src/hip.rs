@@ -5,9 +5,9 @@
 //! - [`Plant`](crate::plant::Plant) is implemented for
 //!   [`RobotModel`](hiprobot_dynamics::RobotModel) (4 joints, 12 parameters
 //!   of Appendix I), so the generic [`crate::robust::RobustControlLaw`] drives it.
-//! - [`TreadmillContact`] adapts [`contact::model::NovelModel`] (two filter
-//!   states, eq. (4.7)) to the robot's
-//!   [`GroundContact`](hiprobot_dynamics::ground::GroundContact) plug-in.
+//! - [`TreadmillContact`] (from `contact`) is the robot's ground: the
+//!   Chapter IV model with its two filter states, eq. (4.7), implementing
+//!   `leg-geometry`'s [`GroundContact`](hiprobot_dynamics::ground::GroundContact).
 //! - [`SwitchedController`] is the robot's
 //!   [`hiprobot_dynamics::simulate::ControlLaw`]: gains from the
 //!   [`GaitStateMachine`](crate::fsm::GaitStateMachine)'s state, the FSM
@@ -23,13 +23,12 @@ mod controller;
 mod integration;
 mod robot_plant;
 mod sensing;
-mod treadmill;
 
 pub use closed_loop::{LoopSample, LoopSettings, LoopStats, simulate_closed_loop};
+pub use contact::ground::TreadmillContact;
 pub use controller::{CONTROLLER_STATES, KNEE_SPLIT_START, SwitchedController};
 pub use integration::{Integration, Method, Tolerances};
 pub use sensing::HipSensing;
-pub use treadmill::TreadmillContact;
 
 #[cfg(test)]
 mod tests;

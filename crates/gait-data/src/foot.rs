@@ -1,5 +1,6 @@
 //! The triangular foot model and the leg's forward kinematics in the hip-robot
-//! frame (thesis §2.2.5, eqs. (2.19)-(2.22); Jacobians of Appendix H).
+//! frame (thesis §2.2.5, eqs. (2.19)-(2.22); Jacobians of Appendix H). The
+//! foot, point-kinematics and force types are `leg-geometry`'s, re-exported.
 //!
 //! # Conventions (shared with `hiprobot-dynamics` and `contact`)
 //! - Frame: the hip robot's world (zeroth) frame, **x forward** (direction
@@ -36,17 +37,9 @@ use crate::subject::{Point2, SubjectDimensions};
 /// The hip-robot coordinates `[q1 (m), q2, q3, q4 (rad)]`.
 pub type RobotCoordinates = [f64; 4];
 
-/// The triangular foot of thesis Figure 8 (m).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct FootGeometry {
-    /// Ankle-to-heel distance `aH` (m), > 0.
-    pub heel_distance_m: f64,
-    /// Ankle-to-toe distance `aT` (m), > 0.
-    pub toe_distance_m: f64,
-    /// Signed sole height `ah` (m): negative when heel and toe are below the
-    /// ankle for a level foot (the robot-frame convention).
-    pub sole_height_m: f64,
-}
+pub use leg_geometry::{
+    FootForces, FootGeometry, FootKinematics, GroundContact, PointForce, PointKinematics,
+};
 
 /// Link lengths and foot of the leg in the robot frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -116,15 +116,15 @@ pub type Regressor = SMatrix<f64, 4, 12>;
 pub enum SlideFriction {
     /// `Theta12 sign(q1')` exactly as printed, `sign(0) = 0`.
     Sign,
-    /// `Theta12 tanh(q1' / velocity_scale_m_s)`.
+    /// `Theta12 tanh(q1' / velocity_scale_m_per_s)`.
     Tanh {
         /// Velocity scale `v_s` (m/s), > 0.
-        velocity_scale_m_s: f64,
+        velocity_scale_m_per_s: f64,
     },
-    /// Karnopp stick–slip with a stick band `|q1'| <= stick_velocity_m_s`.
+    /// Karnopp stick–slip with a stick band `|q1'| <= stick_velocity_m_per_s`.
     Karnopp {
         /// Half-width of the stick band (m/s), > 0.
-        stick_velocity_m_s: f64,
+        stick_velocity_m_per_s: f64,
     },
 }
 
@@ -136,7 +136,7 @@ impl SlideFriction {
     /// `f / (v_s Theta1) ~ 160 1/s` keeps RK4 at 1 ms steps far inside its
     /// stability region.
     pub fn smoothed_default() -> Self {
-        Self::Tanh { velocity_scale_m_s: 0.01 }
+        Self::Tanh { velocity_scale_m_per_s: 0.01 }
     }
 
     /// Checks the velocity scales are finite and positive.
@@ -146,8 +146,12 @@ impl SlideFriction {
     pub fn validate(&self) -> Result<(), DynamicsError> {
         let (parameter, value) = match *self {
             Self::Sign => return Ok(()),
-            Self::Tanh { velocity_scale_m_s } => ("velocity_scale_m_s", velocity_scale_m_s),
-            Self::Karnopp { stick_velocity_m_s } => ("stick_velocity_m_s", stick_velocity_m_s),
+            Self::Tanh { velocity_scale_m_per_s } => {
+                ("velocity_scale_m_per_s", velocity_scale_m_per_s)
+            }
+            Self::Karnopp { stick_velocity_m_per_s } => {
+                ("stick_velocity_m_per_s", stick_velocity_m_per_s)
+            }
         };
         if value.is_finite() && value > 0.0 {
             Ok(())
@@ -159,10 +163,12 @@ impl SlideFriction {
     /// The friction shape `sigma(q1')` in `[-1, 1]` multiplying `Theta12`
     /// (for Karnopp: the slip branch, `sign`).
     #[inline]
-    pub fn shape(&self, q1_dot_m_s: f64) -> f64 {
+    pub fn shape(&self, q1_dot_m_per_s: f64) -> f64 {
         match *self {
-            Self::Tanh { velocity_scale_m_s } => (q1_dot_m_s / velocity_scale_m_s).tanh(),
-            Self::Sign | Self::Karnopp { .. } => sign(q1_dot_m_s),
+            Self::Tanh { velocity_scale_m_per_s } => {
+                (q1_dot_m_per_s / velocity_scale_m_per_s).tanh()
+            }
+            Self::Sign | Self::Karnopp { .. } => sign(q1_dot_m_per_s),
         }
     }
 }
@@ -520,7 +526,9 @@ pub fn forward_dynamics_from_terms(
     rhs[1] -= theta.0[10] * qd[1];
     let f_max = theta.0[11];
     match friction {
-        SlideFriction::Karnopp { stick_velocity_m_s } if qd[0].abs() <= stick_velocity_m_s => {
+        SlideFriction::Karnopp { stick_velocity_m_per_s }
+            if qd[0].abs() <= stick_velocity_m_per_s =>
+        {
             // Friction force F that makes q1'' = 0:  e1^T M^-1 (rhs - F e1) = 0.
             let free = chol.solve(&rhs);
             let unit = chol.solve(&Vector4::new(1.0, 0.0, 0.0, 0.0));

@@ -3,7 +3,7 @@
 //! plug-in point for contact laws.
 //!
 //! # Sign convention
-//! A [`ContactForce`] is the force the **ground exerts on the foot**, in the
+//! A [`PointForce`] is the force the **ground exerts on the foot**, in the
 //! world frame (x forward, z up): a supporting ground gives
 //! `vertical_n > 0`. Its generalized force is
 //! `Q_ext = J_h^T F_h + J_t^T F_t` (5.1)-(5.2), which enters the equations of
@@ -29,36 +29,12 @@ use nalgebra::{Vector2, Vector4};
 use crate::DynamicsError;
 use crate::kinematics::{FootJacobians, FootKinematics};
 
-/// Force of the ground on one contact point (N), world frame.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct ContactForce {
-    /// Horizontal component (N), + forward.
-    pub horizontal_n: f64,
-    /// Vertical component (N), + up (the ground pushing the foot up).
-    pub vertical_n: f64,
-}
+pub use leg_geometry::{FootForces, GroundContact, PointForce};
 
-impl ContactForce {
-    /// As a column `(F_horiz, F_vert)` of thesis (5.1)-(5.2).
-    pub fn to_vector(self) -> Vector2<f64> {
-        Vector2::new(self.horizontal_n, self.vertical_n)
-    }
-}
-
-/// Ground forces on heel and toe.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct FootForces {
-    /// Force on the heel (N).
-    pub heel: ContactForce,
-    /// Force on the toe / ball of foot (N).
-    pub toe: ContactForce,
-}
-
-impl FootForces {
-    /// Total vertical ground reaction force (N).
-    pub fn vertical_total_n(&self) -> f64 {
-        self.heel.vertical_n + self.toe.vertical_n
-    }
+/// A [`PointForce`] as a column `(F_horiz, F_vert)` of thesis (5.1)-(5.2).
+#[inline]
+pub fn force_vector(force: PointForce) -> Vector2<f64> {
+    Vector2::new(force.horizontal_n, force.vertical_n)
 }
 
 /// Generalized contact force `Q_ext = J_h^T F_h + J_t^T F_t`, thesis
@@ -66,7 +42,8 @@ impl FootForces {
 /// and toe (N, N m, N m, N m).
 #[inline]
 pub fn generalized_contact_force(jac: &FootJacobians, forces: &FootForces) -> Vector4<f64> {
-    jac.heel.transpose() * forces.heel.to_vector() + jac.toe.transpose() * forces.toe.to_vector()
+    jac.heel.transpose() * force_vector(forces.heel)
+        + jac.toe.transpose() * force_vector(forces.toe)
 }
 
 /// The thesis' `T_e` of (5.3), on the left-hand side: `T_e = -Q_ext`.
@@ -78,54 +55,10 @@ pub fn external_torque_te(jac: &FootJacobians, forces: &FootForces) -> Vector4<f
 /// equal to `Q_ext . q'`.
 #[inline]
 pub fn contact_power_w(foot: &FootKinematics, forces: &FootForces) -> f64 {
-    forces.heel.horizontal_n * foot.heel.vx_m_s
-        + forces.heel.vertical_n * foot.heel.vz_m_s
-        + forces.toe.horizontal_n * foot.toe.vx_m_s
-        + forces.toe.vertical_n * foot.toe.vz_m_s
-}
-
-/// A ground contact law: heel/toe kinematics in, ground forces out, with
-/// optional internal continuous states.
-pub trait GroundContact {
-    /// Number of internal continuous states (0 for a memoryless law).
-    fn state_dim(&self) -> usize {
-        0
-    }
-
-    /// Initial internal states for the initial foot kinematics (default:
-    /// zeros).
-    fn initial_state(&self, foot: &FootKinematics, state: &mut [f64]) {
-        let _ = foot;
-        state.fill(0.0);
-    }
-
-    /// Ground forces at time `t` (s); writes the internal state derivatives
-    /// into `state_dot` (both slices of length [`GroundContact::state_dim`]).
-    fn forces(
-        &self,
-        t: f64,
-        foot: &FootKinematics,
-        state: &[f64],
-        state_dot: &mut [f64],
-    ) -> FootForces;
-}
-
-impl<T: GroundContact + ?Sized> GroundContact for &T {
-    fn state_dim(&self) -> usize {
-        (**self).state_dim()
-    }
-    fn initial_state(&self, foot: &FootKinematics, state: &mut [f64]) {
-        (**self).initial_state(foot, state);
-    }
-    fn forces(
-        &self,
-        t: f64,
-        foot: &FootKinematics,
-        state: &[f64],
-        state_dot: &mut [f64],
-    ) -> FootForces {
-        (**self).forces(t, foot, state, state_dot)
-    }
+    forces.heel.horizontal_n * foot.heel.vx_m_per_s
+        + forces.heel.vertical_n * foot.heel.vz_m_per_s
+        + forces.toe.horizontal_n * foot.toe.vx_m_per_s
+        + forces.toe.vertical_n * foot.toe.vz_m_per_s
 }
 
 /// No ground at all (the robot in the air).
@@ -162,15 +95,15 @@ pub struct PenaltyGround {
     /// Height of the floor surface (m), same datum as `q1`.
     pub ground_height_m: f64,
     /// Normal stiffness `k` (N/m), > 0.
-    pub stiffness_n_m: f64,
+    pub stiffness_n_per_m: f64,
     /// Normal damping `c` per metre of penetration (N s/m²), >= 0.
-    pub damping_n_s_m2: f64,
+    pub damping_n_s_per_m2: f64,
     /// Tangential viscous grip `c_t` (N s/m), >= 0.
-    pub tangential_damping_n_s_m: f64,
+    pub tangential_damping_n_s_per_m: f64,
     /// Coulomb limit `mu` of the tangential force, >= 0.
     pub friction_coefficient: f64,
     /// Belt velocity (m/s), + forward; a treadmill walking forward has it < 0.
-    pub belt_velocity_m_s: f64,
+    pub belt_velocity_m_per_s: f64,
 }
 
 impl PenaltyGround {
@@ -182,11 +115,11 @@ impl PenaltyGround {
     pub fn stiff_floor(ground_height_m: f64) -> Self {
         Self {
             ground_height_m,
-            stiffness_n_m: 50_000.0,
-            damping_n_s_m2: 3.0e5,
-            tangential_damping_n_s_m: 2_000.0,
+            stiffness_n_per_m: 50_000.0,
+            damping_n_s_per_m2: 3.0e5,
+            tangential_damping_n_s_per_m: 2_000.0,
             friction_coefficient: 0.8,
-            belt_velocity_m_s: 0.0,
+            belt_velocity_m_per_s: 0.0,
         }
     }
 
@@ -197,16 +130,16 @@ impl PenaltyGround {
     pub fn validate(&self) -> Result<(), DynamicsError> {
         let checks = [
             ("ground_height_m", self.ground_height_m, true),
-            ("stiffness_n_m", self.stiffness_n_m, false),
-            ("damping_n_s_m2", self.damping_n_s_m2, true),
-            ("tangential_damping_n_s_m", self.tangential_damping_n_s_m, true),
+            ("stiffness_n_per_m", self.stiffness_n_per_m, false),
+            ("damping_n_s_per_m2", self.damping_n_s_per_m2, true),
+            ("tangential_damping_n_s_per_m", self.tangential_damping_n_s_per_m, true),
             ("friction_coefficient", self.friction_coefficient, true),
-            ("belt_velocity_m_s", self.belt_velocity_m_s, true),
+            ("belt_velocity_m_per_s", self.belt_velocity_m_per_s, true),
         ];
         for (parameter, value, zero_ok) in checks {
             let ok = value.is_finite()
                 && (parameter == "ground_height_m"
-                    || parameter == "belt_velocity_m_s"
+                    || parameter == "belt_velocity_m_per_s"
                     || value > 0.0
                     || (zero_ok && value >= 0.0));
             if !ok {
@@ -220,24 +153,24 @@ impl PenaltyGround {
         Ok(())
     }
 
-    fn point(&self, z: f64, vx: f64, vz: f64) -> ContactForce {
+    fn point(&self, z: f64, vx: f64, vz: f64) -> PointForce {
         let d = self.ground_height_m - z;
         if d <= 0.0 {
-            return ContactForce::default();
+            return PointForce::default();
         }
-        let vertical = (d * (self.stiffness_n_m - self.damping_n_s_m2 * vz)).max(0.0);
+        let vertical = (d * (self.stiffness_n_per_m - self.damping_n_s_per_m2 * vz)).max(0.0);
         let limit = self.friction_coefficient * vertical;
-        let horizontal =
-            -(self.tangential_damping_n_s_m * (vx - self.belt_velocity_m_s)).clamp(-limit, limit);
-        ContactForce { horizontal_n: horizontal, vertical_n: vertical }
+        let horizontal = -(self.tangential_damping_n_s_per_m * (vx - self.belt_velocity_m_per_s))
+            .clamp(-limit, limit);
+        PointForce { horizontal_n: horizontal, vertical_n: vertical }
     }
 }
 
 impl GroundContact for PenaltyGround {
     fn forces(&self, _: f64, foot: &FootKinematics, _: &[f64], _: &mut [f64]) -> FootForces {
         FootForces {
-            heel: self.point(foot.heel.z_m, foot.heel.vx_m_s, foot.heel.vz_m_s),
-            toe: self.point(foot.toe.z_m, foot.toe.vx_m_s, foot.toe.vz_m_s),
+            heel: self.point(foot.heel.z_m, foot.heel.vx_m_per_s, foot.heel.vz_m_per_s),
+            toe: self.point(foot.toe.z_m, foot.toe.vx_m_per_s, foot.toe.vz_m_per_s),
         }
     }
 }
@@ -261,7 +194,7 @@ mod tests {
         let q = Vector4::new(1.0, -half_pi + 0.1, -0.2, half_pi + 0.1);
         let jac = foot_jacobians(&p, &q);
         let forces = FootForces {
-            toe: ContactForce { horizontal_n: 0.0, vertical_n: 100.0 },
+            toe: PointForce { horizontal_n: 0.0, vertical_n: 100.0 },
             ..FootForces::default()
         };
         let q_ext = generalized_contact_force(&jac, &forces);
@@ -282,8 +215,8 @@ mod tests {
         let qd = Vector4::new(0.2, 1.1, -3.0, 2.0);
         let foot = foot_kinematics(&p, &q, &qd);
         let forces = FootForces {
-            heel: ContactForce { horizontal_n: 12.0, vertical_n: 300.0 },
-            toe: ContactForce { horizontal_n: -40.0, vertical_n: 150.0 },
+            heel: PointForce { horizontal_n: 12.0, vertical_n: 300.0 },
+            toe: PointForce { horizontal_n: -40.0, vertical_n: 150.0 },
         };
         let q_ext = generalized_contact_force(&foot_jacobians(&p, &q), &forces);
         approx::assert_relative_eq!(
@@ -306,10 +239,10 @@ mod tests {
         // Leaving the ground fast: the damper does not pull.
         let leaving = g.point(-0.001, 0.0, 0.2);
         approx::assert_relative_eq!(leaving.vertical_n, 0.0);
-        let bad = PenaltyGround { stiffness_n_m: 0.0, ..g };
+        let bad = PenaltyGround { stiffness_n_per_m: 0.0, ..g };
         assert!(matches!(
             bad.validate(),
-            Err(DynamicsError::InvalidParameter { parameter: "stiffness_n_m", .. })
+            Err(DynamicsError::InvalidParameter { parameter: "stiffness_n_per_m", .. })
         ));
     }
 }

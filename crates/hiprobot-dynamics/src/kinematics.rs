@@ -84,27 +84,7 @@ impl LegTrig {
     }
 }
 
-/// Position and velocity of one point in the world frame (x forward, z up).
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct PointKinematics {
-    /// Horizontal position (m), relative to the hip's x.
-    pub x_m: f64,
-    /// Vertical position (m), same datum as `q1`.
-    pub z_m: f64,
-    /// Horizontal velocity (m/s).
-    pub vx_m_s: f64,
-    /// Vertical velocity (m/s).
-    pub vz_m_s: f64,
-}
-
-/// Heel and toe positions and velocities: what a ground contact law needs.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct FootKinematics {
-    /// The heel point.
-    pub heel: PointKinematics,
-    /// The toe (ball of foot) point.
-    pub toe: PointKinematics,
-}
+pub use leg_geometry::{FootKinematics, PointKinematics};
 
 /// Heel and toe linear-velocity Jacobians `J_v,h`, `J_v,t` (Appendix H),
 /// rows (x, z), columns `q1 .. q4`.
@@ -208,8 +188,8 @@ pub fn foot_kinematics_from_trig(
     let toe = ankle + dt;
     (
         FootKinematics {
-            heel: PointKinematics { x_m: heel.x, z_m: heel.y, vx_m_s: vh.x, vz_m_s: vh.y },
-            toe: PointKinematics { x_m: toe.x, z_m: toe.y, vx_m_s: vt.x, vz_m_s: vt.y },
+            heel: PointKinematics { x_m: heel.x, z_m: heel.y, vx_m_per_s: vh.x, vz_m_per_s: vh.y },
+            toe: PointKinematics { x_m: toe.x, z_m: toe.y, vx_m_per_s: vt.x, vz_m_per_s: vt.y },
         },
         jac,
     )
@@ -383,10 +363,10 @@ mod tests {
         // Differentiate the heel path q(t) = q + t qd numerically.
         let h = 1e-6;
         let d = (heel_position(&p, &(q + qd * h)) - heel_position(&p, &(q - qd * h))) / (2.0 * h);
-        approx::assert_relative_eq!(fk.heel.vx_m_s, d.x, epsilon = 1e-8);
-        approx::assert_relative_eq!(fk.heel.vz_m_s, d.y, epsilon = 1e-8);
+        approx::assert_relative_eq!(fk.heel.vx_m_per_s, d.x, epsilon = 1e-8);
+        approx::assert_relative_eq!(fk.heel.vz_m_per_s, d.y, epsilon = 1e-8);
         let d = (toe_position(&p, &(q + qd * h)) - toe_position(&p, &(q - qd * h))) / (2.0 * h);
-        approx::assert_relative_eq!(fk.toe.vx_m_s, d.x, epsilon = 1e-8);
-        approx::assert_relative_eq!(fk.toe.vz_m_s, d.y, epsilon = 1e-8);
+        approx::assert_relative_eq!(fk.toe.vx_m_per_s, d.x, epsilon = 1e-8);
+        approx::assert_relative_eq!(fk.toe.vz_m_per_s, d.y, epsilon = 1e-8);
     }
 }

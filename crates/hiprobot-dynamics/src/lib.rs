@@ -61,7 +61,7 @@ pub use params::{FootGeometry, HipRobotParams, LinkLengths, Theta};
 
 /// What a typical simulation program uses.
 pub mod prelude {
-    pub use crate::ground::{ContactForce, FootForces, GroundContact};
+    pub use crate::ground::{FootForces, GroundContact, PointForce};
     pub use crate::simulate::{ControlInput, ControlLaw, Simulation, SimulationConfig};
     pub use crate::{DynamicsError, FootGeometry, HipRobotParams, LinkLengths, RobotModel};
     pub use crate::{SlideFriction, Theta};

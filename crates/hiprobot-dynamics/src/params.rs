@@ -18,12 +18,13 @@
 //! # From a subject's dimensions
 //! `gait-data` measures the subject (thesis (2.1)-(2.6)) and maps the foot to
 //! the robot frame with the same conventions as here (x forward, z up, signed
-//! `ah`); this crate does not depend on it, so the caller copies the fields:
+//! `ah`), as the shared [`leg_geometry::FootGeometry`]; this crate does not
+//! depend on `gait-data`, so the caller passes the lengths across:
 //!
 //! ```
 //! use gait_data::foot::RobotLeg;
 //! use gait_data::subject::SubjectDimensions;
-//! use hiprobot_dynamics::{FootGeometry, HipRobotParams, LinkLengths};
+//! use hiprobot_dynamics::{HipRobotParams, LinkLengths};
 //! let dims = SubjectDimensions {
 //!     thigh_length_m: 0.41, shank_length_m: 0.44, foot_length_m: 0.18,
 //!     ankle_to_toe_m: 0.14, ankle_to_heel_m: 0.054, ankle_height_m: 0.036,
@@ -31,15 +32,13 @@
 //! let leg = RobotLeg::from_dimensions(&dims)?;
 //! let params = HipRobotParams::table_x(
 //!     LinkLengths { thigh_m: leg.thigh_length_m, shank_m: leg.shank_length_m, foot_m: dims.foot_length_m },
-//!     FootGeometry {
-//!         heel_distance_m: leg.foot.heel_distance_m,
-//!         toe_distance_m: leg.foot.toe_distance_m,
-//!         sole_height_m: leg.foot.sole_height_m, // -0.036 m: sole below the ankle
-//!     },
+//!     leg.foot, // sole_height_m = -0.036 m: sole below the ankle
 //! )?;
 //! assert!(params.foot.sole_height_m < 0.0);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+
+pub use leg_geometry::FootGeometry;
 
 use crate::DynamicsError;
 
@@ -61,59 +60,22 @@ pub struct LinkLengths {
     pub foot_m: f64,
 }
 
-/// The triangular foot of thesis §2.2.5 (Figure 8): the ankle joint and two
-/// contact points, heel and toe.
+/// Checks a [`FootGeometry`]: `aH > 0`, `aT > 0`, `|ah| <= min(aH, aT)`, all finite.
 ///
-/// In the foot frame (origin at the ankle, x along the foot link, absolute
-/// angle `q2 + q3 + q4`) the heel is at `(-sqrt(aH^2 - ah^2), ah)` and the toe
-/// at `(sqrt(aT^2 - ah^2), ah)`, which is (2.19)-(2.22) rewritten without the
-/// `acos` (`aH cos(pi/2 + acos(ah/aH)) = -sqrt(aH^2 - ah^2)`,
-/// `aH sin(pi/2 + acos(ah/aH)) = ah`, and likewise for the toe).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct FootGeometry {
-    /// Ankle-to-heel distance `aH` (m), > 0.
-    pub heel_distance_m: f64,
-    /// Ankle-to-toe distance `aT` (m), > 0.
-    pub toe_distance_m: f64,
-    /// Signed height `ah` of the sole line in the foot frame (m). With the
-    /// thesis' Subject AB01 convention it is negative: for a level foot
-    /// (`q2 + q3 + q4 = 0`) heel and toe lie `|ah|` below the ankle. The
-    /// positive case flips the foot (thesis §2.2.2: "the positive case
-    /// reverses the vertical orientation of the foot"), and a level sole then
-    /// needs `q2 + q3 + q4 = pi`. `|ah|` must not exceed `aH` or `aT`.
-    pub sole_height_m: f64,
-}
-
-impl FootGeometry {
-    /// Checks `aH > 0`, `aT > 0`, `|ah| <= min(aH, aT)`, all finite.
-    ///
-    /// # Errors
-    /// [`DynamicsError::InvalidParameter`] naming the offending field.
-    pub fn validate(&self) -> Result<(), DynamicsError> {
-        positive("heel_distance_m", self.heel_distance_m)?;
-        positive("toe_distance_m", self.toe_distance_m)?;
-        finite("sole_height_m", self.sole_height_m)?;
-        if self.sole_height_m.abs() > self.heel_distance_m.min(self.toe_distance_m) {
-            return Err(DynamicsError::InvalidParameter {
-                parameter: "sole_height_m",
-                value: self.sole_height_m,
-                reason: "|ah| exceeds the heel or toe distance (acos in (2.19)-(2.22) undefined)",
-            });
-        }
-        Ok(())
+/// # Errors
+/// [`DynamicsError::InvalidParameter`] naming the offending field.
+pub fn validate_foot(foot: &FootGeometry) -> Result<(), DynamicsError> {
+    positive("heel_distance_m", foot.heel_distance_m)?;
+    positive("toe_distance_m", foot.toe_distance_m)?;
+    finite("sole_height_m", foot.sole_height_m)?;
+    if foot.sole_height_m.abs() > foot.heel_distance_m.min(foot.toe_distance_m) {
+        return Err(DynamicsError::InvalidParameter {
+            parameter: "sole_height_m",
+            value: foot.sole_height_m,
+            reason: "|ah| exceeds the heel or toe distance (acos in (2.19)-(2.22) undefined)",
+        });
     }
-
-    /// Heel coordinates in the foot frame `(x, z)` (m).
-    pub fn heel_in_foot_frame(&self) -> [f64; 2] {
-        let ah = self.sole_height_m;
-        [-(self.heel_distance_m * self.heel_distance_m - ah * ah).max(0.0).sqrt(), ah]
-    }
-
-    /// Toe coordinates in the foot frame `(x, z)` (m).
-    pub fn toe_in_foot_frame(&self) -> [f64; 2] {
-        let ah = self.sole_height_m;
-        [(self.toe_distance_m * self.toe_distance_m - ah * ah).max(0.0).sqrt(), ah]
-    }
+    Ok(())
 }
 
 /// All physical parameters of the combined hip robot and prosthesis model
@@ -250,7 +212,7 @@ impl HipRobotParams {
         non_negative("slide_friction_n", self.slide_friction_n)?;
         non_negative("hip_damping_n_m_s", self.hip_damping_n_m_s)?;
         finite("gravity_z_m_s2", self.gravity_z_m_s2)?;
-        self.foot.validate()
+        validate_foot(&self.foot)
     }
 
     /// The parameter vector Theta of thesis Appendix I.
@@ -403,7 +365,7 @@ mod tests {
         ));
         let foot = FootGeometry { sole_height_m: -0.1, ..foot };
         assert!(matches!(
-            foot.validate(),
+            validate_foot(&foot),
             Err(DynamicsError::InvalidParameter { parameter: "sole_height_m", .. })
         ));
     }

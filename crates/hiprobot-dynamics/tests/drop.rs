@@ -50,7 +50,7 @@ fn passive_leg_dropped_on_a_spring_floor_comes_to_rest_above_it() {
     let speed = last.qd.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
     assert!(speed < 1e-3, "still moving: q' = {:?}", last.qd);
     let weight = model_weight(&params);
-    let support = last.forces.vertical_total_n();
+    let support = last.forces.total_vertical_n();
     assert!((support - weight).abs() < 0.01 * weight, "floor carries {support} N of {weight} N");
     assert!(last.heel_contact && last.toe_contact);
     for (name, z) in [("heel", last.foot.heel.z_m), ("toe", last.foot.toe.z_m)] {
@@ -62,7 +62,7 @@ fn passive_leg_dropped_on_a_spring_floor_comes_to_rest_above_it() {
     // It did fall: the slide went down by roughly the 3 cm gap.
     assert!(last.q[0] < q0[0] - 0.02, "q1 = {}", last.q[0]);
     // The landing was not gentle: a peak force above the weight.
-    let peak = rec.samples.iter().map(|s| s.forces.vertical_total_n()).fold(0.0, f64::max);
+    let peak = rec.samples.iter().map(|s| s.forces.total_vertical_n()).fold(0.0, f64::max);
     assert!(peak > 1.2 * weight, "peak {peak} N");
 }
 

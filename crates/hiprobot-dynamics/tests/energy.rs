@@ -104,7 +104,7 @@ fn energy_balance_closes_with_friction_damping_contact_and_control() {
     // A PD controller holding a flexed posture while the leg is dropped on a
     // spring floor: every energy path is active.
     for friction in
-        [SlideFriction::Karnopp { stick_velocity_m_s: 1e-3 }, SlideFriction::smoothed_default()]
+        [SlideFriction::Karnopp { stick_velocity_m_per_s: 1e-3 }, SlideFriction::smoothed_default()]
     {
         let params = HipRobotParams::table_x_example();
         let m = model(params, friction);

@@ -26,6 +26,7 @@ pub use controllers;
 pub use evo_opt;
 pub use gait_data;
 pub use hiprobot_dynamics;
+pub use leg_geometry;
 pub use nalgebra;
 pub use ode;
 pub use studies;

@@ -118,8 +118,8 @@ pub fn robot_reference(trial: &Trial2d, side: &str) -> Result<RobotReference, Pi
         let f = hiprobot_dynamics::kinematics::foot_kinematics(&out.params, &q, &qd);
         out.heel_z_m.push(f.heel.z_m);
         out.toe_z_m.push(f.toe.z_m);
-        out.heel_vx_m_per_s.push(f.heel.vx_m_s);
-        out.toe_vx_m_per_s.push(f.toe.vx_m_s);
+        out.heel_vx_m_per_s.push(f.heel.vx_m_per_s);
+        out.toe_vx_m_per_s.push(f.toe.vx_m_per_s);
     }
     Ok(out)
 }

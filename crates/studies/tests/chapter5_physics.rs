@@ -294,6 +294,20 @@ fn optimized_controllers_keep_to_the_drive_limits_and_switch_bumplessly() {
                 "seed {seed}: switch at {} s: {jump:?}",
                 r.t_s
             );
+            // The slide and hip gains do not switch: their commands jump
+            // only through the coupled model terms (the hip row of
+            // M(q) q_r'' when the knee and ankle Lambda change), so the
+            // bound is their drive's peak: a switch never moves a
+            // motion-controlled drive's command across more than half of
+            // its saturated range.
+            for (j, (jump, drive)) in jump.iter().zip(&limits.joints).take(2).enumerate() {
+                assert!(
+                    *jump <= drive.peak_torque,
+                    "seed {seed}: switch at {} s moves joint {j} by {jump} (peak {})",
+                    r.t_s,
+                    drive.peak_torque
+                );
+            }
         }
         let e = run.knee_energy.as_ref().unwrap();
         assert!(e.stride.residual_j.abs() < 1e-6, "seed {seed}: {:?}", e.stride);

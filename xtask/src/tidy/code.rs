@@ -1,7 +1,7 @@
 //! Tidy checks on the code's shape, run as tests (`cargo test -p xtask`):
 //!
-//! - no Rust file over [`MAX_FILE_LINES`] lines;
-//! - no function over [`MAX_FUNCTION_LINES`] lines outside [`LONG_FUNCTIONS`];
+//! - no Rust file over `MAX_FILE_LINES` lines;
+//! - no function over `MAX_FUNCTION_LINES` lines outside `LONG_FUNCTIONS`;
 //! - no type name defined public in two crates (a concept lives once);
 //! - the facade `regen-leg` holds re-exports only;
 //! - every library warns on `print_stdout`, and `clippy.toml` disallows the
@@ -52,10 +52,6 @@ mod tests {
         ("crates/studies/src/chapter5.rs", "stride_from_trial", "to be split by job"),
         ("crates/studies/src/chapter5_front/study.rs", "run_on_stride", "to be split by job"),
     ];
-
-    /// Public type names still defined in two crates, each to become one
-    /// type of a shared geometry layer.
-    const SHARED_NAMES_TO_MERGE: &[&str] = &["FootGeometry", "PointKinematics"];
 
     fn root() -> PathBuf {
         crate::project_root()
@@ -264,7 +260,7 @@ mod tests {
         }
         let twice: Vec<String> = owners
             .into_iter()
-            .filter(|(n, c)| c.len() > 1 && !SHARED_NAMES_TO_MERGE.contains(&n.as_str()))
+            .filter(|(_, c)| c.len() > 1)
             .map(|(n, c)| format!("{n}: {}", c.join(", ")))
             .collect();
         assert!(twice.is_empty(), "public types defined in more than one crate: {twice:#?}");

@@ -9,10 +9,7 @@ use hiprobot_dynamics::{HipRobotParams, SlideFriction};
 use super::*;
 use crate::robust::RobustTerm;
 use crate::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
-use contact::model::NovelModel;
 use hiprobot_dynamics::RobotModel;
-use hiprobot_dynamics::ground::GroundContact;
-use hiprobot_dynamics::kinematics::FootKinematics;
 use nalgebra::{DMatrix, Vector4};
 
 use crate::fsm::{GaitState, TransitionTable};
@@ -195,50 +192,4 @@ fn perturbed_masses_stay_close_with_the_robust_term() {
             "scale {scale}: with {with:?} without {without:?}"
         );
     }
-}
-
-#[test]
-fn heel_offset_is_a_constant_shift_of_the_heel_height_only() {
-    // The leveled contact at heel height z must give exactly the forces
-    // and filter derivatives of the plain contact at z - offset, with the
-    // toe untouched; a non-finite offset is a typed error.
-    use contact::filter::DerivativeFilter;
-    use contact::model::{BeltFriction, NovelParams};
-    let params = NovelParams { threshold_m: 0.05, ..NovelParams::table_ix_ab01_003() };
-    let model =
-        NovelModel::new(params, BeltFriction::thesis(-1.0).unwrap(), DerivativeFilter::thesis())
-            .unwrap();
-    let plain = TreadmillContact::new(model);
-    let offset = 0.0324;
-    let leveled = plain.with_heel_offset(offset).unwrap();
-    assert!((leveled.heel_offset_m() - offset).abs() < 1e-15);
-    let point = |z: f64, vz: f64, vx: f64| hiprobot_dynamics::kinematics::PointKinematics {
-        x_m: 0.1,
-        z_m: z,
-        vx_m_s: vx,
-        vz_m_s: vz,
-    };
-    let state = [0.03, -0.02];
-    for (zh, zt) in [(0.07, 0.045), (0.081, 0.06), (0.06, 0.049)] {
-        let foot = FootKinematics { heel: point(zh, -0.2, -0.9), toe: point(zt, 0.1, -0.95) };
-        let shifted = FootKinematics { heel: point(zh - offset, -0.2, -0.9), ..foot };
-        let (mut d1, mut d2) = ([0.0; 2], [0.0; 2]);
-        let a = leveled.forces(0.0, &foot, &state, &mut d1);
-        let b = plain.forces(0.0, &shifted, &state, &mut d2);
-        assert_eq!(a.heel, b.heel, "heel at {zh}");
-        assert_eq!(a.toe, b.toe, "toe at {zt}");
-        // Same arithmetic on the same numbers: equal to rounding (1e-12 m/s²).
-        assert!(d1.iter().zip(&d2).all(|(a, b)| (a - b).abs() < 1e-12), "{d1:?} vs {d2:?}");
-    }
-    // The offset must matter: at zh = 0.07 the plain heel is above the
-    // 0.05 m threshold (no force), the leveled one (0.0376 m) 12 mm below
-    // it: 6752 N/m * 0.0124 m = 84 N.
-    let foot = FootKinematics { heel: point(0.07, 0.0, 0.0), toe: point(0.1, 0.0, 0.0) };
-    let mut d = [0.0; 2];
-    assert!(plain.forces(0.0, &foot, &[0.0; 2], &mut d).heel.vertical_n.abs() < 1e-12);
-    assert!(leveled.forces(0.0, &foot, &[0.0; 2], &mut d).heel.vertical_n > 50.0);
-    assert!(matches!(
-        plain.with_heel_offset(f64::NAN),
-        Err(crate::ControlError::InvalidParameter { .. })
-    ));
 }

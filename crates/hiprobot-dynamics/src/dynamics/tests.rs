@@ -212,7 +212,7 @@ fn regressor_identity_at_random_arguments() {
     for friction in [
         SlideFriction::Sign,
         SlideFriction::smoothed_default(),
-        SlideFriction::Karnopp { stick_velocity_m_s: 1e-3 },
+        SlideFriction::Karnopp { stick_velocity_m_per_s: 1e-3 },
     ] {
         let m = match RobotModel::new(HipRobotParams::table_x_example(), friction) {
             Ok(m) => m,
@@ -256,7 +256,7 @@ fn released_at_rest_falls_with_g_and_no_joint_acceleration() {
 fn forward_and_inverse_dynamics_round_trip() {
     let mut rng = SplitMix(77);
     for friction in
-        [SlideFriction::smoothed_default(), SlideFriction::Karnopp { stick_velocity_m_s: 1e-3 }]
+        [SlideFriction::smoothed_default(), SlideFriction::Karnopp { stick_velocity_m_per_s: 1e-3 }]
     {
         let m = match RobotModel::new(HipRobotParams::table_x_example(), friction) {
             Ok(m) => m,
@@ -286,7 +286,7 @@ fn karnopp_sticks_under_small_load_and_slips_under_large() {
     // nalgebra's general inverse (an independent computation).
     let m = match RobotModel::new(
         HipRobotParams::table_x_example().conservative(false),
-        SlideFriction::Karnopp { stick_velocity_m_s: 1e-3 },
+        SlideFriction::Karnopp { stick_velocity_m_per_s: 1e-3 },
     ) {
         Ok(m) => m,
         Err(e) => panic!("{e}"),
@@ -318,15 +318,15 @@ fn karnopp_sticks_under_small_load_and_slips_under_large() {
 #[test]
 fn friction_validation() {
     assert!(matches!(
-        SlideFriction::Tanh { velocity_scale_m_s: 0.0 }.validate(),
-        Err(DynamicsError::InvalidParameter { parameter: "velocity_scale_m_s", .. })
+        SlideFriction::Tanh { velocity_scale_m_per_s: 0.0 }.validate(),
+        Err(DynamicsError::InvalidParameter { parameter: "velocity_scale_m_per_s", .. })
     ));
     assert!(matches!(
         RobotModel::new(
             HipRobotParams::table_x_example(),
-            SlideFriction::Karnopp { stick_velocity_m_s: f64::NAN }
+            SlideFriction::Karnopp { stick_velocity_m_per_s: f64::NAN }
         ),
-        Err(DynamicsError::InvalidParameter { parameter: "stick_velocity_m_s", .. })
+        Err(DynamicsError::InvalidParameter { parameter: "stick_velocity_m_per_s", .. })
     ));
     approx::assert_relative_eq!(sign(0.0), 0.0);
     approx::assert_relative_eq!(sign(-2.0), -1.0);

@@ -121,7 +121,7 @@ pub(super) fn fit_stride(
     let initial_polished_params = initial_problem.decode(&initial.polished.values)?;
     let series = |p: NovelParams| -> Result<FitSeries, StudyError> {
         let sim = prepared.simulate(&NovelModel::new(p, friction, filter)?);
-        let pick = |f: &dyn Fn(&contact::model::ContactForces) -> f64| {
+        let pick = |f: &dyn Fn(&contact::model::FootForces) -> f64| {
             sim.forces[window_range.clone()].iter().map(f).collect::<Vec<f64>>()
         };
         Ok(FitSeries {
