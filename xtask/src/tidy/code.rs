@@ -43,7 +43,6 @@ mod tests {
             "an example read top to bottom, one printed block per loop variant",
         ),
         ("crates/controllers/src/stride/setup.rs", "simulate_with", "to be split by job"),
-        ("crates/gait-data/src/c3d/overground.rs", "read_leg", "to be split by job"),
         ("crates/studies/src/chapter2.rs", "run_selection", "to be split by job"),
         ("crates/studies/src/chapter3.rs", "run_on_stride", "to be split by job"),
         ("crates/studies/src/chapter3_front.rs", "run", "to be split by job"),

@@ -370,107 +370,10 @@ pub fn read_leg(
     let stances: Vec<PlateStance> =
         all_stances.iter().filter(|s| s.side == side).copied().collect();
 
-    let file_events = c3d_events(trial, side);
-    let has_file_events =
-        !file_events.heel_strikes().is_empty() && !file_events.toe_offs().is_empty();
-    let phase_source = match opts.phases {
-        PhaseSource::Auto if has_file_events => PhaseSource::C3dEvents,
-        PhaseSource::Auto => PhaseSource::Kinematics,
-        p => p,
-    };
-    let source_events = match phase_source {
-        PhaseSource::C3dEvents => {
-            if !has_file_events {
-                return Err(GaitDataError::NoGaitEvents {
-                    path: trial.source.clone(),
-                    reason: format!(
-                        "the EVENT group has no foot strike and foot off for the {} side",
-                        side.name()
-                    ),
-                });
-            }
-            file_events
-        }
-        _ => kinematic_events(
-            trial,
-            &plane,
-            &leg.tracks[Role::Heel as usize],
-            &leg.tracks[Role::Toe as usize],
-        )?,
-    };
-
-    // Phases from the source, then plate stances over them.
+    let (phase_source, source_events) = phase_source_events(trial, &plane, &leg, side, opts)?;
     let n = trial.len();
-    let mut phase = vec![Phase::Unknown; n];
-    let ev = &source_events.events;
-    let mut replaced = vec![false; ev.len()];
-    for k in 0..ev.len().saturating_sub(1) {
-        let (a, b) = (ev[k], ev[k + 1]);
-        let fill = match (a.kind, b.kind) {
-            (GaitEventKind::ToeOff, GaitEventKind::HeelStrike) => Phase::Swing,
-            (GaitEventKind::HeelStrike, GaitEventKind::ToeOff) => Phase::Stance,
-            _ => continue,
-        };
-        let overlaps_plate = fill == Phase::Stance
-            && stances
-                .iter()
-                .any(|s| s.heel_strike.time_s < b.time_s && s.toe_off.time_s > a.time_s);
-        let fill = if overlaps_plate {
-            replaced[k] = true;
-            replaced[k + 1] = true;
-            Phase::Swing
-        } else {
-            fill
-        };
-        for ph in &mut phase[a.index.min(n)..b.index.min(n)] {
-            *ph = fill;
-        }
-    }
-    for s in &stances {
-        for ph in &mut phase[s.frames()] {
-            *ph = if s.clean { Phase::OnPlate(s.plate) } else { Phase::Unknown };
-        }
-    }
-    // Source events of a contact that a plate timed are dropped: those of a
-    // replaced stance, and any within 0.1 s of a plate stance of this foot (a
-    // stance whose partner event lies outside the record). 0.1 s is far
-    // shorter than a swing, so no event of another contact is lost.
-    let near_plate = |e: &GaitEvent| {
-        stances
-            .iter()
-            .any(|s| e.time_s > s.heel_strike.time_s - 0.1 && e.time_s < s.toe_off.time_s + 0.1)
-    };
-    let mut events: Vec<GaitEvent> =
-        ev.iter().zip(&replaced).filter(|(e, r)| !**r && !near_plate(e)).map(|(e, _)| *e).collect();
-    for s in &stances {
-        events.push(s.heel_strike);
-        events.push(s.toe_off);
-    }
-    events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
-    let events = GaitEvents { events };
-
-    let mut fx = vec![f64::NAN; n];
-    let mut fy = vec![f64::NAN; n];
-    let mut mz = vec![f64::NAN; n];
-    let mut known = vec![false; n];
-    let mut per_plate = Vec::new();
-    for p in 0..trial.plates.len() {
-        per_plate.push(trial.frame_mean_2d(&plane, |q| q == p));
-    }
-    for i in 0..n {
-        match phase[i] {
-            Phase::Swing => {
-                (fx[i], fy[i], mz[i]) = (0.0, 0.0, 0.0);
-                known[i] = true;
-            }
-            Phase::OnPlate(p) => {
-                let (a, b, c) = &per_plate[p];
-                (fx[i], fy[i], mz[i]) = (a[i], b[i], c[i]);
-                known[i] = true;
-            }
-            Phase::Stance | Phase::Unknown => {}
-        }
-    }
+    let (phase, events) = phases_and_events(n, &source_events, &stances);
+    let FootGrf { fx, fy, mz, known } = foot_grf(trial, &plane, &phase);
 
     let known_toe_off_strides = strides(&events, StrideBoundary::ToeOff)
         .into_iter()
@@ -482,17 +385,7 @@ pub fn read_leg(
         })
         .collect();
 
-    let mut markers = std::collections::BTreeMap::new();
-    for role in Role::ALL {
-        let m = &leg.tracks[role as usize];
-        markers.insert(
-            format!("{}{}", side.letter(), role.csu_name()),
-            Marker2d {
-                x_m: m.xyz_m.iter().map(|p| dot(*p, plane.forward)).collect(),
-                y_m: m.xyz_m.iter().map(|p| dot(*p, plane.up)).collect(),
-            },
-        );
-    }
+    let markers = sagittal_markers(&leg, side, &plane);
     if !(body_mass_kg.is_finite() && body_mass_kg > 0.0) {
         return Err(GaitDataError::InvalidParameter {
             parameter: "body_mass_kg",
@@ -523,4 +416,161 @@ pub fn read_leg(
         plate_stances: stances,
         known_toe_off_strides,
     })
+}
+
+/// The phase source of `opts` ([`PhaseSource::Auto`] resolved: the file's
+/// events when it has foot strikes and foot offs for `side`, the markers
+/// otherwise) and its events for the leg.
+fn phase_source_events(
+    trial: &C3dTrial,
+    plane: &Sagittal,
+    leg: &LegTracks,
+    side: Side,
+    opts: &LegOptions,
+) -> Result<(PhaseSource, GaitEvents)> {
+    let file_events = c3d_events(trial, side);
+    let has_file_events =
+        !file_events.heel_strikes().is_empty() && !file_events.toe_offs().is_empty();
+    let phase_source = match opts.phases {
+        PhaseSource::Auto if has_file_events => PhaseSource::C3dEvents,
+        PhaseSource::Auto => PhaseSource::Kinematics,
+        p => p,
+    };
+    let source_events = match phase_source {
+        PhaseSource::C3dEvents => {
+            if !has_file_events {
+                return Err(GaitDataError::NoGaitEvents {
+                    path: trial.source.clone(),
+                    reason: format!(
+                        "the EVENT group has no foot strike and foot off for the {} side",
+                        side.name()
+                    ),
+                });
+            }
+            file_events
+        }
+        _ => kinematic_events(
+            trial,
+            plane,
+            &leg.tracks[Role::Heel as usize],
+            &leg.tracks[Role::Toe as usize],
+        )?,
+    };
+    Ok((phase_source, source_events))
+}
+
+/// The phase of each of the `n` frames, from the source events then the
+/// plate stances over them, and the foot's events: the plate's for plate
+/// stances, the source's elsewhere.
+fn phases_and_events(
+    n: usize,
+    source_events: &GaitEvents,
+    stances: &[PlateStance],
+) -> (Vec<Phase>, GaitEvents) {
+    // Phases from the source, then plate stances over them.
+    let mut phase = vec![Phase::Unknown; n];
+    let ev = &source_events.events;
+    let mut replaced = vec![false; ev.len()];
+    for k in 0..ev.len().saturating_sub(1) {
+        let (a, b) = (ev[k], ev[k + 1]);
+        let fill = match (a.kind, b.kind) {
+            (GaitEventKind::ToeOff, GaitEventKind::HeelStrike) => Phase::Swing,
+            (GaitEventKind::HeelStrike, GaitEventKind::ToeOff) => Phase::Stance,
+            _ => continue,
+        };
+        let overlaps_plate = fill == Phase::Stance
+            && stances
+                .iter()
+                .any(|s| s.heel_strike.time_s < b.time_s && s.toe_off.time_s > a.time_s);
+        let fill = if overlaps_plate {
+            replaced[k] = true;
+            replaced[k + 1] = true;
+            Phase::Swing
+        } else {
+            fill
+        };
+        for ph in &mut phase[a.index.min(n)..b.index.min(n)] {
+            *ph = fill;
+        }
+    }
+    for s in stances {
+        for ph in &mut phase[s.frames()] {
+            *ph = if s.clean { Phase::OnPlate(s.plate) } else { Phase::Unknown };
+        }
+    }
+    // Source events of a contact that a plate timed are dropped: those of a
+    // replaced stance, and any within 0.1 s of a plate stance of this foot (a
+    // stance whose partner event lies outside the record). 0.1 s is far
+    // shorter than a swing, so no event of another contact is lost.
+    let near_plate = |e: &GaitEvent| {
+        stances
+            .iter()
+            .any(|s| e.time_s > s.heel_strike.time_s - 0.1 && e.time_s < s.toe_off.time_s + 0.1)
+    };
+    let mut events: Vec<GaitEvent> =
+        ev.iter().zip(&replaced).filter(|(e, r)| !**r && !near_plate(e)).map(|(e, _)| *e).collect();
+    for s in stances {
+        events.push(s.heel_strike);
+        events.push(s.toe_off);
+    }
+    events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    (phase, GaitEvents { events })
+}
+
+/// The foot's GRF per frame (NaN where unknown) and where it is known.
+struct FootGrf {
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    mz: Vec<f64>,
+    known: Vec<bool>,
+}
+
+/// The foot's GRF from its phases: zero in swing, the plate's on a clean
+/// plate stance, unknown elsewhere.
+fn foot_grf(trial: &C3dTrial, plane: &Sagittal, phase: &[Phase]) -> FootGrf {
+    let n = trial.len();
+    let mut fx = vec![f64::NAN; n];
+    let mut fy = vec![f64::NAN; n];
+    let mut mz = vec![f64::NAN; n];
+    let mut known = vec![false; n];
+    let mut per_plate = Vec::new();
+    for p in 0..trial.plates.len() {
+        per_plate.push(trial.frame_mean_2d(plane, |q| q == p));
+    }
+    for i in 0..n {
+        match phase[i] {
+            Phase::Swing => {
+                (fx[i], fy[i], mz[i]) = (0.0, 0.0, 0.0);
+                known[i] = true;
+            }
+            Phase::OnPlate(p) => {
+                let (a, b, c) = &per_plate[p];
+                (fx[i], fy[i], mz[i]) = (a[i], b[i], c[i]);
+                known[i] = true;
+            }
+            Phase::Stance | Phase::Unknown => {}
+        }
+    }
+    FootGrf { fx, fy, mz, known }
+}
+
+/// The leg's five role tracks projected on the sagittal plane, named by
+/// side letter and CSU marker name.
+fn sagittal_markers(
+    leg: &LegTracks,
+    side: Side,
+    plane: &Sagittal,
+) -> std::collections::BTreeMap<String, Marker2d> {
+    let mut markers = std::collections::BTreeMap::new();
+    for role in Role::ALL {
+        let m = &leg.tracks[role as usize];
+        markers.insert(
+            format!("{}{}", side.letter(), role.csu_name()),
+            Marker2d {
+                x_m: m.xyz_m.iter().map(|p| dot(*p, plane.forward)).collect(),
+                y_m: m.xyz_m.iter().map(|p| dot(*p, plane.up)).collect(),
+            },
+        );
+    }
+    markers
 }
