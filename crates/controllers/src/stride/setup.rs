@@ -10,8 +10,8 @@ use crate::cost::{StrideCost, StrideSamples, StrideTargets, stride_cost};
 use crate::error::ControlError;
 use crate::fsm::{GaitState, TransitionTable};
 use crate::hip::{
-    HipSensing, Integration, LoopSettings, LoopStats, SwitchedController, TreadmillContact,
-    simulate_closed_loop,
+    HipSensing, Integration, LoopSample, LoopSettings, LoopStats, SwitchedController,
+    TreadmillContact, simulate_closed_loop,
 };
 use crate::knee_drive::{DriveSample, KneeActuatorDrive};
 use crate::physics::{LoopPhysics, SwitchRecord};
@@ -360,29 +360,8 @@ impl StrideSetup {
             }
             Err(e) => return Err(e),
         };
-        let mut q: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
-        let mut u: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
-        let mut heel = Vec::with_capacity(n);
-        let mut toe = Vec::with_capacity(n);
-        let mut grf = Vec::with_capacity(n);
-        let mut absorbed = Vec::with_capacity(n);
-        let mut state = Vec::with_capacity(n);
-        let mut drive_samples = Vec::new();
-        for s in &record {
-            if let Some(mut d) = s.drive {
-                d.t_s += t0;
-                drive_samples.push(d);
-            }
-            for j in 0..4 {
-                q[j].push(s.q[j]);
-                u[j].push(s.u[j]);
-            }
-            heel.push(s.heel_vertical_n);
-            toe.push(s.toe_vertical_n);
-            grf.push(s.heel_vertical_n + s.toe_vertical_n);
-            absorbed.push(-s.actuator_work_j[2]);
-            state.push(s.state.index());
-        }
+        let RecordColumns { q, u, heel, toe, grf, absorbed, state, drive_samples } =
+            record_columns(&record, t0);
         let delta_e3 = absorbed[n - 1] - absorbed[0];
         let cost = stride_cost(
             &StrideSamples {
@@ -398,23 +377,7 @@ impl StrideSetup {
                 reference_energy_j: self.reference_energy_j,
             },
         )?;
-        let never_left_swing =
-            self.grf_reference_n.iter().any(|&g| g > crate::fsm::HEEL_LOAD_THRESHOLD_N)
-                && switches
-                    .iter()
-                    .all(|(_, s)| matches!(s, GaitState::SwingFlexion | GaitState::SwingExtension));
-        let failure = if cost.diverged {
-            let jump =
-                q[3].windows(2).position(|w| (w[1] - w[0]).abs() > crate::cost::MAX_ANKLE_JUMP_RAD);
-            Some(match jump {
-                Some(k) => StrideFailure::AnkleJump { t_s: t[k + 1] },
-                None => StrideFailure::NonFiniteSample,
-            })
-        } else if never_left_swing {
-            Some(StrideFailure::NeverLeftSwing)
-        } else {
-            None
-        };
+        let failure = self.completed_run_failure(&cost, &q[3], &switches);
         let cost = if failure.is_some() { StrideCost::diverged() } else { cost };
         let knee_energy = (failure.is_none() && self.physics.knee_energy_split).then(|| {
             let last = &record[n - 1];
@@ -441,6 +404,37 @@ impl StrideSetup {
         };
         let end = record.last().map(|s| LoopStart { q: s.q, qd: s.qd, state: s.state });
         Ok((run, DrivenRun { samples: drive_samples, end }, None))
+    }
+
+    /// Why a run that recorded every sample failed, if it did: a diverged
+    /// cost (an ankle jump at the first jump of `q4_rad`, a non-finite
+    /// sample otherwise), or a loaded stride whose FSM (`switches`) never
+    /// left swing.
+    fn completed_run_failure(
+        &self,
+        cost: &StrideCost,
+        q4_rad: &[f64],
+        switches: &[(f64, GaitState)],
+    ) -> Option<StrideFailure> {
+        let t = self.reference.time_s();
+        let never_left_swing =
+            self.grf_reference_n.iter().any(|&g| g > crate::fsm::HEEL_LOAD_THRESHOLD_N)
+                && switches
+                    .iter()
+                    .all(|(_, s)| matches!(s, GaitState::SwingFlexion | GaitState::SwingExtension));
+        if cost.diverged {
+            let jump = q4_rad
+                .windows(2)
+                .position(|w| (w[1] - w[0]).abs() > crate::cost::MAX_ANKLE_JUMP_RAD);
+            Some(match jump {
+                Some(k) => StrideFailure::AnkleJump { t_s: t[k + 1] },
+                None => StrideFailure::NonFiniteSample,
+            })
+        } else if never_left_swing {
+            Some(StrideFailure::NeverLeftSwing)
+        } else {
+            None
+        }
     }
 
     /// The same setup with the E3 target of (5.21) set to `target`;
@@ -489,4 +483,48 @@ impl StrideSetup {
     pub fn cost(&self, gains: &SwitchedGains) -> Result<StrideCost, ControlError> {
         Ok(self.simulate(gains)?.cost)
     }
+}
+
+/// The columns of a run's record: joint angles and torques, heel, toe and
+/// total vertical GRF, the knee energy absorbed and the FSM state per
+/// sample, and the knee drive's samples on the trial's clock.
+struct RecordColumns {
+    q: Vec<Vec<f64>>,
+    u: Vec<Vec<f64>>,
+    heel: Vec<f64>,
+    toe: Vec<f64>,
+    grf: Vec<f64>,
+    absorbed: Vec<f64>,
+    state: Vec<usize>,
+    drive_samples: Vec<DriveSample>,
+}
+
+/// The columns of `record`, a run on the stride's own clock; the drive's
+/// sample times are moved by `t0` (s) onto the trial's.
+fn record_columns(record: &[LoopSample], t0: f64) -> RecordColumns {
+    let n = record.len();
+    let mut q: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
+    let mut u: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
+    let mut heel = Vec::with_capacity(n);
+    let mut toe = Vec::with_capacity(n);
+    let mut grf = Vec::with_capacity(n);
+    let mut absorbed = Vec::with_capacity(n);
+    let mut state = Vec::with_capacity(n);
+    let mut drive_samples = Vec::new();
+    for s in record {
+        if let Some(mut d) = s.drive {
+            d.t_s += t0;
+            drive_samples.push(d);
+        }
+        for j in 0..4 {
+            q[j].push(s.q[j]);
+            u[j].push(s.u[j]);
+        }
+        heel.push(s.heel_vertical_n);
+        toe.push(s.toe_vertical_n);
+        grf.push(s.heel_vertical_n + s.toe_vertical_n);
+        absorbed.push(-s.actuator_work_j[2]);
+        state.push(s.state.index());
+    }
+    RecordColumns { q, u, heel, toe, grf, absorbed, state, drive_samples }
 }
