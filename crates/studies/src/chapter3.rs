@@ -379,31 +379,9 @@ pub fn run_on_stride(
         1e3 * bbo_ref.step_s()
     );
 
-    // Thesis parameter sets. On a stride other than the CC one these may be
-    // infeasible (|u| > 1): reported, not fatal.
-    let basic_iv = simulate_stride(&Actuator::basic(DesignParams::table_iv())?, &report_ref);
-    let preload_iv = basic_iv
-        .as_ref()
-        .map(|s| ComplexFrictionParams::preload_from_peak_axial_force(s.summary.peak_axial_force_n))
-        .unwrap_or(thesis::PRELOAD_N);
-    let complex_iv =
-        simulate_stride(&Actuator::complex(DesignParams::table_iv(), preload_iv)?, &report_ref);
-    let gen_v1 = simulate_stride(&Actuator::generalized(TABLE_V_TRIAL_1)?, &report_ref);
     let mut found = Vec::new();
-    for (name, sim) in [
-        ("basic model at Table IV", &basic_iv),
-        ("complex model at Table IV", &complex_iv),
-        ("generalized model at Table V trial 1", &gen_v1),
-    ] {
-        match sim {
-            Ok(s) => check_charge(name, s, &mut found),
-            Err(e) => found.push(Diagnostic::new(
-                Severity::Note,
-                "design_infeasible",
-                format!("{name}: infeasible on this stride: {e}"),
-            )),
-        }
-    }
+    let ThesisSets { basic_iv, complex_iv, gen_v1, preload_iv } =
+        thesis_sets(&report_ref, &mut found)?;
 
     // BBO, Table II.
     let settings = if config.quick {
@@ -460,21 +438,7 @@ pub fn run_on_stride(
 
     // Basic model: every trial re-simulated at the report step; the best of
     // the five is the reported optimum (polished, complex model at it).
-    let mut basic_trials = Vec::new();
-    for trial in basic_runs {
-        let sim = resimulate(&Actuator::basic(trial.best)?, &report_ref, &bbo_ref)?;
-        check_charge(&format!("BBO basic optimum, seed {}", trial.seed), &sim, &mut found);
-        basic_trials.push((trial, sim));
-    }
-    let best_basic = (0..basic_trials.len())
-        .max_by(|&a, &b| {
-            basic_trials[a]
-                .1
-                .summary
-                .charge_gain_c
-                .total_cmp(&basic_trials[b].1.summary.charge_gain_c)
-        })
-        .unwrap_or(0);
+    let (basic_trials, best_basic) = basic_trials(basic_runs, [&report_ref, &bbo_ref], &mut found)?;
     let (basic_trial, basic_bbo_sim) = &basic_trials[best_basic];
     let basic_bbo_design = basic_trial.best;
     // The polish works at the report step, so that its boundary optimum
@@ -495,60 +459,20 @@ pub fn run_on_stride(
         check_charge("complex model at the BBO basic optimum", s, &mut found);
     }
 
-    let mut gen_trials = Vec::new();
-    for trial in gen_runs {
-        let Trial { seed, run, best, secs, polished } = trial;
-        // Each generalized job polishes in its thread; the same polish here otherwise.
-        let polished = match polished {
-            Some(p) => p,
-            None => gen_polish_problem.polish(&best, polish_evaluations)?,
-        };
-        let sim = resimulate(&Actuator::generalized(best)?, &report_ref, &bbo_ref)?;
-        let polished_sim = simulate_stride(&Actuator::generalized(polished.design)?, &report_ref)?;
-        check_charge(&format!("BBO generalized optimum, seed {seed}"), &sim, &mut found);
-        check_charge(
-            &format!("BBO generalized optimum, seed {seed}, polished"),
-            &polished_sim,
-            &mut found,
-        );
-        gen_trials.push(PolishedTrial { seed, run, best, sim, secs, polished, polished_sim });
-    }
-
-    // Complex model, screw sized per candidate: each optimum re-simulated at
-    // the report step with the screw sized for it there.
-    let mut complex_trials = Vec::new();
-    for (trial_index, trial) in complex_runs.into_iter().enumerate() {
-        let Trial { seed, run, best, secs, polished } = trial;
-        let polished = match polished {
-            Some(p) => p,
-            None => complex_polish_problem.polish(&best, polish_evaluations)?,
-        };
-        let name = format!("bbo_complex_trial{}", trial_index + 1);
-        let act = complex_polish_problem.actuator(best)?;
-        let preload_n = match act.friction() {
-            Friction::Complex(p) => p.preload_n,
-            _ => f64::NAN,
-        };
-        let sim = match simulate_stride(&act, &report_ref) {
-            Ok(s) => s,
-            Err(e) => {
-                eprintln!("chapter3: {name}: infeasible at the report step ({e}); BBO step");
-                simulate_stride(&complex_problem.actuator(best)?, &bbo_ref)?
-            }
-        };
-        let polished_sim =
-            simulate_stride(&complex_polish_problem.actuator(polished.design)?, &report_ref)?;
-        check_charge(&format!("BBO complex optimum, seed {seed}"), &sim, &mut found);
-        check_charge(
-            &format!("BBO complex optimum, seed {seed}, polished"),
-            &polished_sim,
-            &mut found,
-        );
-        complex_trials.push((
-            PolishedTrial { seed, run, best, sim, secs, polished, polished_sim },
-            preload_n,
-        ));
-    }
+    let gen_trials = generalized_trials(
+        gen_runs,
+        &gen_polish_problem,
+        [&report_ref, &bbo_ref],
+        polish_evaluations,
+        &mut found,
+    )?;
+    let complex_trials = complex_trials(
+        complex_runs,
+        [&complex_problem, &complex_polish_problem],
+        [&report_ref, &bbo_ref],
+        polish_evaluations,
+        &mut found,
+    )?;
     crate::diagnostic::print_all("chapter3", &found);
     diagnostics.extend(found);
 
@@ -577,4 +501,147 @@ pub fn run_on_stride(
         diagnostics,
     );
     Ok(Report { summary, stride, runs })
+}
+
+/// The thesis' parameter sets on the stride: the basic and complex models
+/// at Table IV (the complex one preloaded from the basic run's peak axial
+/// force) and the generalized model at Table V trial 1, and that preload
+/// (N).
+struct ThesisSets {
+    basic_iv: Result<StrideSimulation, ActuatorError>,
+    complex_iv: Result<StrideSimulation, ActuatorError>,
+    gen_v1: Result<StrideSimulation, ActuatorError>,
+    preload_iv: f64,
+}
+
+/// [`ThesisSets`] simulated at the report step. On a stride other than the
+/// CC one these may be infeasible (|u| > 1): reported in `found`, not fatal.
+fn thesis_sets(
+    report_ref: &StrideReference,
+    found: &mut Vec<Diagnostic>,
+) -> Result<ThesisSets, StudyError> {
+    let basic_iv = simulate_stride(&Actuator::basic(DesignParams::table_iv())?, report_ref);
+    let preload_iv = basic_iv
+        .as_ref()
+        .map(|s| ComplexFrictionParams::preload_from_peak_axial_force(s.summary.peak_axial_force_n))
+        .unwrap_or(thesis::PRELOAD_N);
+    let complex_iv =
+        simulate_stride(&Actuator::complex(DesignParams::table_iv(), preload_iv)?, report_ref);
+    let gen_v1 = simulate_stride(&Actuator::generalized(TABLE_V_TRIAL_1)?, report_ref);
+    for (name, sim) in [
+        ("basic model at Table IV", &basic_iv),
+        ("complex model at Table IV", &complex_iv),
+        ("generalized model at Table V trial 1", &gen_v1),
+    ] {
+        match sim {
+            Ok(s) => check_charge(name, s, found),
+            Err(e) => found.push(Diagnostic::new(
+                Severity::Note,
+                "design_infeasible",
+                format!("{name}: infeasible on this stride: {e}"),
+            )),
+        }
+    }
+    Ok(ThesisSets { basic_iv, complex_iv, gen_v1, preload_iv })
+}
+
+/// The basic model's BBO trials, each optimum re-simulated at the report
+/// step (`[report_ref, bbo_ref]`: the stride at the report and the BBO
+/// step), and the index of the one of largest charge gain.
+fn basic_trials(
+    basic_runs: Vec<Trial>,
+    [report_ref, bbo_ref]: [&StrideReference; 2],
+    found: &mut Vec<Diagnostic>,
+) -> Result<(Vec<(Trial, StrideSimulation)>, usize), StudyError> {
+    let mut basic_trials = Vec::new();
+    for trial in basic_runs {
+        let sim = resimulate(&Actuator::basic(trial.best)?, report_ref, bbo_ref)?;
+        check_charge(&format!("BBO basic optimum, seed {}", trial.seed), &sim, found);
+        basic_trials.push((trial, sim));
+    }
+    let best_basic = (0..basic_trials.len())
+        .max_by(|&a, &b| {
+            basic_trials[a]
+                .1
+                .summary
+                .charge_gain_c
+                .total_cmp(&basic_trials[b].1.summary.charge_gain_c)
+        })
+        .unwrap_or(0);
+    Ok((basic_trials, best_basic))
+}
+
+/// The generalized model's BBO trials, each optimum polished (in its
+/// thread, or here) and both re-simulated; `[report_ref, bbo_ref]` are the
+/// stride at the report and the BBO step.
+fn generalized_trials(
+    gen_runs: Vec<Trial>,
+    gen_polish_problem: &DesignProblem,
+    [report_ref, bbo_ref]: [&StrideReference; 2],
+    polish_evaluations: usize,
+    found: &mut Vec<Diagnostic>,
+) -> Result<Vec<PolishedTrial>, StudyError> {
+    let mut gen_trials = Vec::new();
+    for trial in gen_runs {
+        let Trial { seed, run, best, secs, polished } = trial;
+        // Each generalized job polishes in its thread; the same polish here otherwise.
+        let polished = match polished {
+            Some(p) => p,
+            None => gen_polish_problem.polish(&best, polish_evaluations)?,
+        };
+        let sim = resimulate(&Actuator::generalized(best)?, report_ref, bbo_ref)?;
+        let polished_sim = simulate_stride(&Actuator::generalized(polished.design)?, report_ref)?;
+        check_charge(&format!("BBO generalized optimum, seed {seed}"), &sim, found);
+        check_charge(
+            &format!("BBO generalized optimum, seed {seed}, polished"),
+            &polished_sim,
+            found,
+        );
+        gen_trials.push(PolishedTrial { seed, run, best, sim, secs, polished, polished_sim });
+    }
+    Ok(gen_trials)
+}
+
+/// The complex model's BBO trials (screw sized per candidate): each optimum
+/// polished and re-simulated at the report step with the screw sized for it
+/// there (at the BBO step where infeasible at the report step); with the
+/// preload of each (N). `[complex_problem, complex_polish_problem]` are the
+/// problem at the BBO and the report step.
+fn complex_trials(
+    complex_runs: Vec<Trial>,
+    [complex_problem, complex_polish_problem]: [&DesignProblem; 2],
+    [report_ref, bbo_ref]: [&StrideReference; 2],
+    polish_evaluations: usize,
+    found: &mut Vec<Diagnostic>,
+) -> Result<Vec<(PolishedTrial, f64)>, StudyError> {
+    let mut complex_trials = Vec::new();
+    for (trial_index, trial) in complex_runs.into_iter().enumerate() {
+        let Trial { seed, run, best, secs, polished } = trial;
+        let polished = match polished {
+            Some(p) => p,
+            None => complex_polish_problem.polish(&best, polish_evaluations)?,
+        };
+        let name = format!("bbo_complex_trial{}", trial_index + 1);
+        let act = complex_polish_problem.actuator(best)?;
+        let preload_n = match act.friction() {
+            Friction::Complex(p) => p.preload_n,
+            _ => f64::NAN,
+        };
+        let sim = match simulate_stride(&act, report_ref) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("chapter3: {name}: infeasible at the report step ({e}); BBO step");
+                simulate_stride(&complex_problem.actuator(best)?, bbo_ref)?
+            }
+        };
+        let polished_sim =
+            simulate_stride(&complex_polish_problem.actuator(polished.design)?, report_ref)?;
+        check_charge(&format!("BBO complex optimum, seed {seed}"), &sim, found);
+        check_charge(&format!("BBO complex optimum, seed {seed}, polished"), &polished_sim, found);
+        complex_trials.push((
+            PolishedTrial { seed, run, best, sim, secs, polished, polished_sim },
+            preload_n,
+        ));
+    }
+    Ok(complex_trials)
 }
