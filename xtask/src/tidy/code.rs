@@ -42,7 +42,6 @@ mod tests {
             "main",
             "an example read top to bottom, one printed block per loop variant",
         ),
-        ("crates/studies/src/chapter4/fit.rs", "fit_stride", "to be split by job"),
         ("crates/studies/src/chapter5/study.rs", "run_on_stride", "to be split by job"),
         ("crates/studies/src/chapter5.rs", "stride_from_trial", "to be split by job"),
         ("crates/studies/src/chapter5_front/study.rs", "run_on_stride", "to be split by job"),

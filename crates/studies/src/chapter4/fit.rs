@@ -2,6 +2,7 @@
 //! Nelder-Mead polish to one stride's vertical GRF (thesis §4.2-§4.3), its
 //! event offsets and diagnostics, and the time series behind its files.
 
+use std::ops::Range;
 use std::path::Path;
 
 use contact::filter::DerivativeFilter;
@@ -70,6 +71,9 @@ pub(super) fn index_at(time_s: &[f64], t: f64) -> usize {
     time_s.partition_point(|&x| x < t).min(time_s.len() - 1)
 }
 
+/// Fits the novel and initial contact models to stride `s` of `ds` (best
+/// of `config.seeds` PSO runs each, then Nelder-Mead), with the event
+/// offsets of the fit and its time series.
 pub(super) fn fit_stride(
     ds: &Dataset,
     s: &StrideSpec,
@@ -87,19 +91,7 @@ pub(super) fn fit_stride(
         cost_window: window_range.clone(),
     };
     let prepared = PreparedStride::new(&input, filter)?;
-    // Threshold range: Table VIII's width (0.07 m) placed from 1 cm below the
-    // lowest point of the stride (our heights are above the walking surface,
-    // the thesis' are in an unpublished processed frame).
-    let low = window_range
-        .clone()
-        .map(|i| input.heel_height_m[i].min(input.toe_height_m[i]))
-        .fold(f64::INFINITY, f64::min);
-    let printed = ParameterRanges::table_viii().threshold_m;
-    let threshold_range = if config.printed_threshold_range {
-        [printed.lower, printed.upper]
-    } else {
-        [low - 0.01, low + 0.06]
-    };
+    let threshold_range = threshold_range(&input, config);
     let ranges =
         ParameterRanges::table_viii().with_threshold(threshold_range[0], threshold_range[1]);
     let id = format!("{}_{}{}", ds.name, s.window.replace('-', "").to_lowercase(), s.stride);
@@ -119,20 +111,8 @@ pub(super) fn fit_stride(
     let polished_params = novel_problem.decode(&novel.polished.values)?;
     let initial_params = initial_problem.decode(&initial.best.best_values)?;
     let initial_polished_params = initial_problem.decode(&initial.polished.values)?;
-    let series = |p: NovelParams| -> Result<FitSeries, StudyError> {
-        let sim = prepared.simulate(&NovelModel::new(p, friction, filter)?);
-        let pick = |f: &dyn Fn(&contact::model::ContactForces) -> f64| {
-            sim.forces[window_range.clone()].iter().map(f).collect::<Vec<f64>>()
-        };
-        Ok(FitSeries {
-            heel: pick(&|f| f.heel.vertical_n),
-            toe: pick(&|f| f.toe.vertical_n),
-            total: pick(&|f| f.total_vertical_n()),
-            horizontal: pick(&|f| f.total_horizontal_n()),
-            total_with_lead_in: sim.forces.iter().map(|f| f.total_vertical_n()).collect(),
-            heel_rate: sim.heel_filtered_rate_m_per_s[window_range.clone()].to_vec(),
-            toe_rate: sim.toe_filtered_rate_m_per_s[window_range.clone()].to_vec(),
-        })
+    let series = |p: NovelParams| {
+        fit_series(&prepared, &NovelModel::new(p, friction, filter)?, window_range.clone())
     };
     let fit = series(novel_params)?;
     let pol = series(polished_params)?;
@@ -226,6 +206,46 @@ pub(super) fn fit_stride(
         initial_history: initial.best.history.clone(),
     };
     Ok((out, curves))
+}
+
+/// The contact threshold's search range (m): Table VIII's width (0.07 m)
+/// placed from 1 cm below the lowest point of the stride (our heights are
+/// above the walking surface, the thesis' are in an unpublished processed
+/// frame), or Table VIII's printed range when the config asks for it.
+fn threshold_range(input: &StrideInput, config: &Config) -> [f64; 2] {
+    let low = input
+        .cost_window
+        .clone()
+        .map(|i| input.heel_height_m[i].min(input.toe_height_m[i]))
+        .fold(f64::INFINITY, f64::min);
+    let printed = ParameterRanges::table_viii().threshold_m;
+    if config.printed_threshold_range {
+        [printed.lower, printed.upper]
+    } else {
+        [low - 0.01, low + 0.06]
+    }
+}
+
+/// The forces and filtered rates of `model` simulated on the stride, over
+/// the cost window (the total vertical force also over the lead-in).
+fn fit_series(
+    prepared: &PreparedStride,
+    model: &NovelModel,
+    window_range: Range<usize>,
+) -> Result<FitSeries, StudyError> {
+    let sim = prepared.simulate(model);
+    let pick = |f: &dyn Fn(&contact::model::ContactForces) -> f64| {
+        sim.forces[window_range.clone()].iter().map(f).collect::<Vec<f64>>()
+    };
+    Ok(FitSeries {
+        heel: pick(&|f| f.heel.vertical_n),
+        toe: pick(&|f| f.toe.vertical_n),
+        total: pick(&|f| f.total_vertical_n()),
+        horizontal: pick(&|f| f.total_horizontal_n()),
+        total_with_lead_in: sim.forces.iter().map(|f| f.total_vertical_n()).collect(),
+        heel_rate: sim.heel_filtered_rate_m_per_s[window_range.clone()].to_vec(),
+        toe_rate: sim.toe_filtered_rate_m_per_s[window_range].to_vec(),
+    })
 }
 
 impl FitCurves {
