@@ -357,19 +357,15 @@ pub fn reference_knee_energy_j(time_s: &[f64], knee_power_w: &[f64]) -> f64 {
         .sum::<f64>()
 }
 
-/// The Chapter V stride of a loaded trial: the steps of the module docs in
-/// order, then the closed loop ([`StrideSetup`]) with the subject's robot
-/// (Table X with its link lengths and foot) as plant and nominal model, the
-/// fitted contact (heel offset in the plant as in the fit), the stride's
-/// reference and GRF, Table XI's FSM, the Table XV hip gains, a robust term
-/// of 10 % of Θ0 and `Integration::chapter5`.
-///
-/// # Errors
-/// [`StudyError`] naming the step that failed.
-pub fn stride_from_trial(
+/// The frames of stride `options.stride` of the trial (step 3) and the
+/// stretch of the record the set-up runs on: the whole record, or with
+/// unfilled marker gaps or a GRF known only on part of the record (an
+/// overground C3D trial) the stretch around the stride where every marker
+/// and the GRF are known.
+fn stride_window(
     loaded: &LoadedTrial,
     options: &StrideOptions,
-) -> Result<TrialStride, StudyError> {
+) -> Result<(Range<usize>, Range<usize>), StudyError> {
     let n_all = loaded.trial.len();
     let window = if let Some(c3d) = &loaded.c3d {
         // A C3D trial: the toe-off strides whose GRF is known throughout.
@@ -414,6 +410,24 @@ pub fn stride_from_trial(
         }
         seg = a..b;
     }
+    Ok((window, seg))
+}
+
+/// The Chapter V stride of a loaded trial: the steps of the module docs in
+/// order, then the closed loop ([`StrideSetup`]) with the subject's robot
+/// (Table X with its link lengths and foot) as plant and nominal model, the
+/// fitted contact (heel offset in the plant as in the fit), the stride's
+/// reference and GRF, Table XI's FSM, the Table XV hip gains, a robust term
+/// of 10 % of Θ0 and `Integration::chapter5`.
+///
+/// # Errors
+/// [`StudyError`] naming the step that failed.
+pub fn stride_from_trial(
+    loaded: &LoadedTrial,
+    options: &StrideOptions,
+) -> Result<TrialStride, StudyError> {
+    let n_all = loaded.trial.len();
+    let (window, seg) = stride_window(loaded, options)?;
     let segment;
     let (loaded, offset) = if seg == (0..n_all) {
         (loaded, 0)

@@ -43,7 +43,6 @@ mod tests {
             "an example read top to bottom, one printed block per loop variant",
         ),
         ("crates/studies/src/chapter5/study.rs", "run_on_stride", "to be split by job"),
-        ("crates/studies/src/chapter5.rs", "stride_from_trial", "to be split by job"),
         ("crates/studies/src/chapter5_front/study.rs", "run_on_stride", "to be split by job"),
     ];
 
