@@ -21,8 +21,8 @@ use std::time::Instant;
 use controllers::hip::{Integration, Method, Tolerances};
 use controllers::physics::LoopPhysics;
 use controllers::stride::{GainProblem, StrideSetup};
-use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP, TABLE_XVII};
-use evo_opt::{Bbo, BboSettings, MultiStartOptions, ProgressLog, TrialCheckpoints};
+use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
+use evo_opt::{Bbo, BboSettings};
 use hiprobot_dynamics::RobotModel;
 use serde::{Deserialize, Serialize};
 
@@ -35,13 +35,14 @@ mod checkpoints;
 mod checks;
 mod figures;
 mod integration_check;
+mod runs;
 mod summary;
 mod tables;
 
-use checkpoints::{checkpoint_prefix, read_gains};
-use checks::{baseline, fsm_check, loop_physics_out, stuck_diagnostic};
-use figures::{Plot, convergence, energy_split};
-use integration_check::{check_integration, finer};
+use checkpoints::read_gains;
+use figures::{Plot, convergence};
+use integration_check::check_integration;
+use runs::{BboTrials, baselines, bbo_trials};
 use tables::tables;
 
 pub use checks::once_per_stride;
@@ -419,73 +420,8 @@ pub fn run_on_stride(
         r.contact_cost_n,
         initial.name()
     );
-    // Baselines: the Table XIV seeds (and, for a sampled controller, the
-    // same capped for its rate: the BBO's seeds then) and the thesis' own
-    // optimized gains.
-    let mut baselines = Vec::new();
-    let mut stuck = Vec::new();
     let seed_rows = bbo_seed_rows(setup)?;
-    let mut named: Vec<(String, [f64; 10])> = TABLE_XIV_CANDIDATES
-        .iter()
-        .enumerate()
-        .map(|(k, c)| (format!("Table XIV candidate {}", k + 1), *c))
-        .collect();
-    if let Some(rate) = setup.physics.timing.period_s().map(|p| 1.0 / p) {
-        named.extend(
-            seed_rows
-                .iter()
-                .enumerate()
-                .map(|(k, c)| (format!("Table XIV candidate {} capped for {rate} Hz", k + 1), *c)),
-        );
-    }
-    for (name, cand) in &named {
-        let g = SwitchedGains::repeated(*cand, TABLE_XV_HIP)?;
-        let t0 = Instant::now();
-        let run = setup.simulate(&g)?;
-        eprintln!(
-            "chapter5: {name}: cost {:.4} ({:.3} s){}",
-            run.cost.cost,
-            t0.elapsed().as_secs_f64(),
-            run.failure.as_ref().map(|f| format!("; failed: {f}")).unwrap_or_default()
-        );
-        let mut b = baseline(name, &run);
-        b.physics.knee_energy_split_j = energy_split(setup, &g)?;
-        stuck.extend(stuck_diagnostic(&b.name, &b.fsm, b.terms.cost, run.failure.as_ref()));
-        baselines.push(b);
-    }
-    for (k, trial) in TABLE_XVII.iter().enumerate() {
-        let g = SwitchedGains::new(TABLE_XV_HIP, *trial)?;
-        let run = setup.simulate(&g)?;
-        eprintln!("chapter5: thesis Table XVII trial {} gains: cost {:.4}", k + 1, run.cost.cost);
-        let f = fsm_check(&run);
-        eprintln!("chapter5:   FSM {:?} entered at {:.3?} s", f.sequence, f.entered_at_s);
-        let mut b = baseline(&format!("Table XVII trial {} gains", k + 1), &run);
-        b.physics.knee_energy_split_j = energy_split(setup, &g)?;
-        stuck.extend(stuck_diagnostic(&b.name, &b.fsm, b.terms.cost, run.failure.as_ref()));
-        baselines.push(b);
-    }
-    for (name, g) in &extra_gains {
-        let t0 = Instant::now();
-        let run = setup.simulate(g)?;
-        let f = fsm_check(&run);
-        eprintln!(
-            "chapter5: gains {name}: cost {:.4} (q3 {:.6} q4 {:.6} E3 {:.4} J GRF {:.2} N), FSM {:?} entered at {:.3?} s, {} steps ({:.3} s){}",
-            run.cost.cost,
-            run.cost.q3_rms_rad,
-            run.cost.q4_rms_rad,
-            run.cost.e3_cost_j,
-            run.cost.grf_rms_n,
-            f.sequence,
-            f.entered_at_s,
-            run.stats.accepted_steps,
-            t0.elapsed().as_secs_f64(),
-            run.failure.as_ref().map(|f| format!("; failed: {f}")).unwrap_or_default()
-        );
-        let mut b = baseline(&format!("gains from {name}"), &run);
-        b.physics.knee_energy_split_j = energy_split(setup, g)?;
-        stuck.extend(stuck_diagnostic(&b.name, &b.fsm, b.terms.cost, run.failure.as_ref()));
-        baselines.push(b);
-    }
+    let (baselines, stuck) = baselines(setup, &seed_rows, &extra_gains)?;
     diagnostics.extend(stuck);
     let problem = GainProblem::new(setup)?;
     let settings = BboSettings {
@@ -498,77 +434,11 @@ pub fn run_on_stride(
         .iter()
         .map(|c| SwitchedGains::repeated(*c, TABLE_XV_HIP).map(|g| g.to_vector()))
         .collect::<Result<_, _>>()?;
-    let mut trials = Vec::new();
-    let mut best_runs = Vec::new();
-    let mut histories = Vec::new();
-    if !config.evaluate_only {
-        // The trials one after another, each population on rayon (one
-        // stride costs tens of milliseconds); each trial checkpoints to its
-        // own file and resumes from it.
-        let options = MultiStartOptions {
-            initial_candidates: seeds.clone(),
-            parallel_trials: false,
-            parallel_population: true,
-            checkpoints: config.checkpoint_dir.as_ref().map(|dir| TrialCheckpoints {
-                dir: dir.clone(),
-                prefix: checkpoint_prefix(config, &setup.integration, path),
-                every_generations: 5,
-            }),
-            progress: Some(ProgressLog { label: "chapter5 trial".into(), every: 10 }),
-            ..MultiStartOptions::with_seeds(
-                (0..config.trials as u64).map(|k| config.first_seed + k).collect(),
-            )
-        };
-        let runs = evo_opt::multi_start(&bbo, &problem, &options)?;
-        for (k, trial) in runs.trials.into_iter().enumerate() {
-            let (seed, result) = (trial.seed, trial.result);
-            // Over every session of a resumed trial.
-            let wall = result.elapsed_s;
-            let gains = SwitchedGains::from_vector(&result.best_values, TABLE_XV_HIP)?;
-            let run = setup.simulate(&gains)?;
-            let c = run.cost;
-            let mut robustness = Vec::new();
-            for scale in [0.9, 1.1] {
-                let rc = scaled_plant(setup, scale)?.cost(&gains)?;
-                robustness.push(RobustnessOut { mass_inertia_scale: scale, terms: rc.into() });
-            }
-            let fc = finer(setup).cost(&gains)?;
-            let fine_step = RobustnessOut { mass_inertia_scale: 1.0, terms: fc.into() };
-            eprintln!(
-                "chapter5: trial {} done: cost {:.4} in {wall:.1} s (finer integration: {:.4}, ΔE3 {:.3} vs {:.3} J)",
-                k + 1,
-                c.cost,
-                fc.cost,
-                fc.delta_e3_j,
-                c.delta_e3_j
-            );
-            let fsm = fsm_check(&run);
-            diagnostics.extend(stuck_diagnostic(
-                &format!("BBO trial {} (seed {seed})", k + 1),
-                &fsm,
-                c.cost,
-                run.failure.as_ref(),
-            ));
-            trials.push(TrialOut {
-                seed,
-                terms: c.into(),
-                delta_e3_minus_reference_j: c.delta_e3_j - setup.reference_energy_j,
-                wall_time_s: wall,
-                evaluations: result.evaluations,
-                infeasible_evaluations: result.infeasible_evaluations(),
-                gains: result.best_values.clone(),
-                fsm,
-                robustness,
-                fine_step,
-                physics: LoopPhysicsOut {
-                    knee_energy_split_j: energy_split(setup, &gains)?,
-                    ..loop_physics_out(&run)
-                },
-            });
-            histories.push(result.history.clone());
-            best_runs.push(run);
-        }
-    }
+    let BboTrials { trials, mut best_runs, mut histories } = if config.evaluate_only {
+        BboTrials::default()
+    } else {
+        bbo_trials(config, setup, path, &bbo, &problem, &seeds, &mut diagnostics)?
+    };
     let (tables_md, table_xvi) = tables(setup, &trials, &baselines, r.heel_offset_m)?;
     let plot_run = trials
         .iter()
@@ -591,18 +461,7 @@ pub fn run_on_stride(
         run,
         knee_energy,
     };
-    let source = if config.is_bundled_first_stride() {
-        BUNDLED_SOURCE.to_owned()
-    } else {
-        format!(
-            "{} ({}), leg markers {side}, toe-off to toe-off stride {} ({:.2}-{:.2} s)",
-            path.display(),
-            if r.overground { "overground" } else { "treadmill" },
-            r.stride,
-            r.stride_s.0,
-            r.stride_s.1
-        )
-    };
+    let source = data_source(config, &r, path, side);
     let summary = Summary {
         reference_energy_j: setup.reference_energy_j,
         reference_energy_robot_j: setup.reference_energy_robot(),
@@ -651,6 +510,23 @@ pub fn run_on_stride(
         table_xvi,
         plot: Some(plot),
     })
+}
+
+/// The summary's name of the stride: the bundled trial's, or the trial
+/// `path` (leg markers `side`) with the stride's number and times.
+fn data_source(config: &Config, r: &TrialStride, path: &Path, side: &str) -> String {
+    if config.is_bundled_first_stride() {
+        BUNDLED_SOURCE.to_owned()
+    } else {
+        format!(
+            "{} ({}), leg markers {side}, toe-off to toe-off stride {} ({:.2}-{:.2} s)",
+            path.display(),
+            if r.overground { "overground" } else { "treadmill" },
+            r.stride,
+            r.stride_s.0,
+            r.stride_s.1
+        )
+    }
 }
 
 /// What a Chapter V summary writes where it has no number: under
