@@ -42,7 +42,6 @@ mod tests {
             "main",
             "an example read top to bottom, one printed block per loop variant",
         ),
-        ("crates/studies/src/chapter5_front/study.rs", "run_on_stride", "to be split by job"),
     ];
 
     /// Public type names still defined in two crates, each to become one

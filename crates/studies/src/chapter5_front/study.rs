@@ -2,18 +2,22 @@
 //! placed gains, the weighted runs and Morris, gathered into a [`Report`].
 
 use std::ops::ControlFlow;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use controllers::stride::GainProblem;
+use controllers::stride::{GainProblem, StrideSetup};
 use controllers::switched::{SwitchedGains, TABLE_XIV_CANDIDATES, TABLE_XV_HIP};
-use evo_opt::{Checkpoint, FrontRecord, MultiObjectiveOptions, Nsga2, Nsga2Settings, hypervolume};
+use evo_opt::{
+    Checkpoint, FrontRecord, MultiObjectiveOptions, Nsga2, Nsga2Result, Nsga2Settings, hypervolume,
+};
 use serde::{Deserialize, Serialize};
 
 use super::compare::{GrfProblem, Optimizer, create_dir, process_cpu_s, weighted_run};
 use super::front::{canonical, dominates, extremes, ideal, non_dominated};
+use super::morris::MorrisOut;
 use super::output::{
-    ComparisonOut, FloorOut, FrontOut, HistoryRow, PlacedOut, Summary, TermsOut, WeightedRunOut,
+    ComparisonOut, FloorOut, FrontOut, HistoryRow, PlacedOut, RunOut, Summary, TermsOut,
+    WeightedRunOut,
 };
 use super::{
     Config, FrontPoint, FrontProblem, THESIS_BEST_COST, evaluate_gains, placed_gains, short_hash,
@@ -70,83 +74,18 @@ pub fn run_on_stride(config: &Config, stride: &TrialStride) -> Result<Report, St
         reference_point: Some(config.reference_point.to_vec()),
         ..config.nsga2.clone()
     };
-    let files = config.checkpoint_dir.as_ref().map(|dir| {
-        let key = short_hash(&[&problem.tag, &format!("{nsga2_settings:?}")]);
-        let stem = format!(
-            "front5_nsga2_{}x{}_seed{}_{key}",
-            nsga2_settings.population_size, nsga2_settings.generations, config.seed
-        );
-        (dir.join(format!("{stem}.json")), dir.join(format!("{stem}_archive.json")))
-    });
+    let files = checkpoint_files(config, &problem, &nsga2_settings);
     if let (Some(dir), Some((_, archive_path))) = (&config.checkpoint_dir, &files) {
         create_dir(dir)?;
-        if archive_path.exists() {
-            let text = gait_data::readers::read_text(archive_path)
-                .map_err(|e| bad_archive(archive_path, &e.to_string()))?;
-            let file: ArchiveFile = serde_json::from_str(&text)
-                .map_err(|e| bad_archive(archive_path, &e.to_string()))?;
-            if file.tag != problem.tag {
-                return Err(bad_archive(
-                    archive_path,
-                    "written for another problem (its tag differs)",
-                ));
-            }
-            *problem.archive() = file.points;
-        }
+        resume_archive(archive_path, &problem)?;
     }
-    let save_archive = |generation: usize| -> Result<(), StudyError> {
-        if let Some((_, path)) = &files {
-            let mut points = problem.archive().clone();
-            canonical(&mut points);
-            let file = ArchiveFile { tag: problem.tag.clone(), points };
-            let bytes = serde_json::to_vec(&file).map_err(|e| bad_archive(path, &e.to_string()))?;
-            write_atomic(path, &bytes)?;
-            eprintln!("chapter5-front: NSGA-II generation {generation}: archive saved");
-        }
-        Ok(())
-    };
-    let every = 5;
-    let mut archive_error = None;
-    let mut observer = |r: &FrontRecord| {
-        if r.generation.is_multiple_of(10) {
-            eprintln!(
-                "chapter5-front: NSGA-II generation {} ({} evaluations): front {}, feasible {}, hypervolume {}",
-                r.generation,
-                r.evaluations,
-                r.front_size,
-                r.feasible,
-                r.hypervolume.map_or_else(|| "-".into(), |h| format!("{h:.6}"))
-            );
-        }
-        if (r.generation.is_multiple_of(every) || r.generation == nsga2_settings.generations)
-            && let Err(e) = save_archive(r.generation)
-        {
-            archive_error = Some(e);
-            return ControlFlow::Break(());
-        }
-        ControlFlow::Continue(())
-    };
     let initial: Vec<Vec<f64>> = TABLE_XIV_CANDIDATES
         .iter()
         .map(|c| SwitchedGains::repeated(*c, TABLE_XV_HIP).map(|g| g.to_vector()))
         .collect::<Result<_, _>>()?;
     let nsga_started = Instant::now();
     let nsga_cpu0 = process_cpu_s();
-    let result = Nsga2::new(nsga2_settings.clone())?.minimize(
-        &problem,
-        MultiObjectiveOptions {
-            seed: config.seed,
-            initial_candidates: initial.clone(),
-            parallel: config.parallel,
-            observer: Some(&mut observer),
-            checkpoint: files
-                .as_ref()
-                .map(|(path, _)| Checkpoint { path: path.clone(), every_generations: every }),
-        },
-    )?;
-    if let Some(e) = archive_error {
-        return Err(e);
-    }
+    let result = run_nsga2(config, &problem, &nsga2_settings, files.as_ref(), &initial)?;
     let nsga_wall = nsga_started.elapsed().as_secs_f64();
     let nsga_cpu = cpu_since(nsga_cpu0);
     let mut archive = problem.archive().clone();
@@ -181,136 +120,17 @@ pub fn run_on_stride(config: &Config, stride: &TrialStride) -> Result<Report, St
         placed.push(place(setup, &front, &name, gains)?);
     }
 
-    // The weighted run from the front's best point.
-    let weighted = match (&best_front, config.weighted_bbo.generations) {
-        (Some(best), g) if g > 0 => {
-            let mut seeds = vec![best.gains.clone()];
-            if let Some(p) = placed
-                .iter()
-                .filter(|p| p.weighted_cost.is_finite())
-                .min_by(|a, b| a.weighted_cost.total_cmp(&b.weighted_cost))
-            {
-                seeds.push(p.gains.clone());
-            }
-            let run = weighted_run(
-                config,
-                setup,
-                &gain_problem,
-                "weighted_from_front",
-                &Optimizer::Bbo(config.weighted_bbo.clone()),
-                config.seed,
-                &seeds,
-            )?;
-            placed.push(place(
-                setup,
-                &front,
-                "weighted BBO seeded from the front's best point",
-                run.gains.clone(),
-            )?);
-            Some(WeightedRunOut {
-                seeded_with: "the front's lowest-weighted-cost point and the lowest placed gains"
-                    .into(),
-                run,
-            })
-        }
-        _ => None,
-    };
-
-    // The GRF term alone, from the lowest-GRF front point and placed gains.
-    let grf_only = if config.grf_bbo.generations > 0 {
-        let mut seeds: Vec<Vec<f64>> = Vec::new();
-        if let Some(p) = front.iter().min_by(|a, b| a.objectives[1].total_cmp(&b.objectives[1])) {
-            seeds.push(p.gains.clone());
-        }
-        if let Some(p) = placed
-            .iter()
-            .filter(|p| !p.terms.failed)
-            .min_by(|a, b| a.terms.grf_rms_n.total_cmp(&b.terms.grf_rms_n))
-        {
-            seeds.push(p.gains.clone());
-        }
-        let grf = GrfProblem { gains: &gain_problem };
-        let run = weighted_run(
-            config,
-            setup,
-            &grf,
-            "grf_only",
-            &Optimizer::Bbo(config.grf_bbo.clone()),
-            config.seed,
-            &seeds,
-        )?;
-        placed.push(place(setup, &front, "BBO of the GRF term alone", run.gains.clone())?);
-        Some(WeightedRunOut {
-            seeded_with: "the front's lowest-GRF point and the lowest-GRF placed gains".into(),
-            run,
-        })
-    } else {
-        None
-    };
-
-    let mut morris = Vec::new();
-    if config.morris.trajectories > 0 {
-        use evo_opt::Problem as _;
-        morris.push(super::morris::analyse(
-            config,
-            setup,
-            gain_problem.space(),
-            "the Table XIII box",
-        )?);
-        let best = placed
-            .iter()
-            .filter(|p| p.weighted_cost.is_finite())
-            .min_by(|a, b| a.weighted_cost.total_cmp(&b.weighted_cost));
-        if let Some(best) = best.filter(|_| config.local_morris) {
-            let f = super::LOCAL_BOX_FRACTION;
-            let space = super::morris::local_box(gain_problem.space(), &best.gains, f)?;
-            let label = format!(
-                "the box of +-{:.0} % around the lowest placed weighted cost ({}, {:.4})",
-                100.0 * f,
-                best.name,
-                best.weighted_cost
-            );
-            morris.push(super::morris::analyse(config, setup, &space, &label)?);
-        }
-    }
-
-    // CMA-ES beside BBO at one budget.
-    let mut comparison = Vec::new();
-    for &seed in &config.comparison_seeds {
-        let bbo = weighted_run(
-            config,
-            setup,
-            &gain_problem,
-            "bbo",
-            &Optimizer::Bbo(config.comparison_bbo.clone()),
-            seed,
-            &initial,
-        )?;
-        let cmaes = weighted_run(
-            config,
-            setup,
-            &gain_problem,
-            "cmaes",
-            &Optimizer::Cmaes(config.comparison_cmaes()),
-            seed,
-            &initial,
-        )?;
-        placed.push(place(
-            setup,
-            &front,
-            &format!("BBO seed {seed} ({} evaluations)", bbo.evaluations),
-            bbo.gains.clone(),
-        )?);
-        placed.push(place(
-            setup,
-            &front,
-            &format!("CMA-ES seed {seed} ({} evaluations)", cmaes.evaluations),
-            cmaes.gains.clone(),
-        )?);
-        comparison.push(bbo);
-        comparison.push(cmaes);
-    }
-
+    let weighted = weighted_from_front(
+        config,
+        setup,
+        &gain_problem,
+        &front,
+        best_front.as_ref(),
+        &mut placed,
+    )?;
+    let grf_only = grf_only(config, setup, &gain_problem, &front, &mut placed)?;
+    let morris = morris(config, setup, &gain_problem, &placed)?;
+    let comparison = comparison(config, setup, &gain_problem, &front, &initial, &mut placed)?;
     let floor = floor(&archive, &front, &placed);
     let reached = floor.min_weighted_cost_evaluated <= THESIS_BEST_COST;
     let summary = Summary {
@@ -381,6 +201,274 @@ pub fn run_on_stride(config: &Config, stride: &TrialStride) -> Result<Report, St
         cpu_time_s: cpu_since(cpu0),
     };
     Ok(Report { summary, front, archive })
+}
+
+/// The NSGA-II checkpoint and archive files of the run, in
+/// `config.checkpoint_dir` when set; named by the problem's tag and the
+/// settings.
+fn checkpoint_files(
+    config: &Config,
+    problem: &FrontProblem,
+    nsga2_settings: &Nsga2Settings,
+) -> Option<(PathBuf, PathBuf)> {
+    config.checkpoint_dir.as_ref().map(|dir| {
+        let key = short_hash(&[&problem.tag, &format!("{nsga2_settings:?}")]);
+        let stem = format!(
+            "front5_nsga2_{}x{}_seed{}_{key}",
+            nsga2_settings.population_size, nsga2_settings.generations, config.seed
+        );
+        (dir.join(format!("{stem}.json")), dir.join(format!("{stem}_archive.json")))
+    })
+}
+
+/// The problem's archive read back from `archive_path`, when that file is
+/// there (a resumed run).
+///
+/// # Errors
+/// [`StudyError::Optimizer`] for an archive that cannot be read or was
+/// written for another problem.
+fn resume_archive(archive_path: &Path, problem: &FrontProblem) -> Result<(), StudyError> {
+    if archive_path.exists() {
+        let text = gait_data::readers::read_text(archive_path)
+            .map_err(|e| bad_archive(archive_path, &e.to_string()))?;
+        let file: ArchiveFile =
+            serde_json::from_str(&text).map_err(|e| bad_archive(archive_path, &e.to_string()))?;
+        if file.tag != problem.tag {
+            return Err(bad_archive(archive_path, "written for another problem (its tag differs)"));
+        }
+        *problem.archive() = file.points;
+    }
+    Ok(())
+}
+
+/// NSGA-II on `problem` from the `initial` candidates, with progress on
+/// stderr and, when `files` are given, its checkpoint and the archive saved
+/// every 5 generations and at the last.
+fn run_nsga2(
+    config: &Config,
+    problem: &FrontProblem,
+    nsga2_settings: &Nsga2Settings,
+    files: Option<&(PathBuf, PathBuf)>,
+    initial: &[Vec<f64>],
+) -> Result<Nsga2Result, StudyError> {
+    let save_archive = |generation: usize| -> Result<(), StudyError> {
+        if let Some((_, path)) = files {
+            let mut points = problem.archive().clone();
+            canonical(&mut points);
+            let file = ArchiveFile { tag: problem.tag.clone(), points };
+            let bytes = serde_json::to_vec(&file).map_err(|e| bad_archive(path, &e.to_string()))?;
+            write_atomic(path, &bytes)?;
+            eprintln!("chapter5-front: NSGA-II generation {generation}: archive saved");
+        }
+        Ok(())
+    };
+    let every = 5;
+    let mut archive_error = None;
+    let mut observer = |r: &FrontRecord| {
+        if r.generation.is_multiple_of(10) {
+            eprintln!(
+                "chapter5-front: NSGA-II generation {} ({} evaluations): front {}, feasible {}, hypervolume {}",
+                r.generation,
+                r.evaluations,
+                r.front_size,
+                r.feasible,
+                r.hypervolume.map_or_else(|| "-".into(), |h| format!("{h:.6}"))
+            );
+        }
+        if (r.generation.is_multiple_of(every) || r.generation == nsga2_settings.generations)
+            && let Err(e) = save_archive(r.generation)
+        {
+            archive_error = Some(e);
+            return ControlFlow::Break(());
+        }
+        ControlFlow::Continue(())
+    };
+    let result = Nsga2::new(nsga2_settings.clone())?.minimize(
+        problem,
+        MultiObjectiveOptions {
+            seed: config.seed,
+            initial_candidates: initial.to_vec(),
+            parallel: config.parallel,
+            observer: Some(&mut observer),
+            checkpoint: files
+                .map(|(path, _)| Checkpoint { path: path.clone(), every_generations: every }),
+        },
+    )?;
+    if let Some(e) = archive_error {
+        return Err(e);
+    }
+    Ok(result)
+}
+
+/// The weighted run (BBO of the cost (5.21)) seeded from the front's best
+/// weighted point and the lowest placed gains, its optimum placed; `None`
+/// without a front or generations.
+fn weighted_from_front(
+    config: &Config,
+    setup: &StrideSetup,
+    gain_problem: &GainProblem,
+    front: &[FrontPoint],
+    best_front: Option<&FrontPoint>,
+    placed: &mut Vec<PlacedOut>,
+) -> Result<Option<WeightedRunOut>, StudyError> {
+    Ok(match (best_front, config.weighted_bbo.generations) {
+        (Some(best), g) if g > 0 => {
+            let mut seeds = vec![best.gains.clone()];
+            if let Some(p) = placed
+                .iter()
+                .filter(|p| p.weighted_cost.is_finite())
+                .min_by(|a, b| a.weighted_cost.total_cmp(&b.weighted_cost))
+            {
+                seeds.push(p.gains.clone());
+            }
+            let run = weighted_run(
+                config,
+                setup,
+                gain_problem,
+                "weighted_from_front",
+                &Optimizer::Bbo(config.weighted_bbo.clone()),
+                config.seed,
+                &seeds,
+            )?;
+            placed.push(place(
+                setup,
+                front,
+                "weighted BBO seeded from the front's best point",
+                run.gains.clone(),
+            )?);
+            Some(WeightedRunOut {
+                seeded_with: "the front's lowest-weighted-cost point and the lowest placed gains"
+                    .into(),
+                run,
+            })
+        }
+        _ => None,
+    })
+}
+
+/// The GRF term alone (BBO), from the lowest-GRF front point and placed
+/// gains, its optimum placed; `None` without generations.
+fn grf_only(
+    config: &Config,
+    setup: &StrideSetup,
+    gain_problem: &GainProblem,
+    front: &[FrontPoint],
+    placed: &mut Vec<PlacedOut>,
+) -> Result<Option<WeightedRunOut>, StudyError> {
+    Ok(if config.grf_bbo.generations > 0 {
+        let mut seeds: Vec<Vec<f64>> = Vec::new();
+        if let Some(p) = front.iter().min_by(|a, b| a.objectives[1].total_cmp(&b.objectives[1])) {
+            seeds.push(p.gains.clone());
+        }
+        if let Some(p) = placed
+            .iter()
+            .filter(|p| !p.terms.failed)
+            .min_by(|a, b| a.terms.grf_rms_n.total_cmp(&b.terms.grf_rms_n))
+        {
+            seeds.push(p.gains.clone());
+        }
+        let grf = GrfProblem { gains: gain_problem };
+        let run = weighted_run(
+            config,
+            setup,
+            &grf,
+            "grf_only",
+            &Optimizer::Bbo(config.grf_bbo.clone()),
+            config.seed,
+            &seeds,
+        )?;
+        placed.push(place(setup, front, "BBO of the GRF term alone", run.gains.clone())?);
+        Some(WeightedRunOut {
+            seeded_with: "the front's lowest-GRF point and the lowest-GRF placed gains".into(),
+            run,
+        })
+    } else {
+        None
+    })
+}
+
+/// Morris screening of the gains over the Table XIII box and, when asked,
+/// over a box around the lowest placed weighted cost.
+fn morris(
+    config: &Config,
+    setup: &StrideSetup,
+    gain_problem: &GainProblem,
+    placed: &[PlacedOut],
+) -> Result<Vec<MorrisOut>, StudyError> {
+    let mut morris = Vec::new();
+    if config.morris.trajectories > 0 {
+        use evo_opt::Problem as _;
+        morris.push(super::morris::analyse(
+            config,
+            setup,
+            gain_problem.space(),
+            "the Table XIII box",
+        )?);
+        let best = placed
+            .iter()
+            .filter(|p| p.weighted_cost.is_finite())
+            .min_by(|a, b| a.weighted_cost.total_cmp(&b.weighted_cost));
+        if let Some(best) = best.filter(|_| config.local_morris) {
+            let f = super::LOCAL_BOX_FRACTION;
+            let space = super::morris::local_box(gain_problem.space(), &best.gains, f)?;
+            let label = format!(
+                "the box of +-{:.0} % around the lowest placed weighted cost ({}, {:.4})",
+                100.0 * f,
+                best.name,
+                best.weighted_cost
+            );
+            morris.push(super::morris::analyse(config, setup, &space, &label)?);
+        }
+    }
+    Ok(morris)
+}
+
+/// CMA-ES beside BBO at one budget, for each comparison seed; both optima
+/// placed.
+fn comparison(
+    config: &Config,
+    setup: &StrideSetup,
+    gain_problem: &GainProblem,
+    front: &[FrontPoint],
+    initial: &[Vec<f64>],
+    placed: &mut Vec<PlacedOut>,
+) -> Result<Vec<RunOut>, StudyError> {
+    let mut comparison = Vec::new();
+    for &seed in &config.comparison_seeds {
+        let bbo = weighted_run(
+            config,
+            setup,
+            gain_problem,
+            "bbo",
+            &Optimizer::Bbo(config.comparison_bbo.clone()),
+            seed,
+            initial,
+        )?;
+        let cmaes = weighted_run(
+            config,
+            setup,
+            gain_problem,
+            "cmaes",
+            &Optimizer::Cmaes(config.comparison_cmaes()),
+            seed,
+            initial,
+        )?;
+        placed.push(place(
+            setup,
+            front,
+            &format!("BBO seed {seed} ({} evaluations)", bbo.evaluations),
+            bbo.gains.clone(),
+        )?);
+        placed.push(place(
+            setup,
+            front,
+            &format!("CMA-ES seed {seed} ({} evaluations)", cmaes.evaluations),
+            cmaes.gains.clone(),
+        )?);
+        comparison.push(bbo);
+        comparison.push(cmaes);
+    }
+    Ok(comparison)
 }
 
 fn cpu_since(start: Option<f64>) -> Option<f64> {
