@@ -14,6 +14,7 @@ pub mod chapter3_front;
 pub mod chapter4;
 pub mod chapter5;
 pub mod chapter5_front;
+pub mod chapter5_strides;
 pub mod cross_strides;
 pub mod diagnostic;
 pub mod error;

@@ -12,11 +12,12 @@ mod chapter2;
 mod chapter3;
 mod chapter4;
 mod chapter5;
+mod chapter5_strides;
 mod studies_extra;
 mod system;
 
 /// The top-level usage, printed by `reproduce --help`.
-const USAGE: &str = "usage: reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front|chapter5-front|system> [ARGS...]
+const USAGE: &str = "usage: reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front|chapter5-front|chapter5-strides|system> [ARGS...]
        reproduce <chapter> --help   (the chapter's options)
 exit codes: 0 success, 1 the run failed (bad data, a study error), 2 a usage error (unknown or malformed option, option out of range)";
 
@@ -308,6 +309,7 @@ fn try_main() -> Result<(), Box<dyn Error>> {
         "robustness" => studies_extra::run_robustness(rest),
         "chapter3-front" => studies_extra::run_chapter3_front(rest),
         "chapter5-front" => studies_extra::run_chapter5_front(rest),
+        "chapter5-strides" => chapter5_strides::run_cli(rest),
         "system" => system::run(rest),
         other => Err(Box::new(Usage(format!("unknown chapter `{other}`; {USAGE}")))),
     }
