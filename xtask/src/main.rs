@@ -15,7 +15,7 @@ const HELP: &str = "\
 cargo xtask <command>
 
 Commands:
-  reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front|chapter5-front|system|all> [ARGS...]
+  reproduce <chapter2|chapter3|chapter4|chapter5|sensitivity|robustness|chapter3-front|chapter5-front|chapter5-strides|system|all> [ARGS...]
       Rerun a thesis chapter end to end on the bundled data; results go to
       target/reproduce/<chapter>/. Extra ARGS are passed through
       (e.g. --input FILE --mass KG).
@@ -26,6 +26,9 @@ Commands:
       `chapter5-front` (the NSGA-II front of the 50 Chapter V gains, CMA-ES
       beside BBO, Morris; about an hour on 2 cores, checkpointed; `--quick`
       is a smoke test) is not part of `all`, like `chapter3-front`.
+      `chapter5-strides` (Chapter V gain sets on every stride that can be
+      built, gains tuned on several strides; minutes, checkpointed) is not
+      part of `all` either.
 ";
 
 fn main() -> ExitCode {
@@ -71,7 +74,7 @@ fn reproduce(args: &[String]) -> Result<(), Box<dyn Error>> {
             ]
         }
         c @ ("chapter2" | "chapter3" | "chapter4" | "chapter5" | "sensitivity" | "robustness"
-        | "chapter3-front" | "chapter5-front" | "system") => {
+        | "chapter3-front" | "chapter5-front" | "chapter5-strides" | "system") => {
             vec![(c, extra.to_vec())]
         }
         other => return Err(format!("unknown chapter `{other}`\n\n{HELP}").into()),
