@@ -87,7 +87,7 @@ impl StrideSource {
 
 /// A named gain vector (50 gains, Table XIII order per state).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct GainSet {
+pub struct NamedGains {
     /// Name in the tables.
     pub name: String,
     /// Where it comes from.
@@ -291,7 +291,7 @@ pub fn build_stride(
 ///
 /// # Errors
 /// A stored gain file that does not parse (compiled in: not expected).
-pub fn baseline_gain_sets(physics: PhysicsChoice) -> Result<Vec<GainSet>, StudyError> {
+pub fn baseline_gain_sets(physics: PhysicsChoice) -> Result<Vec<NamedGains>, StudyError> {
     let stored: &[(&str, &str)] = match physics {
         PhysicsChoice::AsBuilt => &[
             (
@@ -312,6 +312,18 @@ pub fn baseline_gain_sets(physics: PhysicsChoice) -> Result<Vec<GainSet>, StudyE
                 "stored limited optimum seed 2",
                 include_str!("../tests/data/chapter5_limited_seed2_gains.json"),
             ),
+            (
+                "stored limited optimum seed 3",
+                include_str!("../tests/data/chapter5_limited_seed3_gains.json"),
+            ),
+            (
+                "stored limited optimum seed 4",
+                include_str!("../tests/data/chapter5_limited_seed4_gains.json"),
+            ),
+            (
+                "stored limited optimum seed 5",
+                include_str!("../tests/data/chapter5_limited_seed5_gains.json"),
+            ),
         ],
         PhysicsChoice::Chapter5 => &[],
     };
@@ -328,17 +340,17 @@ pub fn baseline_gain_sets(physics: PhysicsChoice) -> Result<Vec<GainSet>, StudyE
             .unwrap_or_default();
         SwitchedGains::from_vector(&gains, TABLE_XV_HIP).map_err(|e| bad(e.to_string()))?;
         let origin = v["source"].as_str().unwrap_or("stored gains").to_owned();
-        out.push(GainSet { name: (*name).to_owned(), origin, gains });
+        out.push(NamedGains { name: (*name).to_owned(), origin, gains });
     }
     for (k, c) in TABLE_XIV_CANDIDATES.iter().enumerate() {
-        out.push(GainSet {
+        out.push(NamedGains {
             name: format!("Table XIV candidate {}", k + 1),
             origin: "thesis Table XIV, one state's gains repeated over the five states".into(),
             gains: SwitchedGains::repeated(*c, TABLE_XV_HIP)?.to_vector(),
         });
     }
     for (k, t) in TABLE_XVII.iter().enumerate() {
-        out.push(GainSet {
+        out.push(NamedGains {
             name: format!("Table XVII trial {}", k + 1),
             origin: "thesis Table XVII (the thesis' optimized gains)".into(),
             gains: SwitchedGains::new(TABLE_XV_HIP, *t)?.to_vector(),
@@ -475,7 +487,7 @@ pub fn run(config: &Config) -> Result<Report, StudyError> {
                     "chapter5-strides: tuned on {label}: cost {:.4} after {} strides",
                     t.best_cost, t.evaluations
                 );
-                sets.push(GainSet {
+                sets.push(NamedGains {
                     name: format!("BBO {}x{} on {label}", t.population, t.generations),
                     origin: format!(
                         "one BBO trial (seed {}, Table XII settings at {} x {}) on {label}, this run",

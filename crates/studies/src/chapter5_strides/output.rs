@@ -10,7 +10,7 @@ use controllers::stride::{StrideFailure, StrideRun};
 use evo_opt::BboSettings;
 use serde::Serialize;
 
-use super::{Config, GainSet, Report, StrideBuild};
+use super::{Config, NamedGains, Report, StrideBuild};
 use crate::StudyError;
 use crate::chapter5::PhysicsChoice;
 use crate::report::{write_atomic, write_index_html, write_summary_json_marking};
@@ -164,7 +164,7 @@ fn cell(label: &str, run: &StrideRun) -> CellOut {
 pub(super) fn summary(
     config: &Config,
     builds: &[StrideBuild],
-    sets: &[GainSet],
+    sets: &[NamedGains],
     runs: &[((usize, usize), StrideRun)],
     tuned: Vec<TunedOut>,
     tune_skipped: Vec<String>,

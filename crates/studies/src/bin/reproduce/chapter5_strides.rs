@@ -5,7 +5,6 @@
 
 use std::error::Error;
 
-use studies::chapter5::PhysicsChoice;
 use studies::chapter5_strides::{Config, run};
 
 /// Usage of `reproduce chapter5-strides`.
@@ -45,16 +44,7 @@ pub(crate) fn run_cli(args: &[String]) -> Result<(), Box<dyn Error>> {
                 let v = it
                     .next()
                     .ok_or_else(|| crate::Usage(format!("`--physics` needs a value; {USAGE}")))?;
-                config.physics = match v.as_str() {
-                    "as-built" => PhysicsChoice::AsBuilt,
-                    "chapter5" => PhysicsChoice::Chapter5,
-                    "limited" => PhysicsChoice::Limited,
-                    other => {
-                        return Err(Box::new(crate::Usage(format!(
-                            "--physics: `{other}` is not as-built, chapter5 or limited"
-                        ))));
-                    }
-                };
+                config.physics = crate::chapter5::parse_physics(v)?;
             }
             other => {
                 return Err(Box::new(crate::Usage(format!("unknown argument `{other}`; {USAGE}"))));
