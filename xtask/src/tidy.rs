@@ -9,28 +9,33 @@
 
 mod code;
 
+/// The project's root folder.
 #[cfg(test)]
-mod tests {
-    use std::path::{Path, PathBuf};
+fn root() -> std::path::PathBuf {
+    crate::project_root()
+}
 
-    fn root() -> PathBuf {
-        crate::project_root()
-    }
-
-    fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-        let Ok(entries) = std::fs::read_dir(dir) else { return };
-        for entry in entries.flatten() {
-            let path = entry.path();
-            if path.is_dir() {
-                if path.file_name().is_some_and(|n| n == "target") {
-                    continue;
-                }
-                rust_files(&path, out);
-            } else if path.extension().is_some_and(|e| e == "rs") {
-                out.push(path);
+/// Every `.rs` file under `dir`, `target` folders skipped, appended to `out`.
+#[cfg(test)]
+fn rust_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            if path.file_name().is_some_and(|n| n == "target") {
+                continue;
             }
+            rust_files(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
         }
     }
+}
+
+#[cfg(test)]
+mod tests {
+
+    use super::{root, rust_files};
 
     fn crate_dirs() -> Vec<String> {
         let mut names: Vec<String> = std::fs::read_dir(root().join("crates"))

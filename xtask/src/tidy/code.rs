@@ -44,24 +44,7 @@ mod tests {
         ),
     ];
 
-    fn root() -> PathBuf {
-        crate::project_root()
-    }
-
-    fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-        let Ok(entries) = std::fs::read_dir(dir) else { return };
-        for entry in entries.flatten() {
-            let path = entry.path();
-            if path.is_dir() {
-                if path.file_name().is_some_and(|n| n == "target") {
-                    continue;
-                }
-                rust_files(&path, out);
-            } else if path.extension().is_some_and(|e| e == "rs") {
-                out.push(path);
-            }
-        }
-    }
+    use super::super::{root, rust_files};
 
     fn workspace_rust_files() -> Vec<PathBuf> {
         let mut files = Vec::new();
