@@ -58,6 +58,21 @@ pub enum SwitchRule {
     /// where `z / I` continuity leaves 1.5-1.8 kN m and `z` unchanged 50 kN m).
     #[default]
     ContinuousR,
+    /// The gains move linearly from the state being left to the state
+    /// entered over `duration_us` microseconds after the switch, and the
+    /// compensator the law sees is carried with them as
+    /// [`SwitchRule::ContinuousR`] carries it at a step (`r` continuous at
+    /// every instant of the blend): at the switch instant every gain, and so
+    /// the command, is continuous, and the change of `K r` and of `Lambda`
+    /// in `q_r''` that [`SwitchRule::ContinuousR`] leaves as a step becomes
+    /// a ramp. While the gains move, the law uses them as constants (the
+    /// `Lambda'` and `(I^-1)'` terms of `q_r''` are left out). A switch
+    /// during a blend starts the next blend from the gains in effect at that
+    /// instant.
+    GainBlend {
+        /// Length of the blend (us), > 0.
+        duration_us: u32,
+    },
 }
 
 impl SwitchRule {
@@ -74,7 +89,7 @@ impl SwitchRule {
         error_rad: f64,
     ) -> f64 {
         match self {
-            SwitchRule::AsBuilt => z_before,
+            SwitchRule::AsBuilt | SwitchRule::GainBlend { .. } => z_before,
             SwitchRule::ZOverInertia => z_before * inertia_after / inertia_before,
             SwitchRule::ContinuousR => {
                 inertia_after
@@ -443,6 +458,13 @@ impl LoopPhysics {
                 parameter: "transient_window_s".into(),
                 value: self.transient_window_s,
                 reason: "must be finite and >= 0",
+            });
+        }
+        if let SwitchRule::GainBlend { duration_us: 0 } = self.switching {
+            return Err(crate::ControlError::InvalidParameter {
+                parameter: "switching.duration_us".into(),
+                value: 0.0,
+                reason: "a gain blend must last > 0 us",
             });
         }
         if let ControllerTiming::Sampled { rate_hz } = self.timing

@@ -354,5 +354,47 @@ fn main() -> Result<(), Box<dyn Error>> {
         }
         println!("| {name} | {} |", cells.join(" | "));
     }
+    switch_rules_on_the_limited_optima(&stride)
+}
+
+/// The five optima of the default loop (tuned with `SwitchRule::ContinuousR`)
+/// with that rule and with 2 and 5 ms gain blends: cost or failure, and the
+/// largest command jump at a switch per joint.
+fn switch_rules_on_the_limited_optima(
+    stride: &studies::chapter5::BundledStride,
+) -> Result<(), Box<dyn Error>> {
+    let physics =
+        studies::chapter5::PhysicsChoice::Limited.physics(stride)?.with_knee_energy_split();
+    println!(
+        "\n| seed | rule | cost or failure | largest jump at a switch (N; N m) |\n|---|---|---|---|"
+    );
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    for seed in 1..=5 {
+        let text =
+            std::fs::read_to_string(dir.join(format!("chapter5_limited_seed{seed}_gains.json")))?;
+        let json: serde_json::Value = serde_json::from_str(&text)?;
+        let gains: Vec<f64> = serde_json::from_value(json["gains"].clone())?;
+        let gains = SwitchedGains::from_vector(&gains, TABLE_XV_HIP)?;
+        for rule in [
+            SwitchRule::ContinuousR,
+            SwitchRule::GainBlend { duration_us: 2_000 },
+            SwitchRule::GainBlend { duration_us: 5_000 },
+        ] {
+            let mut setup = stride.setup.clone();
+            setup.physics = LoopPhysics { switching: rule, ..physics };
+            let run = setup.simulate(&gains)?;
+            let mut jump = [0.0f64; 4];
+            for r in &run.switch_log {
+                for (j, m) in jump.iter_mut().enumerate() {
+                    *m = m.max((r.u_after[j] - r.u_before[j]).abs());
+                }
+            }
+            let outcome = match &run.failure {
+                Some(f) => format!("failed: {f}"),
+                None => format!("{:.4}", run.cost.cost),
+            };
+            println!("| {seed} | {rule:?} | {outcome} | {jump:.0?} |");
+        }
+    }
     Ok(())
 }

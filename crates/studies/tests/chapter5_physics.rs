@@ -340,3 +340,37 @@ fn table_xiv_cannot_run_at_1_khz_and_its_capped_gains_can() {
         assert_eq!(states[..5], [3, 4, 0, 1, 2], "{:?}", run.switches);
     }
 }
+
+/// [`SwitchRule::GainBlend`] over 2 ms on two controllers optimized on the
+/// default loop with the `r`-continuous rule (seeds 3 and 4; seed 4's late
+/// stance -> swing switch moves its knee 113 N m with that rule): the
+/// command is continuous at every switch on every joint (the gains at the
+/// switch instant are the old ones), every drive stays within its cap, the
+/// stride completes and its energy split closes. The comparison over all
+/// five optima and two blend lengths is in `docs/chapter5.md`.
+#[test]
+fn a_gain_blend_makes_every_switch_of_the_optimized_controllers_continuous() {
+    use studies::chapter5::PhysicsChoice;
+    let s = stride();
+    let physics = PhysicsChoice::Limited.physics(&s).unwrap().with_knee_energy_split();
+    for seed in [3, 4] {
+        let gains = gains_file(&format!("chapter5_limited_seed{seed}_gains.json"));
+        let mut setup = s.setup.clone();
+        setup.physics =
+            LoopPhysics { switching: SwitchRule::GainBlend { duration_us: 2_000 }, ..physics };
+        let run = setup.simulate(&gains).unwrap();
+        assert!(run.failure.is_none(), "seed {seed}: {:?}", run.failure);
+        assert!(run.switch_log.len() >= 5, "seed {seed}: {} switches", run.switch_log.len());
+        for r in &run.switch_log {
+            for j in 0..4 {
+                let jump = (r.u_after[j] - r.u_before[j]).abs();
+                assert!(jump <= 1e-9, "seed {seed}: joint {j} jumps {jump} at {} s", r.t_s);
+            }
+        }
+        for j in 0..4 {
+            assert!(run.peak_limit_use[j] <= 1.0 + 1e-9, "seed {seed}: joint {j}");
+        }
+        let e = run.knee_energy.as_ref().unwrap();
+        assert!(e.stride.residual_j.abs() < 1e-6, "seed {seed}: {:?}", e.stride);
+    }
+}

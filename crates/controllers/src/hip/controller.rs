@@ -68,6 +68,19 @@ pub struct SwitchedController<'a> {
     /// The Chapter III actuator realizing the knee command (`None`: the
     /// knee command is applied as given, an ideal torque source).
     knee_drive: Option<Box<KneeActuatorDrive>>,
+    /// The gain blend in progress ([`SwitchRule::GainBlend`]).
+    blend: Option<Blend>,
+    /// The blended gains at the last time asked (scratch of [`Self::with_gains`]).
+    blended: RefCell<GainSet>,
+}
+
+/// A gain blend of [`SwitchRule::GainBlend`]: from the gains in effect at the
+/// switch to the entered state's, over `[start_s, end_s]`.
+#[derive(Debug, Clone)]
+struct Blend {
+    from: GainSet,
+    start_s: f64,
+    end_s: f64,
 }
 
 impl<'a> SwitchedController<'a> {
@@ -102,6 +115,7 @@ impl<'a> SwitchedController<'a> {
             g.validate(4, 2)?;
         }
         let physics = LoopPhysics { compensation: law.compensation(), ..LoopPhysics::as_built() };
+        let blended = RefCell::new(gain_sets[initial.index()].clone());
         Ok(Self {
             law,
             nominal,
@@ -120,7 +134,25 @@ impl<'a> SwitchedController<'a> {
             held_u: Vector4::zeros(),
             work: RefCell::new((LawWork::new(4, 12), [0.0; 12])),
             knee_drive: None,
+            blend: None,
+            blended,
         })
+    }
+
+    /// Calls `f` with the gains in effect at `t_s`: the FSM state's, or
+    /// during a [`SwitchRule::GainBlend`] the blend of the gains at the switch
+    /// and the state's.
+    fn with_gains<R>(&self, t_s: f64, f: impl FnOnce(&GainSet) -> R) -> R {
+        let current = &self.gain_sets[self.fsm.state().index()];
+        match &self.blend {
+            Some(b) if t_s < b.end_s => {
+                let w = ((t_s - b.start_s) / (b.end_s - b.start_s)).clamp(0.0, 1.0);
+                let mut out = self.blended.borrow_mut();
+                blend_gains_into(&b.from, current, w, &mut out);
+                f(&out)
+            }
+            _ => f(current),
+        }
     }
 
     /// The same controller with other physics (switch rule, `T_IC` rows,
@@ -259,21 +291,29 @@ impl<'a> SwitchedController<'a> {
         let (rqd, rqdd) = rest.split_at_mut(4);
         self.reference.sample(input.t, rq, rqd, rqdd);
         let te = input.external_torque_te();
-        let z = [state[0] + self.z_offset[0], state[1] + self.z_offset[1]];
+        let mut z = [state[0] + self.z_offset[0], state[1] + self.z_offset[1]];
         let mut u = Vector4::zeros();
-        self.law.evaluate_held(
-            &super::robot_plant::AtPosture { model: &self.nominal, trig: input.trig },
-            &self.gain_sets[self.fsm.state().index()],
-            input.q.as_slice(),
-            input.qd.as_slice(),
-            Desired { q: rq, qd: rqd, qdd: rqdd },
-            &z,
-            te.as_slice(),
-            hold,
-            u.as_mut_slice(),
-            z_dot,
-            work,
-        );
+        self.with_gains(input.t, |gains| {
+            if let Some(b) = &self.blend {
+                for (j, zj) in z.iter_mut().enumerate() {
+                    let error_rad = input.q[2 + j] - rq[2 + j];
+                    *zj = blended_z(&b.from, gains, j, *zj, error_rad);
+                }
+            }
+            self.law.evaluate_held(
+                &super::robot_plant::AtPosture { model: &self.nominal, trig: input.trig },
+                gains,
+                input.q.as_slice(),
+                input.qd.as_slice(),
+                Desired { q: rq, qd: rqd, qdd: rqdd },
+                &z,
+                te.as_slice(),
+                hold,
+                u.as_mut_slice(),
+                z_dot,
+                work,
+            );
+        });
         u
     }
 
@@ -393,10 +433,13 @@ impl SwitchedController<'_> {
         };
         let (u, z_dot) = self.update(input, state, Some(self.held_u));
         self.held_u = u;
-        let gains = &self.gain_sets[self.fsm.state().index()];
-        for (j, &rate) in z_dot.iter().enumerate() {
-            let a = self.law.compensator(gains, j).0;
-            self.z_offset[j] += crate::physics::zoh_step_factor(a, period_s) * rate;
+        let steps: [f64; 2] = self.with_gains(input.t, |gains| {
+            [0, 1].map(|j| {
+                crate::physics::zoh_step_factor(self.law.compensator(gains, j).0, period_s)
+            })
+        });
+        for ((offset, &rate), step) in self.z_offset.iter_mut().zip(&z_dot).zip(steps) {
+            *offset += step * rate;
         }
         if self.violation.is_some() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
     }
@@ -472,7 +515,24 @@ impl SwitchedController<'_> {
         let mut scratch = [0.0; 2];
         let s = self.sensing.signals(input.q.as_slice(), input.qd.as_slice(), input.forces);
         let t = input.t;
-        let u_now = if self.fsm.would_switch(t, &s) {
+        let switching = self.fsm.would_switch(t, &s);
+        // The gains in effect now, and a finished (or interrupted) blend's
+        // `z` folded into the offset, so the law sees the same `z` after.
+        let in_effect = self.blend.as_ref().map(|_| self.with_gains(t, GainSet::clone));
+        if let (Some(b), Some(gains)) = (self.blend.take(), &in_effect) {
+            if switching || t >= b.end_s {
+                let (mut rq, mut rqd, mut rqdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+                self.reference.sample(t, &mut rq, &mut rqd, &mut rqdd);
+                for j in 0..2 {
+                    let z = state[j] + self.z_offset[j];
+                    let error_rad = input.q[2 + j] - rq[2 + j];
+                    self.z_offset[j] = blended_z(&b.from, gains, j, z, error_rad) - state[j];
+                }
+            } else {
+                self.blend = Some(b);
+            }
+        }
+        let u_now = if switching {
             let from = self.fsm.state();
             let u_before = match applied {
                 Some(u) => u,
@@ -480,9 +540,13 @@ impl SwitchedController<'_> {
             };
             let (mut rq, mut rqd, mut rqdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
             self.reference.sample(t, &mut rq, &mut rqd, &mut rqdd);
-            let old = self.gain_sets[from.index()].clone();
+            let old = in_effect.unwrap_or_else(|| self.with_gains(t, GainSet::clone));
             self.fsm.update(t, &s);
             let to = self.fsm.state();
+            if let crate::physics::SwitchRule::GainBlend { duration_us } = self.physics.switching {
+                let end_s = t + f64::from(duration_us) * 1e-6;
+                self.blend = Some(Blend { from: old.clone(), start_s: t, end_s });
+            }
             let new = &self.gain_sets[to.index()];
             for j in 0..2 {
                 let i = 2 + j;
@@ -540,5 +604,34 @@ impl SwitchedController<'_> {
             self.violation = self.check_limits(t, &u, input.q, input.qd);
         }
         (u_now, z_dot)
+    }
+}
+
+/// The compensator state the law sees during a [`SwitchRule::GainBlend`] from
+/// gains `from` to the blended `gains`, for the integrated `z` and tracking
+/// error `q~` of impedance joint `j`: `I (z / I_from + (Lambda_from - Lambda)
+/// q~)`, which keeps `r = q~' + Lambda q~ + z / I` what it is with the
+/// switch-instant gains while they move (the `r`-continuous carry of
+/// [`SwitchRule::ContinuousR`], applied at every instant of the blend).
+fn blended_z(from: &GainSet, gains: &GainSet, j: usize, z: f64, error_rad: f64) -> f64 {
+    let i = 2 + j;
+    gains.impedance[j].inertia
+        * (z / from.impedance[j].inertia + (from.lambda[i] - gains.lambda[i]) * error_rad)
+}
+
+/// `(1 - w) from + w to`, gain by gain, into `out` (the sets of one plant, so
+/// of equal lengths); `w` in `[0, 1]`.
+fn blend_gains_into(from: &GainSet, to: &GainSet, w: f64, out: &mut GainSet) {
+    let mix = |a: f64, b: f64| a + w * (b - a);
+    for ((o, a), b) in out.lambda.iter_mut().zip(&from.lambda).zip(&to.lambda) {
+        *o = mix(*a, *b);
+    }
+    for ((o, a), b) in out.k.iter_mut().zip(&from.k).zip(&to.k) {
+        *o = mix(*a, *b);
+    }
+    for ((o, a), b) in out.impedance.iter_mut().zip(&from.impedance).zip(&to.impedance) {
+        o.inertia = mix(a.inertia, b.inertia);
+        o.damping = mix(a.damping, b.damping);
+        o.stiffness = mix(a.stiffness, b.stiffness);
     }
 }
