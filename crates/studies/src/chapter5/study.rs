@@ -119,6 +119,10 @@ pub struct Config {
     /// integrated at `Tolerances::sampled`; `None`: in continuous time, as
     /// in the thesis.
     pub controller_rate_hz: Option<f64>,
+    /// Switch with a gain blend of this many microseconds
+    /// (`controllers::physics::SwitchRule::GainBlend`) instead of the
+    /// physics' own rule; `None`: the physics' rule.
+    pub gain_blend_us: Option<u32>,
 }
 
 /// Which `controllers::physics::LoopPhysics` a run uses.
@@ -228,6 +232,7 @@ impl Default for Config {
             previous_summary: None,
             physics: PhysicsChoice::Limited,
             controller_rate_hz: None,
+            gain_blend_us: None,
         }
     }
 }
@@ -380,7 +385,12 @@ pub fn run_on_stride(
     let started = Instant::now();
     config.validate()?;
     r.setup.integration = config.integration();
-    let (physics, knee_drive) = config.physics.physics_and_knee_drive(&r)?;
+    let (mut physics, knee_drive) = config.physics.physics_and_knee_drive(&r)?;
+    if let Some(duration_us) = config.gain_blend_us {
+        physics.switching = controllers::physics::SwitchRule::GainBlend { duration_us };
+        physics.validate()?;
+        eprintln!("chapter5: gains blended over {duration_us} us after each switch");
+    }
     r.setup.physics = match config.controller_rate_hz {
         Some(rate_hz) => {
             eprintln!("chapter5: controller sampled at {rate_hz} Hz, command held between samples");

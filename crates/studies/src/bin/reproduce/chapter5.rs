@@ -8,7 +8,7 @@
 //! [--tolerance-scale X] [--max-step S] [--switch-location S]
 //! [--knee-tolerance J] [--jacobian-every N] [--fixed-steps N]
 //! [--check-integration] [--no-heel-leveling] [--friction-smoothing V]
-//! [--mass-scale S] [--physics as-built|chapter5|limited] [--controller-rate HZ]`. Defaults are the thesis' (bundled trial, first
+//! [--mass-scale S] [--physics as-built|chapter5|limited] [--controller-rate HZ] [--gain-blend-us US]`. Defaults are the thesis' (bundled trial, first
 //! stride, 5 trials, 50 x 200). Each trial checkpoints to
 //! `target/reproduce/chapter5-checkpoints/` and resumes from there; the
 //! outputs go to `target/reproduce/chapter5/`, replaced whole only when a
@@ -23,7 +23,7 @@ use studies::report::output_dir;
 
 use crate::chapter4::{any_side, trial_flag, trial_spec};
 
-const USAGE: &str = "usage: reproduce chapter5 [--input FILE --mass KG [--side L|R] [--markers ...] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]] [--stride K] [--overground|--treadmill] [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--knee-tolerance J] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling] [--friction-smoothing V] [--mass-scale S] [--physics as-built|chapter5|limited] [--controller-rate HZ]";
+const USAGE: &str = "usage: reproduce chapter5 [--input FILE --mass KG [--side L|R] [--markers ...] [--max-gap N] [--marker-map FILE.json] [--hip-substitute harrington2007] [--heel-substitute ALONG_M,UP_M] [--trunk-marker NAME]] [--stride K] [--overground|--treadmill] [--trials N] [--generations G] [--population P] [--first-seed S] [--evaluate-only] [--gains FILE.json]... [--tolerance-scale X] [--method ros2|ros34pw2] [--max-step S] [--switch-location S] [--knee-tolerance J] [--jacobian-every N] [--fixed-steps N] [--check-integration] [--no-heel-leveling] [--friction-smoothing V] [--mass-scale S] [--physics as-built|chapter5|limited] [--controller-rate HZ] [--gain-blend-us US]";
 
 /// `value` parsed as the option `flag` needs.
 fn parsed<T: std::str::FromStr>(flag: &str, value: String) -> Result<T, String>
@@ -72,6 +72,7 @@ fn parse(args: &[String]) -> Result<Config, Box<dyn Error>> {
             "--friction-smoothing" => c.stride.friction_smoothing_m_per_s = parsed(flag, value()?)?,
             "--mass-scale" => c.mass_scale = Some(parsed(flag, value()?)?),
             "--controller-rate" => c.controller_rate_hz = Some(parsed(flag, value()?)?),
+            "--gain-blend-us" => c.gain_blend_us = Some(parsed(flag, value()?)?),
             "--physics" => c.physics = parse_physics(&value()?)?,
             "-h" | "--help" => return Err(Box::new(crate::Help(USAGE))),
             other => return Err(format!("unknown argument `{other}`; {USAGE}").into()),
