@@ -16,6 +16,7 @@ use contact::fit::{
 use contact::model::{BeltFriction, NovelModel};
 use evo_opt::{Pso, PsoSettings, RunOptions};
 use gait_data::data_dirs::{BUNDLED_CSU_BODY_MASS_KG, bundled_csu_trial};
+use gait_data::events::EVENT_LEVEL_N;
 use gait_data::readers::csu::read_csu_trial;
 
 #[test]
@@ -34,7 +35,7 @@ fn bundled_csu_to_to_stride_fits_within_15_percent_body_weight() {
             .collect()
     };
     let (heel_vx, toe_vx) = (vx(&heel.x_m), vx(&toe.x_m));
-    let crossings = level_crossings(t, &fp.fy_n, 50.0);
+    let crossings = level_crossings(t, &fp.fy_n, EVENT_LEVEL_N);
     let toe_offs: Vec<usize> = crossings.iter().filter(|c| !c.rising).map(|c| c.index).collect();
     assert_eq!(toe_offs.len(), 2, "the bundled trial has two toe-offs (7.97 s, 9.16 s)");
     let (i0, i1) = (toe_offs[0], toe_offs[1]);
@@ -79,8 +80,9 @@ fn bundled_csu_to_to_stride_fits_within_15_percent_body_weight() {
             .unwrap();
     let total: Vec<f64> =
         stride.simulate(&model).forces.iter().map(|f| f.total_vertical_n()).collect();
-    let measured = level_crossings(stride.time_s(), stride.measured_vertical_grf_n(), 50.0);
-    let modelled = level_crossings(stride.time_s(), &total, 50.0);
+    let measured =
+        level_crossings(stride.time_s(), stride.measured_vertical_grf_n(), EVENT_LEVEL_N);
+    let modelled = level_crossings(stride.time_s(), &total, EVENT_LEVEL_N);
     for m in &measured {
         let nearest = modelled
             .iter()

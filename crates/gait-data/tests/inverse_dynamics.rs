@@ -166,7 +166,7 @@ fn winter_id(foot_axis_from_ankle: bool, filter_force_plate: bool) -> Option<Win
         .map(|i| i as f64 / gait_data::readers::winter::WINTER_FRAME_RATE_HZ)
         .collect();
     let mut config = InverseDynamicsConfig::leg2d(
-        6.0,
+        LEG2D_CUTOFF_HZ,
         ["ribcage", "gtro_hip", "lek_knee", "lm_ankle", "heel", "mt5"],
     );
     config.filter_force_plate = filter_force_plate;

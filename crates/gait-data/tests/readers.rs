@@ -513,7 +513,7 @@ fn mot_errors_and_units() {
 
 /// The bundled trial written as a `.trc` file (mm, X forward, Y up, Z = 0).
 fn bundled_as_trc() -> String {
-    let trial = read_csu_trial(&bundled_csu_trial(), 67.2).unwrap();
+    let trial = read_csu_trial(&bundled_csu_trial(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let names: Vec<&String> = trial.markers.keys().collect();
     let mut s = format!("{TRC_HEAD}100\t100\t{}\t{}\tmm\nFrame#\tTime", trial.len(), names.len());
     for n in &names {
@@ -548,14 +548,14 @@ fn same(a: &gait_data::table::Trial2d, b: &gait_data::table::Trial2d) -> bool {
 fn windowed_reads_equal_slices_of_the_whole_trial() {
     use gait_data::readers::{read_trial2d_windows, scan_trial2d};
     let csu = bundled_csu_trial();
-    let whole = read_csu_trial(&csu, 67.2).unwrap();
+    let whole = read_csu_trial(&csu, BUNDLED_CSU_BODY_MASS_KG).unwrap();
     let windows = [0..5, 40..60, 120..301];
-    let parts = read_trial2d_windows(&csu, 67.2, &windows).unwrap();
+    let parts = read_trial2d_windows(&csu, BUNDLED_CSU_BODY_MASS_KG, &windows).unwrap();
     assert_eq!(parts.len(), 3);
     for (w, part) in windows.iter().zip(&parts) {
         assert!(same(part, &whole.slice_frames(w.clone()).unwrap()), "{w:?}");
     }
-    let record = scan_trial2d(&csu, 67.2).unwrap().expect("a CSU file scans");
+    let record = scan_trial2d(&csu, BUNDLED_CSU_BODY_MASS_KG).unwrap().expect("a CSU file scans");
     assert!(record.markers.is_empty());
     assert_eq!(record.time_s, whole.time_s);
     assert_eq!(record.row_lines, whole.row_lines);
@@ -567,14 +567,14 @@ fn windowed_reads_equal_slices_of_the_whole_trial() {
 
     let dir = temp_dir("windowed_reads");
     let trc = write(&dir, "bundled.trc", &bundled_as_trc());
-    let via_table = trc_to_trial2d(&read_trc(&trc).unwrap(), 67.2).unwrap();
-    let direct = read_trial2d(&trc, 67.2).unwrap();
+    let via_table = trc_to_trial2d(&read_trc(&trc).unwrap(), BUNDLED_CSU_BODY_MASS_KG).unwrap();
+    let direct = read_trial2d(&trc, BUNDLED_CSU_BODY_MASS_KG).unwrap();
     assert!(same(&direct, &via_table));
-    let parts = read_trial2d_windows(&trc, 67.2, &windows).unwrap();
+    let parts = read_trial2d_windows(&trc, BUNDLED_CSU_BODY_MASS_KG, &windows).unwrap();
     for (w, part) in windows.iter().zip(&parts) {
         assert!(same(part, &direct.slice_frames(w.clone()).unwrap()), "{w:?}");
     }
-    let record = scan_trial2d(&trc, 67.2).unwrap().expect("a .trc file scans");
+    let record = scan_trial2d(&trc, BUNDLED_CSU_BODY_MASS_KG).unwrap().expect("a .trc file scans");
     assert!(record.markers.is_empty() && record.force_plate.is_none());
     assert_eq!(record.time_s, direct.time_s);
 
@@ -584,7 +584,7 @@ fn windowed_reads_equal_slices_of_the_whole_trial() {
     {
         assert!(
             matches!(
-                read_trial2d_windows(&csu, 67.2, &bad),
+                read_trial2d_windows(&csu, BUNDLED_CSU_BODY_MASS_KG, &bad),
                 Err(GaitDataError::InvalidParameter { parameter: "windows", .. })
             ),
             "{bad:?}"
@@ -605,11 +605,17 @@ fn windowed_read_parses_only_its_rows() {
     let path = write(&dir, "bad_row_250.txt", &(lines.join("\n") + "\n"));
     let range = |start: usize, end: usize| start..end;
     let w = |start, end| vec![range(start, end)];
-    assert_eq!(read_trial2d_windows(&path, 67.2, &w(10, 20)).unwrap()[0].len(), 10);
+    assert_eq!(
+        read_trial2d_windows(&path, BUNDLED_CSU_BODY_MASS_KG, &w(10, 20)).unwrap()[0].len(),
+        10
+    );
     assert!(matches!(
-        read_trial2d_windows(&path, 67.2, &w(245, 260)),
+        read_trial2d_windows(&path, BUNDLED_CSU_BODY_MASS_KG, &w(245, 260)),
         Err(GaitDataError::RaggedRow { line: 252, .. })
     ));
-    assert!(matches!(read_csu_trial(&path, 67.2), Err(GaitDataError::RaggedRow { line: 252, .. })));
+    assert!(matches!(
+        read_csu_trial(&path, BUNDLED_CSU_BODY_MASS_KG),
+        Err(GaitDataError::RaggedRow { line: 252, .. })
+    ));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -160,7 +160,7 @@ fn report(name: &str, setup: &StrideSetup, run: &StrideRun) {
         }
     }
     println!(
-        "toe off (50 N): simulated {:?} s, measured {:?} s; FSM {:?}",
+        "toe off ({EVENT_LEVEL_N} N): simulated {:?} s, measured {:?} s; FSM {:?}",
         toe.simulated_s,
         toe.measured_s,
         run.switches.iter().map(|(t, s)| (format!("{t:.3}"), s.index())).collect::<Vec<_>>()

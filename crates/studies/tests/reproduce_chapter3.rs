@@ -208,8 +208,9 @@ fn bundled_stride_charge_is_one_number_library_and_binary() {
     // The binary on the same trial.
     let out_root = std::env::temp_dir().join(format!("regen-leg-ch3-bin-{}", std::process::id()));
     let bundled = path.display().to_string();
+    let bundled_mass = gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG.to_string();
     let output = Command::new(env!("CARGO_BIN_EXE_reproduce"))
-        .args(["chapter3", "--quick", "--input", &bundled, "--mass", "67.2"])
+        .args(["chapter3", "--quick", "--input", &bundled, "--mass", &bundled_mass])
         .env("REGEN_LEG_REPRODUCE_DIR", &out_root)
         .output()
         .expect("reproduce binary runs");

@@ -417,7 +417,11 @@ fn kinetics_figure(joined: &Joined, c: &KineticsColumns, q3: &[f64]) -> Figure {
         .panel(
             LinePlot::new("Knee flexion: IK (-q3) vs leg2d", "time (s)", "rad")
                 .series("-q3 (IK, spline)", &pr(t), &pr(&q3.iter().map(|v| -v).collect::<Vec<_>>()))
-                .dashed_series("leg2d (6 Hz)", &pk(&c.id_t), &pk(&c.knee_a)),
+                .dashed_series(
+                    &format!("leg2d ({LEG2D_CUTOFF_HZ} Hz)"),
+                    &pk(&c.id_t),
+                    &pk(&c.knee_a),
+                ),
         )
 }
 

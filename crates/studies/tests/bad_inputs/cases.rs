@@ -133,6 +133,8 @@ fn s(v: &[&str]) -> Vec<String> {
 #[allow(clippy::too_many_lines, reason = "one list of cases")]
 pub(super) fn corpus(dir: &Path) -> Vec<Case> {
     use Expect::{Error, Success, Warning};
+    let bundled_mass = gait_data::data_dirs::BUNDLED_CSU_BODY_MASS_KG.to_string();
+    let bundled_mass = bundled_mass.as_str();
     let lines = bundled_lines();
     let n_rows = lines.len() - 1;
     let mut cases: Vec<Case> = Vec::new();
@@ -141,7 +143,7 @@ pub(super) fn corpus(dir: &Path) -> Vec<Case> {
         std::fs::write(&p, bytes).expect("write case file");
         p
     };
-    let trial = |p: &Path| s(&["chapter2", "--input", p.to_str().unwrap(), "--mass", "67.2"]);
+    let trial = |p: &Path| s(&["chapter2", "--input", p.to_str().unwrap(), "--mass", bundled_mass]);
     let mut add = |name: &str, args: Vec<String>, expect: Expect| {
         cases.push(Case { name: name.to_owned(), args, env: Vec::new(), expect });
     };
@@ -687,7 +689,7 @@ pub(super) fn corpus(dir: &Path) -> Vec<Case> {
             "--input",
             lf_path.to_str().unwrap(),
             "--mass",
-            "67.2",
+            bundled_mass,
             "--stride",
             "9",
             "--quick",
@@ -704,12 +706,12 @@ pub(super) fn corpus(dir: &Path) -> Vec<Case> {
     let trc = dir.join("bundled.trc");
     let trc = trc.to_str().unwrap();
     let ch3 = |input: &str, extra: &[&str]| {
-        let mut a = s(&["chapter3", "--input", input, "--mass", "67.2", "--quick"]);
+        let mut a = s(&["chapter3", "--input", input, "--mass", bundled_mass, "--quick"]);
         a.extend(extra.iter().map(|x| (*x).to_owned()));
         a
     };
     let ch4 = |input: &str, extra: &[&str]| {
-        let mut a = s(&["chapter4", "--input", input, "--mass", "67.2", "--seeds", "1"]);
+        let mut a = s(&["chapter4", "--input", input, "--mass", bundled_mass, "--seeds", "1"]);
         a.extend(extra.iter().map(|x| (*x).to_owned()));
         a
     };
