@@ -26,6 +26,38 @@ use bondgraph::{ElementId, Model, Modulus, Source};
 
 use crate::error::ActuatorError;
 use crate::model::{Actuator, Friction};
+use crate::params::{DesignParams, FixedParams};
+
+/// The bond-graph parameters ([`ActuatorParams`]) of the fixed parameters
+/// `fixed` with the design `design`: the motor constant, armature
+/// resistance, motor inertia and nut mass of `fixed`, the spring stiffness
+/// and capacitance of `design`, and its lead as the screw transformer's
+/// modulus ([`DesignParams::lead_m_per_rad`]). The crank-slider geometry is
+/// not a parameter of the graph: it enters through the modulus `G(phi_k)`.
+pub fn bond_graph_params(fixed: &FixedParams, design: &DesignParams) -> ActuatorParams {
+    ActuatorParams {
+        motor_constant_nm_per_a: fixed.motor_constant_nm_per_a,
+        armature_resistance_ohm: fixed.armature_resistance_ohm,
+        motor_inertia_kg_m2: fixed.motor_inertia_kg_m2,
+        nut_mass_kg: fixed.nut_mass_kg,
+        lead_m_per_rad: design.lead_m_per_rad(),
+        knee_spring_nm_per_rad: design.spring_stiffness_nm_per_rad,
+        capacitance_f: design.capacitance_f,
+    }
+}
+
+/// The bond-graph parameters of thesis Table I ([`FixedParams::table_i`])
+/// with the Table IV design ([`DesignParams::table_iv`]): the parameters of
+/// `bondgraph::library::actuator_graph` at the thesis' example optimum.
+///
+/// # Example
+/// ```
+/// let p = actuator::bond_graph::table_iv_bond_graph_params();
+/// assert!((p.capacitance_f - 221.54).abs() < 1e-12);
+/// ```
+pub fn table_iv_bond_graph_params() -> ActuatorParams {
+    bond_graph_params(&FixedParams::table_i(), &DesignParams::table_iv())
+}
 
 /// A compiled actuator bond graph and the ids of its storage elements.
 #[derive(Debug, Clone)]
@@ -62,7 +94,6 @@ pub fn actuator_bond_graph(
     knee_moment_nm: Source,
     converter_u: impl Fn(f64) -> f64 + Send + Sync + 'static,
 ) -> Result<ActuatorBondGraph, ActuatorError> {
-    let f = *actuator.fixed();
     let d = *actuator.design();
     if d.spring_stiffness_nm_per_rad <= 0.0 {
         return Err(ActuatorError::InvalidParameter {
@@ -71,15 +102,7 @@ pub fn actuator_bond_graph(
             reason: "must be > 0 for the bond graph (C element of compliance 1/K)",
         });
     }
-    let params = ActuatorParams {
-        motor_constant_nm_per_a: f.motor_constant_nm_per_a,
-        armature_resistance_ohm: f.armature_resistance_ohm,
-        motor_inertia_kg_m2: f.motor_inertia_kg_m2,
-        nut_mass_kg: f.nut_mass_kg,
-        lead_m_per_rad: actuator.lead_m_per_rad(),
-        knee_spring_nm_per_rad: d.spring_stiffness_nm_per_rad,
-        capacitance_f: d.capacitance_f,
-    };
+    let params = bond_graph_params(actuator.fixed(), &d);
     let geometry = *actuator.geometry();
     let inputs = ActuatorInputs {
         knee_moment: knee_moment_nm,

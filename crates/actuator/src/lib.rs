@@ -14,7 +14,9 @@
 //!    [`simulate::charge_gain`] is the allocation-free cost path.
 //! 4. [`design::DesignProblem`] is the Table III problem for `evo-opt`.
 //! 5. [`bond_graph::actuator_bond_graph`] builds the same models with the
-//!    `bondgraph` API, for cross-checking.
+//!    `bondgraph` API, for cross-checking; [`bond_graph::bond_graph_params`]
+//!    and [`bond_graph::table_iv_bond_graph_params`] give the graph's
+//!    parameters from the tables above.
 //!
 //! Conventions (units, the sign of G, extension in (3.11), the eta switch)
 //! are in the module docs and `docs/chapter3.md`.

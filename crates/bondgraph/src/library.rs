@@ -3,13 +3,18 @@
 //! friction on the motor shaft) and Appendix E (generalized friction, a
 //! lossy screw transformer).
 //!
-//! The graph takes its parameters ([`ActuatorParams`]) from the caller: the
-//! thesis' Table I and Table IV are defined once, in the `actuator` crate,
-//! whose `bond_graph` module builds its bond-graph models with
-//! [`actuator_graph`] and whose test `tests/bond_graph.rs` checks them
-//! against its hand-derived state equations. This crate's test
-//! `tests/actuator.rs` checks the derivatives against the hand-derived
-//! (3.7)-(3.9), (3.12)-(3.14) and (3.20)-(3.22) at random states to 1e-12.
+//! The graph takes its parameters ([`ActuatorParams`]) from the caller; this
+//! crate holds no thesis table. The thesis' Table I and Table IV are defined
+//! once, in the `actuator` crate, which builds [`ActuatorParams`] from them
+//! (`actuator::bond_graph::bond_graph_params`,
+//! `table_iv_bond_graph_params`) and builds its bond-graph models with
+//! [`actuator_graph`]. Its tests check this graph: `tests/bondgraph_library.rs`
+//! against (3.7)-(3.9), (3.12)-(3.14) and (3.20)-(3.22) derived by hand at
+//! random states to 1e-12, with its causality, energy balance and power per
+//! bond, and `tests/bond_graph.rs` against the hand-derived models of
+//! `actuator::model`; its bench `bond_graph_derivative` and example
+//! `actuator_rhs` measure the graph's derivative cost against the hand-written
+//! equations.
 //!
 //! # Graph (bonds numbered as the thesis, from 1)
 //! ```text

@@ -1,74 +1,11 @@
-//! Power on every bond at arbitrary states: junctions and lossless
-//! two-ports conserve power exactly, the lossy screw transformer loses
-//! `1 - η` of the power through it in either direction, and storage
-//! elements charge at `e·f`. A derivative-causality chain through a
-//! nonlinear integral storage element is checked against its hand solution.
+//! Power through nonlinear and lossy elements: a derivative-causality
+//! chain through a nonlinear integral storage element against its hand
+//! solution, and a lossy transformer outside any loop choosing its
+//! efficiency by the direction of power. (Power on every bond of the knee
+//! actuator's graph is checked in the `actuator` crate's
+//! `tests/bondgraph_library.rs`, at the thesis' tables defined there.)
 
-mod common;
-
-use std::f64::consts::PI;
-use std::sync::Arc;
-
-use bondgraph::library::{ActuatorInputs, ScrewFriction, actuator_graph};
-use bondgraph::{BondGraph, Constitutive, ElementKind, Law, Modulus, Source, TfConvention};
-
-fn inputs() -> ActuatorInputs {
-    ActuatorInputs {
-        knee_moment: Source::function(|t: f64| 60.0 * (2.0 * PI * t).sin()),
-        modulus_g: Arc::new(|phi: f64| 25.0 + 10.0 * phi.cos()),
-        converter_u: Modulus::of_time(|t: f64| 0.6 * (4.0 * t).cos()),
-    }
-}
-
-#[test]
-fn junctions_and_two_ports_conserve_power_and_the_screw_loses_ten_percent() {
-    let params = common::actuator_params();
-    let act =
-        actuator_graph(&params, inputs(), ScrewFriction::Efficiency { efficiency: 0.9 }).unwrap();
-    let model = act.graph.compile().unwrap();
-    let (mut forward, mut backward) = (0, 0);
-    for k in 0..200 {
-        let s = k as f64;
-        let t = 0.013 * s;
-        let x = [
-            0.6 + 0.5 * (0.7 * s).sin(),
-            1.29e-4 * 400.0 * (1.3 * s).cos(),
-            6726.0 + 10.0 * (0.3 * s).sin(),
-        ];
-        let snap = model.snapshot(t, &x).unwrap();
-        let scale: f64 = snap.power.iter().map(|p| p.abs()).sum::<f64>().max(1e-300);
-        for (i, el) in act.graph.elements().iter().enumerate() {
-            let p_in = snap.element_power_in[i];
-            match el.kind {
-                ElementKind::Zero
-                | ElementKind::One
-                | ElementKind::Tf { .. }
-                | ElementKind::Gy { .. } => {
-                    assert!(
-                        p_in.abs() <= 1e-13 * scale,
-                        "{} does not conserve power: {p_in} W",
-                        el.name
-                    );
-                }
-                _ => {}
-            }
-        }
-        // Screw: bond 6 in (nut side), bond 7 out (motor side).
-        let p6 = snap.power(act.bonds[5]);
-        let p7 = snap.power(act.bonds[6]);
-        if p6 > 0.0 {
-            forward += 1;
-            assert!((p7 - 0.9 * p6).abs() <= 1e-12 * p6.abs(), "back-driving: {p7} vs 0.9 x {p6}");
-        } else {
-            backward += 1;
-            assert!((p6 - 0.9 * p7).abs() <= 1e-12 * p7.abs(), "motor driving: {p6} vs 0.9 x {p7}");
-        }
-        // Storage charges at e f: the capacitor's q' is its bond flow.
-        let q_dot = snap.state_derivative[2];
-        assert!((q_dot - snap.flow(act.bonds[12])).abs() <= 1e-15 * q_dot.abs().max(1.0));
-    }
-    assert!(forward > 20 && backward > 20, "both power directions sampled: {forward} / {backward}");
-}
+use bondgraph::{BondGraph, Constitutive, Law, Modulus, Source, TfConvention};
 
 /// A nonlinear flywheel `f = Φ(p) = p/J1 + ε p³` in integral causality
 /// drives, through a gear n, an inertia J2 in derivative causality:

@@ -1,30 +1,58 @@
-//! The knee actuator of Thesis Figure 13 built as a bond graph
-//! (`bondgraph::library`) against the hand-derived state equations:
-//! (3.7)-(3.9) for the frictionless screw, (3.12)-(3.14) with the Coulomb
-//! friction of (3.10), and (3.20)-(3.22) with the generalized friction of
-//! (3.15)-(3.19). Both sides are evaluated at 300 seeded random states and
-//! times; they must agree to 1e-12 relative to the size of the terms.
+//! The knee actuator of Thesis Figure 13 built by `bondgraph::library`'s
+//! `actuator_graph` at thesis Table I with the Table IV design
+//! ([`table_iv_bond_graph_params`]), against state equations derived by hand
+//! here: (3.7)-(3.9) for the frictionless screw, (3.12)-(3.14) with the
+//! Coulomb friction of (3.10), and (3.20)-(3.22) with the generalized
+//! friction of (3.15)-(3.19). Both sides are evaluated at 300 seeded random
+//! states and times; they must agree to 1e-12 relative to the size of the
+//! terms. Then the graph's causality, its energy balance over an RK4 run,
+//! and the power on every bond.
 //!
 //! What a wrong graph would produce: dropping the ballnut mass (derivative
 //! causality) changes `θ_m''` by `m l² / J_m` ≈ 1 %; a sign error in a
 //! junction changes a term at order one; applying η to the kinematic
 //! relation instead of the kinetic one changes `m l² η` into `m l² / η`.
-
-mod common;
+//!
+//! These tests live in `actuator`, not in `bondgraph`, because the thesis
+//! tables are defined here and `bondgraph` depends on no crate of the leg.
 
 use std::f64::consts::PI;
 use std::ops::ControlFlow;
 use std::sync::Arc;
 
+use actuator::bond_graph::table_iv_bond_graph_params;
+use actuator::params::{DesignParams, FixedParams};
 use bondgraph::library::{ActuatorInputs, ActuatorParams, ScrewFriction, actuator_graph};
-use bondgraph::{LoopCause, Modulus, Source};
+use bondgraph::{ElementKind, LoopCause, Modulus, Source};
 
-/// Table IV crank-slider geometry (c = 0).
-const A: f64 = 0.055;
-const D: f64 = 0.25;
-const C_LINK: f64 = 0.0;
-const GAMMA: f64 = 1.32;
-const PHI_L: f64 = 1.17;
+/// Table IV crank-slider geometry with Table I's c = 0.
+const A: f64 = DesignParams::table_iv().link_a_m;
+const D: f64 = DesignParams::table_iv().link_d_m;
+const C_LINK: f64 = FixedParams::table_i().link_c_m;
+const GAMMA: f64 = DesignParams::table_iv().gamma_rad;
+const PHI_L: f64 = DesignParams::table_iv().phi_l_rad;
+
+/// Table IV initial capacitor charge q_C0 (C).
+const Q_C0: f64 = DesignParams::table_iv().initial_charge_c;
+
+/// The graph's parameters are Table I's motor and nut with Table IV's
+/// spring, capacitor and lead, field by field, at the values the thesis
+/// prints (Table I: α 0.054 N m/A, R 0.0821 Ω, J_m 1.29e-4 kg m², m 2.1 kg;
+/// Table IV: C 221.54 F, K 47.64 N m/rad, l 5.08 mm/rev).
+#[test]
+fn table_iv_bond_graph_params_are_the_printed_tables() {
+    let printed = ActuatorParams {
+        motor_constant_nm_per_a: 0.054,
+        armature_resistance_ohm: 0.0821,
+        motor_inertia_kg_m2: 1.29e-4,
+        nut_mass_kg: 2.1,
+        lead_m_per_rad: 5.08e-3 / (2.0 * PI),
+        knee_spring_nm_per_rad: 47.64,
+        capacitance_f: 221.54,
+    };
+    // The derived `PartialEq` compares every field exactly.
+    assert_eq!(table_iv_bond_graph_params(), printed);
+}
 
 /// `G = dφ_k/db` from (3.3)/(3.6) with `b(θ2)` from the loop equations
 /// (docs/thesis-reading.md form of (3.4)) and `θ2 = π - φ_l - φ_k` (3.1).
@@ -132,7 +160,7 @@ fn hand(p: &ActuatorParams, friction: ScrewFriction, t: f64, x: [f64; 3]) -> ([f
 
 #[track_caller]
 fn check_against_hand(friction: ScrewFriction) {
-    let params = common::actuator_params();
+    let params = table_iv_bond_graph_params();
     let act = actuator_graph(&params, inputs(), friction).unwrap();
     let model = act.graph.compile().unwrap();
     assert_eq!(model.state_elements(), &[act.knee_spring, act.motor_inertia, act.capacitor]);
@@ -194,7 +222,7 @@ fn generalized_friction_actuator_matches_eqs_3_20_to_3_22() {
 
 #[test]
 fn actuator_causality_is_the_thesis_one() {
-    let act = actuator_graph(&common::actuator_params(), inputs(), ScrewFriction::None).unwrap();
+    let act = actuator_graph(&table_iv_bond_graph_params(), inputs(), ScrewFriction::None).unwrap();
     let report = act.graph.causality().unwrap();
     assert_eq!(report.derivative_storage, vec![act.nut_mass]);
     assert!(report.arbitrary_resistors.is_empty());
@@ -208,7 +236,7 @@ fn actuator_causality_is_the_thesis_one() {
     // an algebraic loop (§3.1.2).
     let coulomb =
         ScrewFriction::Coulomb { positive_speed_torque_nm: 0.01, negative_speed_torque_nm: 0.01 };
-    let act_f = actuator_graph(&common::actuator_params(), inputs(), coulomb).unwrap();
+    let act_f = actuator_graph(&table_iv_bond_graph_params(), inputs(), coulomb).unwrap();
     let report_f = act_f.graph.causality().unwrap();
     assert_eq!(
         report_f.integral_storage,
@@ -224,7 +252,7 @@ fn actuator_causality_is_the_thesis_one() {
 /// friction and screw losses) closes to 1e-9 relative.
 #[test]
 fn actuator_energy_balance_closes() {
-    let params = common::actuator_params();
+    let params = table_iv_bond_graph_params();
     for friction in [
         ScrewFriction::None,
         ScrewFriction::Coulomb { positive_speed_torque_nm: 0.012, negative_speed_torque_nm: 0.009 },
@@ -232,7 +260,7 @@ fn actuator_energy_balance_closes() {
     ] {
         let act = actuator_graph(&params, inputs(), friction).unwrap();
         let model = act.graph.compile().unwrap();
-        let x0 = [0.2, 0.0, 6726.0];
+        let x0 = [0.2, 0.0, Q_C0];
         let run =
             model.simulate_rk4(0.0, &x0, 0.3, 2e-6, |_, _| ControlFlow::Continue(())).unwrap();
         let bal = &run.balance;
@@ -270,4 +298,68 @@ fn actuator_energy_balance_closes() {
             }
         }
     }
+}
+
+/// Knee moment, modulus and converter ratio of the power test.
+fn power_inputs() -> ActuatorInputs {
+    ActuatorInputs {
+        knee_moment: Source::function(|t: f64| 60.0 * (2.0 * PI * t).sin()),
+        modulus_g: Arc::new(|phi: f64| 25.0 + 10.0 * phi.cos()),
+        converter_u: Modulus::of_time(|t: f64| 0.6 * (4.0 * t).cos()),
+    }
+}
+
+/// Power on every bond at arbitrary states: junctions and lossless
+/// two-ports conserve power exactly, the lossy screw transformer loses
+/// `1 - η` of the power through it in either direction, and storage
+/// elements charge at `e·f`.
+#[test]
+fn junctions_and_two_ports_conserve_power_and_the_screw_loses_ten_percent() {
+    let params = table_iv_bond_graph_params();
+    let act =
+        actuator_graph(&params, power_inputs(), ScrewFriction::Efficiency { efficiency: 0.9 })
+            .unwrap();
+    let model = act.graph.compile().unwrap();
+    let (mut forward, mut backward) = (0, 0);
+    for k in 0..200 {
+        let s = k as f64;
+        let t = 0.013 * s;
+        let x = [
+            0.6 + 0.5 * (0.7 * s).sin(),
+            params.motor_inertia_kg_m2 * 400.0 * (1.3 * s).cos(),
+            Q_C0 + 10.0 * (0.3 * s).sin(),
+        ];
+        let snap = model.snapshot(t, &x).unwrap();
+        let scale: f64 = snap.power.iter().map(|p| p.abs()).sum::<f64>().max(1e-300);
+        for (i, el) in act.graph.elements().iter().enumerate() {
+            let p_in = snap.element_power_in[i];
+            match el.kind {
+                ElementKind::Zero
+                | ElementKind::One
+                | ElementKind::Tf { .. }
+                | ElementKind::Gy { .. } => {
+                    assert!(
+                        p_in.abs() <= 1e-13 * scale,
+                        "{} does not conserve power: {p_in} W",
+                        el.name
+                    );
+                }
+                _ => {}
+            }
+        }
+        // Screw: bond 6 in (nut side), bond 7 out (motor side).
+        let p6 = snap.power(act.bonds[5]);
+        let p7 = snap.power(act.bonds[6]);
+        if p6 > 0.0 {
+            forward += 1;
+            assert!((p7 - 0.9 * p6).abs() <= 1e-12 * p6.abs(), "back-driving: {p7} vs 0.9 x {p6}");
+        } else {
+            backward += 1;
+            assert!((p6 - 0.9 * p7).abs() <= 1e-12 * p7.abs(), "motor driving: {p6} vs 0.9 x {p7}");
+        }
+        // Storage charges at e f: the capacitor's q' is its bond flow.
+        let q_dot = snap.state_derivative[2];
+        assert!((q_dot - snap.flow(act.bonds[12])).abs() <= 1e-15 * q_dot.abs().max(1.0));
+    }
+    assert!(forward > 20 && backward > 20, "both power directions sampled: {forward} / {backward}");
 }

@@ -1,23 +1,24 @@
 //! Cost of one derivative evaluation of the knee actuator (Thesis Figure 13)
-//! as a compiled bond graph versus the hand-written (3.7)-(3.9), and of the
-//! generalized-friction variant versus (3.20)-(3.22). Both sides call the
-//! same `G(φ_k)`, `M_k(t)` and `u(t)` functions.
-
-#[path = "../tests/common/mod.rs"]
-mod common;
+//! as a compiled bond graph (`bondgraph::library::actuator_graph`) versus
+//! the hand-written (3.7)-(3.9), and of the generalized-friction variant
+//! versus (3.20)-(3.22), at thesis Table I with the Table IV design. Both
+//! sides call the same `G(φ_k)`, `M_k(t)` and `u(t)` functions.
 
 use std::f64::consts::PI;
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Duration;
 
+use actuator::bond_graph::table_iv_bond_graph_params;
+use actuator::params::DesignParams;
 use bondgraph::library::{ActuatorInputs, ActuatorParams, ScrewFriction, actuator_graph};
 use bondgraph::{Modulus, Source};
 use criterion::{Criterion, criterion_group, criterion_main};
 
-const A: f64 = 0.055;
-const D: f64 = 0.25;
-const PHI_L: f64 = 1.17;
+/// Table IV crank-slider geometry (c = 0).
+const A: f64 = DesignParams::table_iv().link_a_m;
+const D: f64 = DesignParams::table_iv().link_d_m;
+const PHI_L: f64 = DesignParams::table_iv().phi_l_rad;
 
 fn modulus_g(phi_k: f64) -> f64 {
     let theta2 = PI - PHI_L - phi_k;
@@ -73,8 +74,8 @@ fn inputs() -> ActuatorInputs {
 }
 
 fn bench(c: &mut Criterion) {
-    let params = common::actuator_params();
-    let x = [0.4, params.motor_inertia_kg_m2 * 120.0, 6726.0];
+    let params = table_iv_bond_graph_params();
+    let x = [0.4, params.motor_inertia_kg_m2 * 120.0, DesignParams::table_iv().initial_charge_c];
     let t = 0.37;
     for (name, friction, eff) in [
         ("basic", ScrewFriction::None, None),
