@@ -111,7 +111,7 @@ pub struct GaitSignals {
     /// Ankle angle, thesis convention (rad; ≈ -π/2 neutral, dorsiflexion negative).
     pub ankle_angle_rad: f64,
     /// Knee flexion velocity (rad/s, positive while flexing).
-    pub knee_flexion_velocity_rad_s: f64,
+    pub knee_flexion_velocity_rad_per_s: f64,
 }
 
 /// One measurable signal.
@@ -123,7 +123,7 @@ pub enum Signal {
     ToeLoad,
     /// [`GaitSignals::ankle_angle_rad`].
     AnkleAngle,
-    /// [`GaitSignals::knee_flexion_velocity_rad_s`].
+    /// [`GaitSignals::knee_flexion_velocity_rad_per_s`].
     KneeFlexionVelocity,
 }
 
@@ -133,7 +133,7 @@ impl Signal {
             Signal::HeelLoad => s.heel_load_n,
             Signal::ToeLoad => s.toe_load_n,
             Signal::AnkleAngle => s.ankle_angle_rad,
-            Signal::KneeFlexionVelocity => s.knee_flexion_velocity_rad_s,
+            Signal::KneeFlexionVelocity => s.knee_flexion_velocity_rad_per_s,
         }
     }
 }
@@ -348,7 +348,7 @@ impl TransitionTable {
             .find(|t| t.from == GaitState::MiddleStance)
             .is_some_and(|t| t.guard.holds(None, s));
         match (heel, toe) {
-            (false, false) if s.knee_flexion_velocity_rad_s > 0.0 => GaitState::SwingFlexion,
+            (false, false) if s.knee_flexion_velocity_rad_per_s > 0.0 => GaitState::SwingFlexion,
             (false, false) => GaitState::SwingExtension,
             (true, false) => GaitState::EarlyStance,
             (_, true) if ankle_past => GaitState::LateStance,
@@ -485,7 +485,7 @@ mod tests {
             heel_load_n: (heel + 30.0 * wobble * f64::from(u8::from(heel > 0.0))).max(0.0),
             toe_load_n: (toe + 30.0 * wobble * f64::from(u8::from(toe > 0.0))).max(0.0),
             ankle_angle_rad: ankle_deg.to_radians(),
-            knee_flexion_velocity_rad_s: knee + 0.5 * wobble,
+            knee_flexion_velocity_rad_per_s: knee + 0.5 * wobble,
         }
     }
 

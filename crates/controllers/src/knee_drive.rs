@@ -277,7 +277,7 @@ impl KneeActuatorDrive {
         };
         let theta = self.plant.theta();
         let terms =
-            DynamicTerms::from_trig(theta, self.plant.gravity_z_m_s2(), input.trig, input.qd);
+            DynamicTerms::from_trig(theta, self.plant.gravity_z_m_per_s2(), input.trig, input.qd);
         // Every generalized force but the knee drive's: the ground's and the
         // other drives'.
         let mut force = generalized_contact_force(input.jacobians, input.forces) + u;

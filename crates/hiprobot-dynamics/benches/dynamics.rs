@@ -63,7 +63,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             DynamicTerms::new(
                 black_box(model.theta()),
-                model.gravity_z_m_s2(),
+                model.gravity_z_m_per_s2(),
                 black_box(&q),
                 black_box(&qd),
             )

@@ -254,15 +254,19 @@ pub fn coriolis_matrix_from_trig(theta: &Theta, t: &LegTrig, qd: &Vector4<f64>) 
 
 /// Gravity vector `G(q)` (Appendix I) with the signed `g_z` (m/s², z up,
 /// -9.81 on Earth).
-pub fn gravity_vector(theta: &Theta, gravity_z_m_s2: f64, q: &Vector4<f64>) -> Vector4<f64> {
-    gravity_vector_from_trig(theta, gravity_z_m_s2, &LegTrig::new(q))
+pub fn gravity_vector(theta: &Theta, gravity_z_m_per_s2: f64, q: &Vector4<f64>) -> Vector4<f64> {
+    gravity_vector_from_trig(theta, gravity_z_m_per_s2, &LegTrig::new(q))
 }
 
 /// [`gravity_vector`] from precomputed trigonometric terms.
 #[inline]
-pub fn gravity_vector_from_trig(theta: &Theta, gravity_z_m_s2: f64, t: &LegTrig) -> Vector4<f64> {
+pub fn gravity_vector_from_trig(
+    theta: &Theta,
+    gravity_z_m_per_s2: f64,
+    t: &LegTrig,
+) -> Vector4<f64> {
     let th = &theta.0;
-    let g = gravity_z_m_s2;
+    let g = gravity_z_m_per_s2;
     let g4 = -g * th[2] * t.c234;
     let g3 = -g * th[3] * t.c23 + g4;
     let g2 = -g * th[1] * t.c2 + g3;
@@ -285,20 +289,20 @@ pub fn kinetic_energy(theta: &Theta, q: &Vector4<f64>, qd: &Vector4<f64>) -> f64
 
 /// Potential energy `-g_z (Th1 q1 + Th2 sin th2 + Th4 sin th3 + Th3 sin th4)`
 /// (J), zero at `q1 = 0` with a horizontal leg.
-pub fn potential_energy(theta: &Theta, gravity_z_m_s2: f64, q: &Vector4<f64>) -> f64 {
+pub fn potential_energy(theta: &Theta, gravity_z_m_per_s2: f64, q: &Vector4<f64>) -> f64 {
     let t = LegTrig::new(q);
-    potential_energy_from_trig(theta, gravity_z_m_s2, q[0], &t)
+    potential_energy_from_trig(theta, gravity_z_m_per_s2, q[0], &t)
 }
 
 #[inline]
 pub(crate) fn potential_energy_from_trig(
     theta: &Theta,
-    gravity_z_m_s2: f64,
+    gravity_z_m_per_s2: f64,
     q1: f64,
     t: &LegTrig,
 ) -> f64 {
     let th = &theta.0;
-    -gravity_z_m_s2 * (th[0] * q1 + th[1] * t.s2 + th[3] * t.s23 + th[2] * t.s234)
+    -gravity_z_m_per_s2 * (th[0] * q1 + th[1] * t.s2 + th[3] * t.s23 + th[2] * t.s234)
 }
 
 /// The regressor `Y(q, q', v, a)` of thesis eq. (5.4)/(5.7):
@@ -314,10 +318,10 @@ pub fn regressor(
     qd: &Vector4<f64>,
     v: &Vector4<f64>,
     a: &Vector4<f64>,
-    gravity_z_m_s2: f64,
+    gravity_z_m_per_s2: f64,
     friction: SlideFriction,
 ) -> Regressor {
-    regressor_from_trig(&LegTrig::new(q), qd, v, a, gravity_z_m_s2, friction)
+    regressor_from_trig(&LegTrig::new(q), qd, v, a, gravity_z_m_per_s2, friction)
 }
 
 /// [`regressor`] from precomputed trigonometric terms of `q`.
@@ -327,10 +331,10 @@ pub fn regressor_from_trig(
     qd: &Vector4<f64>,
     v: &Vector4<f64>,
     a: &Vector4<f64>,
-    gravity_z_m_s2: f64,
+    gravity_z_m_per_s2: f64,
     friction: SlideFriction,
 ) -> Regressor {
-    let g = gravity_z_m_s2;
+    let g = gravity_z_m_per_s2;
     let (q2d, q3d, q4d) = (qd[1], qd[2], qd[3]);
     let w3 = q2d + q3d;
     let w4 = w3 + q4d;
@@ -455,17 +459,27 @@ pub struct DynamicTerms {
 impl DynamicTerms {
     /// Evaluates `M`, `C`, `G` at `(q, q')`.
     #[inline]
-    pub fn new(theta: &Theta, gravity_z_m_s2: f64, q: &Vector4<f64>, qd: &Vector4<f64>) -> Self {
-        Self::from_trig(theta, gravity_z_m_s2, &LegTrig::new(q), qd)
+    pub fn new(
+        theta: &Theta,
+        gravity_z_m_per_s2: f64,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+    ) -> Self {
+        Self::from_trig(theta, gravity_z_m_per_s2, &LegTrig::new(q), qd)
     }
 
     /// [`DynamicTerms::new`] from precomputed trigonometric terms.
     #[inline]
-    pub fn from_trig(theta: &Theta, gravity_z_m_s2: f64, t: &LegTrig, qd: &Vector4<f64>) -> Self {
+    pub fn from_trig(
+        theta: &Theta,
+        gravity_z_m_per_s2: f64,
+        t: &LegTrig,
+        qd: &Vector4<f64>,
+    ) -> Self {
         Self {
             mass: mass_matrix_from_trig(theta, t),
             coriolis: coriolis_matrix_from_trig(theta, t, qd),
-            gravity: gravity_vector_from_trig(theta, gravity_z_m_s2, t),
+            gravity: gravity_vector_from_trig(theta, gravity_z_m_per_s2, t),
         }
     }
 }
@@ -494,14 +508,14 @@ pub struct Acceleration {
 #[inline]
 pub fn forward_dynamics(
     theta: &Theta,
-    gravity_z_m_s2: f64,
+    gravity_z_m_per_s2: f64,
     friction: SlideFriction,
     q: &Vector4<f64>,
     qd: &Vector4<f64>,
     generalized_force: &Vector4<f64>,
 ) -> Result<Acceleration, DynamicsError> {
     let t = LegTrig::new(q);
-    let terms = DynamicTerms::from_trig(theta, gravity_z_m_s2, &t, qd);
+    let terms = DynamicTerms::from_trig(theta, gravity_z_m_per_s2, &t, qd);
     forward_dynamics_from_terms(theta, friction, q, qd, &terms, generalized_force)
 }
 
@@ -548,7 +562,7 @@ pub fn forward_dynamics_from_terms(
 /// Inverse dynamics `u = M q'' + C q' + G + R - Q_ext` (thesis (5.3)).
 pub fn inverse_dynamics(
     theta: &Theta,
-    gravity_z_m_s2: f64,
+    gravity_z_m_per_s2: f64,
     friction: SlideFriction,
     q: &Vector4<f64>,
     qd: &Vector4<f64>,
@@ -557,7 +571,7 @@ pub fn inverse_dynamics(
 ) -> Vector4<f64> {
     inverse_dynamics_from_trig(
         theta,
-        gravity_z_m_s2,
+        gravity_z_m_per_s2,
         friction,
         &LegTrig::new(q),
         qd,
@@ -570,14 +584,14 @@ pub fn inverse_dynamics(
 #[inline]
 pub fn inverse_dynamics_from_trig(
     theta: &Theta,
-    gravity_z_m_s2: f64,
+    gravity_z_m_per_s2: f64,
     friction: SlideFriction,
     trig: &LegTrig,
     qd: &Vector4<f64>,
     qdd: &Vector4<f64>,
     external_generalized_force: &Vector4<f64>,
 ) -> Vector4<f64> {
-    let terms = DynamicTerms::from_trig(theta, gravity_z_m_s2, trig, qd);
+    let terms = DynamicTerms::from_trig(theta, gravity_z_m_per_s2, trig, qd);
     terms.mass * qdd + terms.coriolis * qd + terms.gravity + loss_vector(theta, friction, qd)
         - external_generalized_force
 }
@@ -647,13 +661,13 @@ impl RobotModel {
     }
 
     /// Signed gravity `g_z` (m/s²).
-    pub fn gravity_z_m_s2(&self) -> f64 {
-        self.params.gravity_z_m_s2
+    pub fn gravity_z_m_per_s2(&self) -> f64 {
+        self.params.gravity_z_m_per_s2
     }
 
     /// `M`, `C`, `G` at a state.
     pub fn terms(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> DynamicTerms {
-        DynamicTerms::new(&self.theta, self.params.gravity_z_m_s2, q, qd)
+        DynamicTerms::new(&self.theta, self.params.gravity_z_m_per_s2, q, qd)
     }
 
     /// `R(q')` with this model's friction shape.
@@ -673,7 +687,7 @@ impl RobotModel {
     ) -> Result<Acceleration, DynamicsError> {
         forward_dynamics(
             &self.theta,
-            self.params.gravity_z_m_s2,
+            self.params.gravity_z_m_per_s2,
             self.friction,
             q,
             qd,
@@ -691,7 +705,7 @@ impl RobotModel {
     ) -> Vector4<f64> {
         inverse_dynamics(
             &self.theta,
-            self.params.gravity_z_m_s2,
+            self.params.gravity_z_m_per_s2,
             self.friction,
             q,
             qd,
@@ -711,7 +725,7 @@ impl RobotModel {
     ) -> Vector4<f64> {
         inverse_dynamics_from_trig(
             &self.theta,
-            self.params.gravity_z_m_s2,
+            self.params.gravity_z_m_per_s2,
             self.friction,
             trig,
             qd,
@@ -728,7 +742,7 @@ impl RobotModel {
         v: &Vector4<f64>,
         a: &Vector4<f64>,
     ) -> Regressor {
-        regressor(q, qd, v, a, self.params.gravity_z_m_s2, self.friction)
+        regressor(q, qd, v, a, self.params.gravity_z_m_per_s2, self.friction)
     }
 
     /// [`RobotModel::regressor`] from precomputed trigonometric terms of `q`
@@ -740,13 +754,13 @@ impl RobotModel {
         v: &Vector4<f64>,
         a: &Vector4<f64>,
     ) -> Regressor {
-        regressor_from_trig(trig, qd, v, a, self.params.gravity_z_m_s2, self.friction)
+        regressor_from_trig(trig, qd, v, a, self.params.gravity_z_m_per_s2, self.friction)
     }
 
     /// Kinetic plus potential energy (J).
     pub fn mechanical_energy(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> f64 {
         kinetic_energy(&self.theta, q, qd)
-            + potential_energy(&self.theta, self.params.gravity_z_m_s2, q)
+            + potential_energy(&self.theta, self.params.gravity_z_m_per_s2, q)
     }
 }
 

@@ -12,7 +12,7 @@
 //! - Link 4's centre of gravity lies on the foot's own x axis (absolute angle
 //!   `q2 + q3 + q4`) at `c4 = l4 / 2` from the ankle (Table X).
 //! - Gravity is stored as the *signed* z component of the gravitational
-//!   acceleration, [`HipRobotParams::gravity_z_m_s2`] = -9.81 m/s², so that the
+//!   acceleration, [`HipRobotParams::gravity_z_m_per_s2`] = -9.81 m/s², so that the
 //!   gravity vector reads exactly as printed in Appendix I (`G(1) = -g Theta1`).
 //!
 //! # From a subject's dimensions
@@ -116,7 +116,7 @@ pub struct HipRobotParams {
     pub foot: FootGeometry,
     /// Signed z component of gravity (m/s²), z up: -9.81 on Earth, 0 to
     /// switch gravity off.
-    pub gravity_z_m_s2: f64,
+    pub gravity_z_m_per_s2: f64,
 }
 
 impl HipRobotParams {
@@ -156,7 +156,7 @@ impl HipRobotParams {
             slide_friction_n: 83.33,
             hip_damping_n_m_s: 9.75,
             foot,
-            gravity_z_m_s2: -STANDARD_GRAVITY_M_S2,
+            gravity_z_m_per_s2: -STANDARD_GRAVITY_M_S2,
         };
         p.validate()?;
         Ok(p)
@@ -185,7 +185,7 @@ impl HipRobotParams {
         self.slide_friction_n = 0.0;
         self.hip_damping_n_m_s = 0.0;
         if !keep_gravity {
-            self.gravity_z_m_s2 = 0.0;
+            self.gravity_z_m_per_s2 = 0.0;
         }
         self
     }
@@ -211,7 +211,7 @@ impl HipRobotParams {
         positive("foot_inertia_kg_m2", self.foot_inertia_kg_m2)?;
         non_negative("slide_friction_n", self.slide_friction_n)?;
         non_negative("hip_damping_n_m_s", self.hip_damping_n_m_s)?;
-        finite("gravity_z_m_s2", self.gravity_z_m_s2)?;
+        finite("gravity_z_m_per_s2", self.gravity_z_m_per_s2)?;
         validate_foot(&self.foot)
     }
 

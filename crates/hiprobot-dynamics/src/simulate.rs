@@ -371,7 +371,7 @@ impl<'a, C: GroundContact + ?Sized, K: ControlLaw + ?Sized> ClosedLoopSystem<'a,
             controller_dot,
         );
         let theta = self.model.theta();
-        let terms = DynamicTerms::from_trig(theta, params.gravity_z_m_s2, &trig, &qd);
+        let terms = DynamicTerms::from_trig(theta, params.gravity_z_m_per_s2, &trig, &qd);
         let acceleration = forward_dynamics_from_terms(
             theta,
             self.model.friction(),
@@ -393,7 +393,7 @@ impl<'a, C: GroundContact + ?Sized, K: ControlLaw + ?Sized> ClosedLoopSystem<'a,
             acceleration,
             potential_energy_j: potential_energy_from_trig(
                 theta,
-                params.gravity_z_m_s2,
+                params.gravity_z_m_per_s2,
                 q[0],
                 &trig,
             ),

@@ -67,5 +67,5 @@ fn passive_leg_dropped_on_a_spring_floor_comes_to_rest_above_it() {
 }
 
 fn model_weight(p: &HipRobotParams) -> f64 {
-    p.total_mass_kg() * -p.gravity_z_m_s2
+    p.total_mass_kg() * -p.gravity_z_m_per_s2
 }

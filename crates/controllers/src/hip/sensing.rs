@@ -43,7 +43,7 @@ impl HipSensing {
             heel_load_n: forces.heel.vertical_n,
             toe_load_n: forces.toe.vertical_n,
             ankle_angle_rad: self.ankle_offset_rad + self.ankle_sign * q[3],
-            knee_flexion_velocity_rad_s: self.knee_flexion_sign * qd[2],
+            knee_flexion_velocity_rad_per_s: self.knee_flexion_sign * qd[2],
         }
     }
 }

@@ -192,14 +192,14 @@ fn gravity_is_gradient_of_potential() {
     let h = 1e-6;
     for _ in 0..30 {
         let q = rng.vec4(-3.0, 3.0);
-        let g = gravity_vector(m.theta(), m.gravity_z_m_s2(), &q);
+        let g = gravity_vector(m.theta(), m.gravity_z_m_per_s2(), &q);
         for k in 0..4 {
             let mut qp = q;
             let mut qm = q;
             qp[k] += h;
             qm[k] -= h;
-            let d = (potential_energy(m.theta(), m.gravity_z_m_s2(), &qp)
-                - potential_energy(m.theta(), m.gravity_z_m_s2(), &qm))
+            let d = (potential_energy(m.theta(), m.gravity_z_m_per_s2(), &qp)
+                - potential_energy(m.theta(), m.gravity_z_m_per_s2(), &qm))
                 / (2.0 * h);
             approx::assert_relative_eq!(g[k], d, epsilon = 1e-6);
         }
