@@ -341,36 +341,57 @@ fn table_xiv_cannot_run_at_1_khz_and_its_capped_gains_can() {
     }
 }
 
-/// [`SwitchRule::GainBlend`] over 2 ms on two controllers optimized on the
-/// default loop with the `r`-continuous rule (seeds 3 and 4; seed 4's late
-/// stance -> swing switch moves its knee 113 N m with that rule): the
-/// command is continuous at every switch on every joint (the gains at the
-/// switch instant are the old ones), every drive stays within its cap, the
-/// stride completes and its energy split closes. The comparison over all
-/// five optima and two blend lengths is in `docs/chapter5.md`.
+/// [`SwitchRule::GainBlend`] over 2 ms on the controller the BBO tuned with
+/// it (`chapter5_limited_blend2ms_seed1_gains.json`, `reproduce chapter5
+/// --gain-blend-us 2000`) and on two tuned with the `r`-continuous rule
+/// (seeds 3 and 4; seed 4's late stance -> swing switch moves its knee
+/// 113 N m with that rule): the command is continuous at every switch on
+/// every joint (the gains at the switch instant are the old ones), every
+/// drive stays within its cap, the stride completes and its energy split
+/// closes; the blend-tuned controller costs what its BBO found. The
+/// comparison over all five optima and two blend lengths is in
+/// `docs/chapter5.md`.
 #[test]
 fn a_gain_blend_makes_every_switch_of_the_optimized_controllers_continuous() {
     use studies::chapter5::PhysicsChoice;
     let s = stride();
     let physics = PhysicsChoice::Limited.physics(&s).unwrap().with_knee_energy_split();
-    for seed in [3, 4] {
-        let gains = gains_file(&format!("chapter5_limited_seed{seed}_gains.json"));
+    for name in [
+        "chapter5_limited_blend2ms_seed1_gains.json",
+        "chapter5_limited_seed3_gains.json",
+        "chapter5_limited_seed4_gains.json",
+    ] {
+        let gains = gains_file(name);
         let mut setup = s.setup.clone();
         setup.physics =
             LoopPhysics { switching: SwitchRule::GainBlend { duration_us: 2_000 }, ..physics };
         let run = setup.simulate(&gains).unwrap();
-        assert!(run.failure.is_none(), "seed {seed}: {:?}", run.failure);
-        assert!(run.switch_log.len() >= 5, "seed {seed}: {} switches", run.switch_log.len());
+        assert!(run.failure.is_none(), "{name}: {:?}", run.failure);
+        assert!(run.switch_log.len() >= 5, "{name}: {} switches", run.switch_log.len());
         for r in &run.switch_log {
             for j in 0..4 {
                 let jump = (r.u_after[j] - r.u_before[j]).abs();
-                assert!(jump <= 1e-9, "seed {seed}: joint {j} jumps {jump} at {} s", r.t_s);
+                assert!(jump <= 1e-9, "{name}: joint {j} jumps {jump} at {} s", r.t_s);
             }
         }
         for j in 0..4 {
-            assert!(run.peak_limit_use[j] <= 1.0 + 1e-9, "seed {seed}: joint {j}");
+            assert!(run.peak_limit_use[j] <= 1.0 + 1e-9, "{name}: joint {j}");
         }
         let e = run.knee_energy.as_ref().unwrap();
-        assert!(e.stride.residual_j.abs() < 1e-6, "seed {seed}: {:?}", e.stride);
+        assert!(e.stride.residual_j.abs() < 1e-6, "{name}: {:?}", e.stride);
+        if name.contains("blend") {
+            let text = std::fs::read_to_string(
+                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name),
+            )
+            .unwrap();
+            let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let stored = json["cost"].as_f64().unwrap();
+            // The split's extra states change the step sequence slightly.
+            assert!(
+                (run.cost.cost - stored).abs() < 2e-3,
+                "{} vs the BBO's {stored}",
+                run.cost.cost
+            );
+        }
     }
 }
