@@ -516,21 +516,22 @@ impl SwitchedController<'_> {
         let s = self.sensing.signals(input.q.as_slice(), input.qd.as_slice(), input.forces);
         let t = input.t;
         let switching = self.fsm.would_switch(t, &s);
-        // The gains in effect now, and a finished (or interrupted) blend's
-        // `z` folded into the offset, so the law sees the same `z` after.
-        let in_effect = self.blend.as_ref().map(|_| self.with_gains(t, GainSet::clone));
-        if let (Some(b), Some(gains)) = (self.blend.take(), &in_effect) {
-            if switching || t >= b.end_s {
+        // A finished (or interrupted) blend: its `z` folded into the offset,
+        // so the law sees the same `z` after, and the gains it had reached
+        // kept as the next blend's start.
+        let mut in_effect = None;
+        if self.blend.as_ref().is_some_and(|b| switching || t >= b.end_s) {
+            let gains = self.with_gains(t, GainSet::clone);
+            if let Some(b) = self.blend.take() {
                 let (mut rq, mut rqd, mut rqdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
                 self.reference.sample(t, &mut rq, &mut rqd, &mut rqdd);
                 for j in 0..2 {
                     let z = state[j] + self.z_offset[j];
                     let error_rad = input.q[2 + j] - rq[2 + j];
-                    self.z_offset[j] = blended_z(&b.from, gains, j, z, error_rad) - state[j];
+                    self.z_offset[j] = blended_z(&b.from, &gains, j, z, error_rad) - state[j];
                 }
-            } else {
-                self.blend = Some(b);
             }
+            in_effect = Some(gains);
         }
         let u_now = if switching {
             let from = self.fsm.state();
@@ -540,7 +541,7 @@ impl SwitchedController<'_> {
             };
             let (mut rq, mut rqd, mut rqdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
             self.reference.sample(t, &mut rq, &mut rqd, &mut rqdd);
-            let old = in_effect.unwrap_or_else(|| self.with_gains(t, GainSet::clone));
+            let old = in_effect.unwrap_or_else(|| self.gain_sets[from.index()].clone());
             self.fsm.update(t, &s);
             let to = self.fsm.state();
             if let crate::physics::SwitchRule::GainBlend { duration_us } = self.physics.switching {
@@ -615,8 +616,14 @@ impl SwitchedController<'_> {
 /// [`SwitchRule::ContinuousR`], applied at every instant of the blend).
 fn blended_z(from: &GainSet, gains: &GainSet, j: usize, z: f64, error_rad: f64) -> f64 {
     let i = 2 + j;
-    gains.impedance[j].inertia
-        * (z / from.impedance[j].inertia + (from.lambda[i] - gains.lambda[i]) * error_rad)
+    crate::physics::SwitchRule::ContinuousR.carry(
+        z,
+        from.impedance[j].inertia,
+        gains.impedance[j].inertia,
+        from.lambda[i],
+        gains.lambda[i],
+        error_rad,
+    )
 }
 
 /// `(1 - w) from + w to`, gain by gain, into `out` (the sets of one plant, so
