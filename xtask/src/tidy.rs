@@ -32,10 +32,20 @@ fn rust_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
+/// Every `.rs` file of the workspace (`crates/` and `xtask/`), sorted.
+#[cfg(test)]
+fn workspace_rust_files() -> Vec<std::path::PathBuf> {
+    let mut files = Vec::new();
+    rust_files(&root().join("crates"), &mut files);
+    rust_files(&root().join("xtask"), &mut files);
+    files.sort();
+    files
+}
+
 #[cfg(test)]
 mod tests {
 
-    use super::{root, rust_files};
+    use super::{root, workspace_rust_files};
 
     fn crate_dirs() -> Vec<String> {
         let mut names: Vec<String> = std::fs::read_dir(root().join("crates"))
@@ -75,10 +85,7 @@ mod tests {
 
     #[test]
     fn every_rust_file_starts_with_a_module_doc() {
-        let mut files = Vec::new();
-        rust_files(&root().join("crates"), &mut files);
-        rust_files(&root().join("xtask"), &mut files);
-        let missing: Vec<String> = files
+        let missing: Vec<String> = workspace_rust_files()
             .iter()
             .filter(|f| {
                 let text = std::fs::read_to_string(f).unwrap_or_default();

@@ -44,15 +44,7 @@ mod tests {
         ),
     ];
 
-    use super::super::{root, rust_files};
-
-    fn workspace_rust_files() -> Vec<PathBuf> {
-        let mut files = Vec::new();
-        rust_files(&root().join("crates"), &mut files);
-        rust_files(&root().join("xtask"), &mut files);
-        files.sort();
-        files
-    }
+    use super::super::{root, rust_files, workspace_rust_files};
 
     fn relative(path: &Path) -> String {
         path.strip_prefix(root()).unwrap_or(path).display().to_string()
